@@ -1,0 +1,3 @@
+"""Phase maps -> :class:`~hmadem.assembly.model.Assembly` of typed, bonded disks."""
+
+from .model import Assembly  # noqa: F401

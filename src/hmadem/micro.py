@@ -1,0 +1,293 @@
+"""Macro -> micro parameters (the paper's Eqs. 9-17), and nothing else.
+
+Inputs are :class:`~hmadem.materials.Material` / :class:`~hmadem.materials.Interface`
+(SI); outputs are frozen dataclasses in SI:
+
+=========================  =======================  ==========================
+quantity                   equation                 unit
+=========================  =======================  ==========================
+kn, ks (per particle)      Eq. 11, G by Eq. 12      N/m (Pa m; Table 3 MPa-m)
+Kn, Ks (contact)           Eqs. 9-10 (in series)    N/m
+Sn, Ss (contact bond)      Eq. 13                   N
+kpn, kps (parallel bond)   Eq. 14                   Pa/m (Table 3 says "GPa-m")
+sigma_pt, tau_po           Table 3                  Pa
+mu                         Eq. 15, phi Eqs. 16-17   -
+=========================  =======================  ==========================
+
+Where the paper is silent or inconsistent, the choice is an option of
+:class:`MicroOptions`, with the default that reproduces Table 3 (see
+``docs/paper-consistency.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Iterable
+
+from .errors import InputError, MaterialError
+from .materials import Interface, Material, Mixture
+from .units import DEFAULT_THICKNESS_M, MM
+
+FRICTION_METHODS = ("angle", "mohr_coulomb", "griffith")
+
+
+@dataclass(frozen=True)
+class MicroOptions:
+    """How Eqs. 9-17 are applied.
+
+    radius: particle radius R, m (paper: 0.127 mm). thickness: disk thickness t, m
+    (unit thickness as in PFC2D). friction_method: ``"angle"`` uses the material's
+    measured phi (Eq. 15 directly); ``"mohr_coulomb"`` the envelope from the measured
+    tau_o tangent to the uniaxial Mohr circle (Eq. 16, method 1); ``"griffith"`` the
+    same with tau_o = 2 sigma_t (Eq. 17, method 2). parallel_bond_radius_multiplier:
+    lambda in R_p = lambda * mean R (1 = the bond spans the mean diameter).
+    interface_stiffness: ``"matrix"`` takes the matrix particle's kn, ks in Eq. 14 (what
+    Table 3 did); ``"series"`` takes the aggregate-matrix contact stiffness of Eqs. 9-10.
+    interface_shear_strength: ``"matrix_tensile"`` sets tau_po to the matrix tensile
+    strength (Table 3); ``"griffith"`` to 2 sigma_pt (Eq. 17 applied to the bond).
+    """
+
+    radius: float = 0.127 * MM
+    thickness: float = DEFAULT_THICKNESS_M
+    friction_method: str = "angle"
+    parallel_bond_radius_multiplier: float = 1.0
+    interface_stiffness: str = "matrix"
+    interface_shear_strength: str = "matrix_tensile"
+
+    def __post_init__(self) -> None:
+        for name in ("radius", "thickness", "parallel_bond_radius_multiplier"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"MicroOptions(): {name} must be a positive number, got {v!r}")
+        if self.friction_method not in FRICTION_METHODS:
+            raise InputError(
+                f"MicroOptions(): friction_method must be one of {FRICTION_METHODS}, "
+                f"got {self.friction_method!r}"
+            )
+        if self.interface_stiffness not in ("matrix", "series"):
+            raise InputError(
+                "MicroOptions(): interface_stiffness must be 'matrix' or 'series', "
+                f"got {self.interface_stiffness!r}"
+            )
+        if self.interface_shear_strength not in ("matrix_tensile", "griffith"):
+            raise InputError(
+                "MicroOptions(): interface_shear_strength must be 'matrix_tensile' or "
+                f"'griffith', got {self.interface_shear_strength!r}"
+            )
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["radius_m"] = d.pop("radius")
+        d["thickness_m"] = d.pop("thickness")
+        return d
+
+
+@dataclass(frozen=True)
+class PhaseMicro:
+    """Micro parameters of the particles of one phase (SI)."""
+
+    name: str
+    kn: float  #: normal stiffness, N/m (Eq. 11)
+    ks: float  #: shear stiffness, N/m (Eq. 11)
+    sn: float  #: contact-bond normal strength, N (Eq. 13)
+    ss: float  #: contact-bond shear strength, N (Eq. 13)
+    mu: float  #: friction coefficient (Eq. 15)
+    friction_angle_deg: float
+    density: float  #: kg/m^3 (carried for the model)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "kn_n_per_m": self.kn,
+            "ks_n_per_m": self.ks,
+            "sn_n": self.sn,
+            "ss_n": self.ss,
+            "mu": self.mu,
+            "friction_angle_deg": self.friction_angle_deg,
+            "density_kg_m3": self.density,
+        }
+
+
+@dataclass(frozen=True)
+class InterfaceMicro:
+    """Micro parameters of the aggregate-matrix interface (SI)."""
+
+    name: str
+    kpn: float  #: parallel-bond normal stiffness per area, Pa/m (Eq. 14)
+    kps: float  #: parallel-bond shear stiffness per area, Pa/m (Eq. 14)
+    sigma_pt: float  #: parallel-bond tensile strength, Pa
+    tau_po: float  #: parallel-bond shear strength, Pa
+    mu: float  #: friction once the bond is broken (the matrix's)
+    radius_multiplier: float  #: lambda, R_p = lambda * mean R
+    kn_contact: float  #: aggregate-matrix contact normal stiffness, N/m (Eq. 9)
+    ks_contact: float  #: aggregate-matrix contact shear stiffness, N/m (Eq. 10)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "kpn_pa_per_m": self.kpn,
+            "kps_pa_per_m": self.kps,
+            "sigma_pt_pa": self.sigma_pt,
+            "tau_po_pa": self.tau_po,
+            "mu": self.mu,
+            "radius_multiplier": self.radius_multiplier,
+            "kn_contact_n_per_m": self.kn_contact,
+            "ks_contact_n_per_m": self.ks_contact,
+        }
+
+
+@dataclass(frozen=True)
+class MixtureMicro:
+    """Micro parameters of a whole mixture, with the options that made them."""
+
+    name: str
+    aggregate: PhaseMicro
+    matrix: PhaseMicro
+    interface: InterfaceMicro
+    options: MicroOptions
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "aggregate": self.aggregate.to_dict(),
+            "matrix": self.matrix.to_dict(),
+            "interface": self.interface.to_dict(),
+            "options": self.options.to_dict(),
+        }
+
+
+def series(a: float, b: float) -> float:
+    """Two springs in series, a b / (a + b) (Eqs. 9-10)."""
+    if a <= 0 or b <= 0:
+        raise InputError(f"series(): stiffnesses must be positive, got {a!r} and {b!r}")
+    return a * b / (a + b)
+
+
+def particle_stiffness(material: Material, thickness: float) -> tuple[float, float]:
+    """(kn, ks) = (2 E t, 2 G t), N/m, with G from Eq. 12 (Eq. 11)."""
+    return 2.0 * material.elastic_modulus * thickness, 2.0 * material.shear_modulus * thickness
+
+
+def contact_bond_strengths(material: Material, radius: float, thickness: float) -> tuple[float, float]:
+    """(Sn, Ss) = (2 sigma_t R t, 2 tau_o R t), N (Eq. 13).
+
+    Where the material has no measured shear strength, tau_o = 2 sigma_t (Eq. 17),
+    which is what Table 3 did for limestone (Ss = 2 Sn = 4,674 N).
+    """
+    tau_o = material.shear_strength if material.shear_strength is not None else 2.0 * material.tensile_strength
+    return 2.0 * material.tensile_strength * radius * thickness, 2.0 * tau_o * radius * thickness
+
+
+def friction_angle_tangent(cohesion: float, compressive_strength: float) -> float:
+    """phi, degrees, of the line tau = c + sigma tan(phi) tangent to the uniaxial Mohr circle.
+
+    The circle for sigma_3 = 0 has centre and radius sigma_c / 2; tangency gives
+    c cos(phi) = (sigma_c / 2)(1 - sin(phi)), i.e. tan(45 deg - phi/2) = 2 c / sigma_c
+    (Eqs. 16-17; Fig. 4). Needs c < sigma_c / 2.
+    """
+    if cohesion <= 0 or compressive_strength <= 0:
+        raise InputError(
+            "friction_angle_tangent(): cohesion and compressive strength must be positive, "
+            f"got {cohesion!r} and {compressive_strength!r}"
+        )
+    ratio = 2.0 * cohesion / compressive_strength
+    if ratio >= 1.0:
+        raise MaterialError(
+            "friction_angle_tangent(): cohesion must be below sigma_c / 2 for a positive "
+            f"friction angle, got tau_o = {cohesion:g} Pa and sigma_c = {compressive_strength:g} Pa"
+        )
+    return 90.0 - 2.0 * math.degrees(math.atan(ratio))
+
+
+def friction_angle(material: Material, method: str = "angle") -> float:
+    """phi of ``material`` in degrees by ``method`` (see :class:`MicroOptions`)."""
+    if method == "angle":
+        if material.friction_angle is None:
+            raise MaterialError(
+                f"material {material.name!r} has no friction_angle_deg; use friction_method "
+                "'mohr_coulomb' or 'griffith'"
+            )
+        return material.friction_angle
+    if method == "mohr_coulomb":
+        if material.shear_strength is None:
+            raise MaterialError(
+                f"material {material.name!r} has no shear_strength for the Mohr-Coulomb "
+                "method; use 'griffith' (tau_o = 2 sigma_t) or 'angle'"
+            )
+        return friction_angle_tangent(material.shear_strength, material.compressive_strength)
+    if method == "griffith":
+        return friction_angle_tangent(2.0 * material.tensile_strength, material.compressive_strength)
+    raise InputError(f"friction_angle(): method must be one of {FRICTION_METHODS}, got {method!r}")
+
+
+def phase_micro(material: Material, options: MicroOptions = MicroOptions()) -> PhaseMicro:
+    """Eqs. 11-13 and 15 for the particles of one phase."""
+    kn, ks = particle_stiffness(material, options.thickness)
+    sn, ss = contact_bond_strengths(material, options.radius, options.thickness)
+    phi = friction_angle(material, options.friction_method)
+    return PhaseMicro(material.name, kn, ks, sn, ss, math.tan(math.radians(phi)), phi,
+                      material.density)
+
+
+def interface_micro(
+    interface: Interface,
+    aggregate: Material,
+    matrix: Material,
+    options: MicroOptions = MicroOptions(),
+) -> InterfaceMicro:
+    """Eq. 14 for the aggregate-matrix parallel bonds, Eqs. 9-10 for their contact."""
+    agg = phase_micro(aggregate, options)
+    mat = phase_micro(matrix, options)
+    kn_c, ks_c = series(agg.kn, mat.kn), series(agg.ks, mat.ks)
+    kn, ks = (mat.kn, mat.ks) if options.interface_stiffness == "matrix" else (kn_c, ks_c)
+    # Eq. 14: k_p = k / A_p with A_p = L_p t = 2 Rbar t (both disks of radius R here)
+    area = 2.0 * options.radius * options.thickness
+    tau_po = (matrix.tensile_strength if options.interface_shear_strength == "matrix_tensile"
+              else 2.0 * interface.bond_strength)
+    return InterfaceMicro(
+        interface.name, kn / area, ks / area, interface.bond_strength, tau_po, mat.mu,
+        options.parallel_bond_radius_multiplier, kn_c, ks_c,
+    )
+
+
+def mixture_micro(mixture: Mixture, options: MicroOptions = MicroOptions()) -> MixtureMicro:
+    """All micro parameters of a mixture."""
+    return MixtureMicro(
+        mixture.name,
+        phase_micro(mixture.aggregate, options),
+        phase_micro(mixture.matrix, options),
+        interface_micro(mixture.interface, mixture.aggregate, mixture.matrix, options),
+        options,
+    )
+
+
+#: Table 3's rows: (key, label with the paper's unit, factor from SI to that unit)
+TABLE3_ROWS = (
+    ("kn", "k_n (MPa-m)", 1e-6),
+    ("ks", "k_s (MPa-m)", 1e-6),
+    ("kpn", "k_pn (GPa/m; paper: GPa-m)", 1e-9),
+    ("kps", "k_ps (GPa/m; paper: GPa-m)", 1e-9),
+    ("sn", "S_n (N)", 1.0),
+    ("ss", "S_s (N)", 1.0),
+    ("sigma_pt", "sigma_pt (kPa)", 1e-3),
+    ("tau_po", "tau_po (kPa)", 1e-3),
+    ("mu", "mu (-)", 1.0),
+)
+
+
+def table3(mixtures: Iterable[Mixture], options: MicroOptions = MicroOptions()):
+    """The Table 3 equivalent as a DataFrame: rows are Table 3's parameters (in the
+    paper's units, named in the row label), columns the phases and interfaces."""
+    import pandas as pd
+
+    columns: dict[str, dict[str, float]] = {}
+    for mix in mixtures:
+        m = mixture_micro(mix, options)
+        for part in (m.aggregate, m.matrix, m.interface):
+            col = {}
+            for key, label, factor in TABLE3_ROWS:
+                if hasattr(part, key):
+                    col[label] = getattr(part, key) * factor
+            columns.setdefault(part.name, col)
+    return pd.DataFrame(columns, index=[label for _, label, _ in TABLE3_ROWS])
