@@ -53,6 +53,9 @@ def main(argv: list[str] | None = None) -> int:
         if len(first) > 1:
             print("\n".join(first[1:]), file=sys.stderr)
         return 1
+    except BrokenPipeError:  # e.g. `hmadem micro --json | head`
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         print(f"hmadem {args.command}: interrupted", file=sys.stderr)
         return 130

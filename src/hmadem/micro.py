@@ -281,13 +281,12 @@ def table3(mixtures: Iterable[Mixture], options: MicroOptions = MicroOptions()):
     paper's units, named in the row label), columns the phases and interfaces."""
     import pandas as pd
 
-    columns: dict[str, dict[str, float]] = {}
+    groups: tuple[dict[str, dict[str, float]], ...] = ({}, {}, {})  # as Table 3's columns
     for mix in mixtures:
         m = mixture_micro(mix, options)
-        for part in (m.aggregate, m.matrix, m.interface):
-            col = {}
-            for key, label, factor in TABLE3_ROWS:
-                if hasattr(part, key):
-                    col[label] = getattr(part, key) * factor
-            columns.setdefault(part.name, col)
+        for group, part in zip(groups, (m.aggregate, m.matrix, m.interface)):
+            group.setdefault(part.name, {label: getattr(part, key) * factor
+                                         for key, label, factor in TABLE3_ROWS
+                                         if hasattr(part, key)})
+    columns = {name: col for group in groups for name, col in group.items()}
     return pd.DataFrame(columns, index=[label for _, label, _ in TABLE3_ROWS])

@@ -62,7 +62,7 @@ def preload_mpi() -> str | None:
         return None
     for f in files:
         if str(f).endswith("libmpi.so.12"):
-            path = str(f.locate())
+            path = str(Path(f.locate()).resolve())
             try:
                 ctypes.CDLL(path, mode=ctypes.RTLD_GLOBAL)
             except OSError as exc:

@@ -1,0 +1,65 @@
+"""``hmadem doctor``: is this LAMMPS able to run hmadem's models?"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "doctor",
+        help="check the LAMMPS engine: version, packages, MPI, OpenMP, styles, a bond check",
+        description="Start LAMMPS through its Python module, list what it has, check every "
+        "style hmadem needs and run a two-disk bond check (pull one bonded disk by a "
+        "known distance, compare the bond force with Kr*dx). Exit code 1 if anything is "
+        "wrong.",
+    )
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+
+    from ..errors import EngineError
+    from ..lmp.checks import two_disk_bond_check
+    from ..lmp.engine import Engine, lmp_executable, preload_mpi
+    from ._common import emit_json
+
+    report: dict = {"problems": []}
+    try:
+        report["mpi_library"] = preload_mpi()
+        with Engine() as e:
+            report.update(e.info())
+        report["lmp_executable"] = lmp_executable()
+        report["bond_check"] = two_disk_bond_check()
+    except EngineError as exc:
+        report["problems"].append(str(exc).splitlines()[0])
+    if report.get("missing_styles"):
+        report["problems"].append("missing styles: " + ", ".join(report["missing_styles"]))
+    bc = report.get("bond_check")
+    if bc and not bc["ok"]:
+        report["problems"].append(
+            f"two-disk bond check failed: force error {bc['bond_force_rel_error']:.3g}, "
+            f"mass error {bc['disk_mass_rel_error']:.3g}"
+        )
+    report["ok"] = not report["problems"]
+    if args.json:
+        emit_json(report)
+    else:
+        if "lammps_version" in report:
+            print(f"LAMMPS version      {report['lammps_version']}")
+            print(f"MPI support         {report['mpi_support']} (library {report['mpi_library']})")
+            print(f"OpenMP package      {report['openmp']}")
+            print(f"C++ exceptions      {report['exceptions']}")
+            print(f"lmp executable      {report.get('lmp_executable')}")
+            print(f"packages            {' '.join(report['packages'])}")
+            print(f"missing styles      {', '.join(report['missing_styles']) or 'none'}")
+        if bc:
+            print(f"bond check          F = {bc['bond_force_n']:.6g} N, Kr*dx = "
+                  f"{bc['expected_bond_force_n']:.6g} N (rel. error {bc['bond_force_rel_error']:.1e}); "
+                  f"disk mass error {bc['disk_mass_rel_error']:.1e}")
+        print("status              " + ("OK" if report["ok"] else "PROBLEMS"))
+        for p in report["problems"]:
+            print(f"  - {p}", file=sys.stderr)
+    return 0 if report["ok"] else 1

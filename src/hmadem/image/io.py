@@ -1,0 +1,276 @@
+"""Reading section images, resolving their scale, cropping windows, writing PNGs.
+
+Lengths given by the user are in mm (``*_mm`` arguments); the scale returned and
+carried inside hmadem is in metres per pixel. Pixel (row 0, column 0) is the top-left
+corner of the image; x runs right along columns, y runs down along rows.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ImageError, InputError
+from ..units import INCH, MM
+
+__all__ = [
+    "read_section",
+    "Scale",
+    "resolve_scale",
+    "crop_window",
+    "file_sha256",
+    "write_png",
+]
+
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def read_section(path: str | os.PathLike) -> np.ndarray:
+    """Read a section image (PNG, JPEG, TIFF, BMP; grey or colour; 8 or 16 bit).
+
+    Returns the array as stored: ``(H, W)`` for grey, ``(H, W, 3)`` RGB for colour
+    (OpenCV's BGR order is turned into RGB), ``(H, W, 4)`` RGBA with alpha; dtype
+    ``uint8`` or ``uint16`` (or float for float TIFFs). The file is decoded with
+    OpenCV (``IMREAD_UNCHANGED``) from its bytes, so paths with any characters work.
+
+    Raises :class:`ImageError` if the file is missing, is not an image, is truncated
+    or cannot be decoded, or decodes to an empty array.
+    """
+    import cv2
+
+    path = Path(path)
+    if not path.exists():
+        raise ImageError(f"read_section(): image file {path} does not exist")
+    if not path.is_file():
+        raise ImageError(f"read_section(): {path} is not a file")
+    data = path.read_bytes()
+    if len(data) == 0:
+        raise ImageError(f"read_section(): image file {path} is empty (0 bytes)")
+    _check_complete(path, data)
+    buf = np.frombuffer(data, dtype=np.uint8)
+    try:
+        img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+    except cv2.error as exc:  # pragma: no cover - OpenCV normally returns None
+        raise ImageError(f"read_section(): OpenCV cannot decode {path}: {exc}") from None
+    if img is None:
+        raise ImageError(
+            f"read_section(): {path} is not a readable image (OpenCV could not decode "
+            f"its {len(data)} bytes; supported: PNG, JPEG, TIFF, BMP)"
+        )
+    if img.size == 0 or min(img.shape[:2]) == 0:
+        raise ImageError(f"read_section(): {path} decodes to an empty image {img.shape}")
+    if img.ndim == 3:
+        if img.shape[2] == 1:
+            img = img[:, :, 0]
+        elif img.shape[2] == 3:
+            img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+        elif img.shape[2] == 4:
+            img = cv2.cvtColor(img, cv2.COLOR_BGRA2RGBA)
+        else:
+            raise ImageError(f"read_section(): {path} has {img.shape[2]} channels; expected 1, 3 or 4")
+    return np.ascontiguousarray(img)
+
+
+def _check_complete(path: Path, data: bytes) -> None:
+    """Catch truncated PNG and JPEG files, which OpenCV may decode partly, with only a
+    warning on stderr, into an image whose missing rows are filled with grey."""
+    if data.startswith(_PNG_SIGNATURE):
+        pos = len(_PNG_SIGNATURE)
+        n = len(data)
+        while True:
+            if pos + 8 > n:
+                raise ImageError(
+                    f"read_section(): {path} is a truncated PNG ({n} bytes, no IEND chunk)"
+                )
+            length = int.from_bytes(data[pos:pos + 4], "big")
+            ctype = data[pos + 4:pos + 8]
+            end = pos + 12 + length
+            if end > n:
+                raise ImageError(
+                    f"read_section(): {path} is a truncated PNG: chunk {ctype!r} at byte "
+                    f"{pos} needs {length} bytes but the file ends at {n}"
+                )
+            if ctype == b"IEND":
+                return
+            pos = end
+    if data[:3] == b"\xff\xd8\xff":
+        # entropy-coded data byte-stuffs 0xFF, so FF D9 only occurs as the EOI marker
+        if data.rfind(b"\xff\xd9") < 2:
+            raise ImageError(
+                f"read_section(): {path} is a truncated JPEG ({len(data)} bytes, no end-of-image "
+                "marker)"
+            )
+
+
+@dataclass(frozen=True)
+class Scale:
+    """An image scale: ``m_per_px`` (metres per pixel, square pixels) and where it came
+    from (``source`` one of ``'mm_per_px'``, ``'dpi'``, ``'size'``)."""
+
+    m_per_px: float
+    source: str
+
+    @property
+    def mm_per_px(self) -> float:
+        return self.m_per_px / MM
+
+    @property
+    def px_per_mm(self) -> float:
+        return MM / self.m_per_px
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"mm_per_px": self.mm_per_px, "px_per_mm": self.px_per_mm,
+                "dpi": INCH / self.m_per_px, "source": self.source}
+
+    @classmethod
+    def resolve(
+        cls,
+        shape: tuple[int, ...],
+        mm_per_px: float | None = None,
+        dpi: float | None = None,
+        width_mm: float | None = None,
+        height_mm: float | None = None,
+    ) -> "Scale":
+        """The scale from exactly one of: ``mm_per_px``; ``dpi`` (dots per inch); the
+        physical size of the whole image, ``width_mm`` and/or ``height_mm`` (both given
+        must agree within 1 %, since pixels are square). ``shape`` is the image's
+        array shape ``(H, W[, C])``."""
+        given = {k: v for k, v in (("mm_per_px", mm_per_px), ("dpi", dpi)) if v is not None}
+        size_given = {k: v for k, v in (("width_mm", width_mm), ("height_mm", height_mm))
+                      if v is not None}
+        for key, value in {**given, **size_given}.items():
+            try:
+                ok = math.isfinite(float(value)) and float(value) > 0
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ImageError(f"image scale: {key} must be a positive number, got {value!r}")
+        kinds = list(given) + (["width_mm/height_mm"] if size_given else [])
+        if not kinds:
+            raise ImageError(
+                "image scale missing: give exactly one of mm_per_px, dpi, or the physical "
+                "image size width_mm/height_mm"
+            )
+        if len(kinds) > 1:
+            vals = ", ".join(f"{k}={v!r}" for k, v in {**given, **size_given}.items())
+            raise ImageError(
+                f"conflicting image scale: give exactly one of mm_per_px, dpi or "
+                f"width_mm/height_mm, got {vals}"
+            )
+        if mm_per_px is not None:
+            return cls(float(mm_per_px) * MM, "mm_per_px")
+        if dpi is not None:
+            return cls(INCH / float(dpi), "dpi")
+        if len(shape) < 2 or shape[0] <= 0 or shape[1] <= 0:
+            raise ImageError(f"image scale: cannot use a physical size for an image of shape {shape}")
+        h_px, w_px = int(shape[0]), int(shape[1])
+        estimates = {}
+        if width_mm is not None:
+            estimates["width_mm"] = float(width_mm) * MM / w_px
+        if height_mm is not None:
+            estimates["height_mm"] = float(height_mm) * MM / h_px
+        vals = list(estimates.values())
+        if len(vals) == 2 and abs(vals[0] - vals[1]) > 0.01 * max(vals):
+            raise ImageError(
+                f"conflicting image scale: width_mm={width_mm} over {w_px} px gives "
+                f"{vals[0] / MM:.5g} mm/px but height_mm={height_mm} over {h_px} px gives "
+                f"{vals[1] / MM:.5g} mm/px (pixels are square; they must agree within 1 %)"
+            )
+        return cls(float(np.mean(vals)), "size")
+
+
+def resolve_scale(
+    shape: tuple[int, ...],
+    mm_per_px: float | None = None,
+    dpi: float | None = None,
+    width_mm: float | None = None,
+    height_mm: float | None = None,
+) -> float:
+    """Metres per pixel from exactly one of ``mm_per_px``, ``dpi`` or the physical
+    image size ``width_mm``/``height_mm`` (see :meth:`Scale.resolve`)."""
+    return Scale.resolve(shape, mm_per_px, dpi, width_mm, height_mm).m_per_px
+
+
+def crop_window(
+    image: np.ndarray,
+    m_per_px: float,
+    x_mm: float,
+    y_mm: float,
+    width_mm: float,
+    height_mm: float,
+) -> np.ndarray:
+    """A copy of the window ``x_mm, y_mm, width_mm, height_mm`` (mm) of ``image``,
+    origin at the image's top-left corner, x right, y down. The window edges are
+    rounded to whole pixels (up to half a pixel of tolerance at the image edges).
+
+    Raises :class:`ImageError` naming the numbers if the window is empty or not inside
+    the image."""
+    image = np.asarray(image)
+    if image.ndim < 2 or image.size == 0:
+        raise ImageError(f"crop_window(): image must be a non-empty 2D/3D array, got shape {image.shape}")
+    if not (m_per_px and math.isfinite(m_per_px) and m_per_px > 0):
+        raise ImageError(f"crop_window(): m_per_px must be a positive number, got {m_per_px!r}")
+    mm_per_px = m_per_px / MM
+    h_px, w_px = image.shape[:2]
+    img_w_mm, img_h_mm = w_px * mm_per_px, h_px * mm_per_px
+    desc = (f"window x={x_mm:g} y={y_mm:g} width={width_mm:g} height={height_mm:g} mm")
+    for name, v in (("x_mm", x_mm), ("y_mm", y_mm), ("width_mm", width_mm), ("height_mm", height_mm)):
+        if not math.isfinite(float(v)):
+            raise ImageError(f"crop_window(): {name} must be a finite number, got {v!r}")
+    if width_mm <= 0 or height_mm <= 0:
+        raise ImageError(f"crop_window(): {desc}: width and height must be > 0")
+    x0 = int(round(x_mm / mm_per_px))
+    y0 = int(round(y_mm / mm_per_px))
+    x1 = int(round((x_mm + width_mm) / mm_per_px))
+    y1 = int(round((y_mm + height_mm) / mm_per_px))
+    if x0 < 0 or y0 < 0 or x1 > w_px or y1 > h_px:
+        raise ImageError(
+            f"crop_window(): {desc} is outside the image, which is {img_w_mm:.4g} x "
+            f"{img_h_mm:.4g} mm ({w_px} x {h_px} px at {mm_per_px:.5g} mm/px)"
+        )
+    if x1 - x0 < 1 or y1 - y0 < 1:
+        raise ImageError(f"crop_window(): {desc} is smaller than one pixel ({mm_per_px:.5g} mm/px)")
+    return image[y0:y1, x0:x1].copy()
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """Hex SHA-256 of a file's bytes (to record which image a result came from)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"file_sha256(): {path} is not a file")
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def write_png(path: str | os.PathLike, array: np.ndarray) -> None:
+    """Write a grey ``(H, W)``, RGB ``(H, W, 3)`` or RGBA array (uint8/uint16) as PNG,
+    atomically."""
+    import cv2
+
+    from ..io import atomic_file
+
+    arr = np.asarray(array)
+    if arr.dtype == bool:
+        arr = arr.astype(np.uint8) * 255
+    if arr.dtype not in (np.uint8, np.uint16):
+        raise ImageError(f"write_png(): array must be uint8 or uint16, got {arr.dtype}")
+    if arr.ndim == 3 and arr.shape[2] == 3:
+        arr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
+    elif arr.ndim == 3 and arr.shape[2] == 4:
+        arr = cv2.cvtColor(arr, cv2.COLOR_RGBA2BGRA)
+    elif arr.ndim != 2:
+        raise ImageError(f"write_png(): cannot write an array of shape {arr.shape} as PNG")
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(arr))
+    if not ok:  # pragma: no cover
+        raise ImageError(f"write_png(): OpenCV could not encode {path}")
+    with atomic_file(path, "wb") as fh:
+        fh.write(buf.tobytes())
