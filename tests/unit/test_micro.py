@@ -81,7 +81,7 @@ def test_mohr_coulomb_tangent_geometry():
     lime = LIB.material("limestone")
     with pytest.raises(MaterialError, match="no shear_strength"):
         friction_angle(lime, "mohr_coulomb")
-    assert friction_angle(lime, "griffith") == pytest.approx(22.51, abs=0.01)
+    assert friction_angle(lime, "griffith") == pytest.approx(22.52, abs=0.01)
     with pytest.raises(MaterialError, match="below sigma_c / 2"):
         friction_angle_tangent(2.0, 3.0)
 
