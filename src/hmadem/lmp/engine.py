@@ -168,11 +168,12 @@ class Engine:
     def nprocs(self) -> int:
         return int(self.lmp.extract_setting("world_size"))
 
-    def missing_styles(self, required: Iterable[tuple[str, str]] = REQUIRED_STYLES) -> list[str]:
-        """The ``category style`` names of ``required`` this LAMMPS lacks."""
+    def missing_styles(self, required: Iterable[tuple[str, str]] | None = None) -> list[str]:
+        """The ``category style`` names of ``required`` (default REQUIRED_STYLES) missing."""
+        required = REQUIRED_STYLES if required is None else required
         return [f"{cat} {style}" for cat, style in required if not self.lmp.has_style(cat, style)]
 
-    def require_styles(self, required: Iterable[tuple[str, str]] = REQUIRED_STYLES) -> None:
+    def require_styles(self, required: Iterable[tuple[str, str]] | None = None) -> None:
         missing = self.missing_styles(required)
         if missing:
             raise MissingStyleError(
