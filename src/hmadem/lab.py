@@ -3,17 +3,13 @@
 Everything here is SI (N, m, Pa, s); units are converted only where a CSV column or a
 CLI option declares them.
 
-=============================  ==========  =========================================
-function                       equation    quantity
-=============================  ==========  =========================================
-:func:`idt_dynamic_modulus`    Eq. 1       E* of HMA from an IDT test (Kim et al.)
-:func:`idt_poisson_ratio`      (Kim)       Poisson's ratio from the same readings
-:func:`idt_coefficients`       (Hondros)   beta1, beta2, gamma1, gamma2 of Eq. 1
-:func:`indirect_tensile_strength`  Eq. 2   ITS = 2 P / (pi D t)
-:func:`indirect_compressive_strength` Eq. 3  ICS = 6 P / (pi D t)
-:func:`strength_from_load`     Eqs. 4-5    sigma = P / A (tensile, bond, compressive)
-:func:`shear_strength`         Eq. 6       tau = P_s / A_s
-=============================  ==========  =========================================
+- Eq. 1, :func:`idt_dynamic_modulus`: E* of HMA from an IDT test (Kim et al.);
+  :func:`idt_poisson_ratio` from the same readings; :func:`idt_coefficients` the
+  beta1, beta2, gamma1, gamma2 of any geometry (Hondros); :data:`KIM_150MM` the paper's.
+- Eq. 2, :func:`indirect_tensile_strength`: ITS = 2 P / (pi D t).
+- Eq. 3, :func:`indirect_compressive_strength`: ICS = 6 P / (pi D t).
+- Eqs. 4-5, :func:`strength_from_load`: sigma = P / A (tensile, bond, compressive).
+- Eq. 6, :func:`shear_strength`: tau = P_s / A_s.
 
 Lab records (:func:`read_lab_record`) are CSV files whose column names declare their
 unit (``time_s``, ``load_kn``, ``dv_mm``, ``dh_um``, ...); :func:`peak_load` and
@@ -63,9 +59,15 @@ def _arr(func: str, name: str, value: Any) -> np.ndarray:
 def _show(value: Any) -> str:
     a = np.asarray(value, dtype=float)
     if a.ndim == 0:
-        return repr(value)
+        return _scalar_repr(value)
     bad = a[~np.isfinite(a)]
-    return f"{bad.ravel()[0]!r} (at least one element)" if bad.size else "an array"
+    return f"{float(bad.ravel()[0])!r} (at least one element)" if bad.size else "an array"
+
+
+def _scalar_repr(value: Any) -> str:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return repr(value)
+    return repr(float(value))
 
 
 def _positive(func: str, name: str, value: Any) -> np.ndarray:
@@ -75,11 +77,22 @@ def _positive(func: str, name: str, value: Any) -> np.ndarray:
     return a
 
 
+def _one(func: str, name: str, a: np.ndarray) -> float:
+    if a.size != 1:
+        raise InputError(f"{func}(): {name} must be a single number, got {a.size} values")
+    return float(a.ravel()[0])
+
+
+def _pos1(func: str, name: str, value: Any) -> float:
+    """A single positive finite number."""
+    return _one(func, name, _positive(func, name, value))
+
+
 def _first_bad(value: Any, mask: np.ndarray) -> str:
     a = np.asarray(value, dtype=float)
     if a.ndim == 0:
-        return repr(value)
-    return f"{a[mask].ravel()[0]!r} (at least one element)"
+        return _scalar_repr(value)
+    return f"{float(a[mask].ravel()[0])!r} (at least one element)"
 
 
 def _out(a: np.ndarray) -> float | np.ndarray:
@@ -221,9 +234,11 @@ def idt_dynamic_modulus(
     """
     func = "idt_dynamic_modulus"
     if not isinstance(coeffs, IDTCoefficients):
-        raise InputError(f"{func}(): coeffs must be an IDTCoefficients, got {type(coeffs).__name__}")
+        raise InputError(
+            f"{func}(): coeffs must be an IDTCoefficients, got {type(coeffs).__name__}"
+        )
     p = _positive(func, "load_n", load_n)
-    a = float(_positive(func, "strip_width_m", strip_width_m))
+    a = _pos1(func, "strip_width_m", strip_width_m)
     d = _positive(func, "thickness_m", thickness_m)
     _check_strip(func, a, coeffs)
     dv, dh = _signed_deformations(func, dv_m, dh_m, signs)
@@ -263,12 +278,12 @@ def idt_gauge_deformations(
     (plane stress, Hondros). Useful to design a test or to check a reduction.
     """
     func = "idt_gauge_deformations"
-    p = float(_positive(func, "load_n", load_n))
-    e = float(_positive(func, "modulus_pa", modulus_pa))
-    nu = float(_arr(func, "poisson_ratio", poisson_ratio))
+    p = _pos1(func, "load_n", load_n)
+    e = _pos1(func, "modulus_pa", modulus_pa)
+    nu = _one(func, "poisson_ratio", _arr(func, "poisson_ratio", poisson_ratio))
     if not -1.0 < nu < 1.0:
         raise InputError(f"{func}(): poisson_ratio must be in (-1, 1) (plane stress), got {nu!r}")
-    d = float(_positive(func, "thickness_m", thickness_m))
+    d = _pos1(func, "thickness_m", thickness_m)
     k = 2.0 * p / (math.pi * coeffs.strip_width_m * d * e)
     return k * (coeffs.beta1 + nu * coeffs.beta2), k * (coeffs.gamma1 + nu * coeffs.gamma2)
 
@@ -305,9 +320,9 @@ def idt_coefficients(
     from scipy.integrate import quad
 
     func = "idt_coefficients"
-    a = float(_positive(func, "strip_width_m", strip_width_m))
-    dia = float(_positive(func, "diameter_m", diameter_m))
-    g = float(_positive(func, "gauge_m", gauge_m))
+    a = _pos1(func, "strip_width_m", strip_width_m)
+    dia = _pos1(func, "diameter_m", diameter_m)
+    g = _pos1(func, "gauge_m", gauge_m)
     if a >= dia / 2:
         raise InputError(f"{func}(): strip_width_m must be below half the diameter, got {a!r}")
     if g >= dia:
@@ -379,7 +394,7 @@ def shear_strength(load_n: Any, area_m2: Any):
 
 def circle_area(diameter_m: float) -> float:
     """pi D^2 / 4, m^2 (cross-section of a cylinder of diameter D)."""
-    d = float(_positive("circle_area", "diameter_m", diameter_m))
+    d = _pos1("circle_area", "diameter_m", diameter_m)
     return math.pi * d * d / 4.0
 
 
@@ -419,7 +434,8 @@ class LabRecord:
         if np.any(np.diff(t) <= 0):
             i = int(np.argmax(np.diff(t) <= 0))
             raise InputError(
-                f"{func}(): time_s must increase strictly, got {t[i]!r} then {t[i + 1]!r} "
+                f"{func}(): time_s must increase strictly, got {float(t[i])!r} then "
+                f"{float(t[i + 1])!r} "
                 f"at samples {i} and {i + 1}"
             )
         arrays = {"time_s": t}
@@ -431,7 +447,9 @@ class LabRecord:
                 continue
             a = _arr(func, name, v).ravel()
             if a.size != n:
-                raise InputError(f"{func}(): {name} must have {n} samples like time_s, got {a.size}")
+                raise InputError(
+                    f"{func}(): {name} must have {n} samples like time_s, got {a.size}"
+                )
             arrays[name] = a
         for name, a in arrays.items():
             a = np.array(a, dtype=float)
@@ -561,7 +579,9 @@ def _as_record(func: str, record: Any, **kw: Any) -> LabRecord:
         return record
     if isinstance(record, (str, os.PathLike)):
         return read_lab_record(record, **kw)
-    raise InputError(f"{func}(): record must be a LabRecord or a CSV path, got {type(record).__name__}")
+    raise InputError(
+        f"{func}(): record must be a LabRecord or a CSV path, got {type(record).__name__}"
+    )
 
 
 @dataclass(frozen=True)
@@ -671,13 +691,16 @@ def estimate_frequency(time_s: Any, signal: Any) -> float:
     t = _arr(func, "time_s", time_s).ravel()
     y = _arr(func, "signal", signal).ravel()
     if t.size != y.size or t.size < 8:
-        raise InputError(f"{func}(): time_s and signal must have the same length >= 8, got {t.size}, {y.size}")
+        raise InputError(
+            f"{func}(): time_s and signal must have the same length >= 8, got "
+            f"{t.size}, {y.size}"
+        )
     n = t.size
     dt = (t[-1] - t[0]) / (n - 1)
     tu = t[0] + dt * np.arange(n)
     yu = np.interp(tu, t, y)
     yu = yu - np.polyval(np.polyfit(tu - tu[0], yu, 1), tu - tu[0])
-    if np.ptp(yu) == 0:
+    if np.ptp(yu) <= 1e-12 * max(1.0, float(np.max(np.abs(y)))):
         raise InputError(f"{func}(): signal must vary, got a constant (or linear) signal")
     yu = yu * np.hanning(n)
     npad = 8 * int(2 ** math.ceil(math.log2(n)))
@@ -770,7 +793,7 @@ def cyclic_amplitudes(
         source = "estimated"
         f = _refine_frequency(func, t, load, f, n_cycles)
     else:
-        f = float(_positive(func, "frequency_hz", frequency_hz))
+        f = _pos1(func, "frequency_hz", frequency_hz)
         source = "given"
     mask = _window(func, t, f, n_cycles)
     tw = t[mask]
@@ -915,7 +938,7 @@ def reduce_idt_modulus_record(
             f"{func}(): record must have dv and dh columns (e.g. dv_mm, dh_mm), got "
             f"{sorted(rec.columns) or 'time and load only'}"
         )
-    d = float(_positive(func, "thickness_m", thickness_m))
+    d = _pos1(func, "thickness_m", thickness_m)
     amps = cyclic_amplitudes(rec, frequency_hz, n_cycles=n_cycles, method=method)
     if amps.dv_amplitude_m == 0 or amps.dh_amplitude_m == 0:
         raise InputError(f"{func}(): dv and dh must oscillate with the load, got a zero amplitude")
@@ -1011,14 +1034,17 @@ def reduce_strength(
     if kind not in STRENGTH_KINDS:
         raise InputError(f"{func}(): kind must be one of {tuple(STRENGTH_KINDS)}, got {kind!r}")
     eq, needs = STRENGTH_KINDS[kind]
-    p = float(_positive(func, "peak_load_n", peak_load_n))
+    p = _pos1(func, "peak_load_n", peak_load_n)
     if needs == "disk":
         if diameter_m is None or thickness_m is None:
             raise InputError(f"{func}(): kind {kind!r} needs diameter_m and thickness_m")
         if area_m2 is not None:
-            raise InputError(f"{func}(): area_m2 is not used by kind {kind!r} (Eq. {eq}); give diameter_m and thickness_m")
-        d = float(_positive(func, "diameter_m", diameter_m))
-        t = float(_positive(func, "thickness_m", thickness_m))
+            raise InputError(
+                f"{func}(): area_m2 is not used by kind {kind!r} (Eq. {eq}); give "
+                "diameter_m and thickness_m"
+            )
+        d = _pos1(func, "diameter_m", diameter_m)
+        t = _pos1(func, "thickness_m", thickness_m)
         fn = indirect_tensile_strength if kind == "its" else indirect_compressive_strength
         s = fn(p, d, t)
         return StrengthResult(kind, eq, float(s), p, d, t, None, time_at_peak_s, source)
@@ -1031,10 +1057,10 @@ def reduce_strength(
         raise InputError(f"{func}(): kind {kind!r} needs exactly one of area_m2 or diameter_m")
     d = None
     if area_m2 is None:
-        d = float(_positive(func, "diameter_m", diameter_m))
+        d = _pos1(func, "diameter_m", diameter_m)
         area = circle_area(d)
     else:
-        area = float(_positive(func, "area_m2", area_m2))
+        area = _pos1(func, "area_m2", area_m2)
     fn = shear_strength if kind == "shear" else strength_from_load
     s = fn(p, area)
     return StrengthResult(kind, eq, float(s), p, d, None, area, time_at_peak_s, source)

@@ -1,0 +1,160 @@
+"""Hexagonal lattices of touching disks, and the elastic constants of such a lattice.
+
+All lengths are in metres. Rows run along x, row spacing is ``sqrt(3) R`` and
+odd rows are shifted by ``R``, so every interior disk touches six neighbours at
+centre distance ``2 R``. Everything is vectorised numpy: ~300,000 disks for a
+150 mm disk at R = 0.127 mm take a fraction of a second.
+
+- :func:`hex_rect` fills a rectangle ``[x0, x0 + width] x [y0, y0 + height]`` with
+  disks lying wholly inside it; the lattice is centred in the rectangle (the slack
+  left over by whole rows and columns is split evenly between opposite sides).
+- :func:`hex_disk` fills a circle of diameter ``D`` with disks lying wholly inside it,
+  with one disk at the centre (the packing is symmetric about both axes through it).
+- :func:`hex_row` is one row of touching disks (the plates and loading strips).
+- :func:`hex_lattice_moduli` gives E and nu of the regular lattice of springs Kn, Ks.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+
+SQRT3 = math.sqrt(3.0)
+#: relative slack when deciding whether a disk fits (floating-point guard)
+_FIT_EPS = 1e-9
+
+
+def _positive(value, name: str, who: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{who}: {name} must be a positive number (m), got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(f"{who}: {name} must be a positive number (m), got {value!r}")
+    return v
+
+
+def hex_rect(width: float, height: float, radius: float, *,
+             origin: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Centres (N, 2), m, of touching disks of ``radius`` (m) inside a ``width`` x
+    ``height`` (m) rectangle whose lower-left corner is ``origin`` (m).
+
+    Disks lie wholly inside the rectangle. Row 0 is the lowest; rows alternate between
+    ``n`` disks and the disks shifted by ``R`` that still fit. Raises InputError when
+    not even one disk fits.
+    """
+    who = "hex_rect()"
+    w = _positive(width, "width", who)
+    h = _positive(height, "height", who)
+    r = _positive(radius, "radius", who)
+    eps = _FIT_EPS * max(w, h)
+    if 2 * r > min(w, h) + eps:
+        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in {w:g} x {h:g} m")
+    n_cols = int(math.floor((w - 2 * r + eps) / (2 * r))) + 1
+    n_rows = int(math.floor((h - 2 * r + eps) / (SQRT3 * r))) + 1
+    slack_x = max(w - 2 * r - 2 * r * (n_cols - 1), 0.0)
+    slack_y = max(h - 2 * r - SQRT3 * r * (n_rows - 1), 0.0)
+    x_base = origin[0] + r + 0.5 * slack_x
+    y_base = origin[1] + r + 0.5 * slack_y
+    rows = np.arange(n_rows)
+    # odd rows are shifted by +R; they keep the columns that still fit
+    n_odd = int(math.floor((w - 2 * r - (x_base - origin[0] - r) - r + eps) / (2 * r))) + 1
+    n_odd = max(min(n_odd, n_cols), 0)
+    counts = np.where(rows % 2 == 0, n_cols, n_odd)
+    row_of = np.repeat(rows, counts)
+    starts = np.cumsum(counts) - counts
+    col_of = np.arange(row_of.size) - np.repeat(starts, counts)
+    x = x_base + 2 * r * col_of + r * (row_of % 2)
+    y = y_base + SQRT3 * r * row_of
+    return np.column_stack([x, y])
+
+
+def hex_disk(diameter: float, radius: float, *,
+             centre: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Centres (N, 2), m, of touching disks of ``radius`` (m) inside a circle of
+    ``diameter`` (m) centred at ``centre`` (m); one disk sits at the centre.
+
+    A disk is kept when its centre lies within ``D/2 - R`` of the centre, i.e. it lies
+    wholly inside the circle. Raises InputError when not even one disk fits.
+    """
+    who = "hex_disk()"
+    d = _positive(diameter, "diameter", who)
+    r = _positive(radius, "radius", who)
+    rho = 0.5 * d - r
+    eps = _FIT_EPS * d
+    if rho < -eps:
+        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in a circle of diameter {d:g} m")
+    rho = max(rho, 0.0)
+    j_max = int(math.floor((rho + eps) / (SQRT3 * r)))
+    j = np.arange(-j_max, j_max + 1)
+    yj = SQRT3 * r * j
+    half = np.sqrt(np.maximum(rho * rho - yj * yj, 0.0)) + eps
+    odd = (np.abs(j) % 2).astype(float)
+    # columns in row j sit at x = 2 R i + R odd; keep |x| <= half
+    i_lo = np.ceil((-half - r * odd) / (2 * r)).astype(np.int64)
+    i_hi = np.floor((half - r * odd) / (2 * r)).astype(np.int64)
+    counts = np.maximum(i_hi - i_lo + 1, 0)
+    row_of = np.repeat(np.arange(j.size), counts)
+    starts = np.cumsum(counts) - counts
+    i = np.arange(row_of.size) - np.repeat(starts, counts) + np.repeat(i_lo, counts)
+    x = centre[0] + 2 * r * i + r * odd[row_of]
+    y = centre[1] + yj[row_of]
+    return np.column_stack([x, y])
+
+
+def hex_row(x_from: float, x_to: float, y: float, radius: float, *, x_ref: float) -> np.ndarray:
+    """Centres (N, 2), m, of a row of touching disks at height ``y`` covering
+    ``[x_from, x_to]`` (m), on the grid ``x_ref + 2 R k`` (so a row can be aligned with
+    a lattice row below or above it)."""
+    r = _positive(radius, "radius", "hex_row()")
+    k_lo = math.ceil((x_from - x_ref) / (2 * r) - _FIT_EPS)
+    k_hi = math.floor((x_to - x_ref) / (2 * r) + _FIT_EPS)
+    k = np.arange(k_lo, k_hi + 1)
+    x = x_ref + 2 * r * k
+    return np.column_stack([x, np.full(x.shape, float(y))])
+
+
+def hex_count_rect(width: float, height: float, radius: float) -> int:
+    """Number of disks :func:`hex_rect` would place (without building them)."""
+    return int(len(hex_rect(width, height, radius)))
+
+
+def estimate_count(area: float, radius: float) -> float:
+    """Disks of ``radius`` (m) a hexagonal packing puts on ``area`` (m^2): area / (2 sqrt3 R^2)."""
+    return float(area) / (2.0 * SQRT3 * float(radius) ** 2)
+
+
+def hex_lattice_moduli(kn: float, ks: float, thickness: float) -> dict[str, float]:
+    """Elastic constants of a regular hexagonal lattice of bonds with normal stiffness
+    ``kn`` and shear stiffness ``ks`` (N/m, per contact), disks of thickness ``t`` (m).
+
+    Under a homogeneous strain all disks of the lattice rotate with the continuum, so
+    only the bond springs work (rotational/bending stiffness does not enter):
+    lambda = sqrt3/4 (kn - ks) / t, mu = sqrt3/4 (kn + ks) / t (2D Lame constants per
+    unit thickness), hence
+
+        E  = 2 sqrt3 kn (kn + ks) / ((3 kn + ks) t)     (Pa)
+        nu = (kn - ks) / (3 kn + ks)
+
+    The radius drops out. With ks = 0 this is the central-force triangular lattice,
+    E = 2 kn / (sqrt3 t), nu = 1/3. These are the moduli a virtual test on a defect-free
+    lattice must return; they are NOT the E and nu that Eq. 11 (kn = 2 E t) started
+    from (see docs/lammps-mapping.md).
+    """
+    kn = float(kn)
+    ks = float(ks)
+    t = _positive(thickness, "thickness", "hex_lattice_moduli()")
+    if kn <= 0 or ks < 0:
+        raise InputError(f"hex_lattice_moduli(): kn must be > 0 and ks >= 0, got {kn!r}, {ks!r}")
+    lam = SQRT3 / 4.0 * (kn - ks) / t
+    mu = SQRT3 / 4.0 * (kn + ks) / t
+    return {
+        "youngs_modulus_pa": 2.0 * SQRT3 * kn * (kn + ks) / ((3.0 * kn + ks) * t),
+        "poisson_ratio": (kn - ks) / (3.0 * kn + ks),
+        "lame_lambda_pa": lam,
+        "shear_modulus_pa": mu,
+        "bulk_modulus_2d_pa": lam + mu,
+    }

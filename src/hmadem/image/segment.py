@@ -1,0 +1,786 @@
+"""Segmenting a section image into outside / asphalt matrix / aggregate.
+
+:func:`segment` turns a scan (grey or colour array) and its scale into a
+:class:`PhaseMap`; :func:`phase_map_from_mask` wraps a mask segmented elsewhere.
+
+Labels follow one convention everywhere in hmadem (also :mod:`hmadem.image.synth`):
+``0`` outside the specimen, ``1`` asphalt matrix (AM), ``2`` aggregate.
+
+The matrix of the paper (AM) is binder plus the fine aggregate passing the 2.0 mm
+(No. 10) sieve, so by default every light particle whose equivalent diameter is below
+2.0 mm is matrix: :attr:`SegmentParams.min_aggregate_size_mm` is 2.0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ImageError
+from ..units import MM
+
+__all__ = [
+    "SegmentParams",
+    "PhaseMap",
+    "segment",
+    "phase_map_from_mask",
+    "detect_specimen",
+    "OUTSIDE",
+    "MATRIX",
+    "AGGREGATE",
+]
+
+OUTSIDE, MATRIX, AGGREGATE = 0, 1, 2
+
+_CHANNELS = ("gray", "L", "V", "R", "G", "B", "S")
+_SPECIMEN_MODES = ("auto", "none", "circle", "hull")
+
+
+@dataclass(frozen=True)
+class SegmentParams:
+    """How to segment a section image (lengths in mm, kernel sizes in pixels).
+
+    channel
+        Which intensity to threshold: ``'gray'`` (luma), ``'L'`` (CIE Lab lightness),
+        ``'V'`` (HSV value), ``'R'``, ``'G'``, ``'B'`` or ``'S'`` (HSV saturation).
+        Grey images ignore the choice (except ``'S'``, which needs colour).
+    median_px
+        Median filter aperture, px (odd; 0 or 1 = off). Removes scanner noise and
+        pixel speckle before thresholding.
+    gaussian_sigma_px, bilateral_px
+        Optional Gaussian blur (sigma, px) and edge-preserving bilateral filter
+        (diameter, px); 0 = off.
+    flatten, flatten_degree
+        Correct uneven illumination (scanner vignetting, lighting gradients): a
+        smooth multiplicative gain ``exp(polynomial(x, y))`` of total degree
+        ``flatten_degree`` is fitted jointly with one mean level per phase, by robust
+        least squares on log intensity, and divided out; alternated with the
+        threshold three times. Unlike subtracting a blurred copy of the image it is
+        not biased by where the stones happen to lie.
+    threshold
+        ``'otsu'`` (default; computed within the specimen) or a number in (0, 1): a
+        fraction of the specimen's dynamic range (its 0.5-99.5 percentile span after
+        filtering and flattening).
+    polarity
+        ``'lighter'`` (aggregate lighter than the matrix, the usual sawn face),
+        ``'darker'``, or ``'auto'`` (the phase that forms one continuous network is
+        taken as the matrix).
+    open_mm, close_mm
+        Radii (mm) of a morphological opening / closing of the aggregate mask
+        (0 = off): opening removes thin bridges and burrs, closing seals cracks.
+    fill_holes, max_hole_mm
+        Fill matrix-coloured holes enclosed by a single aggregate (dark mineral
+        grains, pits) smaller than ``max_hole_mm`` equivalent diameter (None = the
+        same as ``min_aggregate_size_mm``; larger pockets, e.g. binder enclosed by
+        touching stones, stay matrix).
+    min_aggregate_size_mm
+        Light particles with an equivalent diameter (diameter of the disk of the same
+        area) below this are matrix. Default 2.0 mm: the paper's AM is binder plus the
+        fines passing the 2.0 mm sieve.
+    split_touching, split_min_neck
+        Separate touching stones by a distance-transform watershed (off by default).
+        The split lines (one pixel wide) become matrix. Two maxima of the distance
+        map stay one stone unless they are further apart than ``split_min_neck``
+        times the larger of their inscribed radii.
+    specimen_mask
+        ``'auto'`` (default): find a background around the specimen (dark or light,
+        uniform, touching the image border) and exclude it as label 0, fitting a
+        circle when the specimen is circular; ``'circle'`` / ``'hull'``: always fit a
+        circle / convex outline to the specimen; ``'none'``: the whole image is
+        specimen (a window cut inside the section).
+    """
+
+    channel: str = "gray"
+    median_px: int = 5
+    gaussian_sigma_px: float = 0.0
+    bilateral_px: int = 0
+    flatten: bool = True
+    flatten_degree: int = 2
+    threshold: str | float = "otsu"
+    polarity: str = "lighter"
+    open_mm: float = 0.0
+    close_mm: float = 0.0
+    fill_holes: bool = True
+    max_hole_mm: float | None = None
+    min_aggregate_size_mm: float = 2.0
+    split_touching: bool = False
+    split_min_neck: float = 1.0
+    specimen_mask: str = "auto"
+
+    def __post_init__(self) -> None:
+        def bad(name: str, rule: str) -> ImageError:
+            return ImageError(f"SegmentParams(): {name} must be {rule}, got {getattr(self, name)!r}")
+
+        if self.channel not in _CHANNELS:
+            raise bad("channel", f"one of {', '.join(_CHANNELS)}")
+        if not isinstance(self.median_px, (int, np.integer)) or self.median_px < 0 or (
+            self.median_px > 1 and self.median_px % 2 == 0
+        ):
+            raise bad("median_px", "0, 1 or an odd number of pixels")
+        if not _nonneg(self.gaussian_sigma_px):
+            raise bad("gaussian_sigma_px", "a number >= 0")
+        if not isinstance(self.bilateral_px, (int, np.integer)) or self.bilateral_px < 0:
+            raise bad("bilateral_px", "an integer >= 0")
+        if not isinstance(self.flatten_degree, (int, np.integer)) or not 1 <= self.flatten_degree <= 6:
+            raise bad("flatten_degree", "an integer 1-6")
+        if isinstance(self.threshold, str):
+            if self.threshold != "otsu":
+                raise bad("threshold", "'otsu' or a number in (0, 1)")
+        elif not (isinstance(self.threshold, (int, float)) and 0 < float(self.threshold) < 1):
+            raise bad("threshold", "'otsu' or a number in (0, 1)")
+        if self.polarity not in ("lighter", "darker", "auto"):
+            raise bad("polarity", "'lighter', 'darker' or 'auto'")
+        for name in ("open_mm", "close_mm", "min_aggregate_size_mm"):
+            if not _nonneg(getattr(self, name)):
+                raise bad(name, "a number >= 0 (mm)")
+        if self.max_hole_mm is not None and not _nonneg(self.max_hole_mm):
+            raise bad("max_hole_mm", "None or a number >= 0 (mm)")
+        if not (_nonneg(self.split_min_neck) and self.split_min_neck > 0):
+            raise bad("split_min_neck", "a number > 0")
+        if self.specimen_mask not in _SPECIMEN_MODES:
+            raise bad("specimen_mask", f"one of {', '.join(_SPECIMEN_MODES)}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _nonneg(v: Any) -> bool:
+    try:
+        return math.isfinite(float(v)) and float(v) >= 0
+    except (TypeError, ValueError):
+        return False
+
+
+@dataclass(frozen=True, eq=False)
+class PhaseMap:
+    """A segmented section: ``labels`` (uint8, read-only; 0 outside the specimen, 1
+    matrix, 2 aggregate), the scale ``m_per_px`` (m), and how it was made: ``params``
+    (None for masks made elsewhere), the ``threshold`` used (fraction of the dynamic
+    range) and ``polarity`` (``'lighter'``/``'darker'``), ``source`` (``'segment'``,
+    ``'mask'`` or ``'synthetic'``)."""
+
+    labels: np.ndarray
+    m_per_px: float
+    params: SegmentParams | None = None
+    threshold: float | None = None
+    polarity: str | None = None
+    source: str = "segment"
+
+    def __post_init__(self) -> None:
+        labels = np.array(self.labels, dtype=np.uint8, copy=True)
+        if labels.ndim != 2 or labels.size == 0:
+            raise ImageError(f"PhaseMap(): labels must be a non-empty 2D array, got shape {labels.shape}")
+        if labels.max() > AGGREGATE:
+            raise ImageError(f"PhaseMap(): labels must be 0, 1 or 2, found {int(labels.max())}")
+        if not (math.isfinite(self.m_per_px) and self.m_per_px > 0):
+            raise ImageError(f"PhaseMap(): m_per_px must be > 0, got {self.m_per_px!r}")
+        labels.setflags(write=False)
+        object.__setattr__(self, "labels", labels)
+        object.__setattr__(self, "m_per_px", float(self.m_per_px))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.labels.shape  # type: ignore[return-value]
+
+    @property
+    def mm_per_px(self) -> float:
+        return self.m_per_px / MM
+
+    @property
+    def specimen(self) -> np.ndarray:
+        """Boolean mask of the specimen (matrix or aggregate)."""
+        return self.labels > OUTSIDE
+
+    @property
+    def aggregate(self) -> np.ndarray:
+        return self.labels == AGGREGATE
+
+    @property
+    def aggregate_fraction(self) -> float:
+        """Aggregate pixels / specimen pixels (the image's V_i)."""
+        n_spec = int(np.count_nonzero(self.labels))
+        return float(np.count_nonzero(self.labels == AGGREGATE)) / n_spec if n_spec else 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "source": self.source,
+            "width_px": int(self.shape[1]),
+            "height_px": int(self.shape[0]),
+            "mm_per_px": self.mm_per_px,
+            "aggregate_fraction": self.aggregate_fraction,
+            "threshold": self.threshold,
+            "polarity": self.polarity,
+            "params": self.params.to_dict() if self.params is not None else None,
+        }
+
+
+# ---------------------------------------------------------------------- public API
+def segment(
+    image: np.ndarray,
+    m_per_px: float,
+    params: SegmentParams | None = None,
+    specimen_mask: np.ndarray | None = None,
+) -> PhaseMap:
+    """Segment a section image into outside (0), matrix (1) and aggregate (2).
+
+    ``image`` is a grey ``(H, W)`` or RGB(A) ``(H, W, 3|4)`` array (uint8, uint16 or
+    float in 0-1), ``m_per_px`` its scale in metres per pixel. ``specimen_mask``, a
+    boolean ``(H, W)`` array, overrides ``params.specimen_mask``. The input is not
+    modified.
+
+    Raises :class:`ImageError` for an image that is not a 2D/3D numeric array, is
+    uniform within the specimen, or segments to no aggregate or no matrix (the
+    message names the threshold and the fraction found).
+    """
+    import cv2
+
+    params = params or SegmentParams()
+    if not isinstance(params, SegmentParams):
+        raise ImageError(f"segment(): params must be a SegmentParams, got {type(params).__name__}")
+    m_per_px = _check_scale(m_per_px, "segment()")
+    image = _check_image(image, "segment()")
+    chan = _channel(image, params.channel)
+    h, w = chan.shape
+
+    # --- the specimen
+    if specimen_mask is not None:
+        spec = np.asarray(specimen_mask)
+        if spec.shape != (h, w):
+            raise ImageError(
+                f"segment(): specimen_mask has shape {spec.shape}, the image is {(h, w)}"
+            )
+        spec = spec.astype(bool)
+    else:
+        spec = _specimen(image, chan, m_per_px, params.specimen_mask)
+    if not spec.any():
+        raise ImageError("segment(): the specimen mask is empty; nothing to segment")
+
+    vals = chan[spec]
+    lo, hi = np.percentile(vals, [0.5, 99.5])
+    if hi - lo < 2.0 / 255.0:
+        raise ImageError(
+            f"segment(): the image is uniform within the specimen (channel {params.channel!r} "
+            f"spans {lo:.4f}-{hi:.4f} of full scale); there is nothing to segment"
+        )
+
+    # --- filter (outside pixels set to the specimen median so they do not bleed in);
+    # intensities stay on the full 0-1 scale so that illumination is multiplicative
+    x = chan.copy()
+    if not spec.all():
+        x[~spec] = float(np.median(vals))
+    x = _denoise(x, params)
+
+    # --- threshold (alternating with the illumination correction)
+    thr_fn = _otsu if params.threshold == "otsu" else (lambda v: float(params.threshold))
+    if params.flatten:
+        x = _flatten(x, spec, params.flatten_degree, thr_fn)
+    vals = x[spec]
+    lo, hi = np.percentile(vals, [0.5, 99.5])
+    if hi - lo < 1e-6:  # pragma: no cover - guarded above
+        raise ImageError("segment(): the image is uniform after filtering; nothing to segment")
+    x = np.clip((x - lo) / (hi - lo), 0.0, 1.0)
+    t = float(thr_fn(x[spec]))
+    light = (x > t) & spec
+    dark = (~light) & spec
+    polarity = params.polarity
+    if polarity == "auto":
+        polarity = "darker" if _continuity(light) > _continuity(dark) else "lighter"
+    agg = light if polarity == "lighter" else dark
+
+    # --- clean up
+    r_open = _mm_to_px(params.open_mm, m_per_px)
+    r_close = _mm_to_px(params.close_mm, m_per_px)
+    if r_open > 0:
+        agg = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_OPEN, _disk(r_open)).astype(bool)
+    if r_close > 0:
+        agg = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_CLOSE, _disk(r_close)).astype(bool)
+    agg &= spec
+    if params.fill_holes:
+        max_hole = params.min_aggregate_size_mm if params.max_hole_mm is None else params.max_hole_mm
+        agg = _fill_holes(agg, spec, _disk_area_px(max_hole, m_per_px))
+    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
+    agg = _remove_small(agg, min_area)
+    if params.split_touching:
+        agg = split_touching(agg, min_radius_px=0.5 * math.sqrt(max(min_area, 1.0) / math.pi),
+                             min_neck=params.split_min_neck)
+
+    n_spec = int(np.count_nonzero(spec))
+    n_agg = int(np.count_nonzero(agg))
+    frac = n_agg / n_spec
+    how = (f"threshold {t:.3f} of the dynamic range ({'otsu' if params.threshold == 'otsu' else 'given'}), "
+           f"polarity {polarity}, channel {params.channel!r}, "
+           f"min_aggregate_size_mm {params.min_aggregate_size_mm:g}")
+    if n_agg == 0:
+        raise ImageError(
+            f"segment(): no aggregate found: {how} gives aggregate fraction {frac:.3f}; "
+            "try another threshold, polarity or channel, or a smaller min_aggregate_size_mm"
+        )
+    if n_agg == n_spec:
+        raise ImageError(
+            f"segment(): no matrix found: {how} gives aggregate fraction {frac:.3f}; "
+            "try another threshold, polarity or channel"
+        )
+    labels = np.where(spec, np.where(agg, AGGREGATE, MATRIX), OUTSIDE).astype(np.uint8)
+    return PhaseMap(labels, m_per_px, params=params, threshold=t, polarity=polarity, source="segment")
+
+
+def phase_map_from_mask(
+    mask: np.ndarray,
+    m_per_px: float,
+    aggregate_value: int | float | None = None,
+    outside_value: int | float | None = None,
+) -> PhaseMap:
+    """A :class:`PhaseMap` from a mask segmented elsewhere (the input is not modified).
+
+    Without ``aggregate_value`` the mask is read as: boolean (True = aggregate);
+    binary 0/1 (1 = aggregate) or 0/255 (255 = aggregate); or hmadem labels with
+    values among 0/1/2 and some 2 (0 outside, 1 matrix, 2 aggregate). Any other mask
+    (e.g. labelled particles, or black stones) needs ``aggregate_value``: pixels equal
+    to it are aggregate, pixels equal to ``outside_value`` (if given) are outside,
+    all others matrix. A colour mask must have equal channels.
+
+    Raises :class:`ImageError` if the mask is ambiguous, empty, or has no aggregate or
+    no matrix.
+    """
+    m_per_px = _check_scale(m_per_px, "phase_map_from_mask()")
+    mask = np.asarray(mask)
+    if mask.ndim == 3:
+        if mask.shape[2] in (3, 4) and np.array_equal(mask[..., 0], mask[..., 1]) and np.array_equal(
+            mask[..., 0], mask[..., 2]
+        ):
+            mask = mask[..., 0]
+        elif mask.shape[2] == 1:
+            mask = mask[..., 0]
+        else:
+            raise ImageError(
+                "phase_map_from_mask(): a colour mask must be grey (equal R, G, B channels)"
+            )
+    if mask.ndim != 2 or mask.size == 0:
+        raise ImageError(f"phase_map_from_mask(): mask must be a non-empty 2D array, got shape {mask.shape}")
+    if outside_value is not None and aggregate_value is None:
+        raise ImageError("phase_map_from_mask(): outside_value needs aggregate_value too")
+    if aggregate_value is not None:
+        agg = mask == aggregate_value
+        out = mask == outside_value if outside_value is not None else np.zeros(mask.shape, bool)
+        labels = np.where(out, OUTSIDE, np.where(agg, AGGREGATE, MATRIX))
+    elif mask.dtype == bool:
+        labels = np.where(mask, AGGREGATE, MATRIX)
+    else:
+        values = np.unique(mask)
+        vset = set(values.tolist())
+        if vset <= {0, 1}:
+            labels = np.where(mask == 1, AGGREGATE, MATRIX)
+        elif vset <= {0, 255}:
+            labels = np.where(mask == 255, AGGREGATE, MATRIX)
+        elif vset <= {0, 1, 2}:
+            labels = mask
+        else:
+            shown = ", ".join(f"{v:g}" for v in values[:8]) + (" ..." if len(values) > 8 else "")
+            raise ImageError(
+                f"phase_map_from_mask(): cannot tell which pixels are aggregate in a mask with "
+                f"{len(values)} values ({shown}); pass aggregate_value (and outside_value)"
+            )
+    labels = np.asarray(labels, dtype=np.uint8)
+    n_spec = int(np.count_nonzero(labels))
+    n_agg = int(np.count_nonzero(labels == AGGREGATE))
+    if n_agg == 0:
+        raise ImageError("phase_map_from_mask(): the mask has no aggregate pixels (aggregate fraction 0)")
+    if n_agg == n_spec:
+        raise ImageError("phase_map_from_mask(): the mask has no matrix pixels (aggregate fraction 1)")
+    return PhaseMap(labels, m_per_px, params=None, source="mask")
+
+
+def detect_specimen(image: np.ndarray, m_per_px: float, mode: str = "auto") -> np.ndarray:
+    """Boolean mask of the specimen in a scan (True inside).
+
+    ``mode='auto'`` looks for a uniform background (dark or light) touching the image
+    border and clearly outside the specimen's grey levels; if there is none the whole
+    image is the specimen. The specimen is then the convex outline of everything that
+    differs from the background, replaced by a fitted circle when it is round.
+    ``'circle'`` and ``'hull'`` force that shape; ``'none'`` returns all True.
+    """
+    if mode not in _SPECIMEN_MODES:
+        raise ImageError(f"detect_specimen(): mode must be one of {', '.join(_SPECIMEN_MODES)}, got {mode!r}")
+    m_per_px = _check_scale(m_per_px, "detect_specimen()")
+    image = _check_image(image, "detect_specimen()")
+    return _specimen(image, _channel(image, "gray"), m_per_px, mode)
+
+
+def split_touching(agg: np.ndarray, min_radius_px: float = 2.0, min_neck: float = 1.0) -> np.ndarray:
+    """Split touching particles of a boolean mask by a distance-transform watershed;
+    returns a new mask with one-pixel split lines cleared. A stone is split only
+    between distance maxima of at least ``min_radius_px`` that are further apart than
+    ``min_neck`` times the larger of their two distances (inscribed radii)."""
+    import cv2
+    from scipy.spatial import cKDTree
+
+    agg = np.asarray(agg, dtype=bool)
+    a8 = agg.astype(np.uint8)
+    dist = cv2.distanceTransform(a8, cv2.DIST_L2, 5)
+    k = max(3, 2 * int(round(min_radius_px)) + 1)
+    dil = cv2.dilate(dist, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+    peaks = agg & (dist >= dil - 1e-6) & (dist >= min_radius_px)
+    py, px = np.nonzero(peaks)
+    if len(py) < 2:
+        return agg.copy()
+    d = dist[py, px]
+    order = np.argsort(-d, kind="stable")
+    py, px, d = py[order], px[order], d[order]
+    tree = cKDTree(np.column_stack([py, px]))
+    kept = np.zeros(len(py), bool)
+    suppressed = np.zeros(len(py), bool)
+    for i in range(len(py)):
+        if suppressed[i]:
+            continue
+        kept[i] = True
+        for j in tree.query_ball_point((py[i], px[i]), r=min_neck * d[i]):
+            if j != i:
+                suppressed[j] = True
+    # one marker per kept peak; background marker 1
+    markers = np.zeros(agg.shape, np.int32)
+    markers[~agg] = 1
+    ky, kx = py[kept], px[kept]
+    markers[ky, kx] = np.arange(2, 2 + len(ky), dtype=np.int32)
+    # particles without any kept peak keep a marker at their own maximum
+    n, comp = cv2.connectedComponents(a8, connectivity=4)
+    has = np.zeros(n, bool)
+    has[comp[ky, kx]] = True
+    missing = np.flatnonzero(~has[1:]) + 1
+    if len(missing):
+        from scipy import ndimage
+
+        pos = ndimage.maximum_position(dist, comp, missing)
+        base = 2 + len(ky)
+        for m_i, (yy, xx) in enumerate(pos):
+            markers[yy, xx] = base + m_i
+    relief = 255 - cv2.normalize(dist, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
+    cv2.watershed(cv2.cvtColor(relief, cv2.COLOR_GRAY2BGR), markers)
+    out = agg & (markers != -1)
+    return out
+
+
+# ---------------------------------------------------------------------- helpers
+def _check_scale(m_per_px: Any, who: str) -> float:
+    try:
+        v = float(m_per_px)
+    except (TypeError, ValueError):
+        raise ImageError(f"{who}: m_per_px must be a positive number, got {m_per_px!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ImageError(f"{who}: m_per_px must be a positive number, got {m_per_px!r}")
+    if v > 0.1:
+        raise ImageError(
+            f"{who}: m_per_px={v:g} m per pixel is implausible (is it in mm? convert with "
+            "hmadem.units.MM)"
+        )
+    return v
+
+
+def _check_image(image: Any, who: str) -> np.ndarray:
+    if not isinstance(image, np.ndarray):
+        raise ImageError(f"{who}: image must be a numpy array, got {type(image).__name__}")
+    if image.size == 0:
+        raise ImageError(f"{who}: image is empty (shape {image.shape})")
+    if image.ndim == 3 and image.shape[2] == 1:
+        image = image[..., 0]
+    if not (image.ndim == 2 or (image.ndim == 3 and image.shape[2] in (3, 4))):
+        raise ImageError(f"{who}: image must be (H, W) grey or (H, W, 3|4) colour, got shape {image.shape}")
+    if min(image.shape[:2]) < 8:
+        raise ImageError(f"{who}: image of {image.shape[1]} x {image.shape[0]} px is too small to segment")
+    if image.dtype == bool or not np.issubdtype(image.dtype, np.number):
+        raise ImageError(f"{who}: image must be numeric (uint8, uint16 or float), got {image.dtype}")
+    return image
+
+
+def _to_unit_float(image: np.ndarray) -> np.ndarray:
+    if image.dtype == np.uint8:
+        return image.astype(np.float32) / 255.0
+    if image.dtype == np.uint16:
+        return image.astype(np.float32) / 65535.0
+    if np.issubdtype(image.dtype, np.integer):
+        info = np.iinfo(image.dtype)
+        return ((image.astype(np.float64) - info.min) / (info.max - info.min)).astype(np.float32)
+    out = image.astype(np.float32)
+    if not np.isfinite(out).all():
+        raise ImageError("image has NaN or infinite pixels")
+    if out.min() < 0 or out.max() > 1:
+        lo, hi = float(out.min()), float(out.max())
+        out = (out - lo) / (hi - lo) if hi > lo else np.zeros_like(out)
+    return out
+
+
+def _channel(image: np.ndarray, channel: str) -> np.ndarray:
+    """One intensity channel as float32 in 0-1."""
+    import cv2
+
+    f = _to_unit_float(image)
+    if f.ndim == 2:
+        if channel == "S":
+            raise ImageError("segment(): channel 'S' (saturation) needs a colour image; this one is grey")
+        return np.ascontiguousarray(f)
+    rgb = np.ascontiguousarray(f[..., :3])
+    if channel == "gray":
+        return cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
+    if channel in "RGB":
+        return np.ascontiguousarray(rgb[..., "RGB".index(channel)])
+    if channel == "L":
+        return np.ascontiguousarray(cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab)[..., 0] / 100.0)
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
+    return np.ascontiguousarray(hsv[..., 2] if channel == "V" else hsv[..., 1])
+
+
+def _denoise(x: np.ndarray, params: SegmentParams) -> np.ndarray:
+    import cv2
+
+    if params.median_px > 1:
+        k = int(params.median_px)
+        if k <= 5:
+            x = cv2.medianBlur(x.astype(np.float32), k)
+        else:  # OpenCV needs 8-bit input for larger apertures
+            x = cv2.medianBlur(np.round(x * 255).astype(np.uint8), k).astype(np.float32) / 255.0
+    if params.gaussian_sigma_px > 0:
+        x = cv2.GaussianBlur(x, (0, 0), float(params.gaussian_sigma_px))
+    if params.bilateral_px > 0:
+        d = int(params.bilateral_px)
+        x = cv2.bilateralFilter(x.astype(np.float32), d, 0.1, max(d / 2.0, 1.0))
+    return x.astype(np.float32)
+
+
+def _otsu(values: np.ndarray, bins: int = 256) -> float:
+    """Otsu's threshold of values in 0-1 (between-class variance maximum)."""
+    hist, edges = np.histogram(values, bins=bins, range=(0.0, 1.0))
+    hist = hist.astype(np.float64)
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    w0 = np.cumsum(hist)
+    w1 = w0[-1] - w0
+    m0 = np.cumsum(hist * centres)
+    mt = m0[-1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mu0 = m0 / w0
+        mu1 = (mt - m0) / w1
+        between = w0 * w1 * (mu0 - mu1) ** 2
+    between[~np.isfinite(between)] = -1
+    i = int(np.argmax(between))
+    # the maximum can be a plateau: take its middle
+    top = np.flatnonzero(between >= between[i] * (1 - 1e-12))
+    i_mid = top[len(top) // 2] if len(top) and top[-1] - top[0] == len(top) - 1 else i
+    return float(edges[i_mid + 1])
+
+
+def _poly_terms(u: np.ndarray, v: np.ndarray, degree: int) -> list[np.ndarray]:
+    terms = []
+    for total in range(1, degree + 1):
+        for j in range(total + 1):
+            terms.append(u ** (total - j) * v ** j)
+    return terms
+
+
+def _flatten(x: np.ndarray, spec: np.ndarray, degree: int, thr_fn, max_samples: int = 150_000) -> np.ndarray:
+    """Divide out a smooth multiplicative illumination field (see SegmentParams)."""
+    h, w = x.shape
+    n_spec = int(np.count_nonzero(spec))
+    step = max(1, int(math.sqrt(n_spec / max_samples)))
+    sub = spec[::step, ::step]
+    yy, xx = np.nonzero(sub)
+    if len(yy) < 50:
+        return x
+    yy, xx = yy * step, xx * step
+    half = 0.5 * max(h, w)
+    u = (xx - 0.5 * w) / half
+    v = (yy - 0.5 * h) / half
+    poly = np.column_stack(_poly_terms(u, v, degree))
+    val = x[yy, xx].astype(np.float64)
+    floor = 0.02
+    logv = np.log(np.maximum(val, 0.0) + floor)
+    light = val > thr_fn(val)
+    coef = np.zeros(poly.shape[1])
+    for _ in range(3):
+        if light.all() or not light.any():
+            break
+        design = np.column_stack([poly, light, ~light]).astype(np.float64)
+        keep = np.ones(len(val), bool)
+        for _trim in range(2):
+            sol, *_ = np.linalg.lstsq(design[keep], logv[keep], rcond=None)
+            resid = logv - design @ sol
+            keep = np.zeros(len(val), bool)
+            for phase in (light, ~light):
+                r = resid[phase]
+                s = 1.4826 * np.median(np.abs(r - np.median(r))) + 1e-9
+                keep[phase] = np.abs(r) < 2.5 * s
+        coef = sol[: poly.shape[1]]
+        corrected = (np.maximum(val, 0) + floor) * np.exp(-(poly @ coef)) - floor
+        lo, hi = np.percentile(corrected, [0.5, 99.5])
+        corrected = np.clip((corrected - lo) / max(hi - lo, 1e-9), 0, 1)
+        light = corrected > thr_fn(corrected)
+    # evaluate the field on the full grid
+    uu = (np.arange(w, dtype=np.float64) - 0.5 * w) / half
+    vv = (np.arange(h, dtype=np.float64) - 0.5 * h) / half
+    field = np.zeros((h, w), np.float64)
+    k = 0
+    for total in range(1, degree + 1):
+        for j in range(total + 1):
+            field += coef[k] * np.outer(vv ** j, uu ** (total - j))
+            k += 1
+    out = (np.maximum(x, 0) + floor) * np.exp(-field) - floor
+    return out.astype(np.float32)
+
+
+def _continuity(mask: np.ndarray) -> float:
+    """Share of a phase's pixels in its largest 8-connected piece (matrix ~ 1)."""
+    import cv2
+
+    n_total = int(np.count_nonzero(mask))
+    if n_total == 0:
+        return 0.0
+    n, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    return float(stats[1:, cv2.CC_STAT_AREA].max()) / n_total
+
+
+def _mm_to_px(r_mm: float, m_per_px: float) -> int:
+    return int(round(r_mm * MM / m_per_px))
+
+
+def _disk_area_px(d_mm: float, m_per_px: float) -> float:
+    r_px = 0.5 * d_mm * MM / m_per_px
+    return math.pi * r_px * r_px
+
+
+def _disk(r: int) -> np.ndarray:
+    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+    return ((xx * xx + yy * yy) <= (r + 0.5) ** 2).astype(np.uint8)
+
+
+def _fill_holes(agg: np.ndarray, spec: np.ndarray, max_area_px: float) -> np.ndarray:
+    """Fill non-aggregate pockets of the specimen that touch neither the image border
+    nor the outside, are enclosed by a single aggregate, and are smaller than
+    ``max_area_px``."""
+    import cv2
+
+    holes_cand = (~agg) & spec
+    # aggregates are 4-connected, so the pockets between them are 8-connected
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(holes_cand.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return agg.copy()
+    fill = np.ones(n, bool)
+    fill[0] = False
+    border = np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]])
+    fill[np.unique(border)] = False
+    if not spec.all():
+        near_out = cv2.dilate((~spec).astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+        fill[np.unique(lab[near_out])] = False
+    fill &= stats[:, cv2.CC_STAT_AREA] < max_area_px
+    if not fill.any():
+        return agg.copy()
+    # a hole must be enclosed by one aggregate: its 8-neighbour ring has one label
+    _, alab = cv2.connectedComponents(agg.astype(np.uint8), connectivity=4)
+    cand_ids = np.flatnonzero(fill)
+    for hid in cand_ids:
+        x, y, bw, bh = stats[hid, :4]
+        y0, y1, x0, x1 = max(y - 1, 0), y + bh + 1, max(x - 1, 0), x + bw + 1
+        hole = lab[y0:y1, x0:x1] == hid
+        grown = cv2.dilate(hole.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & ~hole
+        around = np.unique(alab[y0:y1, x0:x1][grown])
+        around = around[around > 0]
+        if len(around) != 1:
+            fill[hid] = False
+    return agg | fill[lab]
+
+
+def _remove_small(agg: np.ndarray, min_area_px: float) -> np.ndarray:
+    import cv2
+
+    if min_area_px <= 1:
+        return agg.copy()
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(agg.astype(np.uint8), connectivity=4)
+    keep = stats[:, cv2.CC_STAT_AREA] >= min_area_px
+    keep[0] = False
+    return keep[lab]
+
+
+def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -> np.ndarray:
+    """See detect_specimen()."""
+    import cv2
+
+    h, w = gray.shape
+    full = np.ones((h, w), bool)
+    if mode == "none":
+        return full
+    if image.ndim == 3 and image.shape[2] == 4 and mode == "auto":
+        alpha = image[..., 3]
+        if alpha.min() == 0 and alpha.max() > 0:
+            return alpha > 0
+    sigma = max(1.0, 0.1 * MM / m_per_px)
+    s = cv2.medianBlur(gray.astype(np.float32), 3)
+    s = cv2.GaussianBlur(s, (0, 0), sigma)
+    b = max(2, int(round(0.01 * min(h, w))))
+    ring = np.zeros((h, w), bool)
+    ring[:b] = ring[-b:] = True
+    ring[:, :b] = ring[:, -b:] = True
+    border = s[ring]
+    bg = float(np.median(border))
+    spread = float(1.4826 * np.median(np.abs(border - bg)))
+    p1, p99 = np.percentile(s, [1, 99])
+    rng = float(p99 - p1)
+    if rng <= 1e-6:
+        return full
+    margin = max(0.12 * rng, 5.0 * spread)
+    content = np.abs(s - bg) > margin
+    bg_like_border = 1.0 - float(content[ring].mean())
+    if mode == "auto" and (bg_like_border < 0.5 or spread > 0.05 * rng):
+        return full
+    # drop specks of dust / noise, keep real content
+    min_px = max(4.0, 0.25 * (MM / m_per_px) ** 2)  # 0.25 mm^2
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(content.astype(np.uint8), connectivity=8)
+    keep = stats[:, cv2.CC_STAT_AREA] >= min_px
+    keep[0] = False
+    if not keep.any():
+        return full
+    pts = []
+    for i in np.flatnonzero(keep):
+        x, y, bw, bh = stats[i, :4]
+        sub = (lab[y:y + bh, x:x + bw] == i).astype(np.uint8)
+        cnts, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        for c in cnts:
+            pts.append(c.reshape(-1, 2) + (x, y))
+    allpts = np.concatenate(pts).astype(np.int32)
+    hull = cv2.convexHull(allpts)
+    hull_mask = np.zeros((h, w), np.uint8)
+    cv2.fillPoly(hull_mask, [hull.reshape(-1, 2)], 1)
+    hull_mask = hull_mask.astype(bool)
+    inside_frac = float(hull_mask.mean())
+    if mode == "auto":
+        if inside_frac > 0.99:
+            return full
+        interior = s[hull_mask]
+        p5, p95 = np.percentile(interior, [5, 95])
+        separated = bg < p5 - 0.5 * margin or bg > p95 + 0.5 * margin
+        if not separated:
+            return full
+    # circle?
+    hv = hull.reshape(-1, 2).astype(np.float64)
+    # resample the hull outline evenly so long chords do not dominate the fit
+    seg = np.roll(hv, -1, axis=0) - hv
+    lengths = np.hypot(seg[:, 0], seg[:, 1])
+    n_s = np.maximum(1, np.ceil(lengths / 2.0)).astype(int)
+    samp = np.concatenate([hv[i] + np.outer(np.arange(n_s[i]) / n_s[i], seg[i]) for i in range(len(hv))])
+    cx, cy, r = _fit_circle(samp[:, 0], samp[:, 1])
+    yy, xx = np.mgrid[0:h, 0:w]
+    circle = ((xx - cx) ** 2 + (yy - cy) ** 2) <= r * r
+    inter = np.count_nonzero(circle & hull_mask)
+    union = np.count_nonzero(circle | hull_mask)
+    iou = inter / union if union else 0.0
+    if mode == "circle" or (mode == "auto" and iou > 0.97):
+        return circle
+    return hull_mask
+
+
+def _fit_circle(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+    """Algebraic (Kasa) least-squares circle through points."""
+    a = np.column_stack([x, y, np.ones_like(x)])
+    b = x * x + y * y
+    (c0, c1, c2), *_ = np.linalg.lstsq(a, b, rcond=None)
+    cx, cy = c0 / 2.0, c1 / 2.0
+    r = math.sqrt(max(c2 + cx * cx + cy * cy, 0.0))
+    return float(cx), float(cy), float(r)
