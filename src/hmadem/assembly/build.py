@@ -304,7 +304,11 @@ def _finish(spec: dict[str, Any], radius: float, thickness: float, density: dict
                    spec["bond_types"].astype(np.int64), box, float(thickness), dict(density), {})
     counts = asm.counts()
     n_spec = counts["atoms_aggregate"] + counts["atoms_matrix"] + counts["atoms_interface"]
+    sp = spec["positions"]
+    extent = [float(sp[:, 0].min() - radius), float(sp[:, 0].max() + radius),
+              float(sp[:, 1].min() - radius), float(sp[:, 1].max() + radius)] if len(sp) else []
     meta = dict(meta)
+    meta["specimen_extent_m"] = extent
     meta.update({
         "radius_m": float(radius),
         "thickness_m": float(thickness),

@@ -99,7 +99,7 @@ class SegmentParams:
     bilateral_px: int = 0
     flatten: bool = True
     flatten_degree: int = 2
-    threshold: str | float = "otsu"
+    threshold: str | float = "auto"
     polarity: str = "lighter"
     open_mm: float = 0.0
     close_mm: float = 0.0
@@ -127,10 +127,10 @@ class SegmentParams:
         if not isinstance(self.flatten_degree, (int, np.integer)) or not 1 <= self.flatten_degree <= 6:
             raise bad("flatten_degree", "an integer 1-6")
         if isinstance(self.threshold, str):
-            if self.threshold != "otsu":
-                raise bad("threshold", "'otsu' or a number in (0, 1)")
+            if self.threshold not in ("auto", "otsu"):
+                raise bad("threshold", "'auto', 'otsu' or a number in (0, 1)")
         elif not (isinstance(self.threshold, (int, float)) and 0 < float(self.threshold) < 1):
-            raise bad("threshold", "'otsu' or a number in (0, 1)")
+            raise bad("threshold", "'auto', 'otsu' or a number in (0, 1)")
         if self.polarity not in ("lighter", "darker", "auto"):
             raise bad("polarity", "'lighter', 'darker' or 'auto'")
         for name in ("open_mm", "close_mm", "min_aggregate_size_mm"):
@@ -273,22 +273,51 @@ def segment(
         x[~spec] = float(np.median(vals))
     x = _denoise(x, params)
 
-    # --- threshold (alternating with the illumination correction)
-    thr_fn = _otsu if params.threshold == "otsu" else (lambda v: float(params.threshold))
-    if params.flatten:
-        x = _flatten(x, spec, params.flatten_degree, thr_fn)
-    vals = x[spec]
-    lo, hi = np.percentile(vals, [0.5, 99.5])
-    if hi - lo < 1e-6:  # pragma: no cover - guarded above
-        raise ImageError("segment(): the image is uniform after filtering; nothing to segment")
-    x = np.clip((x - lo) / (hi - lo), 0.0, 1.0)
-    t = float(thr_fn(x[spec]))
-    light = (x > t) & spec
-    dark = (~light) & spec
+    # --- polarity (decided on the raw image when asked to guess)
+    def norm(v: np.ndarray) -> np.ndarray:
+        """Normalise to the specimen's 0.5-99.5 % range, aggregate lighter."""
+        a, b = np.percentile(v[spec], [0.5, 99.5])
+        out = np.clip((v - a) / max(b - a, 1e-9), 0.0, 1.0)
+        return 1.0 - out if polarity == "darker" else out
+
     polarity = params.polarity
     if polarity == "auto":
-        polarity = "darker" if _continuity(light) > _continuity(dark) else "lighter"
-    agg = light if polarity == "lighter" else dark
+        polarity = "lighter"
+        xn = norm(x)
+        light = (xn > _otsu(xn[spec])) & spec
+        polarity = "darker" if _continuity(light) > _continuity(spec & ~light) else "lighter"
+    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
+    max_hole = params.min_aggregate_size_mm if params.max_hole_mm is None else params.max_hole_mm
+    max_hole_px = _disk_area_px(max_hole, m_per_px) if params.fill_holes else 0.0
+    fixed = None if isinstance(params.threshold, str) else float(params.threshold)
+    if fixed is not None and polarity == "darker":
+        fixed = 1.0 - fixed  # the given level is on the original (non-inverted) scale
+
+    def detect(xn: np.ndarray) -> tuple[np.ndarray, float, float | None]:
+        if params.threshold == "auto":
+            return _detect(xn, spec, min_area, max_hole_px)
+        t = _otsu(xn[spec]) if fixed is None else fixed
+        return (xn > t) & spec, t, None
+
+    # --- illumination: divide out a smooth gain fitted to the matrix
+    if params.flatten:
+        ring = np.ones((5, 5), np.uint8)
+
+        def matrix_of(xc: np.ndarray) -> np.ndarray:
+            det = detect(norm(xc))[0]
+            return spec & ~cv2.dilate(det.astype(np.uint8), ring).astype(bool)
+
+        x = _flatten(x, spec, params.flatten_degree, matrix_of=matrix_of,
+                     matrix_dark=(polarity == "lighter"), m_per_px=m_per_px)
+    if np.percentile(x[spec], 99.5) - np.percentile(x[spec], 0.5) < 1e-6:  # pragma: no cover
+        raise ImageError("segment(): the image is uniform after filtering; nothing to segment")
+    x = norm(x)
+
+    # --- threshold
+    agg, t, m_level = detect(x)
+    if params.threshold == "auto":
+        agg = _refine(agg, x, m_level, t)
+    t_report = float(t if polarity == "lighter" else 1.0 - t)
 
     # --- clean up
     r_open = _mm_to_px(params.open_mm, m_per_px)
@@ -299,9 +328,7 @@ def segment(
         agg = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_CLOSE, _disk(r_close)).astype(bool)
     agg &= spec
     if params.fill_holes:
-        max_hole = params.min_aggregate_size_mm if params.max_hole_mm is None else params.max_hole_mm
-        agg = _fill_holes(agg, spec, _disk_area_px(max_hole, m_per_px))
-    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
+        agg = _fill_holes(agg, spec, max_hole_px)
     agg = _remove_small(agg, min_area)
     if params.split_touching:
         agg = split_touching(agg, min_radius_px=0.5 * math.sqrt(max(min_area, 1.0) / math.pi),
@@ -310,7 +337,7 @@ def segment(
     n_spec = int(np.count_nonzero(spec))
     n_agg = int(np.count_nonzero(agg))
     frac = n_agg / n_spec
-    how = (f"threshold {t:.3f} of the dynamic range ({'otsu' if params.threshold == 'otsu' else 'given'}), "
+    how = (f"threshold {t_report:.3f} of the dynamic range ({params.threshold}), "
            f"polarity {polarity}, channel {params.channel!r}, "
            f"min_aggregate_size_mm {params.min_aggregate_size_mm:g}")
     if n_agg == 0:
@@ -324,7 +351,8 @@ def segment(
             "try another threshold, polarity or channel"
         )
     labels = np.where(spec, np.where(agg, AGGREGATE, MATRIX), OUTSIDE).astype(np.uint8)
-    return PhaseMap(labels, m_per_px, params=params, threshold=t, polarity=polarity, source="segment")
+    return PhaseMap(labels, m_per_px, params=params, threshold=t_report, polarity=polarity,
+                    source="segment")
 
 
 def phase_map_from_mask(
@@ -577,54 +605,150 @@ def _poly_terms(u: np.ndarray, v: np.ndarray, degree: int) -> list[np.ndarray]:
     return terms
 
 
-def _flatten(x: np.ndarray, spec: np.ndarray, degree: int, thr_fn, max_samples: int = 150_000) -> np.ndarray:
-    """Divide out a smooth multiplicative illumination field (see SegmentParams)."""
+def _flatten(x: np.ndarray, spec: np.ndarray, degree: int, *, matrix_of, matrix_dark: bool,
+             m_per_px: float) -> np.ndarray:
+    """Divide out a smooth multiplicative illumination field fitted to the matrix.
+
+    The binder-rich matrix is the one phase of uniform tone (stones differ from one
+    another), so the field is fitted to it alone. The image is cut into tiles of
+    about 2.5 mm; each tile gives a robust local matrix level, and ``log(level)`` is
+    fitted by a polynomial of total degree ``degree`` in x, y, trimming outlying
+    tiles (asymmetrically: a tile covered by a stone reads too light). The first
+    pass needs no segmentation: the matrix being the darker phase, a tile's 20th
+    percentile is its matrix level if it holds matrix at all. Two more passes use
+    ``matrix_of(corrected image)`` (pixels away from detected aggregate) and the
+    40th percentile of those (light speckle of fines lies above it).
+    """
     h, w = x.shape
-    n_spec = int(np.count_nonzero(spec))
-    step = max(1, int(math.sqrt(n_spec / max_samples)))
-    sub = spec[::step, ::step]
-    yy, xx = np.nonzero(sub)
-    if len(yy) < 50:
+    tile = int(np.clip(round(2.5 * MM / m_per_px), 8, max(8, max(h, w) // 6)))
+    ny, nx = max(1, h // tile), max(1, w // tile)
+    if ny * nx < 6:
         return x
-    yy, xx = yy * step, xx * step
     half = 0.5 * max(h, w)
-    u = (xx - 0.5 * w) / half
-    v = (yy - 0.5 * h) / half
-    poly = np.column_stack(_poly_terms(u, v, degree))
-    val = x[yy, xx].astype(np.float64)
-    floor = 0.02
-    logv = np.log(np.maximum(val, 0.0) + floor)
-    light = val > thr_fn(val)
-    coef = np.zeros(poly.shape[1])
-    for _ in range(3):
-        if light.all() or not light.any():
+    ty = (np.arange(ny) * tile + 0.5 * tile - 0.5 * h) / half
+    tx = (np.arange(nx) * tile + 0.5 * tile - 0.5 * w) / half
+    vv, uu = np.meshgrid(ty, tx, indexing="ij")
+    design_all = np.column_stack([np.ones(ny * nx)] + _poly_terms(uu.ravel(), vv.ravel(), degree))
+    n_terms = design_all.shape[1]
+    floor = 1e-3
+    sign = 1.0 if matrix_dark else -1.0  # + residual = "reads like a stone"
+    field = np.ones_like(x)
+    for it in range(3):
+        xc = x / field
+        if it == 0:
+            is_mat = spec
+            pct = 20.0 if matrix_dark else 80.0
+        else:
+            is_mat = matrix_of(xc) & spec
+            pct = 40.0 if matrix_dark else 60.0
+        is_mat = is_mat[: ny * tile, : nx * tile]
+        blocks = np.where(is_mat, xc[: ny * tile, : nx * tile], np.nan)
+        blocks = blocks.reshape(ny, tile, nx, tile).transpose(0, 2, 1, 3).reshape(ny * nx, tile * tile)
+        count = np.count_nonzero(is_mat.reshape(ny, tile, nx, tile), axis=(1, 3)).ravel()
+        good = count >= 0.15 * tile * tile
+        if good.sum() < 2 * n_terms:
             break
-        design = np.column_stack([poly, light, ~light]).astype(np.float64)
-        keep = np.ones(len(val), bool)
-        for _trim in range(2):
-            sol, *_ = np.linalg.lstsq(design[keep], logv[keep], rcond=None)
-            resid = logv - design @ sol
-            keep = np.zeros(len(val), bool)
-            for phase in (light, ~light):
-                r = resid[phase]
-                s = 1.4826 * np.median(np.abs(r - np.median(r))) + 1e-9
-                keep[phase] = np.abs(r) < 2.5 * s
-        coef = sol[: poly.shape[1]]
-        corrected = (np.maximum(val, 0) + floor) * np.exp(-(poly @ coef)) - floor
-        lo, hi = np.percentile(corrected, [0.5, 99.5])
-        corrected = np.clip((corrected - lo) / max(hi - lo, 1e-9), 0, 1)
-        light = corrected > thr_fn(corrected)
-    # evaluate the field on the full grid
-    uu = (np.arange(w, dtype=np.float64) - 0.5 * w) / half
-    vv = (np.arange(h, dtype=np.float64) - 0.5 * h) / half
-    field = np.zeros((h, w), np.float64)
-    k = 0
+        level = _row_percentile(blocks[good], count[good], pct)
+        logl = np.zeros(ny * nx)
+        logl[good] = np.log(np.maximum(level, 0) + floor)
+        keep = good.copy()
+        sol, *_ = np.linalg.lstsq(design_all[keep], logl[keep], rcond=None)
+        for _trim in range(6):
+            resid = sign * (logl - design_all @ sol)
+            r = resid[keep]
+            sig = 1.4826 * np.median(np.abs(r - np.median(r))) + 1e-6
+            new_keep = good & (resid < 2.0 * sig) & (resid > -3.0 * sig)
+            if new_keep.sum() < 2 * n_terms or np.array_equal(new_keep, keep):
+                break
+            keep = new_keep
+            sol, *_ = np.linalg.lstsq(design_all[keep], logl[keep], rcond=None)
+        coef = sol.copy()
+        coef[0] = 0.0
+        field = _eval_field(coef, degree, h, w, half, h, w).astype(np.float32)
+    return (x / field).astype(np.float32)
+
+
+def _eval_field(coef: np.ndarray, degree: int, rows: int, cols: int, half: float,
+                h: int, w: int) -> np.ndarray:
+    """exp(polynomial) on a grid of ``rows`` x ``cols`` pixel centres of an h x w image."""
+    uu = (np.arange(cols, dtype=np.float64) + 0.5 - 0.5 * w) / half
+    vv = (np.arange(rows, dtype=np.float64) + 0.5 - 0.5 * h) / half
+    field = np.zeros((rows, cols), np.float64)
+    k = 1
     for total in range(1, degree + 1):
         for j in range(total + 1):
             field += coef[k] * np.outer(vv ** j, uu ** (total - j))
             k += 1
-    out = (np.maximum(x, 0) + floor) * np.exp(-field) - floor
-    return out.astype(np.float32)
+    return np.exp(field)
+
+
+def _detect(x: np.ndarray, spec: np.ndarray, min_area_px: float,
+            max_hole_px: float) -> tuple[np.ndarray, float, float]:
+    """Matrix-anchored detection of particles (``x`` normalised, aggregate lighter).
+
+    The matrix level ``m`` is the mode of the pixels below Otsu's threshold and its
+    spread ``s`` is read off the dark side of that mode (speckle of fines and stones
+    only lie above it). Particles are detected at ``m + 4 s`` (no higher than
+    Otsu's threshold and at least 0.05 above ``m``), so that dark stones are found
+    too; holes are filled and specks below the minimum area dropped. Returns the
+    mask, the detection threshold and ``m``.
+    """
+    vals = x[spec]
+    t_otsu = _otsu(vals)
+    low = vals[vals <= t_otsu]
+    if low.size < 100:
+        return (x > t_otsu) & spec, t_otsu, float(np.median(low)) if low.size else 0.0
+    hist, edges = np.histogram(low, bins=128, range=(0.0, max(t_otsu, 1e-3)))
+    hist = np.convolve(hist, np.ones(5) / 5.0, mode="same")
+    k = int(np.argmax(hist))
+    m = float(0.5 * (edges[k] + edges[k + 1]))
+    below = low[low <= m]
+    s = float(m - np.percentile(below, 15.9)) if below.size > 20 else 0.0
+    t_det = float(min(t_otsu, max(m + 4.0 * s, m + 0.05)))
+    det = (x > t_det) & spec
+    if max_hole_px > 0:
+        det = _fill_holes(det, spec, max_hole_px)
+    det = _remove_small(det, min_area_px)
+    return det, t_det, m
+
+
+def _refine(det: np.ndarray, x: np.ndarray, m: float, t_det: float) -> np.ndarray:
+    """Move each detected particle's boundary to the level half-way between the
+    matrix ``m`` and the particle's own median tone, where a blurred edge between the
+    two lies (a global threshold puts light stones' edges outside and dark stones'
+    edges inside their true outline)."""
+    import cv2
+
+    n, lab = cv2.connectedComponents(det.astype(np.uint8), connectivity=4)
+    if n <= 1:
+        return det
+    core = cv2.erode(det.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    tone_core, n_core = _grouped_median(x[core], lab[core], n)
+    tone_all, _ = _grouped_median(x[det], lab[det], n)
+    tone = np.where(n_core >= 20, tone_core, tone_all)[1:]
+    t_each = np.maximum(m + 0.5 * (tone - m), t_det)
+    t_map = np.concatenate([[np.inf], t_each])[lab]
+    return det & (x > t_map)
+
+
+def _row_percentile(rows: np.ndarray, counts: np.ndarray, pct: float) -> np.ndarray:
+    """Percentile of each row of ``rows`` ignoring NaNs (``counts`` non-NaN per row),
+    nearest-rank; much faster than ``np.nanpercentile`` along an axis."""
+    srt = np.sort(rows, axis=1)  # NaNs sort last
+    k = np.clip(np.round(pct / 100.0 * (counts - 1)).astype(int), 0, rows.shape[1] - 1)
+    return np.take_along_axis(srt, k[:, None], axis=1)[:, 0]
+
+
+def _grouped_median(values: np.ndarray, labels: np.ndarray, n: int,
+                    bins: int = 512) -> tuple[np.ndarray, np.ndarray]:
+    """Median of ``values`` (in 0-1) per label 0..n-1, to 1/``bins``, and the count
+    per label (median 0 where the count is 0)."""
+    q = np.clip((values * bins).astype(np.int64), 0, bins - 1)
+    hist = np.bincount(labels.astype(np.int64) * bins + q, minlength=n * bins).reshape(n, bins)
+    count = hist.sum(axis=1)
+    cum = np.cumsum(hist, axis=1)
+    k = np.argmax(cum >= (0.5 * count)[:, None], axis=1)
+    return (k + 0.5) / bins, count
 
 
 def _continuity(mask: np.ndarray) -> float:
@@ -700,7 +824,18 @@ def _remove_small(agg: np.ndarray, min_area_px: float) -> np.ndarray:
 
 
 def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -> np.ndarray:
-    """See detect_specimen()."""
+    """See detect_specimen().
+
+    The background is modelled from the image border: a smooth (quadratic) level
+    fitted robustly to the border ring, so vignetting over a light scanner lid is
+    allowed. Everything that differs from that level by more than a margin (12 % of
+    the image's range, or 5x the border noise) is content; the specimen is the convex
+    hull of the content, or a circle fitted to it when it is round. In ``'auto'`` mode
+    a background is accepted only if the border is mostly background-like, the hull
+    leaves some of the image out, and the matrix just inside the specimen's rim is
+    clearly darker or lighter than the background there (a window cut inside a
+    section has matrix, not background, along its border).
+    """
     import cv2
 
     h, w = gray.shape
@@ -711,62 +846,80 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -
         alpha = image[..., 3]
         if alpha.min() == 0 and alpha.max() > 0:
             return alpha > 0
-    sigma = max(1.0, 0.1 * MM / m_per_px)
+    px_per_mm = MM / m_per_px
     s = cv2.medianBlur(gray.astype(np.float32), 3)
-    s = cv2.GaussianBlur(s, (0, 0), sigma)
+    s = cv2.GaussianBlur(s, (0, 0), max(1.0, 0.1 * px_per_mm))
+    s2 = _blur_large(s, max(1.5, 0.5 * px_per_mm))
+    p1, p99 = np.percentile(s[:: max(1, h // 512), :: max(1, w // 512)], [1, 99])
+    rng = float(p99 - p1)
+    if rng <= 1e-6:
+        return full
+    # --- background level model from the border ring
     b = max(2, int(round(0.01 * min(h, w))))
     ring = np.zeros((h, w), bool)
     ring[:b] = ring[-b:] = True
     ring[:, :b] = ring[:, -b:] = True
-    border = s[ring]
-    bg = float(np.median(border))
-    spread = float(1.4826 * np.median(np.abs(border - bg)))
-    p1, p99 = np.percentile(s, [1, 99])
-    rng = float(p99 - p1)
-    if rng <= 1e-6:
-        return full
+    ry, rx = np.nonzero(ring)
+    sub = slice(None, None, max(1, len(ry) // 20000))
+    ry, rx = ry[sub], rx[sub]
+    half = 0.5 * max(h, w)
+    design = np.column_stack([np.ones(len(ry))] + _poly_terms((rx - 0.5 * w) / half, (ry - 0.5 * h) / half, 2))
+    val = s2[ry, rx].astype(np.float64)
+    keep = np.ones(len(val), bool)
+    for _ in range(4):
+        coef, *_ = np.linalg.lstsq(design[keep], val[keep], rcond=None)
+        resid = val - design @ coef
+        sig = 1.4826 * np.median(np.abs(resid[keep] - np.median(resid[keep]))) + 1e-6
+        new_keep = np.abs(resid) < 2.5 * sig
+        if new_keep.sum() < 0.3 * len(val):
+            break
+        keep = new_keep
+    noise = s[ry, rx] - s2[ry, rx]
+    spread = float(1.4826 * np.median(np.abs(resid))) + float(1.4826 * np.median(np.abs(noise)))
     margin = max(0.12 * rng, 5.0 * spread)
-    content = np.abs(s - bg) > margin
-    bg_like_border = 1.0 - float(content[ring].mean())
-    if mode == "auto" and (bg_like_border < 0.5 or spread > 0.05 * rng):
+    bg_like_border = float(np.mean(np.abs(resid) < margin))
+    if mode == "auto" and (bg_like_border < 0.6 or spread > 0.05 * rng):
         return full
-    # drop specks of dust / noise, keep real content
-    min_px = max(4.0, 0.25 * (MM / m_per_px) ** 2)  # 0.25 mm^2
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(content.astype(np.uint8), connectivity=8)
-    keep = stats[:, cv2.CC_STAT_AREA] >= min_px
-    keep[0] = False
-    if not keep.any():
+    uu = (np.arange(w, dtype=np.float64) + 0.5 - 0.5 * w) / half
+    vv = (np.arange(h, dtype=np.float64) + 0.5 - 0.5 * h) / half
+    ref = (coef[0] + coef[1] * uu[None, :] + coef[2] * vv[:, None] + coef[3] * uu[None, :] ** 2
+           + coef[4] * np.outer(vv, uu) + coef[5] * vv[:, None] ** 2).astype(np.float32)
+    min_px = max(4.0, 0.25 * px_per_mm ** 2)  # specks of dust below 0.25 mm^2 are ignored
+    hull = _content_hull(np.abs(s - ref) > margin, min_px)
+    if hull is None:
         return full
-    pts = []
-    for i in np.flatnonzero(keep):
-        x, y, bw, bh = stats[i, :4]
-        sub = (lab[y:y + bh, x:x + bw] == i).astype(np.uint8)
-        cnts, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        for c in cnts:
-            pts.append(c.reshape(-1, 2) + (x, y))
-    allpts = np.concatenate(pts).astype(np.int32)
-    hull = cv2.convexHull(allpts)
     hull_mask = np.zeros((h, w), np.uint8)
-    cv2.fillPoly(hull_mask, [hull.reshape(-1, 2)], 1)
-    hull_mask = hull_mask.astype(bool)
-    inside_frac = float(hull_mask.mean())
-    if mode == "auto":
-        if inside_frac > 0.99:
-            return full
-        interior = s[hull_mask]
-        p5, p95 = np.percentile(interior, [5, 95])
-        separated = bg < p5 - 0.5 * margin or bg > p95 + 0.5 * margin
-        if not separated:
-            return full
-    # circle?
-    hv = hull.reshape(-1, 2).astype(np.float64)
-    # resample the hull outline evenly so long chords do not dominate the fit
+    cv2.fillPoly(hull_mask, [hull], 1)
+    r1 = max(1, int(round(0.3 * px_per_mm)))
+    r2 = max(r1 + 2, int(round(3.0 * px_per_mm)))
+    annulus = cv2.erode(hull_mask, _disk(r1)).astype(bool) & ~cv2.erode(hull_mask, _disk(r2)).astype(bool)
+    if annulus.sum() < 50:
+        return full if mode == "auto" else hull_mask.astype(bool)
+    if mode == "auto" and hull_mask.mean() > 0.995:
+        return full
+    # the matrix level just inside the rim (the mode: stones there vary, binder not)
+    hist, edges = np.histogram(s[annulus], bins=64, range=(float(p1), float(p99)))
+    k = int(np.argmax(hist))
+    rim_step = 0.5 * (edges[k] + edges[k + 1]) - float(np.mean(ref[annulus]))
+    if mode == "auto" and abs(rim_step) < max(6.0 * spread, 0.03 * rng):
+        return full  # "background" as dark as the matrix: it is matrix
+    # place the outline where the edge is half-way from background to matrix
+    if abs(rim_step) > 3.0 * spread:
+        better = _content_hull((np.abs(s - ref) > 0.5 * abs(rim_step)) & hull_mask.astype(bool), min_px)
+        if better is not None:
+            hull = better
+            hull_mask = np.zeros((h, w), np.uint8)
+            cv2.fillPoly(hull_mask, [hull], 1)
+    # fillPoly includes the outline's own pixels: take the outline one pixel in
+    hull_mask = cv2.erode(hull_mask, np.ones((3, 3), np.uint8)).astype(bool)
+    # --- circle?
+    hv = hull.astype(np.float64)
     seg = np.roll(hv, -1, axis=0) - hv
     lengths = np.hypot(seg[:, 0], seg[:, 1])
     n_s = np.maximum(1, np.ceil(lengths / 2.0)).astype(int)
     samp = np.concatenate([hv[i] + np.outer(np.arange(n_s[i]) / n_s[i], seg[i]) for i in range(len(hv))])
     cx, cy, r = _fit_circle(samp[:, 0], samp[:, 1])
-    yy, xx = np.mgrid[0:h, 0:w]
+    yy, xx = np.ogrid[0:h, 0:w]
     circle = ((xx - cx) ** 2 + (yy - cy) ** 2) <= r * r
     inter = np.count_nonzero(circle & hull_mask)
     union = np.count_nonzero(circle | hull_mask)
@@ -774,6 +927,38 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -
     if mode == "circle" or (mode == "auto" and iou > 0.97):
         return circle
     return hull_mask
+
+
+def _content_hull(content: np.ndarray, min_px: float) -> np.ndarray | None:
+    """Convex hull ``(N, 2)`` int32 of the pieces of ``content`` of at least
+    ``min_px`` pixels, or None."""
+    import cv2
+
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(content.astype(np.uint8), connectivity=8)
+    keep = stats[:, cv2.CC_STAT_AREA] >= min_px
+    keep[0] = False
+    if not keep.any():
+        return None
+    pts = []
+    for i in np.flatnonzero(keep):
+        x, y, bw, bh = stats[i, :4]
+        piece = (lab[y:y + bh, x:x + bw] == i).astype(np.uint8)
+        cnts, _ = cv2.findContours(piece, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        pts.extend(c.reshape(-1, 2) + (x, y) for c in cnts)
+    return cv2.convexHull(np.concatenate(pts).astype(np.int32)).reshape(-1, 2)
+
+
+def _blur_large(x: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian blur; large sigmas on a downsampled copy (same result to the eye)."""
+    import cv2
+
+    h, w = x.shape
+    if sigma <= 6:
+        return cv2.GaussianBlur(x, (0, 0), sigma)
+    f = sigma / 3.0
+    small = cv2.resize(x, (max(2, int(w / f)), max(2, int(h / f))), interpolation=cv2.INTER_AREA)
+    small = cv2.GaussianBlur(small, (0, 0), 3.0)
+    return cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
 
 
 def _fit_circle(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:

@@ -28,6 +28,8 @@ here, when the spec is loaded, with :mod:`hmadem.safety`. The format::
     #                   window = [x_mm, y_mm, width_mm, height_mm], [base.section.segment]
     [base.micro]                   # MicroOptions other than radius/thickness
     friction_method = "angle"
+    [base.coeffs]                  # hmadem.lmp.coeffs.CoeffOptions (damping, ...)
+    damping_ratio = 0.1
     [base.run]                     # options of the protocol run (see hmadem.protocols)
 
     [axes]                         # grid: the cartesian product of these lists
@@ -101,6 +103,7 @@ _BASE_FIELDS: dict[str, tuple[str, Any]] = {
     "stiffness_multiplier": ("float+", 1.0),
     "loading_rate_m_s": ("float+", 0.05),
     "micro": ("table", {}),
+    "coeffs": ("table", {}),
     "run": ("table", {}),
 }
 _ROOT = "load_spec()"
@@ -195,6 +198,7 @@ class PointConfig:
     stiffness_multiplier: float
     loading_rate_m_s: float
     micro: Mapping[str, Any]
+    coeffs: Mapping[str, Any]
     run: Mapping[str, Any]
     materials: Mapping[str, Any]
 
@@ -212,6 +216,7 @@ class PointConfig:
             "stiffness_multiplier": self.stiffness_multiplier,
             "loading_rate_m_s": self.loading_rate_m_s,
             "micro": _plain(self.micro),
+            "coeffs": _plain(self.coeffs),
             "run": _plain(self.run),
             "materials": _plain(self.materials),
         }
@@ -613,21 +618,30 @@ def _resolve_point(doc: Mapping[str, Any], ctx: _Context, label: str) -> PointCo
     except HmademError as exc:
         raise InputError(str(exc)) from None
 
+    coeffs = doc.get("coeffs", {})
+    if not isinstance(coeffs, Mapping):
+        raise InputError(f"coeffs must be a table, got {coeffs!r}")
+    from ..lmp.coeffs import CoeffOptions
+
+    coeff_opts = _dataclass_options(CoeffOptions, coeffs, "coeffs")
+
     section = _resolve_section(doc.get("section"), ctx)
     run = doc.get("run", {})
     if not isinstance(run, Mapping):
         raise InputError(f"run must be a table, got {run!r}")
     run = _resolve_run(protocol, run)
 
-    materials = {"aggregate": mixture.aggregate.to_dict(), "matrix": mixture.matrix.to_dict(),
-                 "interface": mixture.interface.to_dict()}
+    # the physics only: free-text notes ("source") do not change a point's identity
+    materials = {role: {k: v for k, v in part.to_dict().items() if k != "source"}
+                 for role, part in (("aggregate", mixture.aggregate), ("matrix", mixture.matrix),
+                                    ("interface", mixture.interface))}
     return PointConfig(
         protocol=protocol, mixture=mixture_name, section=section,
         radius_mm=vals["radius_mm"], thickness_m=vals["thickness_m"], e_am_mpa=e_am_mpa,
         frequency_hz=vals["frequency_hz"], strength_multiplier=vals["strength_multiplier"],
         stiffness_multiplier=vals["stiffness_multiplier"],
         loading_rate_m_s=vals["loading_rate_m_s"], micro=_frozen(micro_opts),
-        run=_frozen(run), materials=_frozen(materials),
+        coeffs=_frozen(coeff_opts), run=_frozen(run), materials=_frozen(materials),
     )
 
 
@@ -723,7 +737,7 @@ def _synth_options(cls: Any, options: dict[str, Any], fraction: float, seed: int
             check_token(v, f"section.{f.name}")
         out[f.name] = v
     # the gradation cannot be set from a spec; its table is part of the identity
-    out["gradation"] = _plain(params.gradation.to_dict())
+    out["gradation"] = {k: v for k, v in _plain(params.gradation.to_dict()).items() if k != "note"}
     return out
 
 
@@ -766,7 +780,7 @@ def point_from_dict(d: Mapping[str, Any]) -> PointConfig:
             strength_multiplier=float(d["strength_multiplier"]),
             stiffness_multiplier=float(d["stiffness_multiplier"]),
             loading_rate_m_s=float(d["loading_rate_m_s"]), micro=_frozen(d["micro"]),
-            run=_frozen(d["run"]), materials=_frozen(d["materials"]),
+            coeffs=_frozen(d["coeffs"]), run=_frozen(d["run"]), materials=_frozen(d["materials"]),
         )
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, UnsafeStringError):

@@ -95,8 +95,9 @@ def write_data_file(path: Path, pos, types, bonds, radius: float, density: float
              f"{len(pos)} atoms", "5 atom types", f"{len(bonds)} bonds", "3 bond types", "",
              f"{_fmt(box[0])} {_fmt(box[1])} xlo xhi", f"{_fmt(box[2])} {_fmt(box[3])} ylo yhi",
              f"{_fmt(-radius)} {_fmt(radius)} zlo zhi", "", "Atoms # bpm/sphere", ""]
-    lines += [f"{k + 1} 0 {t} {_fmt(2 * radius)} {_fmt(density)} {_fmt(p[0])} {_fmt(p[1])} 0"
-              for k, (p, t) in enumerate(zip(pos, types))]
+    mol = np.where(types == 4, 2, np.where(types == 5, 3, 1))  # as hmadem.lmp.datafile
+    lines += [f"{k + 1} {m} {t} {_fmt(2 * radius)} {_fmt(density)} {_fmt(p[0])} {_fmt(p[1])} 0"
+              for k, (p, t, m) in enumerate(zip(pos, types, mol))]
     lines += ["", "Bonds", ""]
     lines += [f"{i + 1} {bt} {a} {b}" for i, (bt, a, b) in enumerate(bonds)]
     path.write_text("\n".join(lines) + "\n")
@@ -131,13 +132,26 @@ def write_lattice_run(out: str | Path, *, nx: int = 7, ny: int = 9, radius: floa
     counts.update({f"bonds_{n}": int(np.sum(bonds[:, 0] == t)) for t, n in
                    ((1, "aggregate"), (2, "matrix"), (3, "interface"))})
     n_spec = int(np.sum(types < 4))
+    # the shape of hmadem.assembly.writer.model_sidecar, trimmed to what post reads
     model = {
-        "counts": counts, "radius_m": radius, "thickness_m": thickness,
+        "sidecar_version": 1,
+        "geometry": {"builder": "make_lattice_run", "shape": "rectangle", "kind": "uniaxial",
+                     "width_m": width, "height_m": height},
+        "radius_m": radius, "thickness_m": thickness,
         "aggregate_fraction": float(np.sum(types == 1) / n_spec),
-        "specimen_width_m": width, "specimen_height_m": height,
-        "materials": {"aggregate": "lattice test", "matrix": "lattice test"},
-        "micro": {"kn_n_per_m": {"1": 1e8, "2": 3e7, "3": 3e7}},
-        "source": "tests/data/post/make_lattice_run.py",
+        "aggregate_fraction_definition": "aggregate disks / specimen disks (aggregate + matrix + interface)",
+        "counts": counts,
+        "atom_types": {"1": "aggregate", "2": "matrix", "3": "interface", "4": "plate_bottom",
+                       "5": "plate_top"},
+        "bond_types": {"1": "aggregate", "2": "matrix", "3": "interface"},
+        "materials": {
+            "mixture": "lattice_test",
+            "aggregate": {"name": "limestone", "kind": "aggregate", "elastic_modulus_pa": 5e10,
+                          "poisson_ratio": 0.2, "cnf_percent": 0.0},
+            "matrix": {"name": "ac5_neat", "kind": "matrix", "elastic_modulus_pa": 3.91e8,
+                       "poisson_ratio": 0.5, "cnf_percent": 0.0},
+        },
+        "provenance": {"source": "tests/data/post/make_lattice_run.py", "seed": seed},
     }
     (out / "model" / "model.json").write_text(json.dumps(model, indent=2) + "\n")
 
@@ -197,19 +211,16 @@ def write_lattice_run(out: str | Path, *, nx: int = 7, ny: int = 9, radius: floa
                 dump d4 all local {every} {out / 'dump.contacts'} c_pp[1] c_pp[2] c_pl[1] c_pl[2] c_pl[3] c_pl[4]
                 dump_modify d4 colname 1 id1 colname 2 id2 colname 3 dist_m colname 4 force_n colname 5 fn_n colname 6 ft_n format float {ff}
             """)
-        bond_ids = {(int(a), int(b)): int(t) for t, a, b in bonds}
+        big = len(pos) + 1
+        bond_key = np.minimum(bonds[:, 1], bonds[:, 2]) * big + np.maximum(bonds[:, 1], bonds[:, 2])
 
         def broken_by_type() -> dict[int, int]:
-            """Count of initial bonds of each type no longer present (from lmp.numpy)."""
-            import numpy as _np
-
-            bl = e.lmp.numpy.gather_bonds()  # (M, 3): type, id1, id2
-            have = {(int(min(a, b)), int(max(a, b))) for t, a, b in bl if t > 0}
-            lost = {1: 0, 2: 0, 3: 0}
-            for key, t in bond_ids.items():
-                if key not in have:
-                    lost[t] += 1
-            return lost
+            """Count of the initial bonds of each type no longer present (lmp.numpy)."""
+            bl = np.asarray(e.lmp.numpy.gather_bonds()).reshape(-1, 3)  # type, id1, id2
+            bl = bl[bl[:, 0] > 0]
+            have = np.minimum(bl[:, 1], bl[:, 2]) * big + np.maximum(bl[:, 1], bl[:, 2])
+            lost = ~np.isin(bond_key, have)
+            return {t: int(np.sum(lost & (bonds[:, 0] == t))) for t in (1, 2, 3)}
 
         def record(step: int) -> None:
             ftop = e.scalar("c_ftop")

@@ -1,0 +1,234 @@
+"""``hmadem build``: a section image (or a synthetic one, or one material) -> a model folder."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "build",
+        help="build a LAMMPS disk model (data file, coefficients, sidecar, figure)",
+        description="Turn a section image (segmented here), a synthetic section, or a single "
+        "material into a hexagonal lattice of bonded disks typed aggregate / matrix / "
+        "interface with loading plates, and write MODEL_DIR with model.data, coeffs.in, "
+        "model.json and model.png. Lengths on the command line are in mm; the files are SI.",
+    )
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--image", metavar="IMG", help="section image (PNG, JPEG, TIFF, BMP)")
+    src.add_argument("--synthetic", action="store_true",
+                     help="synthesise a section (hmadem.image.synth) with a known aggregate fraction")
+    src.add_argument("--single-phase", metavar="MATERIAL",
+                     help="one material only (the paper's calibration specimens), e.g. limestone")
+    p.add_argument("--mixture", default="ac5_neat", help="mixture of the material library "
+                   "(default ac5_neat)")
+    p.add_argument("--materials", action="append", default=[], metavar="TOML",
+                   help="add materials from a TOML file (repeatable)")
+    p.add_argument("-o", "--output", required=True, metavar="MODEL_DIR", help="model folder to write")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing MODEL_DIR")
+    p.add_argument("--radius-mm", type=float, default=None,
+                   help="disk radius R, mm (default 0.127, the paper's; 0.25 with --single-phase)")
+    p.add_argument("--thickness-m", type=float, default=1.0, help="disk thickness t, m (default 1)")
+    p.add_argument("--shape", choices=("rect", "disk"), default=None,
+                   help="rectangular specimen (uniaxial) or disk (IDT); default rect, or disk "
+                   "with --diameter-mm")
+    img = p.add_argument_group("image input")
+    img.add_argument("--mm-per-px", type=float, help="image scale, mm per pixel")
+    img.add_argument("--dpi", type=float, help="image scale as scanner dots per inch")
+    img.add_argument("--window", type=float, nargs=4, metavar=("X", "Y", "W", "H"),
+                     help="window of the image to model, mm, from its top-left corner (y down)")
+    img.add_argument("--polarity", choices=("lighter", "darker", "auto"), default="lighter",
+                     help="aggregate lighter or darker than the matrix")
+    img.add_argument("--threshold", default="otsu", help="'otsu' or a fraction in (0, 1)")
+    img.add_argument("--min-aggregate-mm", type=float, default=2.0,
+                     help="smallest aggregate kept, equivalent diameter mm (default 2.0)")
+    img.add_argument("--specimen-mask", choices=("auto", "circle", "hull", "none"), default="auto")
+    syn = p.add_argument_group("synthetic / single-phase geometry")
+    syn.add_argument("--fraction", type=float, default=0.5, help="target aggregate fraction")
+    syn.add_argument("--seed", type=int, default=0, help="random seed of the synthetic section")
+    syn.add_argument("--width-mm", type=float, help="specimen width, mm (default 25)")
+    syn.add_argument("--height-mm", type=float, help="specimen height, mm (default 50)")
+    syn.add_argument("--diameter-mm", type=float, help="disk specimen diameter, mm (e.g. 150)")
+    syn.add_argument("--px-per-mm", type=float, default=10.0, help="synthetic image resolution")
+    syn.add_argument("--count", type=int, default=5000,
+                     help="--single-phase without a size: about this many disks, height = 2 x width")
+    mod = p.add_argument_group("model options")
+    mod.add_argument("--no-plates", action="store_true", help="no loading plates / strips")
+    mod.add_argument("--strip-width-mm", type=float, help="IDT strip width, mm (default 19 x D/150)")
+    mod.add_argument("--plate-friction", type=float, default=0.0, help="plate-disk friction mu")
+    mod.add_argument("--damping-ratio", type=float, default=0.1,
+                     help="fraction of critical damping of contacts and bonds (default 0.1)")
+    mod.add_argument("--friction-method", default="angle", choices=("angle", "mohr_coulomb", "griffith"))
+    mod.add_argument("--parallel-bond-radius", type=float, default=1.0,
+                     help="parallel-bond radius multiplier lambda")
+    mod.add_argument("--no-figure", action="store_true", help="skip model.png")
+    p.add_argument("--json", action="store_true", help="print a JSON summary (SI, units in keys)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import time
+
+    from ..errors import InputError
+    from ..materials import load_library
+    from ..micro import MicroOptions, mixture_micro
+    from ..units import MM
+
+    from ..safety import check_path
+
+    t0 = time.perf_counter()
+    check_path(args.output, "model folder (-o)")
+    lib = load_library(*args.materials)
+    mixture = lib.mixture(args.mixture)
+    if args.thickness_m is None or not args.thickness_m > 0:
+        raise InputError(f"build: --thickness-m must be > 0, got {args.thickness_m!r}")
+    default_r = 0.25 if args.single_phase else 0.127
+    radius = (args.radius_mm if args.radius_mm is not None else default_r) * MM
+    shape = args.shape or ("disk" if args.diameter_mm is not None else "rect")
+    if args.diameter_mm is not None and shape != "disk":
+        raise InputError("build: --diameter-mm makes a disk specimen; drop --shape rect")
+    if args.image is None and (args.mm_per_px is not None or args.dpi is not None or args.window):
+        raise InputError("build: --mm-per-px, --dpi and --window go with --image")
+
+    if args.image:
+        asm, prov = _from_image(args, radius, shape)
+    elif args.synthetic:
+        asm, prov = _from_synthetic(args, radius, shape)
+    else:
+        asm, prov = _single(args, lib, mixture, radius, shape)
+
+    from dataclasses import replace
+
+    from ..assembly.build import density_from_micro
+    from ..assembly.writer import write_model
+    from ..lmp.coeffs import CoeffOptions
+
+    opts = MicroOptions(radius=radius, thickness=args.thickness_m,
+                        friction_method=args.friction_method,
+                        parallel_bond_radius_multiplier=args.parallel_bond_radius)
+    micro = mixture_micro(mixture, opts)
+    asm = replace(asm, density=density_from_micro(micro))
+    coeff_opts = CoeffOptions(damping_ratio=args.damping_ratio, plate_friction=args.plate_friction)
+    prov["mixture"] = mixture.name
+    prov["command"] = "hmadem build"
+    side = write_model(args.output, asm, micro, prov, mixture=mixture, coeff_options=coeff_opts,
+                       figure=not args.no_figure, overwrite=args.overwrite)
+    elapsed = time.perf_counter() - t0
+    counts = side["counts"]
+    summary = {
+        "model_dir": str(args.output),
+        "files": side["files"],
+        "shape": asm.meta.get("shape"),
+        "radius_m": side["radius_m"],
+        "thickness_m": side["thickness_m"],
+        "aggregate_fraction": side["aggregate_fraction"],
+        "pixel_aggregate_fraction": side["pixel_aggregate_fraction"],
+        "atoms_total": counts["atoms_total"],
+        "bonds_total": counts["bonds_total"],
+        "counts": counts,
+        "mixture": mixture.name,
+        "seconds": elapsed,
+    }
+    if args.json:
+        from ._common import emit_json
+
+        emit_json(summary)
+    else:
+        print(f"wrote {args.output}: {counts['atoms_total']:,} disks "
+              f"({counts['atoms_aggregate']:,} aggregate, {counts['atoms_matrix']:,} matrix, "
+              f"{counts['atoms_interface']:,} interface, "
+              f"{counts['atoms_plate_bottom'] + counts['atoms_plate_top']:,} plate), "
+              f"{counts['bonds_total']:,} bonds, R = {radius / MM:g} mm, "
+              f"V_i = {side['aggregate_fraction']:.3f} ({elapsed:.1f} s)")
+    return 0
+
+
+def _from_image(args, radius: float, shape: str):
+    from ..assembly.build import assemble
+    from ..image.io import file_sha256, read_section, resolve_scale
+    from ..image.segment import SegmentParams, segment
+    from ..units import MM
+
+    image = read_section(args.image)
+    m_per_px = resolve_scale(image.shape, mm_per_px=args.mm_per_px, dpi=args.dpi)
+    thr = args.threshold if args.threshold == "otsu" else float(args.threshold)
+    params = SegmentParams(polarity=args.polarity, threshold=thr,
+                           min_aggregate_size_mm=args.min_aggregate_mm,
+                           specimen_mask=args.specimen_mask)
+    pm = segment(image, m_per_px, params)
+    window = None if not args.window else tuple(v * MM for v in args.window)
+    asm = assemble(pm.labels, m_per_px, radius=radius, shape=shape, window=window,
+                   thickness=args.thickness_m, plates=not args.no_plates,
+                   strip_width=None if args.strip_width_mm is None else args.strip_width_mm * MM)
+    prov = {
+        "input": {"kind": "image", "path": str(args.image), "sha256": file_sha256(args.image),
+                  "shape_px": list(image.shape)},
+        "scale": {"m_per_px": m_per_px, "mm_per_px": m_per_px / MM,
+                  "source": "mm_per_px" if args.mm_per_px is not None else "dpi"},
+        "window_mm": list(args.window) if args.window else None,
+        "segmentation": params.to_dict(),
+        "phase_map": pm.to_dict(),
+    }
+    return asm, prov
+
+
+def _from_synthetic(args, radius: float, shape: str):
+    from ..assembly.build import assemble
+    from ..errors import InputError
+    from ..image.synth import SynthParams, synthesize
+    from ..units import MM
+
+    if shape == "disk":
+        if args.width_mm is not None or args.height_mm is not None:
+            raise InputError("build: a synthetic disk takes --diameter-mm, not --width-mm/--height-mm")
+        params = SynthParams(diameter_mm=args.diameter_mm or 150.0, target_fraction=args.fraction,
+                             seed=args.seed, px_per_mm=args.px_per_mm)
+    else:
+        params = SynthParams(width_mm=args.width_mm or 25.0, height_mm=args.height_mm or 50.0,
+                             target_fraction=args.fraction, seed=args.seed,
+                             px_per_mm=args.px_per_mm)
+    sec = synthesize(params)
+    s = sec.m_per_px
+    window = None
+    if shape == "disk":
+        d = params.diameter_mm * MM
+        h, w = sec.labels.shape
+        window = (0.5 * (w * s - d), 0.5 * (h * s - d), d, d)
+    asm = assemble(sec.labels, s, radius=radius, shape=shape, window=window,
+                   thickness=args.thickness_m, plates=not args.no_plates,
+                   strip_width=None if args.strip_width_mm is None else args.strip_width_mm * MM)
+    prov = {"input": {"kind": "synthetic", "true_aggregate_fraction": sec.true_fraction,
+                      "n_aggregates": sec.n_stones},
+            "scale": {"m_per_px": s, "mm_per_px": s / MM, "source": "synthetic"},
+            "synthesis": params.to_dict()}
+    return asm, prov
+
+
+def _single(args, lib, mixture, radius: float, shape: str):
+    from ..assembly.build import single_phase, single_phase_by_count, single_phase_disk
+    from ..errors import InputError
+    from ..units import MM
+
+    material = lib.material(args.single_phase)
+    if material.name not in (mixture.aggregate.name, mixture.matrix.name):
+        raise InputError(
+            f"build: material {material.name!r} is not in mixture {mixture.name!r} "
+            f"({mixture.aggregate.name}, {mixture.matrix.name}); pass --mixture with it"
+        )
+    kind = material.kind
+    plates = not args.no_plates
+    if shape == "disk":
+        d = (args.diameter_mm or 150.0) * MM
+        sw = None if args.strip_width_mm is None else args.strip_width_mm * MM
+        asm = single_phase_disk(kind, d, radius, thickness=args.thickness_m, plates=plates,
+                                strip_width=sw)
+    elif args.width_mm is not None or args.height_mm is not None:
+        if args.width_mm is None or args.height_mm is None:
+            raise InputError("build: give both --width-mm and --height-mm (or neither, for --count)")
+        asm = single_phase(kind, args.width_mm * MM, args.height_mm * MM, radius,
+                           thickness=args.thickness_m, plates=plates)
+    else:
+        asm = single_phase_by_count(args.count, radius, 2.0, kind=kind,
+                                    thickness=args.thickness_m, plates=plates)
+    prov = {"input": {"kind": "single_phase", "material": material.name, "phase": kind}}
+    return asm, prov

@@ -1,0 +1,375 @@
+"""Micro parameters (Table 3, :class:`~hmadem.micro.MixtureMicro`) -> LAMMPS coefficients.
+
+The include file written by :func:`write_coefficients` holds only ``pair_coeff`` and
+``bond_coeff`` lines (with comments naming units); the deck sets the styles first::
+
+    units si / dimension 2 / atom_style bpm/sphere / newton on off / comm_modify vel yes
+    special_bonds lj 0 1 1 coul 1 1 1
+    pair_style    granular
+    bond_style    bpm/rotational smooth no        # break yes is the default
+    include       coeffs.in
+    fix           ... nve/bpm/sphere disc
+    fix           ... enforce2d
+
+``smooth no`` matters: ``smooth yes`` (LAMMPS's default) multiplies bond forces by
+``1 - B^4`` (B the breaking sum), which caps the largest force a bond can carry at
+about 0.53 of its strength and softens it long before that.
+
+The mapping (docs/lammps-mapping.md gives it with its consequences), SI units:
+
+Contact bonds (bond types 1 aggregate, 2 matrix; PFC's contact bond):
+    Kr = Kn = kn kn / (kn + kn) (Eq. 9, N/m); Ks = Eq. 10 (N/m);
+    Fcr = Sn, Fcs = Ss (Eq. 13, N); Kb = Kt = beta Kn R^2 (N m/rad, beta =
+    ``contact_bending``, small: PFC's contact bond carries no moment);
+    Tcb = Tct = "unbreakable" (``unbreakable_factor`` x Ss R, N m).
+Parallel bonds (bond type 3, aggregate-interface; PFC's parallel bond):
+    L = 2 lambda Rbar, A = L t, I = L^3 t / 12;
+    Kr = kpn A (+ Kn_c), Ks = kps A (+ Ks_c), with Kn_c, Ks_c the aggregate-matrix
+    contact stiffness of Eqs. 9-10 added while ``interface_contact_in_bond`` (LAMMPS
+    switches the pair contact off between bonded disks; PFC keeps the linear contact
+    acting beside the parallel bond); Kb = Kt = kpn I;
+    Fcr = sigma_pt A, Fcs = tau_po A, Tcb = sigma_pt I / (lambda Rbar), Tct unbreakable.
+Bond damping: gamma_n = 2 zeta sqrt(m_eff Kr), gamma_s = 2 zeta sqrt(m_eff Ks),
+    gamma_r = 2 zeta sqrt(I_eff Kb) / R, gamma_t = 4 zeta sqrt(I_eff Kt) (zeta =
+    ``damping_ratio``; m = rho pi R^2 t, I = m R^2 / 2).
+Pair contacts (pair_style granular, all type pairs i <= j):
+    hooke kn = series of the two disks' kn (a plate is rigid: the specimen disk's kn),
+    damping coeff_restitution e = exp(-pi zeta / sqrt(1 - zeta^2)) (= the damping
+    ratio zeta, independent of mass), tangential linear_history kt = series of the ks,
+    x_gamma_t = ``tangential_damping``, mu = the phase's (aggregate-matrix pairs: the
+    interface's; pairs with a plate: ``plate_friction``, default 0), limit_damping.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import asdict, dataclass
+from typing import Any, Mapping
+
+from ..assembly.model import (AGGREGATE, ATOM_TYPE_NAMES, BOND_AGGREGATE, BOND_INTERFACE,
+                              BOND_MATRIX, BOND_TYPE_NAMES, INTERFACE, MATRIX, N_ATOM_TYPES,
+                              PLATE_BOTTOM, PLATE_TOP)
+from ..errors import InputError
+from ..safety import check_path, check_token
+
+PLATES = (PLATE_BOTTOM, PLATE_TOP)
+
+#: what the deck must set before ``include``-ing the coefficient file
+EXPECTED_SETTINGS = {
+    "units": "si",
+    "dimension": "2",
+    "atom_style": "bpm/sphere",
+    "newton": "on off",
+    "comm_modify": "vel yes",
+    "special_bonds": "lj 0 1 1 coul 1 1 1",
+    "pair_style": "granular",
+    "bond_style": "bpm/rotational smooth no",
+    "fix_integrate": "nve/bpm/sphere disc",
+    "fix_2d": "enforce2d",
+}
+
+#: the argument order of bond_coeff for bond_style bpm/rotational, as LAMMPS's source
+#: (BondBPMRotational::coeff) reads it; the doc page lists tau_b,c before tau_t,c but
+#: the 8th argument is Tct and the 9th Tcb (checked by tests/unit/lmp/test_coeffs.py)
+BOND_ARGS = ("kr", "ks", "kt", "kb", "fcr", "fcs", "tct", "tcb",
+             "gamma_n", "gamma_s", "gamma_r", "gamma_t")
+BOND_UNITS = {"kr": "N/m", "ks": "N/m", "kt": "N m/rad", "kb": "N m/rad", "fcr": "N",
+              "fcs": "N", "tct": "N m", "tcb": "N m", "gamma_n": "N s/m", "gamma_s": "N s/m",
+              "gamma_r": "N s", "gamma_t": "N m s"}
+
+
+@dataclass(frozen=True)
+class CoeffOptions:
+    """Choices of the mapping that Table 3 does not fix (see docs/lammps-mapping.md).
+
+    damping_ratio: zeta, fraction of critical damping of each contact and bond (0 =
+    none). tangential_damping: pair granular's x_gamma_t (tangential damping =
+    x_gamma_t times the normal one). plate_friction: mu between plates and disks.
+    contact_bending: beta in Kb = beta Kn R^2 of the contact bonds (PFC: 0).
+    interface_contact_in_bond: add the aggregate-matrix contact stiffness to the
+    parallel bonds' Kr, Ks. unbreakable_factor: strengths that must not break are
+    this factor times the natural scale (Ss R for torques). limit_damping: pair
+    granular's limit_damping (no attractive damping force at separation).
+    """
+
+    damping_ratio: float = 0.1
+    tangential_damping: float = 1.0
+    plate_friction: float = 0.0
+    contact_bending: float = 0.01
+    interface_contact_in_bond: bool = True
+    unbreakable_factor: float = 1e12
+    limit_damping: bool = True
+
+    def __post_init__(self) -> None:
+        def num(name: str, lo: float, hi: float, lo_open: bool = False, hi_open: bool = False):
+            v = getattr(self, name)
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            ok = ok and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+            if not ok:
+                raise InputError(f"CoeffOptions(): {name} must be a number in "
+                                 f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}, "
+                                 f"got {v!r}")
+
+        num("damping_ratio", 0.0, 1.0, hi_open=True)
+        num("tangential_damping", 0.0, 1e3)
+        num("plate_friction", 0.0, 1e3)
+        num("contact_bending", 0.0, 1e6)
+        num("unbreakable_factor", 1.0, 1e100)
+        for name in ("interface_contact_in_bond", "limit_damping"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"CoeffOptions(): {name} must be True or False, "
+                                 f"got {getattr(self, name)!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _series(a: float, b: float) -> float:
+    return a * b / (a + b)
+
+
+def restitution(damping_ratio: float) -> float:
+    """Coefficient of restitution of a linear spring-dashpot with damping ratio zeta:
+    e = exp(-pi zeta / sqrt(1 - zeta^2)) (what pair granular's coeff_restitution inverts
+    for the hooke model)."""
+    z = float(damping_ratio)
+    if not 0.0 <= z < 1.0:
+        raise InputError(f"restitution(): damping_ratio must be in [0, 1), got {damping_ratio!r}")
+    return math.exp(-math.pi * z / math.sqrt(1.0 - z * z))
+
+
+def _check_geometry(micro, radius, thickness) -> tuple[float, float]:
+    opt = micro.options
+    r = opt.radius if radius is None else float(radius)
+    t = opt.thickness if thickness is None else float(thickness)
+    for name, v, ref in (("radius", r, opt.radius), ("thickness", t, opt.thickness)):
+        if not (math.isfinite(v) and v > 0):
+            raise InputError(f"write_coefficients(): {name} must be a positive number (m), got {v!r}")
+        if abs(v - ref) > 1e-9 * ref:
+            raise InputError(
+                f"write_coefficients(): {name} = {v:g} m differs from the {name} the micro "
+                f"parameters were computed for ({ref:g} m; Eq. 13 and Eq. 14 depend on it); "
+                f"recompute them with MicroOptions({name}={v:g})"
+            )
+    return r, t
+
+
+def _densities(micro, density: Mapping[int, float] | None) -> dict[int, float]:
+    agg, mat = float(micro.aggregate.density), float(micro.matrix.density)
+    out = {AGGREGATE: agg, MATRIX: mat, INTERFACE: mat, PLATE_BOTTOM: agg, PLATE_TOP: agg}
+    for k, v in (density or {}).items():
+        if int(k) not in out or not (math.isfinite(float(v)) and float(v) > 0):
+            raise InputError(f"write_coefficients(): density must map atom types 1-5 to "
+                             f"kg/m^3 > 0, got {k!r}: {v!r}")
+        out[int(k)] = float(v)
+    return out
+
+
+def coefficients(
+    micro,
+    *,
+    radius: float | None = None,
+    thickness: float | None = None,
+    density: Mapping[int, float] | None = None,
+    options: CoeffOptions = CoeffOptions(),
+) -> dict[str, Any]:
+    """The pair and bond coefficients (SI) of ``micro`` as a plain dict, with the
+    LAMMPS line of each; see the module docstring for the mapping. ``radius`` and
+    ``thickness`` (m) default to, and must equal, those of ``micro.options``;
+    ``density`` (kg/m^3 by atom type) defaults to the micro parameters' densities
+    (plates: the aggregate's) and enters only the damping coefficients."""
+    if not isinstance(options, CoeffOptions):
+        raise InputError(f"coefficients(): options must be a CoeffOptions, got {type(options).__name__}")
+    check_token(micro.name, "mixture name")
+    r, t = _check_geometry(micro, radius, thickness)
+    rho = _densities(micro, density)
+    agg, mat, itf = micro.aggregate, micro.matrix, micro.interface
+    zeta = options.damping_ratio
+    mass = {k: v * math.pi * r * r * t for k, v in rho.items()}
+    inertia = {k: 0.5 * m * r * r for k, m in mass.items()}
+
+    # ---- pairs
+    kn = {AGGREGATE: agg.kn, MATRIX: mat.kn, INTERFACE: mat.kn}
+    ks = {AGGREGATE: agg.ks, MATRIX: mat.ks, INTERFACE: mat.ks}
+    e = restitution(zeta)
+    pairs = []
+    for i in range(1, N_ATOM_TYPES + 1):
+        for j in range(i, N_ATOM_TYPES + 1):
+            pi_, pj = i in PLATES, j in PLATES
+            if pi_ and pj:
+                kn_ij, kt_ij = agg.kn, agg.ks
+            elif pi_ or pj:
+                s = j if pi_ else i
+                kn_ij, kt_ij = kn[s], ks[s]
+            else:
+                kn_ij, kt_ij = _series(kn[i], kn[j]), _series(ks[i], ks[j])
+            if pi_ or pj:
+                mu, mu_from = options.plate_friction, "plate_friction"
+            elif (i == AGGREGATE) != (j == AGGREGATE):
+                mu, mu_from = itf.mu, "interface"
+            elif i == AGGREGATE:
+                mu, mu_from = agg.mu, "aggregate"
+            else:
+                mu, mu_from = mat.mu, "matrix"
+            line = (f"pair_coeff {i} {j} hooke {kn_ij:.17g} {e:.17g} tangential linear_history "
+                    f"{kt_ij:.17g} {options.tangential_damping:.17g} {mu:.17g} "
+                    f"damping coeff_restitution" + (" limit_damping" if options.limit_damping else ""))
+            pairs.append({
+                "types": [i, j],
+                "names": [ATOM_TYPE_NAMES[i], ATOM_TYPE_NAMES[j]],
+                "kn_n_per_m": kn_ij,
+                "restitution": e,
+                "kt_n_per_m": kt_ij,
+                "x_gamma_t": options.tangential_damping,
+                "mu": mu,
+                "mu_from": mu_from,
+                "line": line,
+            })
+
+    # ---- bonds
+    big = options.unbreakable_factor
+
+    def damping(kr, ks_, kb, kt, m1, m2, i1, i2):
+        meff, ieff = _series(m1, m2), _series(i1, i2)
+        return {
+            "gamma_n": 2.0 * zeta * math.sqrt(meff * kr),
+            "gamma_s": 2.0 * zeta * math.sqrt(meff * ks_),
+            "gamma_r": 2.0 * zeta * math.sqrt(ieff * kb) / r,
+            "gamma_t": 4.0 * zeta * math.sqrt(ieff * kt),
+        }
+
+    bonds = []
+    for btype, phase, ptype in ((BOND_AGGREGATE, agg, AGGREGATE), (BOND_MATRIX, mat, MATRIX)):
+        kr_, ks_ = _series(phase.kn, phase.kn), _series(phase.ks, phase.ks)
+        kb = options.contact_bending * kr_ * r * r
+        c = {"kr": kr_, "ks": ks_, "kt": kb, "kb": kb, "fcr": phase.sn, "fcs": phase.ss,
+             "tct": big * phase.ss * r, "tcb": big * phase.ss * r}
+        c.update(damping(kr_, ks_, kb, kb, mass[ptype], mass[ptype], inertia[ptype], inertia[ptype]))
+        bonds.append({"type": btype, "name": BOND_TYPE_NAMES[btype], "model": "contact bond", **c})
+
+    lam = itf.radius_multiplier
+    length = 2.0 * lam * r
+    area = length * t
+    second_moment = length ** 3 * t / 12.0
+    kr_ = itf.kpn * area + (itf.kn_contact if options.interface_contact_in_bond else 0.0)
+    ks_ = itf.kps * area + (itf.ks_contact if options.interface_contact_in_bond else 0.0)
+    kb = itf.kpn * second_moment
+    tcb = itf.sigma_pt * second_moment / (lam * r)
+    c = {"kr": kr_, "ks": ks_, "kt": kb, "kb": kb, "fcr": itf.sigma_pt * area,
+         "fcs": itf.tau_po * area, "tct": big * itf.tau_po * area * r, "tcb": tcb}
+    c.update(damping(kr_, ks_, kb, kb, mass[AGGREGATE], mass[INTERFACE],
+                     inertia[AGGREGATE], inertia[INTERFACE]))
+    bonds.append({"type": BOND_INTERFACE, "name": BOND_TYPE_NAMES[BOND_INTERFACE],
+                  "model": "parallel bond", "area_m2": area, "second_moment_m4": second_moment,
+                  "bond_length_m": length, **c})
+    for b in bonds:
+        b["line"] = f"bond_coeff {b['type']} " + " ".join(f"{b[k]:.17g}" for k in BOND_ARGS)
+
+    return {
+        "mixture": micro.name,
+        "radius_m": r,
+        "thickness_m": t,
+        "density_kg_m3": {ATOM_TYPE_NAMES[k]: v for k, v in sorted(rho.items())},
+        "options": options.to_dict(),
+        "expects": dict(EXPECTED_SETTINGS),
+        "bond_args": list(BOND_ARGS),
+        "bond_units": dict(BOND_UNITS),
+        "pair": pairs,
+        "bond": bonds,
+        "mapping": MAPPING,
+    }
+
+
+#: the mapping in words, stored in the sidecar
+MAPPING = {
+    "contact_bond_kr": "Kn = kn_a kn_b / (kn_a + kn_b) (Eq. 9), N/m",
+    "contact_bond_ks": "Ks = ks_a ks_b / (ks_a + ks_b) (Eq. 10), N/m",
+    "contact_bond_fcr": "Sn = 2 sigma_t R t (Eq. 13), N",
+    "contact_bond_fcs": "Ss = 2 tau_o R t (Eq. 13), N",
+    "contact_bond_kb_kt": "contact_bending * Kn R^2, N m/rad (PFC contact bonds carry no moment)",
+    "contact_bond_tcb_tct": "unbreakable_factor * Ss R, N m (effectively infinite)",
+    "parallel_bond_geometry": "L = 2 lambda Rbar, A = L t, I = L^3 t / 12",
+    "parallel_bond_kr": "kpn A (+ Kn_contact if interface_contact_in_bond), N/m",
+    "parallel_bond_ks": "kps A (+ Ks_contact if interface_contact_in_bond), N/m",
+    "parallel_bond_kb_kt": "kpn I, N m/rad",
+    "parallel_bond_fcr": "sigma_pt A, N",
+    "parallel_bond_fcs": "tau_po A, N",
+    "parallel_bond_tcb": "sigma_pt I / (lambda Rbar), N m",
+    "parallel_bond_tct": "unbreakable_factor * tau_po A R, N m (no twist in 2D)",
+    "bond_damping": "gamma_n = 2 zeta sqrt(m_eff Kr), gamma_s = 2 zeta sqrt(m_eff Ks), "
+                    "gamma_r = 2 zeta sqrt(I_eff Kb) / R, gamma_t = 4 zeta sqrt(I_eff Kt)",
+    "pair_kn": "series of the two disks' kn (Eq. 9); with a plate: the disk's kn (rigid plate)",
+    "pair_kt": "series of the two disks' ks (Eq. 10); with a plate: the disk's ks",
+    "pair_damping": "coeff_restitution e = exp(-pi zeta / sqrt(1 - zeta^2))",
+    "pair_mu": "phase's mu (Eq. 15); aggregate-matrix: interface mu; plates: plate_friction",
+    "breaking": "LAMMPS: Fr/Fcr + |Fs|/Fcs + |Tb|/Tcb + |Tt|/Tct >= 1 (linear sum, "
+                "compression lowers it); PFC contact bond: Fn >= Sn or |Fs| >= Ss; PFC "
+                "parallel bond: F/A + |M| R/I >= sigma_pt or |Fs|/A >= tau_po",
+}
+
+
+def write_coefficients(
+    path: str | os.PathLike,
+    micro,
+    *,
+    radius: float | None = None,
+    thickness: float | None = None,
+    density: Mapping[int, float] | None = None,
+    plate_friction: float | None = None,
+    damping_ratio: float | None = None,
+    options: CoeffOptions | None = None,
+) -> dict[str, Any]:
+    """Write the coefficient include file for ``micro`` (a MixtureMicro) at ``path``
+    (validated for LAMMPS, written atomically) and return :func:`coefficients`'s dict.
+
+    ``plate_friction`` and ``damping_ratio`` override those of ``options``.
+    """
+    from dataclasses import replace
+
+    from ..io import atomic_file
+
+    p = check_path(path, "coefficient file path")
+    opts = options or CoeffOptions()
+    if plate_friction is not None:
+        opts = replace(opts, plate_friction=plate_friction)
+    if damping_ratio is not None:
+        opts = replace(opts, damping_ratio=damping_ratio)
+    data = coefficients(micro, radius=radius, thickness=thickness, density=density, options=opts)
+    with atomic_file(p) as fh:
+        fh.write(format_coefficients(data))
+    return data
+
+
+def format_coefficients(data: Mapping[str, Any]) -> str:
+    """The include file's text for a :func:`coefficients` dict."""
+    ex = data["expects"]
+    out = [
+        f"# hmadem pair and bond coefficients, mixture {data['mixture']}, "
+        f"R = {data['radius_m']:.17g} m, t = {data['thickness_m']:.17g} m (SI units)",
+        "# written by hmadem.lmp.coeffs.write_coefficients; include it after:",
+        f"#   units {ex['units']}",
+        f"#   dimension {ex['dimension']}",
+        f"#   atom_style {ex['atom_style']}",
+        f"#   newton {ex['newton']}",
+        f"#   comm_modify {ex['comm_modify']}",
+        f"#   special_bonds {ex['special_bonds']}",
+        f"#   pair_style {ex['pair_style']}",
+        f"#   bond_style {ex['bond_style']}     (break yes is the default; smooth yes would "
+        "cap bond forces at ~0.53 of the strengths)",
+        f"# and integrate with fix ... {ex['fix_integrate']} and fix ... {ex['fix_2d']}.",
+        "# atom types: " + ", ".join(f"{t} {n}" for t, n in ATOM_TYPE_NAMES.items()),
+        "# bond types: " + ", ".join(f"{t} {n}" for t, n in BOND_TYPE_NAMES.items()),
+        f"# options: {', '.join(f'{k}={v}' for k, v in data['options'].items())}",
+        "",
+        "# pair_coeff I J hooke kn[N/m] e[-] tangential linear_history kt[N/m] x_gamma_t[-] mu[-]"
+        " damping coeff_restitution",
+    ]
+    for p in data["pair"]:
+        out.append(f"# {p['names'][0]}-{p['names'][1]}: mu from {p['mu_from']}")
+        out.append(p["line"])
+    out += ["", "# bond_coeff T " + " ".join(f"{k}[{data['bond_units'][k]}]" for k in data["bond_args"])]
+    for b in data["bond"]:
+        out.append(f"# {b['name']}: {b['model']}")
+        out.append(b["line"])
+    return "\n".join(out) + "\n"

@@ -1,0 +1,534 @@
+"""The stable time step of a bonded-disk model, and optional density scaling.
+
+Velocity Verlet (what ``fix nve/bpm/sphere`` integrates) is stable for a linear
+system when ``dt < 2 / omega_max``, omega_max the highest natural frequency. This
+module builds the linearised stiffness of the model -- every bond (normal Kr, shear
+Ks with its rotational coupling, bending Kb) and every touching pair (contact kn,
+kt), each disk with 3 degrees of freedom (x, y, rotation about z), disks of the
+plates held fixed -- and finds omega_max of ``M^-1/2 K M^-1/2`` with Lanczos
+(:func:`scipy.sparse.linalg.eigsh`); masses are the disks' (``rho pi r^2 t``) and
+moments of inertia those of disks (``m r^2 / 2``, what ``fix nve/bpm/sphere disc``
+uses). A pair that is bonded counts with the stiffer of its bond and its contact
+spring, so the step stays stable after the bond breaks and the contact takes over.
+
+Two figures are reported:
+
+- ``dt_critical_s`` = 2 / omega_max (exact for the linear model; Gershgorin's bound,
+  which is never larger, is used when Lanczos does not converge);
+- ``dt_local_s`` = min over disks of sqrt(m_i / k_i) and sqrt(I_i / k_rot,i), with
+  k_i the sum of Kr + Ks over the disk's springs (the PFC-style estimate; it is
+  1.3-2 times below 2 / omega_max on hexagonal lattices).
+
+The step used is ``safety * dt_critical_s`` (default safety 0.5).
+
+Density scaling (``density_scaling=True``): a stiff aggregate disk has sqrt(m/k) ten
+times below a matrix disk, so without scaling the aggregate sets the step for
+everyone. Scaling multiplies the mass (and inertia) of every disk whose local
+sqrt(m_i/k_i) is below a target tau* by (tau*/tau_i)^2, so that no disk is faster
+than tau*; tau* is the largest, over the atom types present, of the median local
+time of that type (the matrix's, in an asphalt mixture). Static equilibrium does not
+depend on the masses, so a quasi-static test is unchanged as long as it stays
+quasi-static: the heavier disks carry larger inertial forces for the same
+accelerations, which the run's quasi-static checks (plate force imbalance, kinetic to
+stored energy) measure. It also slows waves in the scaled phase to the matrix's
+speed, so the number of steps per wave transit, not the wall time per step, is what
+it saves (about 4x for the paper's mixtures).
+
+All quantities SI: m, kg, N/m, s.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import InputError
+
+#: atom types of the plates (held fixed in the stability analysis)
+PLATE_TYPES = (4, 5)
+#: bond_coeff argument order of bond_style bpm/rotational (as hmadem.lmp.coeffs writes it)
+BOND_ARGS = ("kr", "ks", "kt", "kb", "fcr", "fcs", "tct", "tcb",
+             "gamma_n", "gamma_s", "gamma_r", "gamma_t")
+DEFAULT_SAFETY = 0.5
+
+
+# ----------------------------------------------------------------------------- model data
+@dataclass(frozen=True, eq=False)
+class ModelArrays:
+    """The parts of a model the time step depends on (SI).
+
+    positions (N, 2) m; radii (N,) m; masses (N,) kg; types (N,) atom types;
+    ids (N,) LAMMPS atom IDs; bonds (M, 2) zero-based indices; bond_types (M,).
+    """
+
+    positions: np.ndarray
+    radii: np.ndarray
+    masses: np.ndarray
+    types: np.ndarray
+    ids: np.ndarray
+    bonds: np.ndarray
+    bond_types: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = len(self.radii)
+        if self.positions.shape != (n, 2) or self.masses.shape != (n,) or self.types.shape != (n,):
+            raise InputError("ModelArrays(): positions (N, 2), masses (N,) and types (N,) must "
+                             f"match radii ({n},)")
+        if n and (np.any(self.masses <= 0) or np.any(self.radii <= 0)
+                  or not np.all(np.isfinite(self.masses))):
+            raise InputError("ModelArrays(): masses and radii must be positive and finite")
+
+    @property
+    def n_atoms(self) -> int:
+        return len(self.radii)
+
+    @property
+    def mobile(self) -> np.ndarray:
+        """Mask of the disks that move under forces (not plates)."""
+        return ~np.isin(self.types, PLATE_TYPES)
+
+
+def read_data_file(path: str | os.PathLike) -> ModelArrays:
+    """Read the Atoms and Bonds sections of a bpm/sphere LAMMPS data file.
+
+    Atoms columns: ``id mol type diameter density x y z``; the mass is LAMMPS's,
+    ``density * 4/3 pi r^3`` (hmadem's data files store the equivalent sphere density
+    so that this is the disk's mass). Independent of LAMMPS (pure text parsing).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise InputError(f"read_data_file(): cannot read {p}: {exc}") from exc
+    lines = text.splitlines()
+    sections: dict[str, list[str]] = {}
+    header = {}
+    current = None
+    known = {"Atoms", "Bonds", "Velocities", "Masses", "Pair Coeffs", "Bond Coeffs"}
+    for raw in lines[1:]:
+        line = raw.split("#", 1)[0].strip()
+        word = raw.strip().split("#", 1)[0].strip()
+        if word in known:
+            current = word
+            sections[current] = []
+            continue
+        if not line:
+            continue
+        if current is None:
+            m = re.match(r"^(\d+)\s+(atoms|bonds)$", line)
+            if m:
+                header[m.group(2)] = int(m.group(1))
+            continue
+        sections[current].append(line)
+    if "Atoms" not in sections:
+        raise InputError(f"read_data_file(): {p} has no Atoms section")
+    try:
+        atoms = np.array([s.split()[:8] for s in sections["Atoms"]], dtype=float)
+    except ValueError as exc:
+        raise InputError(f"read_data_file(): {p}: Atoms section is not 'id mol type diameter "
+                         f"density x y z': {exc}") from exc
+    if atoms.ndim != 2 or atoms.shape[1] < 8:
+        raise InputError(f"read_data_file(): {p}: Atoms rows need 8 columns (bpm/sphere)")
+    order = np.argsort(atoms[:, 0])
+    atoms = atoms[order]
+    ids = atoms[:, 0].astype(np.int64)
+    radii = 0.5 * atoms[:, 3]
+    masses = atoms[:, 4] * 4.0 / 3.0 * math.pi * radii ** 3
+    index = {int(i): k for k, i in enumerate(ids)}
+    bonds = np.zeros((0, 2), dtype=np.int64)
+    btypes = np.zeros(0, dtype=np.int64)
+    if sections.get("Bonds"):
+        b = np.array([s.split()[:4] for s in sections["Bonds"]], dtype=np.int64)
+        btypes = b[:, 1]
+        lut = np.vectorize(index.__getitem__, otypes=[np.int64])
+        try:
+            bonds = np.column_stack([lut(b[:, 2]), lut(b[:, 3])])
+        except KeyError as exc:
+            raise InputError(f"read_data_file(): {p}: a bond names atom {exc} that does not exist") from exc
+    if "atoms" in header and header["atoms"] != len(ids):
+        raise InputError(f"read_data_file(): {p} declares {header['atoms']} atoms but lists {len(ids)}")
+    return ModelArrays(atoms[:, 5:7].copy(), radii, masses, atoms[:, 2].astype(np.int64), ids,
+                       bonds, btypes)
+
+
+# ----------------------------------------------------------------------------- coefficients
+@dataclass(frozen=True)
+class Springs:
+    """Stiffnesses read from a coefficient include file (SI).
+
+    bond: bond type -> dict(kr, ks, kt, kb, ...) (N/m, N m/rad); pair: (i, j) with
+    i <= j -> dict(kn, kt) (N/m).
+    """
+
+    bond: Mapping[int, Mapping[str, float]]
+    pair: Mapping[tuple[int, int], Mapping[str, float]] = field(default_factory=dict)
+
+    def pair_springs(self, i: int, j: int) -> tuple[float, float]:
+        key = (min(i, j), max(i, j))
+        if key in self.pair:
+            return self.pair[key]["kn"], self.pair[key]["kt"]
+        for (a, b), v in self.pair.items():  # wildcard "* *" stored as (0, 0)
+            if a == 0 and b == 0:
+                return v["kn"], v["kt"]
+        return 0.0, 0.0
+
+    def check(self) -> None:
+        """Refuse impossible stiffnesses (InputError)."""
+        for t, c in self.bond.items():
+            for k in ("kr", "ks"):
+                v = c.get(k)
+                if v is None or not math.isfinite(v) or v <= 0:
+                    raise InputError(f"bond type {t}: {k} must be a positive stiffness (N/m), got {v!r}")
+            for k in ("kb", "kt"):
+                v = c.get(k, 0.0)
+                if not math.isfinite(v) or v < 0:
+                    raise InputError(f"bond type {t}: {k} must be >= 0 (N m/rad), got {v!r}")
+            for k in ("fcr", "fcs", "tct", "tcb"):
+                v = c.get(k)
+                if v is not None and (not math.isfinite(v) or v <= 0):
+                    raise InputError(f"bond type {t}: strength {k} must be positive, got {v!r}")
+            for k in ("gamma_n", "gamma_s", "gamma_r", "gamma_t"):
+                v = c.get(k, 0.0)
+                if not math.isfinite(v) or v < 0:
+                    raise InputError(f"bond type {t}: damping {k} must be >= 0, got {v!r}")
+        for key, c in self.pair.items():
+            for k in ("kn", "kt"):
+                v = c.get(k, 0.0)
+                if not math.isfinite(v) or v < 0:
+                    raise InputError(f"pair {key}: {k} must be >= 0 (N/m), got {v!r}")
+            if c.get("kn", 0.0) <= 0:
+                raise InputError(f"pair {key}: the contact stiffness kn must be positive, got {c.get('kn')!r}")
+
+
+def _types(token: str, n: int = 5) -> list[int]:
+    if token == "*":
+        return list(range(1, n + 1))
+    m = re.match(r"^(\d*)\*(\d*)$", token)
+    if m:
+        lo = int(m.group(1) or 1)
+        hi = int(m.group(2) or n)
+        return list(range(lo, hi + 1))
+    return [int(token)]
+
+
+def parse_coefficients(text: str) -> Springs:
+    """Springs from the text of a coefficient include file (``pair_coeff I J hooke kn ...
+    tangential linear_history kt ...`` and ``bond_coeff T kr ks kt kb ...``)."""
+    bond: dict[int, dict[str, float]] = {}
+    pair: dict[tuple[int, int], dict[str, float]] = {}
+    for raw in text.splitlines():
+        line = raw.split("#", 1)[0].split()
+        if not line:
+            continue
+        if line[0] == "bond_coeff":
+            vals = [float(v) for v in line[2:2 + len(BOND_ARGS)]]
+            if len(vals) < 4:
+                raise InputError(f"bond_coeff line has too few values for bpm/rotational: {raw!r}")
+            for t in _types(line[1], 3):
+                bond[t] = dict(zip(BOND_ARGS, vals))
+        elif line[0] == "pair_coeff":
+            words = line[3:]
+            kn = kt = 0.0
+            if words and words[0] in ("hooke", "hertz"):
+                kn = float(words[1])
+            if "tangential" in words:
+                k = words.index("tangential")
+                model = words[k + 1]
+                if model in ("linear_history", "mindlin", "mindlin_rescale") and words[k + 2] != "NULL":
+                    kt = float(words[k + 2])
+            for i in _types(line[1]):
+                for j in _types(line[2]):
+                    pair[(min(i, j), max(i, j))] = {"kn": kn, "kt": kt}
+    return Springs(bond, pair)
+
+
+def read_coefficients(path: str | os.PathLike) -> Springs:
+    """:func:`parse_coefficients` of a file."""
+    try:
+        return parse_coefficients(Path(path).read_text())
+    except OSError as exc:
+        raise InputError(f"read_coefficients(): cannot read {path}: {exc}") from exc
+
+
+# ----------------------------------------------------------------------------- stiffness
+def _touching_pairs(model: ModelArrays, tol: float = 1e-6) -> np.ndarray:
+    from scipy.spatial import cKDTree
+
+    if model.n_atoms < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    rmax = float(model.radii.max())
+    pairs = cKDTree(model.positions).query_pairs(2 * rmax * (1 + tol), output_type="ndarray")
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    d = np.linalg.norm(model.positions[pairs[:, 0]] - model.positions[pairs[:, 1]], axis=1)
+    keep = d <= (model.radii[pairs[:, 0]] + model.radii[pairs[:, 1]]) * (1 + tol)
+    pairs = np.sort(pairs[keep], axis=1)
+    return pairs
+
+
+def spring_list(model: ModelArrays, springs: Springs) -> dict[str, np.ndarray]:
+    """Every spring of the linearised model: pair indices (i, j), kn, ks (N/m), kb
+    (N m/rad). Bonded pairs take the stiffer of bond and contact per component."""
+    springs.check()
+    bonds = np.sort(np.asarray(model.bonds, dtype=np.int64).reshape(-1, 2), axis=1)
+    kr = np.zeros(len(bonds))
+    ks = np.zeros(len(bonds))
+    kb = np.zeros(len(bonds))
+    for t in np.unique(model.bond_types):
+        if int(t) not in springs.bond:
+            raise InputError(f"bond type {int(t)} has no bond_coeff")
+        sel = model.bond_types == t
+        c = springs.bond[int(t)]
+        kr[sel], ks[sel], kb[sel] = c["kr"], c["ks"], c.get("kb", 0.0)
+    contacts = _touching_pairs(model)
+    # contact springs for every touching pair (bonded or not)
+    ti, tj = model.types[contacts[:, 0]], model.types[contacts[:, 1]]
+    ckn = np.zeros(len(contacts))
+    ckt = np.zeros(len(contacts))
+    for a, b in {(int(min(x, y)), int(max(x, y))) for x, y in zip(ti, tj)}:
+        sel = (np.minimum(ti, tj) == a) & (np.maximum(ti, tj) == b)
+        ckn[sel], ckt[sel] = springs.pair_springs(a, b)
+    # merge: bonded pairs -> max(bond, contact); unbonded touching pairs -> contact
+    n = model.n_atoms
+    key_b = bonds[:, 0] * n + bonds[:, 1]
+    key_c = contacts[:, 0] * n + contacts[:, 1]
+    pos = {int(k): m for m, k in enumerate(key_b)}
+    extra_i, extra_kn, extra_kt = [], [], []
+    for m, k in enumerate(key_c):
+        idx = pos.get(int(k))
+        if idx is None:
+            extra_i.append(m)
+        else:
+            kr[idx] = max(kr[idx], ckn[m])
+            ks[idx] = max(ks[idx], ckt[m])
+    extra_i = np.asarray(extra_i, dtype=np.int64)
+    pairs = np.vstack([bonds, contacts[extra_i]]) if len(extra_i) else bonds
+    return {
+        "pairs": pairs,
+        "kn": np.concatenate([kr, ckn[extra_i]]) if len(extra_i) else kr,
+        "ks": np.concatenate([ks, ckt[extra_i]]) if len(extra_i) else ks,
+        "kb": np.concatenate([kb, np.zeros(len(extra_i))]) if len(extra_i) else kb,
+    }
+
+
+def stiffness_matrix(model: ModelArrays, springs: Springs | dict[str, np.ndarray]):
+    """The (3N, 3N) sparse stiffness of the linearised model at its reference state
+    (DOFs x, y, theta of every disk; plates included, remove them to hold them fixed)."""
+    import scipy.sparse as sp
+
+    s = springs if isinstance(springs, dict) else spring_list(model, springs)
+    p = s["pairs"]
+    a, b = p[:, 0], p[:, 1]
+    d = model.positions[a] - model.positions[b]
+    length = np.linalg.norm(d, axis=1)
+    if np.any(length <= 0):
+        raise InputError("stiffness_matrix(): two disks sit at the same position")
+    nx, ny = d[:, 0] / length, d[:, 1] / length
+    ra, rb = model.radii[a], model.radii[b]
+    # generalised strain vectors over (ux_a, uy_a, th_a, ux_b, uy_b, th_b)
+    z = np.zeros_like(nx)
+    g_n = np.stack([nx, ny, z, -nx, -ny, z], axis=1)
+    g_s = np.stack([-ny, nx, -ra, ny, -nx, -rb], axis=1)
+    g_b = np.stack([z, z, np.ones_like(z), z, z, -np.ones_like(z)], axis=1)
+    k_loc = (s["kn"][:, None, None] * g_n[:, :, None] * g_n[:, None, :]
+             + s["ks"][:, None, None] * g_s[:, :, None] * g_s[:, None, :]
+             + s["kb"][:, None, None] * g_b[:, :, None] * g_b[:, None, :])
+    idx = np.stack([3 * a, 3 * a + 1, 3 * a + 2, 3 * b, 3 * b + 1, 3 * b + 2], axis=1)
+    rows = np.repeat(idx[:, :, None], 6, axis=2).ravel()
+    cols = np.repeat(idx[:, None, :], 6, axis=1).ravel()
+    n3 = 3 * model.n_atoms
+    return sp.csr_matrix((k_loc.ravel(), (rows, cols)), shape=(n3, n3))
+
+
+# ----------------------------------------------------------------------------- time step
+@dataclass(frozen=True)
+class TimestepReport:
+    """The time step and how it was found (SI)."""
+
+    dt_s: float  #: the step to use: safety * dt_critical_s
+    dt_critical_s: float  #: 2 / omega_max of the linearised model (with the masses used)
+    dt_local_s: float  #: min over disks of sqrt(m/k) and sqrt(I/k_rot)
+    dt_gershgorin_s: float  #: rigorous lower bound on dt_critical_s
+    safety: float
+    method: str  #: "lanczos" or "gershgorin"
+    omega_max_rad_s: float
+    density_scaling: bool
+    mass_factors: np.ndarray = field(repr=False)  #: per-atom mass multipliers (1 = unscaled)
+    tau_target_s: float | None = None
+    dt_critical_unscaled_s: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        f = self.mass_factors
+        return {
+            "dt_s": self.dt_s,
+            "dt_critical_s": self.dt_critical_s,
+            "dt_local_s": self.dt_local_s,
+            "dt_gershgorin_s": self.dt_gershgorin_s,
+            "safety": self.safety,
+            "method": self.method,
+            "omega_max_rad_s": self.omega_max_rad_s,
+            "density_scaling": self.density_scaling,
+            "tau_target_s": self.tau_target_s,
+            "dt_critical_unscaled_s": self.dt_critical_unscaled_s,
+            "mass_factor_max": float(f.max()) if len(f) else 1.0,
+            "mass_factor_mean": float(f.mean()) if len(f) else 1.0,
+            "scaled_fraction": float(np.mean(f > 1.0 + 1e-12)) if len(f) else 0.0,
+        }
+
+
+def _local_times(model: ModelArrays, s: dict[str, np.ndarray], masses: np.ndarray):
+    n = model.n_atoms
+    p = s["pairs"]
+    k_tr = np.zeros(n)
+    k_rot = np.zeros(n)
+    for col, r in ((0, model.radii[p[:, 0]]), (1, model.radii[p[:, 1]])):
+        np.add.at(k_tr, p[:, col], s["kn"] + s["ks"])
+        np.add.at(k_rot, p[:, col], s["ks"] * r * r + s["kb"])
+    inertia = 0.5 * masses * model.radii ** 2
+    with np.errstate(divide="ignore"):
+        tau = np.where(k_tr > 0, np.sqrt(masses / np.where(k_tr > 0, k_tr, 1.0)), np.inf)
+        tau_r = np.where(k_rot > 0, np.sqrt(inertia / np.where(k_rot > 0, k_rot, 1.0)), np.inf)
+    return tau, tau_r
+
+
+def _omega_max(model: ModelArrays, K, masses: np.ndarray) -> tuple[float, float, str]:
+    """(omega_max, omega_gershgorin, method) with the plates held fixed."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spl
+
+    mob = np.flatnonzero(model.mobile)
+    if len(mob) == 0:
+        raise InputError("critical_timestep(): the model has no mobile disk")
+    dof = np.stack([3 * mob, 3 * mob + 1, 3 * mob + 2], axis=1).ravel()
+    Km = K[dof][:, dof]
+    inertia = 0.5 * masses[mob] * model.radii[mob] ** 2
+    minv = np.stack([1 / masses[mob], 1 / masses[mob], 1 / inertia], axis=1).ravel()
+    d = sp.diags(np.sqrt(minv))
+    A = (d @ Km @ d).tocsr()
+    gersh = float(np.max(np.asarray(abs(A).sum(axis=1)).ravel()))
+    w_g = math.sqrt(gersh)
+    if A.shape[0] <= 3:
+        lam = float(np.max(np.linalg.eigvalsh(A.toarray())))
+        return math.sqrt(max(lam, 0.0)), w_g, "dense"
+    try:
+        lam = float(spl.eigsh(A, k=1, which="LA", tol=1e-6, maxiter=5000,
+                              return_eigenvectors=False)[0])
+        if not (math.isfinite(lam) and lam > 0):
+            raise ValueError(lam)
+        return math.sqrt(lam), w_g, "lanczos"
+    except Exception:  # ArpackNoConvergence or a degenerate matrix: use the rigorous bound
+        return w_g, w_g, "gershgorin"
+
+
+def mass_scaling_factors(model: ModelArrays, springs: Springs | dict[str, np.ndarray],
+                         tau_target: float | None = None) -> tuple[np.ndarray, float]:
+    """Per-atom mass factors >= 1 that lift every mobile disk's local time sqrt(m/k) to
+    at least ``tau_target`` (s; default: the largest per-type median local time), and
+    the target used. Plates keep factor 1."""
+    s = springs if isinstance(springs, dict) else spring_list(model, springs)
+    tau, _ = _local_times(model, s, model.masses)
+    mob = model.mobile & np.isfinite(tau)
+    if tau_target is None:
+        meds = [float(np.median(tau[mob & (model.types == t)]))
+                for t in np.unique(model.types[mob])]
+        tau_target = max(meds) if meds else 0.0
+    if not (math.isfinite(tau_target) and tau_target >= 0):
+        raise InputError(f"mass_scaling_factors(): tau_target must be >= 0 s, got {tau_target!r}")
+    f = np.ones(model.n_atoms)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        need = mob & (tau < tau_target)
+        f[need] = (tau_target / tau[need]) ** 2
+    return f, float(tau_target)
+
+
+def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = DEFAULT_SAFETY,
+                      density_scaling: bool = False, tau_target: float | None = None) -> TimestepReport:
+    """The stable step of ``model`` with ``springs`` (see the module docstring).
+
+    Raises InputError for impossible parameters: non-positive stiffness or mass, a
+    safety factor outside (0, 1].
+    """
+    if not (isinstance(safety, (int, float)) and math.isfinite(safety) and 0 < safety <= 1):
+        raise InputError(f"critical_timestep(): safety must be in (0, 1], got {safety!r}")
+    s = spring_list(model, springs)
+    K = stiffness_matrix(model, s)
+    factors = np.ones(model.n_atoms)
+    target = None
+    dt_unscaled = None
+    if density_scaling:
+        w0, _, _ = _omega_max(model, K, model.masses)
+        dt_unscaled = 2.0 / w0
+        factors, target = mass_scaling_factors(model, s, tau_target)
+    masses = model.masses * factors
+    w, w_g, method = _omega_max(model, K, masses)
+    tau, tau_r = _local_times(model, s, masses)
+    mob = model.mobile
+    dt_local = float(min(np.min(tau[mob]), np.min(tau_r[mob])))
+    dt_crit = 2.0 / w
+    return TimestepReport(
+        dt_s=safety * dt_crit, dt_critical_s=dt_crit, dt_local_s=dt_local,
+        dt_gershgorin_s=2.0 / w_g, safety=float(safety), method=method, omega_max_rad_s=w,
+        density_scaling=bool(density_scaling), mass_factors=factors, tau_target_s=target,
+        dt_critical_unscaled_s=dt_unscaled,
+    )
+
+
+def check_timestep(dt: float, report: TimestepReport, *, allow_unstable: bool = False) -> float:
+    """Return ``dt`` (s) if it is positive and below the critical step of ``report``;
+    raise InputError otherwise (``allow_unstable`` skips the upper bound, for tests
+    that provoke a blow-up on purpose)."""
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise InputError(f"dt must be a positive number of seconds, got {dt!r}")
+    if dt > report.dt_critical_s and not allow_unstable:
+        raise InputError(
+            f"dt = {dt:.4g} s is above the stable time step of this model "
+            f"(2/omega_max = {report.dt_critical_s:.4g} s); use dt <= "
+            f"{report.safety * report.dt_critical_s:.4g} s (safety {report.safety:g}) or leave "
+            "dt unset to have it chosen"
+        )
+    return float(dt)
+
+
+def write_mass_factors(path: str | os.PathLike, model: ModelArrays, factors: np.ndarray) -> None:
+    """An atomfile (``variable NAME atomfile PATH``) of per-atom mass multipliers."""
+    from ..io import atomic_file
+
+    with atomic_file(path) as fh:
+        fh.write("# hmadem per-atom mass multipliers (density scaling): atom-ID factor\n")
+        fh.write("\n".join(f"{int(i)} {float(f):.17g}" for i, f in zip(model.ids, factors)))
+        fh.write("\n")
+
+
+def model_timestep(model_dir: str | os.PathLike, **kw: Any) -> TimestepReport:
+    """:func:`critical_timestep` of ``model_dir/model.data`` with ``model_dir/coeffs.in``."""
+    d = Path(model_dir)
+    return critical_timestep(read_data_file(d / "model.data"), read_coefficients(d / "coeffs.in"), **kw)
+
+
+def main(argv: list[str] | None = None) -> int:  # pragma: no cover - thin CLI
+    """``python -m hmadem.lmp.timestep MODEL_DIR [--density-scaling] [--safety S]``:
+    print the time step for the plain decks (``-var dt``)."""
+    import argparse
+    import json
+
+    ap = argparse.ArgumentParser(prog="python -m hmadem.lmp.timestep")
+    ap.add_argument("model_dir")
+    ap.add_argument("--safety", type=float, default=DEFAULT_SAFETY)
+    ap.add_argument("--density-scaling", action="store_true")
+    ap.add_argument("--mass-file", help="write the per-atom mass factors (atomfile) here")
+    a = ap.parse_args(argv)
+    rep = model_timestep(a.model_dir, safety=a.safety, density_scaling=a.density_scaling)
+    if a.mass_file:
+        write_mass_factors(a.mass_file, read_data_file(Path(a.model_dir) / "model.data"),
+                           rep.mass_factors)
+    print(json.dumps(rep.to_dict(), indent=2))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

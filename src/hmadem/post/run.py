@@ -1,0 +1,744 @@
+"""A run folder as one object: the only module of :mod:`hmadem.post` that reads files.
+
+:func:`open_run` (or :class:`RunDir`) takes a folder written by the virtual-test runner
+and gives
+
+- ``run.model``      the model sidecar (``model.json``) as a dict
+- ``run.results``    headline results (``results.json``), unit-carrying keys
+- ``run.choices``    the run choices (``run.json``)
+- ``run.timeseries`` the time series (``timeseries.csv``) as a DataFrame
+- ``run.curve()``    strain and compressive-positive stress (Pa) of the loading plate
+- ``run.universe()`` the particle dump as an MDAnalysis Universe (``LAMMPSDUMP``)
+- ``run.frame(i)``   one particle frame as float64 arrays (LAMMPS's own coordinates)
+- ``run.bonds(i)``, ``run.contacts(i)``, ``run.broken_bonds()``  the ``dump local``
+  files as DataFrames, ``run.model_bonds()`` the bond list of ``model.data``.
+
+Particle dumps are read by MDAnalysis only. ``dump local`` files, which MDAnalysis does
+not read, are located by their ``ITEM:`` headers and their entries parsed by
+:func:`pandas.read_csv`; nothing else here parses numbers by hand. Everything below
+this module (:mod:`~hmadem.post.quantities`, :mod:`~hmadem.post.figures`) takes plain
+arrays and DataFrames and does not know about files.
+
+Which file is which is decided by content, not by name alone: every file of the run
+folder that starts with ``ITEM: TIMESTEP`` is a dump; ``ITEM: ATOMS`` marks a particle
+dump, ``ITEM: ENTRIES`` a local dump, sorted into bonds / broken bonds / contacts by its
+name (``broken``, ``bond``, ``contact`` or ``pair``) and then by its columns. The column
+names that the readers look for are listed in :data:`COLUMN_ALIASES`.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import mmap
+import os
+import warnings
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import InputError
+
+#: canonical column -> names accepted in time series and local dumps (first match wins)
+COLUMN_ALIASES: dict[str, tuple[str, ...]] = {
+    "step": ("step", "timestep", "Step", "time_step"),
+    "time_s": ("time_s", "time", "t_s"),
+    "strain": ("strain", "axial_strain", "strain_yy", "eps_yy", "strain_axial"),
+    "stress_top_pa": ("stress_top_pa", "top_stress_pa", "sigma_top_pa", "stress_pa",
+                      "plate_top_stress_pa", "stress_yy_top_pa"),
+    "stress_bottom_pa": ("stress_bottom_pa", "bottom_stress_pa", "sigma_bottom_pa",
+                         "plate_bottom_stress_pa", "stress_yy_bottom_pa"),
+    "load_n": ("load_n", "force_top_n", "top_force_n", "plate_top_force_n"),
+    "ke_j": ("ke_j", "kinetic_energy_j", "ke"),
+    # local dumps
+    "id1": ("id1", "batom1", "patom1", "atom1", "i", "c_bprop[1]"),
+    "id2": ("id2", "batom2", "patom2", "atom2", "j", "c_bprop[2]"),
+    "type": ("type", "btype", "bond_type"),
+    "dist_m": ("dist_m", "dist", "distance_m", "r_m"),
+    "force_n": ("force_n", "force", "f_n", "fmag_n"),
+    "fx_n": ("fx_n", "fx"),
+    "fy_n": ("fy_n", "fy"),
+    "x_m": ("x_m", "x", "xc_m"),
+    "y_m": ("y_m", "y", "yc_m"),
+}
+
+#: broken-bond counts in the time series, per bond type: canonical name -> aliases
+BROKEN_SERIES = {
+    1: ("broken_bonds_aggregate", "broken_aggregate", "broken_bonds_1", "broken_1"),
+    2: ("broken_bonds_matrix", "broken_matrix", "broken_bonds_2", "broken_2"),
+    3: ("broken_bonds_interface", "broken_interface", "broken_bonds_3", "broken_3"),
+}
+
+_MODEL_FILES = ("model.json", "model.data")
+_RUN_MARKERS = ("results.json", "run.json", "timeseries.csv")
+
+#: LAMMPS atom styles -> MDAnalysis DATAParser atom_style strings
+_MDA_ATOM_STYLES = {
+    "bpm/sphere": "id resid type diameter density x y z",
+    "sphere": "id type diameter density x y z",
+    "atomic": "id type x y z",
+    "bond": "id resid type x y z",
+    "molecular": "id resid type x y z",
+    "full": "id resid type charge x y z",
+}
+
+
+def resolve_column(columns: Iterable[str], canonical: str, *, required: bool = True,
+                   where: str = "table") -> str | None:
+    """The name in ``columns`` standing for ``canonical`` (see :data:`COLUMN_ALIASES`)."""
+    cols = list(columns)
+    for name in COLUMN_ALIASES.get(canonical, (canonical,)):
+        if name in cols:
+            return name
+    if required:
+        raise InputError(
+            f"{where} has no {canonical!r} column (looked for "
+            f"{', '.join(COLUMN_ALIASES.get(canonical, (canonical,)))}); it has: {', '.join(cols)}"
+        )
+    return None
+
+
+# ---------------------------------------------------------------- dump headers
+
+
+@dataclass(frozen=True)
+class DumpIndex:
+    """Where the frames of a LAMMPS text dump are: steps, entry counts, byte spans."""
+
+    path: Path
+    kind: str  #: "atoms" or "entries"
+    steps: np.ndarray
+    counts: np.ndarray
+    columns: tuple[str, ...]
+    starts: np.ndarray  #: byte offset of each frame's first data line
+    ends: np.ndarray  #: byte offset after each frame's last data line
+    box: tuple[float, float, float, float, float, float]  #: first frame's bounds
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+
+def index_dump(path: str | os.PathLike) -> DumpIndex:
+    """Locate the frames of a text dump (``dump custom`` or ``dump local``) by its headers.
+
+    Only the ``ITEM:`` header lines are read (memory-mapped search); the data lines are
+    left to MDAnalysis (particles) or :func:`read_local_dump` (entries).
+    """
+    path = Path(path)
+    try:
+        fh = open(path, "rb")
+    except OSError as exc:
+        raise InputError(f"index_dump(): cannot open {path}: {exc.strerror}") from exc
+    with fh:
+        size = os.fstat(fh.fileno()).st_size
+        if size == 0:
+            raise InputError(f"index_dump(): {path} is empty")
+        with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+            if not mm[:14] == b"ITEM: TIMESTEP":
+                raise InputError(f"index_dump(): {path} is not a LAMMPS text dump "
+                                 "(it does not start with 'ITEM: TIMESTEP')")
+            steps, counts, starts, ends = [], [], [], []
+            columns: tuple[str, ...] = ()
+            kind = ""
+            box: tuple[float, ...] = ()
+            pos = 0
+            while pos < size:
+                head_end = pos
+                lines = []
+                while True:  # header: up to and including the ITEM: ATOMS/ENTRIES line
+                    nl = mm.find(b"\n", head_end)
+                    if nl < 0:
+                        raise InputError(f"index_dump(): {path} ends inside a frame header")
+                    line = mm[head_end:nl].decode("ascii", "replace").strip()
+                    lines.append(line)
+                    head_end = nl + 1
+                    if line.startswith("ITEM: ATOMS") or line.startswith("ITEM: ENTRIES"):
+                        break
+                    if len(lines) > 20:
+                        raise InputError(f"index_dump(): malformed frame header in {path} "
+                                         f"at byte {pos}")
+                try:
+                    step = int(lines[1])
+                    n = int(lines[3])
+                except (IndexError, ValueError) as exc:
+                    raise InputError(f"index_dump(): malformed frame header in {path} at "
+                                     f"byte {pos}: {lines[:4]}") from exc
+                last = lines[-1].split()
+                this_kind = "atoms" if last[1] == "ATOMS" else "entries"
+                if not kind:
+                    kind, columns = this_kind, tuple(last[2:])
+                    try:
+                        bi = next(i for i, s in enumerate(lines) if s.startswith("ITEM: BOX"))
+                        box = tuple(float(v) for ln in lines[bi + 1: bi + 4]
+                                    for v in ln.split()[:2])
+                    except (StopIteration, ValueError):
+                        box = (np.nan,) * 6
+                nxt = mm.find(b"ITEM: TIMESTEP", head_end)
+                end = size if nxt < 0 else nxt
+                steps.append(step)
+                counts.append(n)
+                starts.append(head_end)
+                ends.append(end)
+                pos = end
+    return DumpIndex(path, kind, np.asarray(steps, dtype=np.int64),
+                     np.asarray(counts, dtype=np.int64), columns,
+                     np.asarray(starts, dtype=np.int64), np.asarray(ends, dtype=np.int64),
+                     tuple(box))  # type: ignore[arg-type]
+
+
+def _dump_kind(path: Path) -> str | None:
+    """'atoms', 'entries' or None, from the first ~12 lines only."""
+    try:
+        with open(path, "rb") as fh:
+            if fh.read(14) != b"ITEM: TIMESTEP":
+                return None
+            fh.seek(0)
+            for _ in range(12):
+                line = fh.readline()
+                if line.startswith(b"ITEM: ATOMS"):
+                    return "atoms"
+                if line.startswith(b"ITEM: ENTRIES"):
+                    return "entries"
+    except OSError:
+        return None
+    return None
+
+
+def read_local_dump(path: str | os.PathLike | DumpIndex, *,
+                    frames: Sequence[int] | int | None = None) -> "pd.DataFrame":  # noqa: F821
+    """A ``dump local`` file as one DataFrame with a leading ``step`` column.
+
+    The leading column holds the frame's step; it is named ``frame_step`` instead when
+    the entries have a ``step`` column of their own (as the broken-bond dump's break step).
+
+    ``frames``: frame indices to read (negative counts from the end; default all).
+    Columns keep the names of the file's ``ITEM: ENTRIES`` line; integer-valued id and
+    type columns become integers. An empty frame contributes no rows.
+    """
+    import pandas as pd
+
+    idx = path if isinstance(path, DumpIndex) else index_dump(path)
+    if idx.kind != "entries":
+        raise InputError(f"read_local_dump(): {idx.path} is a particle dump, not a dump local")
+    sel = range(len(idx)) if frames is None else (
+        [frames] if isinstance(frames, (int, np.integer)) else list(frames))
+    sel = [int(f) + len(idx) if int(f) < 0 else int(f) for f in sel]
+    for f in sel:
+        if not 0 <= f < len(idx):
+            raise InputError(f"read_local_dump(): frame {f} out of range for {idx.path} "
+                             f"({len(idx)} frames)")
+    cols = list(idx.columns)
+    with open(idx.path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        blob = b"".join(mm[idx.starts[f]: idx.ends[f]] for f in sel if idx.counts[f] > 0)
+    if blob.strip():
+        df = pd.read_csv(io.BytesIO(blob), sep=r"\s+", header=None, names=cols,
+                         index_col=False, engine="c")
+    else:
+        df = pd.DataFrame({c: np.empty(0) for c in cols})
+    counts = np.array([idx.counts[f] for f in sel], dtype=np.int64)
+    if len(df) != counts.sum():
+        raise InputError(f"read_local_dump(): {idx.path}: {len(df)} entry lines where the "
+                         f"headers announce {counts.sum()}")
+    # the frame's step; an entry column named 'step' (e.g. the break step) keeps its name
+    df.insert(0, "frame_step" if "step" in cols else "step", np.repeat(idx.steps[sel], counts))
+    for c in df.columns:
+        if c in ("step", "frame_step") or any(c in COLUMN_ALIASES[k] for k in ("id1", "id2", "type")):
+            v = df[c].to_numpy()
+            if v.dtype.kind == "f" and len(v) and np.all(np.isfinite(v)) and np.all(v == np.round(v)):
+                df[c] = v.astype(np.int64)
+    return df
+
+
+def _canonical(df, names: Sequence[str], where: str, optional: Sequence[str] = ()):
+    """Rename the columns standing for ``names`` (+ optional ones) to canonical names."""
+    ren = {}
+    for n in names:
+        ren[resolve_column(df.columns, n, where=where)] = n
+    for n in optional:
+        c = resolve_column(df.columns, n, required=False)
+        if c is not None and c not in ren:
+            ren[c] = n
+    return df.rename(columns=ren)
+
+
+# ------------------------------------------------------------------------ frames
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One particle frame (SI, float64, sorted by atom id).
+
+    ``x``, ``y`` are the coordinates LAMMPS wrote (MDAnalysis's ``positions`` are the
+    same shifted to a box origin at 0 and stored in float32; these are not).
+    ``data`` holds every other per-atom column of the dump by its name.
+    """
+
+    index: int
+    step: int
+    ids: np.ndarray
+    types: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    radius: np.ndarray | None
+    data: Mapping[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 2) centres, m."""
+        return np.column_stack([self.x, self.y])
+
+
+# ------------------------------------------------------------------------ run dir
+
+
+def _read_json(path: Path, what: str) -> dict:
+    try:
+        with open(path) as fh:
+            data = json.load(fh)
+    except FileNotFoundError as exc:
+        raise InputError(f"{what}: {path} does not exist") from exc
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{what}: {path} is not valid JSON ({exc})") from exc
+    if not isinstance(data, dict):
+        raise InputError(f"{what}: {path} must hold a JSON object, got {type(data).__name__}")
+    return data
+
+
+class RunDir:
+    """A virtual-test run folder (see the module docstring for what it gives).
+
+    ``path``: the run folder. ``model_dir``: the model folder (default: ``model_dir``
+    of ``run.json`` relative to the run, else ``RUN/model``, else the run folder or its
+    parent when they hold ``model.json``). Everything is read lazily and cached.
+    """
+
+    def __init__(self, path: str | os.PathLike, *, model_dir: str | os.PathLike | None = None):
+        p = Path(path)
+        if not p.exists():
+            raise InputError(f"run folder {p} does not exist")
+        if not p.is_dir():
+            raise InputError(f"{p} is a file, not a run folder")
+        if not any((p / m).is_file() for m in _RUN_MARKERS):
+            raise InputError(f"{p} is not a run folder: it has none of {', '.join(_RUN_MARKERS)}")
+        self.path = p
+        self._model_dir_arg = None if model_dir is None else Path(model_dir)
+        self._indices: dict[str, DumpIndex] = {}
+
+    def __repr__(self) -> str:
+        return f"RunDir({str(self.path)!r})"
+
+    @property
+    def name(self) -> str:
+        return self.path.resolve().name
+
+    # -- JSON and CSV --------------------------------------------------------------
+    @cached_property
+    def results(self) -> dict:
+        """``results.json`` ({} when absent)."""
+        f = self.path / "results.json"
+        return _read_json(f, "run results") if f.exists() else {}
+
+    @cached_property
+    def choices(self) -> dict:
+        """``run.json``: the run choices ({} when absent)."""
+        f = self.path / "run.json"
+        return _read_json(f, "run choices") if f.exists() else {}
+
+    @cached_property
+    def model_dir(self) -> Path | None:
+        if self._model_dir_arg is not None:
+            if not self._model_dir_arg.is_dir():
+                raise InputError(f"model folder {self._model_dir_arg} does not exist")
+            return self._model_dir_arg
+        cands = []
+        for key in ("model_dir", "model_path", "model"):
+            v = self.choices.get(key)
+            if isinstance(v, str) and v:
+                q = Path(v)
+                cands += [q] if q.is_absolute() else [self.path / q, Path.cwd() / q]
+        cands += [self.path / "model", self.path, self.path.parent]
+        for c in cands:
+            if c.is_dir() and any((c / f).is_file() for f in _MODEL_FILES):
+                return c
+        return None
+
+    def _model_file(self, name: str) -> Path:
+        d = self.model_dir
+        if d is None or not (d / name).is_file():
+            where = "no model folder found" if d is None else f"not in {d}"
+            raise InputError(f"run {self.path}: {name} {where} (set model_dir in run.json "
+                             "or pass model_dir=)")
+        return d / name
+
+    @cached_property
+    def model(self) -> dict:
+        """The model sidecar ``model.json`` ({} when the model folder has none)."""
+        try:
+            f = self._model_file("model.json")
+        except InputError:
+            return {}
+        return _read_json(f, "model sidecar")
+
+    @cached_property
+    def timeseries(self) -> "pd.DataFrame":  # noqa: F821
+        """``timeseries.csv`` as read (column names untouched)."""
+        import pandas as pd
+
+        f = self.path / "timeseries.csv"
+        if not f.is_file():
+            raise InputError(f"run {self.path} has no timeseries.csv")
+        try:
+            df = pd.read_csv(f)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+            raise InputError(f"{f} is not a readable CSV table: {exc}") from exc
+        if df.empty:
+            raise InputError(f"{f} has no rows")
+        return df
+
+    def curve(self, *, plate: str = "top") -> "pd.DataFrame":  # noqa: F821
+        """Strain and stress of the loading branch and beyond, compression positive.
+
+        Columns: ``strain`` (-, compression positive), ``stress_pa`` (Pa), plus
+        ``step``/``time_s`` when the time series has them. ``plate``: "top" (the
+        loading plate, as the paper), "bottom" or "mean" (mean of the magnitudes).
+        """
+        import pandas as pd
+
+        ts = self.timeseries
+        where = f"{self.path / 'timeseries.csv'}"
+        strain = ts[resolve_column(ts.columns, "strain", where=where)].to_numpy(float)
+        top_c = resolve_column(ts.columns, "stress_top_pa", required=plate == "top", where=where)
+        bot_c = resolve_column(ts.columns, "stress_bottom_pa", required=plate != "top", where=where)
+        if plate == "top":
+            s = ts[top_c].to_numpy(float)
+        elif plate == "bottom":
+            s = ts[bot_c].to_numpy(float)
+        elif plate == "mean":
+            if top_c is None:
+                raise InputError(f"{where} has no top-plate stress for plate='mean'")
+            s = 0.5 * (np.abs(ts[top_c].to_numpy(float)) + np.abs(ts[bot_c].to_numpy(float)))
+        else:
+            raise InputError(f"curve(): plate must be 'top', 'bottom' or 'mean', got {plate!r}")
+        from .quantities import compression_positive
+
+        out = {"strain": compression_positive(strain), "stress_pa": compression_positive(s)}
+        for k in ("step", "time_s"):
+            c = resolve_column(ts.columns, k, required=False)
+            if c is not None:
+                out[k] = ts[c].to_numpy()
+        return pd.DataFrame(out)
+
+    def broken_series(self) -> "pd.DataFrame | None":  # noqa: F821
+        """Cumulative broken bonds per bond type vs strain from the time series.
+
+        Columns ``strain``, ``broken_1``, ``broken_2``, ``broken_3`` (bond types 1
+        aggregate, 2 matrix, 3 interface; missing types omitted), or None when the time
+        series has no broken-bond column.
+        """
+        import pandas as pd
+
+        ts = self.timeseries
+        out = {}
+        for t, names in BROKEN_SERIES.items():
+            for n in names:
+                if n in ts.columns:
+                    out[f"broken_{t}"] = ts[n].to_numpy()
+                    break
+        if not out:
+            return None
+        strain = self.curve()["strain"].to_numpy()
+        return pd.DataFrame({"strain": strain, **out})
+
+    # -- dumps ---------------------------------------------------------------------------
+    @cached_property
+    def dumps(self) -> dict[str, list[Path]]:
+        """Dump files by role: ``particles``, ``bonds``, ``broken``, ``contacts``.
+
+        A ``files`` mapping in ``run.json`` (role -> file name) wins; otherwise every
+        file of the folder starting with ``ITEM: TIMESTEP`` is sorted by content and name.
+        """
+        roles: dict[str, list[Path]] = {"particles": [], "bonds": [], "broken": [], "contacts": []}
+        given = self.choices.get("files") if isinstance(self.choices.get("files"), dict) else {}
+        alias = {"particles": ("particles", "dump", "atoms", "particle_dump"),
+                 "bonds": ("bonds", "bond_dump"), "broken": ("broken", "broken_bonds"),
+                 "contacts": ("contacts", "pairs", "contact_dump")}
+        for role, keys in alias.items():
+            for k in keys:
+                v = given.get(k)
+                if v:
+                    vs = [v] if isinstance(v, str) else list(v)
+                    roles[role] = [self.path / s for s in vs if (self.path / s).is_file()]
+                    break
+        if any(roles.values()):
+            return roles
+        for f in sorted(self.path.iterdir()):
+            if not f.is_file() or f.suffix in (".json", ".csv", ".in", ".data", ".html",
+                                               ".png", ".svg", ".npz", ".txt"):
+                continue
+            kind = _dump_kind(f)
+            if kind is None:
+                continue
+            low = f.name.lower()
+            if kind == "atoms":
+                roles["particles"].append(f)
+            elif "broken" in low or "break" in low:
+                roles["broken"].append(f)
+            elif "contact" in low or "pair" in low:
+                roles["contacts"].append(f)
+            elif "bond" in low:
+                roles["bonds"].append(f)
+        return roles
+
+    def _dump(self, role: str) -> Path:
+        files = self.dumps[role]
+        if not files:
+            raise InputError(f"run {self.path} has no {role} dump (a LAMMPS dump whose name "
+                             f"says {role!r}; found: "
+                             f"{', '.join(p.name for ps in self.dumps.values() for p in ps) or 'none'})")
+        if len(files) > 1 and role != "particles":
+            raise InputError(f"run {self.path} has several {role} dumps: "
+                             f"{', '.join(p.name for p in files)}; name one in run.json 'files'")
+        return files[0]
+
+    def has(self, role: str) -> bool:
+        """Whether the run has a dump of this role (particles/bonds/broken/contacts)."""
+        return bool(self.dumps.get(role))
+
+    def dump_index(self, role: str) -> DumpIndex:
+        """The header index (steps, counts, columns) of the dump of ``role``."""
+        if role not in self._indices:
+            self._indices[role] = index_dump(self._dump(role))
+        return self._indices[role]
+
+    @property
+    def frame_steps(self) -> np.ndarray:
+        """Steps of the particle dump frames."""
+        return self.dump_index("particles").steps
+
+    def strain_at_steps(self, steps: Any) -> np.ndarray:
+        """Strain (compression positive) at the given steps, interpolated in the time
+        series."""
+        c = self.curve()
+        if "step" not in c:
+            raise InputError(f"{self.path / 'timeseries.csv'} has no step column: cannot "
+                             "put dump frames on the strain axis")
+        return np.interp(np.asarray(steps, float), c["step"].to_numpy(float),
+                         c["strain"].to_numpy(float))
+
+    def universe(self, **kwargs: Any):
+        """The particle dump as an MDAnalysis Universe (``format='LAMMPSDUMP'``).
+
+        Per-atom columns other than id are read into ``ts.data`` at float64
+        (``additional_columns``); ``ts.data['x']``/``['y']`` are LAMMPS's coordinates,
+        ``ts.positions`` MDAnalysis's (box shifted to the origin, float32). The
+        topology is ``model.data`` (with its bonds) when that matches the dump, else
+        the dump itself. ``ts.time`` is the step number (``dt=1``).
+        """
+        import MDAnalysis as mda
+
+        path = self._dump("particles")
+        cols = [c for c in self.dump_index("particles").columns if c != "id"]
+        kw = dict(format="LAMMPSDUMP", additional_columns=cols, dt=1.0,
+                  lammps_coordinate_convention="auto")
+        kw.update(kwargs)
+        trajectory = [str(p) for p in self.dumps["particles"]]
+        traj = trajectory[0] if len(trajectory) == 1 else trajectory
+        topo = self._data_topology()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # dt, missing masses, guessing
+            if topo is not None:
+                try:
+                    return mda.Universe(str(topo[0]), traj, atom_style=topo[1], **kw)
+                except (ValueError, IndexError, KeyError):
+                    pass  # atom count or style mismatch: fall back on the dump topology
+            try:
+                return mda.Universe(traj, **kw)
+            except (ValueError, IndexError, OSError) as exc:
+                raise InputError(f"MDAnalysis cannot read the particle dump {path}: {exc}") from exc
+
+    def _data_topology(self) -> tuple[Path, str] | None:
+        try:
+            data = self._model_file("model.data")
+        except InputError:
+            return None
+        style = _data_atom_style(data)
+        if style not in _MDA_ATOM_STYLES:
+            return None
+        return data, _MDA_ATOM_STYLES[style]
+
+    @cached_property
+    def _universe(self):
+        return self.universe()
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.frame_steps) if self.has("particles") else 0
+
+    def frame(self, index: int = -1) -> Frame:
+        """Particle frame ``index`` (negative from the end) as float64 arrays by atom id."""
+        u = self._universe
+        n = u.trajectory.n_frames
+        i = index + n if index < 0 else index
+        if not 0 <= i < n:
+            raise InputError(f"frame(): index {index} out of range ({n} frames in "
+                             f"{self._dump('particles')})")
+        ts = u.trajectory[i]
+        data = {k: np.asarray(v) for k, v in ts.data.items() if isinstance(v, np.ndarray)}
+        if "x" in data and "y" in data:
+            x, y = data.pop("x"), data.pop("y")
+        else:  # scaled/unwrapped conventions: MDAnalysis's positions (shifted, float32)
+            x, y = ts.positions[:, 0].astype(float), ts.positions[:, 1].astype(float)
+        types = data.pop("type", None)
+        types = (np.asarray(u.atoms.types).astype(int) if types is None else types.astype(int))
+        return Frame(index=i, step=int(ts.data["step"]), ids=np.asarray(u.atoms.ids),
+                     types=types, x=x, y=y, radius=data.pop("radius", None), data=data)
+
+    def _local_frame_for(self, role: str, index: int | None):
+        """Frame index in the local dump of ``role`` matching particle frame ``index``."""
+        idx = self.dump_index(role)
+        if index is None:
+            return None
+        if self.has("particles"):
+            steps = self.frame_steps
+            i = index + len(steps) if index < 0 else index
+            if not 0 <= i < len(steps):
+                raise InputError(f"frame index {index} out of range ({len(steps)} frames)")
+            hit = np.flatnonzero(idx.steps == steps[i])
+            if not len(hit):
+                raise InputError(f"{idx.path.name} has no frame at step {steps[i]} "
+                                 f"(particle frame {index}); its steps: {idx.steps.tolist()[:10]}")
+            return int(hit[0])
+        return index
+
+    def bonds(self, index: int | None = -1) -> "pd.DataFrame":  # noqa: F821
+        """Intact bonds at particle frame ``index`` (None: all frames).
+
+        Canonical columns: step, id1, id2, type, force_n (compression > 0) and, when
+        dumped, dist_m, fx_n, fy_n.
+        """
+        df = read_local_dump(self.dump_index("bonds"), frames=self._local_frame_for("bonds", index))
+        return _canonical(df, ("id1", "id2", "force_n"), str(self._dump("bonds")),
+                          optional=("type", "dist_m", "fx_n", "fy_n"))
+
+    def contacts(self, index: int | None = -1) -> "pd.DataFrame":  # noqa: F821
+        """Neighbour pairs at particle frame ``index``: step, id1, id2, force_n, dist_m."""
+        df = read_local_dump(self.dump_index("contacts"),
+                             frames=self._local_frame_for("contacts", index))
+        return _canonical(df, ("id1", "id2", "force_n"), str(self._dump("contacts")),
+                          optional=("dist_m", "fx_n", "fy_n"))
+
+    def broken_bonds(self) -> "pd.DataFrame":  # noqa: F821
+        """Every broken bond: step (of breaking), id1, id2, x_m, y_m and its bond type.
+
+        The type comes from the dump when it has one, else from ``model.data``'s bond
+        list (0 where the pair is not found).
+        """
+        df = read_local_dump(self.dump_index("broken"))
+        df = _canonical(df, ("id1", "id2"), str(self._dump("broken")),
+                        optional=("type", "x_m", "y_m"))
+        if "type" not in df.columns:
+            try:
+                mb = self.model_bonds()
+            except InputError:
+                mb = None
+            from .quantities import bond_types_for
+
+            df["type"] = (np.zeros(len(df), int) if mb is None else
+                          bond_types_for(df["id1"].to_numpy(), df["id2"].to_numpy(), mb))
+        return df
+
+    @cached_property
+    def _model_bonds(self):
+        import MDAnalysis as mda
+        import pandas as pd
+
+        data = self._model_file("model.data")
+        style = _data_atom_style(data)
+        if style not in _MDA_ATOM_STYLES:
+            raise InputError(f"{data}: atom style {style!r} is not one hmadem.post reads "
+                             f"({', '.join(_MDA_ATOM_STYLES)}); its 'Atoms' line must say e.g. "
+                             "'Atoms # bpm/sphere'")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            try:
+                u = mda.Universe(str(data), format="DATA", atom_style=_MDA_ATOM_STYLES[style])
+            except (ValueError, IndexError) as exc:
+                raise InputError(f"MDAnalysis cannot read {data}: {exc}") from exc
+        ids = np.asarray(u.atoms.ids)
+        if not hasattr(u, "bonds") or len(u.bonds) == 0:
+            return pd.DataFrame({"id1": np.empty(0, int), "id2": np.empty(0, int),
+                                 "type": np.empty(0, int)}), u
+        parts = []
+        td = u.bonds.topDict  # bond type -> the bonds of that type
+        for key in td.keys():
+            ij = td[key].indices
+            t = key[0] if isinstance(key, tuple) else key
+            parts.append((ids[ij[:, 0]], ids[ij[:, 1]], np.full(len(ij), int(t))))
+        a, b, t = (np.concatenate(v) for v in zip(*parts))
+        df = pd.DataFrame({"id1": np.minimum(a, b), "id2": np.maximum(a, b), "type": t})
+        df = df.sort_values(["id1", "id2"], ignore_index=True)
+        return df, u
+
+    def model_bonds(self) -> "pd.DataFrame":  # noqa: F821
+        """The bonds of ``model.data`` (read by MDAnalysis): id1 < id2, type."""
+        return self._model_bonds[0]
+
+    def model_atoms(self) -> "pd.DataFrame":  # noqa: F821
+        """The atoms of ``model.data``: id, type, x, y (m) at their initial places."""
+        import pandas as pd
+
+        u = self._model_bonds[1]
+        return pd.DataFrame({"id": np.asarray(u.atoms.ids), "type": np.asarray(u.atoms.types).astype(int),
+                             "x": u.atoms.positions[:, 0].astype(float),
+                             "y": u.atoms.positions[:, 1].astype(float)})
+
+    # -- provenance ---------------------------------------------------------------------
+    def log_path(self) -> Path | None:
+        for n in ("log.lammps", "lammps.log", "log.txt"):
+            if (self.path / n).is_file():
+                return self.path / n
+        return None
+
+    def lammps_version(self) -> str | None:
+        """The LAMMPS version line of the log (``LAMMPS (22 Jul 2025 ...)``), if any."""
+        p = self.log_path()
+        if p is None:
+            return None
+        with open(p, errors="replace") as fh:
+            for _ in range(5):
+                line = fh.readline()
+                if line.startswith("LAMMPS ("):
+                    return line.strip()
+        return None
+
+    def log_tail(self, n: int = 20) -> str:
+        from collections import deque
+
+        p = self.log_path()
+        if p is None:
+            return ""
+        with open(p, errors="replace") as fh:
+            return "".join(deque(fh, maxlen=n))
+
+
+def _data_atom_style(path: Path) -> str | None:
+    """The atom style named on the ``Atoms # style`` line of a data file (None if absent)."""
+    with open(path, errors="replace") as fh:
+        for line in fh:
+            s = line.strip()
+            if s.startswith("Atoms"):
+                _, _, comment = s.partition("#")
+                return comment.strip() or None
+    return None
+
+
+def open_run(path: str | os.PathLike, **kwargs: Any) -> RunDir:
+    """Open a run folder; InputError when it is missing or not a run folder."""
+    return RunDir(path, **kwargs)
+
+
+__all__ = ["COLUMN_ALIASES", "DumpIndex", "Frame", "RunDir", "index_dump", "open_run",
+           "read_local_dump", "resolve_column"]

@@ -1,0 +1,504 @@
+"""From a :class:`~hmadem.post.run.RunDir` to headline numbers and figure inputs.
+
+This is the glue between the file layer (:mod:`hmadem.post.run`) and the pure
+functions (:mod:`hmadem.post.quantities`, :mod:`hmadem.post.figures`): it picks the
+arrays out of a run and hands them on. Results are plain dicts with unit-carrying keys
+(SI: ``_pa``, ``_n``, ``_m``; strains are plain numbers), JSON-able.
+
+- :func:`summarize_run`   one run -> dict (moduli, peak, softening, cracking,
+                          coordination, force statistics, IDT strengths, corrections,
+                          quasi-static checks, notes on what could not be computed)
+- :func:`summarize_runs`  several runs -> DataFrame, one row per run
+- :func:`run_figures`     one run -> {name: Figure}
+- :func:`batch_figures`   several runs -> {name: Figure}
+- :func:`theoretical_bounds` Voigt-Reuss and Hashin-Shtrikman bounds on a grid of E*_AM
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import InputError
+from . import quantities as q
+from .run import RunDir, open_run
+
+#: the atom types of the specimen (not the plates)
+SPECIMEN_TYPES = (1, 2, 3)
+
+
+def _num(d: Mapping[str, Any] | None, *paths: str) -> float | None:
+    """The first finite number found at one of the dotted ``paths`` of ``d``."""
+    for p in paths:
+        cur: Any = d
+        for part in p.split("."):
+            if not isinstance(cur, Mapping) or part not in cur:
+                cur = None
+                break
+            cur = cur[part]
+        if isinstance(cur, (int, float)) and not isinstance(cur, bool) and math.isfinite(cur):
+            return float(cur)
+    return None
+
+
+def _str(d: Mapping[str, Any] | None, *paths: str) -> str | None:
+    for p in paths:
+        cur: Any = d
+        for part in p.split("."):
+            if not isinstance(cur, Mapping) or part not in cur:
+                cur = None
+                break
+            cur = cur[part]
+        if isinstance(cur, str) and cur:
+            return cur
+    return None
+
+
+def protocol_of(run: RunDir) -> str:
+    """The run's protocol name (``run.json`` 'protocol'), lower case ('' if unknown)."""
+    return (_str(run.choices, "protocol", "test", "kind") or
+            _str(run.model, "geometry.kind") or "").lower()
+
+
+def is_idt(run: RunDir) -> bool:
+    p = protocol_of(run)
+    return "idt" in p or "indirect" in p
+
+
+def materials_of(run: RunDir) -> dict[str, Any]:
+    """E*_AM, E_agg (Pa), Poisson ratios, %CNF and the mixture name from the sidecar."""
+    m = run.model
+    return {
+        "mixture": _str(m, "materials.mixture", "mixture") or _str(run.choices, "mixture"),
+        "e_am_pa": _num(m, "materials.matrix.elastic_modulus_pa", "e_am_pa",
+                        "materials.matrix.modulus_pa"),
+        "e_agg_pa": _num(m, "materials.aggregate.elastic_modulus_pa", "e_agg_pa",
+                         "materials.aggregate.modulus_pa"),
+        "nu_am": _num(m, "materials.matrix.poisson_ratio"),
+        "nu_agg": _num(m, "materials.aggregate.poisson_ratio"),
+        "cnf_percent": _num(m, "materials.matrix.cnf_percent", "cnf_percent"),
+        "frequency_hz": _num(run.choices, "frequency_hz") or _num(m, "frequency_hz"),
+    }
+
+
+def measured_of(run: RunDir) -> dict[str, float]:
+    """Laboratory values stored with the run (results, run.json or sidecar), Pa."""
+    out = {}
+    for key, paths in {
+        "measured_modulus_pa": ("measured_modulus_pa", "lab_modulus_pa", "lab.modulus_pa",
+                                "measured.modulus_pa"),
+        "measured_strength_pa": ("measured_strength_pa", "lab_strength_pa", "lab.strength_pa",
+                                 "measured.strength_pa"),
+    }.items():
+        for src in (run.results, run.choices, run.model):
+            v = _num(src, *paths)
+            if v is not None:
+                out[key] = v
+                break
+    return out
+
+
+# ------------------------------------------------------------------------- one run
+
+
+def _frame_index_near_step(run: RunDir, step: float) -> int:
+    steps = run.frame_steps
+    return int(np.argmin(np.abs(steps - step)))
+
+
+def peak_frame(run: RunDir) -> int:
+    """Index of the particle frame nearest the peak stress (last frame if unknown)."""
+    try:
+        c = run.curve()
+        if "step" in c:
+            return _frame_index_near_step(run, float(c["step"].iloc[int(np.argmax(c["stress_pa"]))]))
+    except InputError:
+        pass
+    return run.n_frames - 1
+
+
+def frame_pairs(run: RunDir, index: int, *, contacts: bool = True):
+    """Positions, and bond + contact pairs of one particle frame (for force chains).
+
+    Returns (frame, pairs) where pairs is a DataFrame id1, id2, force_n, kind
+    ('bond'/'contact'); contacts are the neighbour pairs that overlap
+    (dist < r1 + r2, or a non-zero force when no distance was dumped) and are not
+    bonded.
+    """
+    import pandas as pd
+
+    fr = run.frame(index)
+    parts = []
+    if run.has("bonds"):
+        b = run.bonds(index)
+        parts.append(pd.DataFrame({"id1": b["id1"], "id2": b["id2"], "force_n": b["force_n"],
+                                   "kind": "bond"}))
+    if contacts and run.has("contacts"):
+        c = run.contacts(index)
+        c = c[touching(fr, c)]
+        if parts:
+            c = c[~_is_bonded(c, parts[0])]
+        parts.append(pd.DataFrame({"id1": c["id1"], "id2": c["id2"], "force_n": c["force_n"],
+                                   "kind": "contact"}))
+    pairs = (pd.concat(parts, ignore_index=True) if parts else
+             pd.DataFrame({"id1": [], "id2": [], "force_n": [], "kind": []}))
+    return fr, pairs
+
+
+def touching(fr, contacts) -> np.ndarray:
+    """Mask of neighbour pairs in contact in frame ``fr`` (overlap, or force != 0)."""
+    if "dist_m" in contacts.columns and fr.radius is not None:
+        i, j, ok = q.pair_index(fr.ids, contacts["id1"].to_numpy(), contacts["id2"].to_numpy())
+        r = fr.radius
+        return ok & q.in_contact(contacts["dist_m"].to_numpy(), r[i], r[j])
+    return contacts["force_n"].to_numpy() != 0
+
+
+def _is_bonded(pairs, bonds) -> np.ndarray:
+    if not len(pairs) or not len(bonds):
+        return np.zeros(len(pairs), bool)
+    import pandas as pd
+
+    t = q.bond_types_for(pairs["id1"].to_numpy(), pairs["id2"].to_numpy(),
+                         pd.DataFrame({"id1": bonds["id1"], "id2": bonds["id2"],
+                                       "type": np.ones(len(bonds), int)}))
+    return t > 0
+
+
+def coordination(run: RunDir, index: int) -> dict[str, float]:
+    """Coordination of the specimen disks (types 1-3) at particle frame ``index``.
+
+    Counts intact bonds and (unbonded) contacts whose two disks are both specimen
+    disks; Z = 2 (bonds + contacts) / specimen disks.
+    """
+    fr, pairs = frame_pairs(run, index)
+    spec = np.isin(fr.types, SPECIMEN_TYPES)
+    i, j, ok = q.pair_index(fr.ids, pairs["id1"].to_numpy(), pairs["id2"].to_numpy())
+    inside = ok & spec[i] & spec[j]
+    nb = int(np.sum(inside & (pairs["kind"].to_numpy() == "bond")))
+    nc = int(np.sum(inside & (pairs["kind"].to_numpy() == "contact")))
+    ns = int(spec.sum())
+    return {"step": fr.step, "n_particles": ns, "n_bonds": nb, "n_contacts": nc,
+            "coordination_number": q.coordination_number(ns, nb, nc) if ns else math.nan}
+
+
+def break_table(run: RunDir):
+    """Broken bonds with the strain at which each broke (DataFrame), or None."""
+    if not run.has("broken"):
+        return None
+    bb = run.broken_bonds()
+    step_col = "step"
+    try:
+        bb = bb.assign(strain=run.strain_at_steps(bb[step_col].to_numpy(float)))
+    except InputError:
+        bb = bb.assign(strain=np.nan)
+    return bb
+
+
+def broken_curve(run: RunDir):
+    """(strain, {type: cumulative count}) from the time series, else from the dump."""
+    s = run.broken_series()
+    if s is not None:
+        counts = {int(c.split("_")[1]): s[c].to_numpy() for c in s.columns if c.startswith("broken_")}
+        return s["strain"].to_numpy(), counts
+    bb = break_table(run)
+    if bb is None:
+        return None
+    grid = run.curve()["strain"].to_numpy()
+    bc = q.broken_counts(bb["strain"].to_numpy(), bb["type"].to_numpy(), grid)
+    return grid, {t: bc[f"broken_{t}"].to_numpy() for t in (1, 2, 3)}
+
+
+def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
+                  window: tuple[float, float] = (0.0, q.SECANT_STRAIN),
+                  v_o: float = q.V_O, coordination_frames: bool = True) -> dict[str, Any]:
+    """Headline numbers of one run (SI, unit-carrying keys), with checks and notes.
+
+    secant_at: strain of the secant modulus; window: strain window of the tangent fit;
+    v_o: the mixture's aggregate fraction for Eqs. 19-22. Whatever cannot be computed
+    (no dump, curve too short, ...) is left out and explained in ``notes``.
+    """
+    run = run if isinstance(run, RunDir) else open_run(run)
+    notes: list[str] = []
+    out: dict[str, Any] = {"run": run.name, "path": str(run.path), "protocol": protocol_of(run)}
+    mats = materials_of(run)
+    out.update({k: v for k, v in mats.items() if v is not None})
+    out.update(measured_of(run))
+    v_i = _num(run.model, "aggregate_fraction")
+    if v_i is None:
+        notes.append("model.json has no aggregate_fraction: no V_i corrections")
+    else:
+        out["aggregate_fraction"] = v_i
+
+    # -- the curve -----------------------------------------------------------------
+    curve = None
+    try:
+        curve = run.curve()
+    except InputError as exc:
+        notes.append(f"no stress-strain curve: {exc}")
+    if curve is not None:
+        e, s = curve["strain"].to_numpy(), curve["stress_pa"].to_numpy()
+        pk = q.peak(e, s)
+        out.update(peak_stress_pa=pk.stress_pa, strain_at_peak=pk.strain,
+                   max_strain=float(np.nanmax(e)))
+        try:
+            out["modulus_secant_pa"] = q.secant_modulus(e, s, at=secant_at)
+            out["secant_strain"] = secant_at
+        except InputError as exc:
+            notes.append(f"secant modulus: {exc}")
+        try:
+            fit = q.tangent_modulus(e, s, window=window)
+            out.update(modulus_tangent_pa=fit.slope, modulus_tangent_r2=fit.r2,
+                       tangent_window=[fit.strain_lo, fit.strain_hi],
+                       tangent_points=fit.n_points)
+        except InputError as exc:
+            notes.append(f"tangent modulus: {exc}")
+        soft = q.softening(e, s)
+        out.update(softening_slope_pa=soft.slope_pa, softening_r2=soft.r2,
+                   stress_drop_pa=soft.stress_drop_pa, relative_stress_drop=soft.relative_drop,
+                   residual_stress_pa=soft.residual_stress_pa)
+        if soft.n_points < 3:
+            notes.append("no post-peak branch (the peak is at the end of the curve): "
+                         "softening slope undefined")
+        ts = run.timeseries
+        from .run import resolve_column
+
+        top = resolve_column(ts.columns, "stress_top_pa", required=False)
+        bot = resolve_column(ts.columns, "stress_bottom_pa", required=False)
+        if top and bot:
+            imb = q.stress_imbalance(ts[top].to_numpy(), ts[bot].to_numpy())
+            out["imbalance_at_peak_post"] = float(imb[pk.index])
+    # the modulus that goes into Eqs. 19-20 and the batch plots
+    e_i = out.get("modulus_secant_pa") or _num(run.results, "modulus_pa", "modulus_secant_pa")
+    if e_i is not None:
+        out["modulus_pa"] = e_i
+    if v_i is not None and 0 < v_i <= 1:
+        if e_i is not None and e_i > 0:
+            out["corrected_modulus_pa"] = float(q.corrected_modulus(e_i, v_i, v_o))
+        s_i = out.get("peak_stress_pa")
+        if s_i is not None and s_i > 0:
+            out["corrected_strength_pa"] = float(q.corrected_strength(s_i, v_i, v_o))
+        out["v_o"] = v_o
+
+    # -- IDT --------------------------------------------------------------------------
+    if is_idt(run):
+        load = _num(run.results, "peak_load_n", "load_at_failure_n")
+        ts = run.timeseries
+        from .run import resolve_column
+
+        lc = resolve_column(ts.columns, "load_n", required=False)
+        if load is None and lc is not None:
+            load = float(np.nanmax(np.abs(ts[lc].to_numpy(float))))
+        d = _num(run.model, "geometry.diameter_m", "diameter_m") or _num(run.choices, "diameter_m")
+        t = _num(run.model, "thickness_m") or _num(run.choices, "thickness_m")
+        if load and d and t:
+            out["peak_load_n"] = load
+            out.update(q.idt_strengths(load, d, t))
+        else:
+            notes.append("IDT: ITS/ICS need the peak load (results peak_load_n or a load_n "
+                         "column), the diameter and the thickness")
+
+    # -- cracking ----------------------------------------------------------------------
+    bc = None
+    try:
+        bc = broken_curve(run)
+    except InputError as exc:
+        notes.append(f"broken bonds: {exc}")
+    if bc is not None:
+        strain, counts = bc
+        total = np.sum([np.asarray(c) for c in counts.values()], axis=0)
+        for t, c in counts.items():
+            out[f"broken_bonds_{q.BOND_TYPE_NAMES.get(t, t)}"] = int(np.asarray(c)[-1])
+        out["broken_bonds_total"] = int(total[-1])
+        out["strain_at_first_crack"] = q.first_crack_strain(strain, total)
+        if "peak_stress_pa" in out:
+            k = int(np.argmax(run.curve()["stress_pa"].to_numpy()))
+            out["broken_bonds_at_peak"] = int(total[min(k, len(total) - 1)])
+    else:
+        notes.append("no broken-bond record (time-series columns or a broken dump)")
+
+    # -- frames: coordination, forces ------------------------------------------------------
+    if run.has("particles") and coordination_frames:
+        try:
+            first, last = coordination(run, 0), coordination(run, -1)
+            out["coordination_number_initial"] = first["coordination_number"]
+            out["coordination_number_final"] = last["coordination_number"]
+            out["contacts_final"] = last["n_contacts"]
+            out["bonds_final"] = last["n_bonds"]
+            kp = peak_frame(run)
+            fr, pairs = frame_pairs(run, kp)
+            out["force_frame_step"] = fr.step
+            for kind in ("bond", "contact"):
+                f = pairs.loc[pairs["kind"] == kind, "force_n"].to_numpy()
+                if f.size:
+                    out[f"{kind}_forces"] = q.force_statistics(f)
+        except InputError as exc:
+            notes.append(f"frames: {exc}")
+    elif not run.has("particles"):
+        notes.append("no particle dump: no coordination numbers or force chains")
+
+    # -- quasi-static checks -----------------------------------------------------------------
+    vals = dict(run.results)
+    if "imbalance_at_peak" not in vals and "imbalance_at_peak_post" in out:
+        vals["imbalance_at_peak"] = out["imbalance_at_peak_post"]
+    out["checks"] = [c.to_dict() for c in q.quasi_static_checks(vals)]
+    if not out["checks"]:
+        notes.append("no quasi-static indicator (imbalance_at_peak, ke_ratio_max) to check")
+    out["quasi_static_ok"] = all(c["passed"] for c in out["checks"]) if out["checks"] else None
+    out["runner_results"] = dict(run.results)
+    out["notes"] = notes
+    return out
+
+
+def summarize_runs(runs: Iterable[RunDir | str], **kwargs: Any):
+    """One row per run of the scalar values of :func:`summarize_run` (DataFrame)."""
+    import pandas as pd
+
+    rows = []
+    for r in runs:
+        s = summarize_run(r, **kwargs)
+        rows.append({k: v for k, v in s.items()
+                     if isinstance(v, (int, float, str, bool, type(None)))})
+    return pd.DataFrame(rows)
+
+
+# ------------------------------------------------------------------------- bounds
+
+
+def theoretical_bounds(e_am_pa: Any, e_agg_pa: float, v_agg: float, *, nu_am: float = 0.45,
+                       nu_agg: float = 0.2, dim: int = 3) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Voigt-Reuss and Hashin-Shtrikman bounds of the mixture E on a grid of E*_AM.
+
+    e_am_pa: matrix moduli (Pa); e_agg_pa: aggregate modulus (Pa); v_agg: aggregate
+    volume fraction; nu_am, nu_agg: Poisson ratios (an AM's nu -> 0.5 makes K infinite
+    in 3D; values >= 0.5 are taken as 0.499 in 3D); dim: 3, or 2 for plane-stress
+    constants. Uses :mod:`hmadem.correction`.
+    """
+    from .. import correction
+
+    x = np.asarray(e_am_pa, float)
+    if dim == 3 and nu_am >= 0.5:
+        nu_am = 0.499
+    vr = correction.voigt_reuss_bounds(x, e_agg_pa, v_agg)
+    hs = correction.hashin_shtrikman_e_bounds(x, nu_am, e_agg_pa, nu_agg, v_agg, dim=dim)
+    b = lambda v: np.broadcast_to(np.asarray(v, float), x.shape)  # noqa: E731
+    return {"Voigt-Reuss": (b(vr.lower), b(vr.upper)),
+            "Hashin-Shtrikman": (b(hs.lower), b(hs.upper))}
+
+
+# ------------------------------------------------------------------------- figures
+
+
+def _outline(run: RunDir, fr=None) -> tuple[float, float, float, float] | None:
+    if fr is None:
+        return None
+    spec = np.isin(fr.types, SPECIMEN_TYPES)
+    if not spec.any():
+        return None
+    r = fr.radius[spec] if fr.radius is not None else 0.0
+    x, y = fr.x[spec], fr.y[spec]
+    return (float(np.min(x - r)), float(np.max(x + r)), float(np.min(y - r)), float(np.max(y + r)))
+
+
+def run_figures(run: RunDir | str, *, frame: int | None = None, lab: tuple | None = None,
+                summary: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The figures of one run: name -> matplotlib Figure (those its files allow).
+
+    Names: ``curve``, ``broken``, ``cracks``, ``force_chains``, ``forces``. frame: the
+    particle frame of the force chains (default: nearest the peak); lab: optional lab
+    curve (strain, stress_pa) for the stress-strain plot.
+    """
+    from . import figures as F
+
+    run = run if isinstance(run, RunDir) else open_run(run)
+    figs: dict[str, Any] = {}
+    try:
+        c = run.curve()
+        figs["curve"] = F.stress_strain({run.name: c}, lab=lab, title=f"{run.name}: stress-strain")
+    except InputError:
+        c = None
+    bc = broken_curve(run) if c is not None else None
+    if bc is not None:
+        fc = summary.get("strain_at_first_crack") if summary else None
+        figs["broken"] = F.broken_bonds(bc[0], bc[1], first_crack=fc,
+                                        title=f"{run.name}: broken bonds")
+    if run.has("particles"):
+        k = peak_frame(run) if frame is None else frame
+        fr, pairs = frame_pairs(run, k)
+        outline = _outline(run, fr)
+        last = run.frame(-1)
+        if run.has("broken"):
+            bb = run.broken_bonds()
+            if {"x_m", "y_m"} <= set(bb.columns):
+                figs["cracks"] = F.crack_map(
+                    bb["x_m"].to_numpy(), bb["y_m"].to_numpy(), bb["type"].to_numpy(),
+                    particles={"x": last.x, "y": last.y,
+                               "radius": last.radius if last.radius is not None else
+                               (_num(run.model, "radius_m") or 0.0),
+                               "types": last.types},
+                    outline=_outline(run, last),
+                    title=f"{run.name}: broken bonds (step {last.step})")
+        if len(pairs):
+            seg, f = q.force_segments(fr.ids, fr.x, fr.y, pairs["id1"].to_numpy(),
+                                      pairs["id2"].to_numpy(), pairs["force_n"].to_numpy())
+            figs["force_chains"] = F.force_chains(seg, f, outline=outline,
+                                                  title=f"{run.name}: force chains (step {fr.step})")
+            figs["forces"] = F.force_histogram(
+                {kind: pairs.loc[pairs["kind"] == kind, "force_n"].to_numpy()
+                 for kind in ("bond", "contact") if (pairs["kind"] == kind).any()},
+                title=f"{run.name}: pair forces (step {fr.step})")
+    return figs
+
+
+def batch_figures(summaries: Sequence[Mapping[str, Any]], curves: Mapping[str, Any] | None = None,
+                  *, quantity: str = "modulus", lab: tuple | None = None) -> dict[str, Any]:
+    """Figures over many runs from their summaries (and curves: name -> DataFrame).
+
+    ``curves`` (overlaid stress-strain), ``modulus_vs_fraction`` (>= 1 run with V_i and
+    a modulus), ``measured_vs_predicted`` (runs with a measured value; corrected
+    values when available), ``bounds`` (runs with E*_AM and E_agg).
+    """
+    from . import figures as F
+
+    figs: dict[str, Any] = {}
+    if curves:
+        figs["curves"] = F.stress_strain(curves, lab=lab, title="stress-strain, all runs")
+    groups = [s.get("mixture") or "DEM" for s in summaries]
+    pts = [(s["aggregate_fraction"], s["modulus_pa"], g) for s, g in zip(summaries, groups)
+           if s.get("aggregate_fraction") is not None and s.get("modulus_pa")]
+    if pts:
+        v, e, g = zip(*pts)
+        figs["modulus_vs_fraction"] = F.modulus_vs_fraction(v, e, groups=g,
+                                                            title="DEM modulus vs V_i")
+    key = "modulus" if quantity == "modulus" else "strength"
+    pred_key = f"corrected_{key}_pa"
+    mp = [(s[f"measured_{key}_pa"], s.get(pred_key) or s.get("modulus_pa" if key == "modulus"
+                                                             else "peak_stress_pa"), g)
+          for s, g in zip(summaries, groups) if s.get(f"measured_{key}_pa")]
+    mp = [m for m in mp if m[1]]
+    if mp:
+        m, p, g = zip(*mp)
+        figs["measured_vs_predicted"] = F.measured_vs_predicted(
+            m, p, groups=g, quantity="E*" if key == "modulus" else "compressive strength",
+            unit="MPa", title=f"measured vs predicted {key}")
+    bp = [s for s in summaries if s.get("e_am_pa") and s.get("e_agg_pa") and s.get("modulus_pa")]
+    if bp:
+        e_am = np.array([s["e_am_pa"] for s in bp])
+        lo, hi = e_am.min() * 0.5, e_am.max() * 1.5
+        grid = np.linspace(lo, hi, 60)
+        s0 = bp[0]
+        curves_b = theoretical_bounds(grid, s0["e_agg_pa"], s0.get("v_o", q.V_O),
+                                      nu_am=s0.get("nu_am") or 0.45, nu_agg=s0.get("nu_agg") or 0.2)
+        pred = (e_am, np.array([s.get("corrected_modulus_pa") or s["modulus_pa"] for s in bp]))
+        meas = [(s["e_am_pa"], s["measured_modulus_pa"]) for s in bp if s.get("measured_modulus_pa")]
+        figs["bounds"] = F.bounds(grid, curves_b, predicted=pred,
+                                  measured=tuple(np.array(v) for v in zip(*meas)) if meas else None,
+                                  title=f"E* vs E*_AM within bounds (V = {s0.get('v_o', q.V_O):g})")
+    return figs
+
+
+__all__ = ["batch_figures", "break_table", "broken_curve", "coordination", "frame_pairs",
+           "is_idt", "materials_of", "measured_of", "peak_frame", "protocol_of", "run_figures",
+           "summarize_run", "summarize_runs", "theoretical_bounds", "touching"]

@@ -1,0 +1,553 @@
+"""Running sweep points: the point runner and the executors.
+
+:func:`run_point` does one point through the public API of the other stages (section
+-> phase map -> assembly -> model folder -> virtual test -> results). The executors
+run many points, each in its own process (``python -m hmadem.sweep.worker``), so a
+crash or a SIGKILL of one run costs that run only:
+
+- :func:`run_sweep` with the local pool (default): ``workers`` threads, each starting
+  one worker process at a time; ``workers x ranks_per_run`` should not exceed the
+  cores (default: ``cores // ranks_per_run`` workers).
+- :func:`run_sweep` with ``scheduler="tcp://..."`` (an existing Dask cluster whose
+  workers see the same sweep folder) or ``dask_local=True`` (a LocalCluster of
+  ``workers`` single-threaded worker processes started for the run): each point is a
+  Dask task that starts the same worker process and returns its outcome.
+
+Points already done are skipped; failed ones are retried unless ``retry_failed`` is
+off; a failing point is recorded with its error while the others go on.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+from ..errors import HmademError, InputError
+from ..safety import check_path
+from .spec import PointConfig, Sweep, load_spec
+from .store import Store, StatusReport, status
+
+__all__ = [
+    "run_point",
+    "run_sweep",
+    "launch_point",
+    "plan_pool",
+    "SweepReport",
+    "synth_params",
+    "protocol_options_class",
+    "mixture_from_config",
+    "micro_from_config",
+]
+
+#: run-option fields of the protocol's options class that a sweep point sets itself
+PROTOCOL_OPTION_SKIP: tuple[str, ...] = ()
+
+
+# ---------------------------------------------------------------- adapters
+
+
+def synth_params(fraction: float, seed: int, width_mm: float | None, height_mm: float | None,
+                 diameter_mm: float | None, options: Mapping[str, Any]):
+    """The :class:`hmadem.image.synth.SynthParams` of a synthetic section."""
+    from ..image.synth import SynthParams
+
+    opts = {k: v for k, v in options.items() if k != "gradation"}
+    for k in ("vertices", "aspect"):
+        if isinstance(opts.get(k), list):
+            opts[k] = tuple(opts[k])
+    size = ({"diameter_mm": diameter_mm} if diameter_mm is not None
+            else {"width_mm": width_mm, "height_mm": height_mm})
+    return SynthParams(target_fraction=fraction, seed=seed, **size, **opts)
+
+
+def protocol_options_class(protocol: str):
+    """The options dataclass of ``protocol`` in :mod:`hmadem.protocols`, or None."""
+    try:
+        from .. import protocols
+    except ImportError:
+        return None
+    getter = getattr(protocols, "options_class", None)
+    if callable(getter):
+        return getter(protocol)
+    return None
+
+
+def mixture_from_config(config: PointConfig):
+    """The :class:`~hmadem.materials.Mixture` of a point, from its material snapshot."""
+    from ..materials import Interface, Material, Mixture
+
+    def material(d: Mapping[str, Any]) -> Material:
+        return Material(
+            name=d["name"], kind=d["kind"], elastic_modulus=float(d["elastic_modulus_pa"]),
+            poisson_ratio=float(d["poisson_ratio"]),
+            tensile_strength=float(d["tensile_strength_pa"]),
+            compressive_strength=float(d["compressive_strength_pa"]),
+            density=float(d["density_kg_m3"]),
+            shear_strength=None if d.get("shear_strength_pa") is None else float(d["shear_strength_pa"]),
+            friction_angle=None if d.get("friction_angle_deg") is None else float(d["friction_angle_deg"]),
+            cnf_percent=float(d.get("cnf_percent", 0.0)), source=str(d.get("source", "")),
+        )
+
+    m = config.materials
+    itf = m["interface"]
+    return Mixture(config.mixture, material(m["aggregate"]), material(m["matrix"]),
+                   Interface(itf["name"], itf["aggregate"], itf["matrix"],
+                             float(itf["bond_strength_pa"]), str(itf.get("source", ""))))
+
+
+def micro_from_config(config: PointConfig):
+    """Eqs. 9-17 for the point, then its stiffness and strength multipliers applied."""
+    from ..micro import MicroOptions, mixture_micro
+    from ..units import MM
+
+    opts = MicroOptions(radius=config.radius_mm * MM, thickness=config.thickness_m,
+                        **dict(config.micro))
+    micro = mixture_micro(mixture_from_config(config), opts)
+    k, s = config.stiffness_multiplier, config.strength_multiplier
+    if k == 1.0 and s == 1.0:
+        return micro
+
+    def phase(p):
+        return replace(p, kn=p.kn * k, ks=p.ks * k, sn=p.sn * s, ss=p.ss * s)
+
+    itf = micro.interface
+    itf = replace(itf, kpn=itf.kpn * k, kps=itf.kps * k, kn_contact=itf.kn_contact * k,
+                  ks_contact=itf.ks_contact * k, sigma_pt=itf.sigma_pt * s,
+                  tau_po=itf.tau_po * s)
+    return replace(micro, aggregate=phase(micro.aggregate), matrix=phase(micro.matrix),
+                   interface=itf)
+
+
+# ---------------------------------------------------------------- one point
+
+
+def section_labels(config: PointConfig):
+    """(labels, m_per_px, window_m or None, info) of the point's section.
+
+    ``info`` holds ``v_i``: the aggregate area fraction of the section the model is
+    built from (the synthetic truth, or the segmented image's), the paper's V_i.
+    """
+    from ..units import MM
+
+    sec = config.section
+    if sec.source == "synthetic":
+        if sec.fraction == 0.0:
+            return None, None, None, {"v_i": 0.0, "source": "synthetic", "n_aggregates": 0}
+        from ..image.synth import synthesize
+
+        params = synth_params(sec.fraction, sec.seed, sec.width_mm, sec.height_mm,
+                              sec.diameter_mm, sec.options)
+        s = synthesize(params)
+        info = s.to_dict()
+        info.pop("params", None)
+        return s.labels, s.m_per_px, None, {"v_i": float(s.true_fraction), "source": "synthetic",
+                                            **info}
+    from ..image.io import crop_window, file_sha256, read_section
+    from ..image.segment import SegmentParams, segment
+
+    if file_sha256(sec.path) != sec.sha256:
+        raise InputError(f"run_point(): image {sec.path} changed since the sweep was "
+                         f"specified (sha256 {sec.sha256[:12]}...); load the spec again")
+    image = read_section(sec.path)
+    m_per_px = sec.mm_per_px * MM
+    if sec.window is not None:
+        image = crop_window(image, m_per_px, *sec.window)
+    seg = dict(sec.segment)
+    pm = segment(image, m_per_px, SegmentParams(**seg))
+    return pm.labels, m_per_px, None, {"v_i": float(pm.aggregate_fraction), "source": "image",
+                                       "path": sec.path, "sha256": sec.sha256}
+
+
+def build_assembly(config: PointConfig, micro):
+    """The point's disk assembly (and the section info with V_i)."""
+    from ..assembly import build
+    from ..units import MM
+
+    labels, m_per_px, window, info = section_labels(config)
+    shape = "disk" if config.protocol == "idt" else "rect"
+    density = build.density_from_micro(micro)
+    r = config.radius_mm * MM
+    if labels is None:  # fraction 0: all matrix
+        sec = config.section
+        if shape == "disk" or sec.diameter_mm is not None:
+            asm = build.single_phase_disk("matrix", (sec.diameter_mm or sec.width_mm) * MM, r,
+                                          thickness=config.thickness_m, density=density)
+        else:
+            asm = build.single_phase("matrix", sec.width_mm * MM, sec.height_mm * MM, r,
+                                     thickness=config.thickness_m, density=density)
+    else:
+        asm = build.assemble(labels, m_per_px, radius=r, shape=shape, window=window,
+                             thickness=config.thickness_m, density=density)
+    info["v_i_disks"] = float(asm.meta.get("aggregate_fraction", float("nan")))
+    info["n_disks"] = int(asm.n_atoms)
+    info["n_bonds"] = int(asm.n_bonds)
+    return asm, info
+
+
+def run_point(config: PointConfig, workdir: str | os.PathLike, *, ranks: int = 1,
+              resume: bool = True) -> dict[str, Any]:
+    """Run one sweep point in ``workdir``; returns its summary (V_i, counts, results).
+
+    Writes ``workdir/outputs/`` (what the store publishes): ``section.json``,
+    ``model/`` (model.data, coeffs.in, model.json by
+    :func:`hmadem.assembly.write_model`) and the protocol's run folder contents
+    (results.json, timeseries.csv, log.lammps). The model folder is reused when a
+    previous attempt left it complete; with ``resume`` the protocol continues from its
+    checkpoint if it supports ``resume=True``.
+    """
+    import json
+
+    from ..io import write_json
+
+    if not isinstance(config, PointConfig):
+        raise InputError(f"run_point(): config must be a PointConfig, got {type(config).__name__}")
+    workdir = Path(check_path(str(Path(workdir).resolve()), "run_point(): workdir"))
+    out = workdir / "outputs"
+    out.mkdir(parents=True, exist_ok=True)
+    micro = micro_from_config(config)
+    model_dir = out / "model"
+    section_json = out / "section.json"
+    if model_dir.is_dir() and section_json.is_file() and (model_dir / "model.json").is_file():
+        info = json.loads(section_json.read_text("utf-8"))
+    else:
+        asm, info = build_assembly(config, micro)
+        _write_model(model_dir, asm, micro, config)
+        write_json(section_json, info)
+    results = _run_protocol(config, model_dir, out / "run", ranks=ranks, resume=resume)
+    summary = {"v_i": info["v_i"], "v_i_disks": info.get("v_i_disks"),
+               "n_disks": info.get("n_disks"), "n_bonds": info.get("n_bonds")}
+    summary.update({k: v for k, v in results.items()
+                    if isinstance(v, (int, float, str, bool)) or v is None})
+    return summary
+
+
+def paper_point(config: PointConfig, workdir: str | os.PathLike, *, ranks: int = 1,
+                resume: bool = True) -> dict[str, Any]:
+    """A stand-in runner: the paper's regressions instead of a LAMMPS run.
+
+    Builds the section as :func:`run_point` does (so V_i is the real one) but, instead
+    of a virtual test, evaluates Eq. 18 (``modulus_pa``) and Eq. 21
+    (``peak_stress_pa``) at the point's E*_AM, V_i and % CNF, writing results.json.
+    For dry runs of a spec (``hmadem sweep run --dry-run``) and to check the
+    collect -> refit chain, which must then return the paper's coefficients.
+    """
+    from ..correction import modulus_eq18, strength_eq21
+    from ..io import write_json
+    from ..units import MPA
+
+    workdir = Path(check_path(str(Path(workdir).resolve()), "paper_point(): workdir"))
+    out = workdir / "outputs"
+    out.mkdir(parents=True, exist_ok=True)
+    _, _, _, info = section_labels(config)
+    v_i = float(info["v_i"])
+    e_am = config.e_am_mpa * MPA
+    results = {
+        "protocol": config.protocol,
+        "runner": "paper_point (Eqs. 18 and 21, no LAMMPS run)",
+        "v_i": v_i,
+        "modulus_pa": float(modulus_eq18(e_am, v_i)),
+        "peak_stress_pa": float(strength_eq21(e_am, v_i, config.cnf_percent)) if v_i > 0 else None,
+    }
+    write_json(out / "section.json", info)
+    write_json(out / "results.json", results)
+    return {k: v for k, v in results.items() if k != "runner"}
+
+
+def _write_model(model_dir: Path, asm, micro, config: PointConfig) -> None:
+    from .. import assembly
+
+    writer = getattr(assembly, "write_model", None)
+    if writer is None:
+        raise HmademError("run_point(): hmadem.assembly.write_model is not available yet")
+    import shutil
+
+    shutil.rmtree(model_dir, ignore_errors=True)
+    from ..lmp.coeffs import CoeffOptions
+
+    writer(model_dir, asm, micro, {"sweep_point": config.id, "config": config.to_dict()},
+           mixture=mixture_from_config(config), coeff_options=CoeffOptions(**dict(config.coeffs)),
+           figure=False)
+
+
+def _run_protocol(config: PointConfig, model_dir: Path, run_dir: Path, *, ranks: int,
+                  resume: bool) -> dict[str, Any]:
+    try:
+        from .. import protocols
+    except ImportError:
+        raise HmademError("run_point(): hmadem.protocols is not available yet") from None
+    runner = getattr(protocols, "run", None)
+    if runner is None:
+        raise HmademError("run_point(): hmadem.protocols.run is not available yet")
+    results = runner(config.protocol, model_dir, run_dir, **dict(config.run))
+    return dict(results)
+
+
+# ---------------------------------------------------------------- executors
+
+
+def cpu_count() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def plan_pool(workers: int | None = None, ranks_per_run: int = 1,
+              cores: int | None = None) -> tuple[int, int]:
+    """(workers, ranks per run) fitting ``cores`` (default: this machine's): with no
+    ``workers`` given, ``max(1, cores // ranks_per_run)``."""
+    cores = cpu_count() if cores is None else int(cores)
+    if isinstance(ranks_per_run, bool) or not isinstance(ranks_per_run, int) or ranks_per_run < 1:
+        raise InputError(f"plan_pool(): ranks_per_run must be an integer >= 1, got {ranks_per_run!r}")
+    if workers is None:
+        workers = max(1, cores // ranks_per_run)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"plan_pool(): workers must be an integer >= 1, got {workers!r}")
+    return workers, ranks_per_run
+
+
+def _signal_name(code: int) -> str:
+    try:
+        return signal.Signals(-code).name
+    except ValueError:
+        return f"signal {-code}"
+
+
+def launch_point(root: str, point_id: str, ranks: int = 1, retry_failed: bool = True,
+                 resume: bool = True, python: str | None = None,
+                 timeout: float | None = None, runner: str | None = None) -> dict[str, Any]:
+    """Run one point in a fresh worker process and wait; returns its outcome.
+
+    The worker's output goes to ``points/<id>/worker.log``. If the worker dies without
+    recording an outcome (a signal, a crash, a timeout) the point is recorded failed
+    with that cause. This is the task the local pool and Dask both run.
+    """
+    store = Store(root)
+    pdir = store.point_dir(point_id)
+    cmd = [python or sys.executable, "-m", "hmadem.sweep.worker", str(store.root), point_id,
+           "--ranks", str(int(ranks))]
+    if not retry_failed:
+        cmd.append("--no-retry-failed")
+    if not resume:
+        cmd.append("--no-resume")
+    if runner:
+        cmd += ["--runner", runner]
+    t0 = time.time()
+    with open(pdir / "worker.log", "ab") as log:
+        log.write(f"--- {time.strftime('%Y-%m-%dT%H:%M:%S')} {' '.join(cmd)}\n".encode())
+        log.flush()
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL)
+        try:
+            code = proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            code = proc.wait()
+            store.mark_killed(point_id, proc.pid, f"worker timed out after {timeout:g} s")
+        except BaseException:
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            raise
+    from .worker import EXIT_DONE, EXIT_FAILED, EXIT_SKIPPED
+
+    if code < 0:
+        store.mark_killed(point_id, proc.pid,
+                          f"worker process {proc.pid} was killed by {_signal_name(code)}")
+    elif code not in (EXIT_DONE, EXIT_FAILED, EXIT_SKIPPED):
+        tail = _tail(pdir / "worker.log")
+        store.mark_killed(point_id, proc.pid, f"worker process exited with code {code}: {tail}")
+    st = store.state(point_id)
+    outcome = {EXIT_DONE: "done", EXIT_FAILED: "failed", EXIT_SKIPPED: "skipped"}.get(code, "failed")
+    if code < 0:
+        outcome = "killed"
+    return {"id": point_id, "outcome": outcome, "state": st.state, "returncode": code,
+            "elapsed_s": round(time.time() - t0, 3),
+            "error": (st.failed or {}).get("error", "") if st.state == "failed" else ""}
+
+
+def _tail(path: Path, n: int = 1500) -> str:
+    try:
+        data = path.read_bytes()[-n:]
+    except OSError:
+        return ""
+    return data.decode("utf-8", "replace").strip()
+
+
+@dataclass
+class SweepReport:
+    """What a :func:`run_sweep` call did, and the folder's status after it."""
+
+    root: str
+    ids: list[str]
+    ran: dict[str, dict[str, Any]] = field(default_factory=dict)
+    skipped: list[str] = field(default_factory=list)
+    elapsed_s: float = 0.0
+    executor: str = "local"
+    workers: int = 1
+    ranks_per_run: int = 1
+    status: StatusReport | None = None
+
+    @property
+    def failed(self) -> dict[str, str]:
+        return {i: r.get("error", "") for i, r in self.ran.items() if r.get("state") == "failed"}
+
+    def summary(self) -> str:
+        n_ok = sum(1 for r in self.ran.values() if r.get("state") == "done")
+        s = (f"{len(self.ids)} points: ran {len(self.ran)} ({n_ok} done, {len(self.failed)} "
+             f"failed), skipped {len(self.skipped)} in {self.elapsed_s:.1f} s "
+             f"[{self.executor}: {self.workers} worker(s) x {self.ranks_per_run} rank(s)]")
+        if self.status is not None:
+            s += "\n" + self.status.summary()
+        return s
+
+
+def run_sweep(spec: Sweep | str | os.PathLike, out: str | os.PathLike | None = None, *,
+              workers: int | None = None, ranks_per_run: int = 1,
+              scheduler: str | None = None, dask_local: bool = False,
+              retry_failed: bool = True, resume: bool = True, progress: bool = True,
+              timeout: float | None = None, runner: str | None = None,
+              on_result: Callable[[dict[str, Any]], None] | None = None) -> SweepReport:
+    """Run every point of ``spec`` (a :class:`Sweep` or a spec path) not done yet into
+    the sweep folder ``out`` (default: the spec's ``output``).
+
+    workers: parallel runs (default: cores // ranks_per_run). ranks_per_run: MPI ranks of
+    each LAMMPS run. scheduler: a Dask scheduler address; dask_local: start a Dask
+    LocalCluster (``workers`` processes) for this call. timeout: seconds per point.
+    runner: ``module:function`` to run each point instead of :func:`run_point` (same
+    signature; e.g. a cheaper stand-in for testing the machinery).
+    on_result: called with each point's outcome as it arrives.
+    """
+    t0 = time.time()
+    sweep = spec if isinstance(spec, Sweep) else load_spec(spec)
+    if out is None:
+        if sweep.output is None:
+            raise InputError("run_sweep(): out must be given (the spec has no output folder)")
+        out = sweep.output
+    if scheduler is not None and dask_local:
+        raise InputError("run_sweep(): give scheduler or dask_local, not both")
+    workers, ranks = plan_pool(workers, ranks_per_run)
+    if ranks > 1:
+        _check_mpi(ranks)
+    store = Store(out)
+    ids = store.init(sweep)
+    todo, skipped = [], []
+    for pid in ids:
+        st = store.state(pid).state
+        if st == "done" or st == "running" or (st == "failed" and not retry_failed):
+            skipped.append(pid)
+        else:
+            todo.append(pid)
+    report = SweepReport(str(store.root), ids, skipped=skipped, workers=workers,
+                         ranks_per_run=ranks,
+                         executor="dask" if (scheduler or dask_local) else "local")
+    if todo:
+        kwargs = dict(ranks=ranks, retry_failed=retry_failed, resume=resume, timeout=timeout,
+                      runner=runner)
+        bar = _progress(len(todo), sweep.name, progress)
+
+        def arrived(res: dict[str, Any]) -> None:
+            report.ran[res["id"]] = res
+            if res.get("outcome") == "skipped":
+                report.skipped.append(res["id"])
+                report.ran.pop(res["id"])
+            bar.update(1)
+            n_fail = sum(1 for r in report.ran.values() if r.get("state") == "failed")
+            bar.set_postfix(done=len(report.ran) - n_fail, failed=n_fail, refresh=False)
+            if on_result is not None:
+                on_result(res)
+
+        try:
+            if report.executor == "dask":
+                _run_dask(str(store.root), todo, arrived, scheduler=scheduler, workers=workers,
+                          **kwargs)
+            else:
+                _run_local(str(store.root), todo, arrived, workers=workers, **kwargs)
+        finally:
+            bar.close()
+    report.elapsed_s = round(time.time() - t0, 3)
+    report.status = status(store.root, ids)
+    return report
+
+
+def _progress(total: int, name: str, enabled: bool):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=f"sweep {name}", unit="pt", disable=not enabled,
+                dynamic_ncols=True)
+
+
+def _run_local(root: str, todo: Sequence[str], arrived: Callable[[dict[str, Any]], None], *,
+               workers: int, **kwargs: Any) -> None:
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="hmadem-sweep") as pool:
+        futures = {pool.submit(launch_point, root, pid, **kwargs): pid for pid in todo}
+        try:
+            for fut in as_completed(futures):
+                arrived(_outcome(fut, futures[fut], root))
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+
+
+def _outcome(fut, pid: str, root: str) -> dict[str, Any]:
+    try:
+        return fut.result()
+    except HmademError:
+        raise
+    except Exception as exc:  # the launcher itself broke (not the run): record it
+        Store(root)._write_failed(pid, f"{type(exc).__name__}: {exc}", "", None)
+        return {"id": pid, "outcome": "failed", "state": "failed", "error": str(exc)}
+
+
+def _run_dask(root: str, todo: Sequence[str], arrived: Callable[[dict[str, Any]], None], *,
+              scheduler: str | None, workers: int, **kwargs: Any) -> None:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError as exc:  # pragma: no cover - a dependency
+        raise HmademError("run_sweep(): Dask distributed is not installed: pip install "
+                          "'dask[distributed]'") from exc
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    try:
+        import uuid
+
+        tag = uuid.uuid4().hex[:8]
+        futures = {client.submit(launch_point, root, pid, key=f"hmadem-point-{pid}-{tag}",
+                                 pure=False, retries=0, **kwargs): pid for pid in todo}
+        for fut in as_completed(list(futures)):
+            arrived(_outcome(fut, futures[fut], root))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _check_mpi(ranks: int) -> None:
+    """ranks_per_run > 1 needs a protocol runner that takes ``nprocs``."""
+    try:
+        from .. import protocols
+    except ImportError:
+        raise HmademError("run_sweep(): ranks_per_run > 1 needs hmadem.protocols") from None
+    if not getattr(protocols, "SUPPORTS_MPI", False):
+        raise HmademError(
+            f"run_sweep(): ranks_per_run = {ranks} needs MPI support in the protocol driver, "
+            "which this hmadem lacks; use workers instead (one rank per run)"
+        )

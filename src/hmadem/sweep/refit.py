@@ -1,0 +1,228 @@
+"""Refitting the paper's aggregate-volume relations from a collected sweep table.
+
+From the done modulus tests (columns ``e_am_pa``, ``v_i``, ``modulus_pa``) Eq. 18,
+``E_i* = a (E_am*)^b exp(c V_i)``, and from the done strength tests (``e_am_pa``,
+``v_i``, ``cnf_percent`` and the compressive strength, by default ``peak_stress_pa``
+of the uniaxial tests) Eq. 21, ``S_i = a (E_am*)^b V_i^c exp(d %CNF)``, are refitted
+with :func:`hmadem.correction.fit_modulus_relation` /
+:func:`~hmadem.correction.fit_strength_relation`; the coefficients, R^2 and n are
+reported next to the paper's. :func:`fig9` draws the modulus against V_i per E*_AM
+(the paper's Fig. 9) with the fitted and the paper's curves.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..errors import HmademError, InputError
+
+__all__ = ["PAPER", "RefitReport", "refit", "fig9", "modulus_rows", "strength_rows"]
+
+#: the paper's fits: coefficients (E in MPa, S in kPa), R^2 and n
+PAPER: dict[str, dict[str, Any]] = {
+    "eq18": {"coefficients": {"a": 1.983, "b": 0.787, "c": 3.909}, "r2": 0.95, "n": 54},
+    "eq21": {"coefficients": {"a": 287.5, "b": 0.536, "c": 0.655, "d": -0.031}, "r2": 0.89,
+             "n": 18},
+}
+
+
+@dataclass
+class RefitReport:
+    """The two refits (None where the table could not support one, with the reason)."""
+
+    modulus: Any = None  # hmadem.correction.FitResult
+    strength: Any = None
+    notes: dict[str, str] = field(default_factory=dict)
+    figure: str | None = None
+
+    def table(self):
+        """Coefficients next to the paper's, one row per coefficient (plus R^2 and n)."""
+        import pandas as pd
+
+        rows = []
+        for key, fit in (("eq18", self.modulus), ("eq21", self.strength)):
+            paper = PAPER[key]
+            for name, pv in paper["coefficients"].items():
+                rows.append({"relation": key, "quantity": name, "paper": pv,
+                             "refit": None if fit is None else fit.coefficients[name]})
+            rows.append({"relation": key, "quantity": "R^2", "paper": paper["r2"],
+                         "refit": None if fit is None else fit.r2})
+            rows.append({"relation": key, "quantity": "n", "paper": paper["n"],
+                         "refit": None if fit is None else fit.n})
+        return pd.DataFrame(rows, columns=["relation", "quantity", "paper", "refit"])
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "eq18": {"paper": PAPER["eq18"],
+                     "refit": None if self.modulus is None else self.modulus.to_dict()},
+            "eq21": {"paper": PAPER["eq21"],
+                     "refit": None if self.strength is None else self.strength.to_dict()},
+            "notes": dict(self.notes),
+            "figure": self.figure,
+        }
+
+    def text(self) -> str:
+        lines = []
+        for key, fit, label in (("eq18", self.modulus, "Eq. 18  E_i* = a E_am*^b exp(c V_i)"),
+                                ("eq21", self.strength,
+                                 "Eq. 21  S_i = a E_am*^b V_i^c exp(d %CNF)")):
+            paper = PAPER[key]
+            lines.append(label)
+            if fit is None:
+                lines.append(f"  not fitted: {self.notes.get(key, 'no data')}")
+                continue
+            for name, pv in paper["coefficients"].items():
+                lines.append(f"  {name:>4}  refit {fit.coefficients[name]:>10.4g}   paper {pv:>8.4g}")
+            lines.append(f"   R^2  refit {fit.r2:>10.4f}   paper {paper['r2']:>8.2f}")
+            lines.append(f"     n  refit {fit.n:>10d}   paper {paper['n']:>8d}")
+        if self.figure:
+            lines.append(f"Fig. 9: {self.figure}")
+        return "\n".join(lines)
+
+
+def _load(table_or_dir: Any):
+    import pandas as pd
+
+    if isinstance(table_or_dir, (str, os.PathLike)):
+        root = Path(table_or_dir)
+        if root.is_dir():
+            from .store import collect
+
+            return collect(root, write=True), root
+        if root.suffix == ".parquet":
+            return pd.read_parquet(root), root.parent
+        if root.suffix == ".csv":
+            return pd.read_csv(root), root.parent
+        raise InputError(f"refit(): table_or_dir must be a sweep folder, a .parquet or a .csv, "
+                         f"got {root}")
+    if not hasattr(table_or_dir, "columns"):
+        raise InputError(f"refit(): table_or_dir must be a DataFrame or a path, got "
+                         f"{type(table_or_dir).__name__}")
+    return table_or_dir, None
+
+
+def _done(df):
+    return df[df["state"] == "done"] if "state" in df.columns else df
+
+
+def modulus_rows(df, *, column: str = "modulus_pa"):
+    """The done modulus tests: columns e_am_pa, v_i, modulus_pa (finite, positive)."""
+    d = _done(df)
+    if "protocol" in d.columns:
+        d = d[d["protocol"] == "modulus"]
+    if column not in d.columns:
+        return d.iloc[0:0].assign(e_am_pa=[], v_i=[], modulus_pa=[])[["e_am_pa", "v_i", "modulus_pa"]]
+    out = d[["e_am_pa", "v_i", column] + (["e_am_mpa"] if "e_am_mpa" in d.columns else [])]
+    out = out.rename(columns={column: "modulus_pa"}).astype(float)
+    ok = out.notna().all(axis=1) & (out["modulus_pa"] > 0)
+    return out[ok]
+
+
+def strength_rows(df, *, column: str = "peak_stress_pa", protocols: tuple[str, ...] = ("uniaxial",)):
+    """The done strength tests: columns e_am_pa, v_i, cnf_percent, strength_pa."""
+    d = _done(df)
+    if "protocol" in d.columns:
+        d = d[d["protocol"].isin(protocols)]
+    if column not in d.columns:
+        return d.iloc[0:0].assign(e_am_pa=[], v_i=[], cnf_percent=[], strength_pa=[])[
+            ["e_am_pa", "v_i", "cnf_percent", "strength_pa"]]
+    out = d[["e_am_pa", "v_i", "cnf_percent", column]].rename(columns={column: "strength_pa"})
+    out = out.astype(float)
+    ok = out.notna().all(axis=1) & (out["strength_pa"] > 0) & (out["v_i"] > 0)
+    return out[ok]
+
+
+def refit(table_or_dir: Any, *, modulus_column: str = "modulus_pa",
+          strength_column: str = "peak_stress_pa",
+          strength_protocols: tuple[str, ...] = ("uniaxial",),
+          figure: str | os.PathLike | bool | None = None) -> RefitReport:
+    """Refit Eqs. 18 and 21 from a collected table (or a sweep folder, which is
+    collected first, or a results .parquet/.csv).
+
+    figure: a path for Fig. 9 (PNG), True for ``fig9_modulus_vs_vi.png`` in the sweep
+    folder, None/False for none. A relation the data cannot support (too few rows, one
+    E*_AM only) is reported in ``notes`` instead of raising.
+    """
+    from ..correction import fit_modulus_relation, fit_strength_relation
+
+    df, root = _load(table_or_dir)
+    report = RefitReport()
+    mod = modulus_rows(df, column=modulus_column)
+    if len(mod):
+        try:
+            report.modulus = fit_modulus_relation(mod)
+        except InputError as exc:
+            report.notes["eq18"] = str(exc)
+    else:
+        report.notes["eq18"] = f"no done modulus test with a {modulus_column} value"
+    st = strength_rows(df, column=strength_column, protocols=strength_protocols)
+    if len(st):
+        try:
+            report.strength = fit_strength_relation(st)
+        except InputError as exc:
+            report.notes["eq21"] = str(exc)
+    else:
+        report.notes["eq21"] = (f"no done {'/'.join(strength_protocols)} test with a "
+                                f"{strength_column} value")
+    if figure and len(mod):
+        if figure is True:
+            if root is None:
+                raise InputError("refit(): figure=True needs a sweep folder; give a path")
+            figure = Path(root) / "fig9_modulus_vs_vi.png"
+        report.figure = str(fig9(mod, figure, fit=report.modulus))
+    return report
+
+
+def fig9(rows, path: str | os.PathLike, *, fit=None):
+    """The paper's Fig. 9: DEM modulus (MPa) against V_i, one series per E*_AM, with the
+    fitted Eq. 18 (solid) and the paper's (dashed). ``rows``: columns e_am_pa, v_i,
+    modulus_pa. Uses :mod:`hmadem.post`'s figure when it provides one. Returns the path.
+    """
+    try:
+        from ..post import figures as post_figures  # type: ignore[attr-defined]
+    except ImportError:
+        post_figures = None
+    own = getattr(post_figures, "fig9_modulus_vs_vi", None) if post_figures else None
+    if callable(own):
+        try:
+            return own(rows, path, fit=fit)
+        except TypeError:
+            pass  # another signature: draw our own
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from ..correction import modulus_eq18
+    from ..io import atomic_file
+    from ..units import MPA
+
+    path = Path(path)
+    fig, ax = plt.subplots(figsize=(5.0, 3.8), dpi=130)
+    groups = sorted(set(np.round(np.asarray(rows["e_am_pa"], float) / MPA, 6)))
+    cmap = plt.get_cmap("viridis", max(len(groups), 2))
+    v_all = np.asarray(rows["v_i"], float)
+    vv = np.linspace(max(0.0, v_all.min() - 0.05), min(1.0, v_all.max() + 0.05), 50)
+    for k, e_mpa in enumerate(groups):
+        sel = np.isclose(np.asarray(rows["e_am_pa"], float) / MPA, e_mpa)
+        c = cmap(k)
+        ax.plot(np.asarray(rows["v_i"])[sel], np.asarray(rows["modulus_pa"])[sel] / MPA, "o",
+                color=c, label=f"E*_AM = {e_mpa:g} MPa")
+        if fit is not None:
+            ax.plot(vv, modulus_eq18(e_mpa * MPA, vv, **fit.coefficients) / MPA, "-", color=c)
+        ax.plot(vv, modulus_eq18(e_mpa * MPA, vv) / MPA, "--", color=c, alpha=0.6)
+    ax.set_xlabel("aggregate volume fraction of the image, V_i")
+    ax.set_ylabel("DEM dynamic modulus E_i* (MPa)")
+    ax.set_title("Fig. 9: E_i* vs V_i (solid: refit, dashed: paper Eq. 18)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    with atomic_file(path, "wb") as fh:
+        fig.savefig(fh, format="png")
+    plt.close(fig)
+    return path

@@ -1,0 +1,105 @@
+import math
+import time
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from hmadem.assembly.lattice import (SQRT3, estimate_count, hex_disk, hex_lattice_moduli,
+                                     hex_rect, hex_row)
+from hmadem.errors import InputError
+
+R = 0.127e-3
+
+
+def _neighbours(p, r):
+    tree = cKDTree(p)
+    pairs = tree.query_pairs(2 * r * (1 + 1e-9), output_type="ndarray")
+    deg = np.bincount(pairs.ravel(), minlength=len(p))
+    return pairs, deg
+
+
+def test_rect_6x10_by_hand():
+    p = hex_rect(6e-3, 10e-3, 0.5e-3)
+    # 6 even rows of 6 disks and 5 odd rows of 5 (shifted by R)
+    assert len(p) == 61
+    ys = np.unique(np.round(p[:, 1], 12))
+    assert len(ys) == 11
+    np.testing.assert_allclose(np.diff(ys), SQRT3 * 0.5e-3, rtol=1e-9)
+    row0 = np.sort(p[np.isclose(p[:, 1], ys[0]), 0])
+    np.testing.assert_allclose(row0, [0.5e-3, 1.5e-3, 2.5e-3, 3.5e-3, 4.5e-3, 5.5e-3], atol=1e-15)
+    row1 = np.sort(p[np.isclose(p[:, 1], ys[1]), 0])
+    np.testing.assert_allclose(row1, [1e-3, 2e-3, 3e-3, 4e-3, 5e-3], atol=1e-15)
+    # the vertical slack is split evenly: lattice centred in the rectangle
+    assert math.isclose(ys[0] - 0.5e-3, 10e-3 - 0.5e-3 - ys[-1], abs_tol=1e-15)
+    pairs, deg = _neighbours(p, 0.5e-3)
+    assert len(pairs) == 150  # 50 along rows + 10 row pairs x 10 diagonals
+    assert deg.max() == 6
+
+
+def test_rect_disks_inside_touching_and_interior_six():
+    w, h = 25e-3, 50e-3
+    t0 = time.perf_counter()
+    p = hex_rect(w, h, R)
+    elapsed = time.perf_counter() - t0
+    assert elapsed < 0.5
+    assert 21_000 < len(p) < 23_000  # the paper's "up to 20,000 disks" window
+    assert p[:, 0].min() >= R - 1e-15 and p[:, 0].max() <= w - R + 1e-15
+    assert p[:, 1].min() >= R - 1e-15 and p[:, 1].max() <= h - R + 1e-15
+    d, _ = cKDTree(p).query(p, k=2)
+    np.testing.assert_allclose(d[:, 1], 2 * R, rtol=1e-9)
+    _, deg = _neighbours(p, R)
+    interior = ((p[:, 0] > 3 * R) & (p[:, 0] < w - 3 * R) & (p[:, 1] > 3 * R) & (p[:, 1] < h - 3 * R))
+    assert np.all(deg[interior] == 6)
+    assert abs(len(p) - estimate_count(w * h, R)) / len(p) < 0.03
+
+
+def test_disk_symmetric_with_centre_disk():
+    d = 20e-3
+    p = hex_disk(d, R, centre=(0.01, 0.01))
+    assert np.any(np.all(np.isclose(p, [0.01, 0.01], rtol=0, atol=1e-15), axis=1))
+    rho = np.hypot(p[:, 0] - 0.01, p[:, 1] - 0.01)
+    assert rho.max() <= d / 2 - R + 1e-12
+    # mirror images about both axes are lattice sites too
+    key = {tuple(np.round((q - 0.01) / R, 6)) for q in p}
+    assert all((-a, b) in key and (a, -b) in key for a, b in key)
+    _, deg = _neighbours(p, R)
+    assert np.all(deg[rho < d / 2 - 3 * R] == 6)
+
+
+def test_paper_size_disk_is_fast():
+    t0 = time.perf_counter()
+    p = hex_disk(150e-3, R)
+    assert time.perf_counter() - t0 < 3.0
+    assert abs(len(p) - estimate_count(math.pi * 0.075 ** 2, R)) / len(p) < 0.01
+    assert 300_000 < len(p) < 330_000
+
+
+def test_row_alignment():
+    row = hex_row(-1e-3, 5e-3, 2.0, 0.5e-3, x_ref=0.5e-3)
+    np.testing.assert_allclose(row[:, 0], np.arange(-0.5e-3, 5.01e-3, 1e-3))
+    assert np.all(row[:, 1] == 2.0)
+
+
+def test_errors():
+    with pytest.raises(InputError, match="does not fit"):
+        hex_rect(1e-3, 1e-3, 1e-3)
+    with pytest.raises(InputError, match="radius"):
+        hex_rect(1e-3, 1e-3, -1.0)
+    with pytest.raises(InputError, match="does not fit"):
+        hex_disk(1e-3, 1e-3)
+
+
+def test_lattice_moduli_limits():
+    kn = 3.0e8
+    central = hex_lattice_moduli(kn, 0.0, 1.0)
+    assert math.isclose(central["youngs_modulus_pa"], 2 * kn / SQRT3)
+    assert math.isclose(central["poisson_ratio"], 1 / 3)
+    equal = hex_lattice_moduli(kn, kn, 2.0)
+    assert math.isclose(equal["poisson_ratio"], 0.0, abs_tol=1e-15)
+    assert math.isclose(equal["youngs_modulus_pa"], SQRT3 * kn / 2.0)
+    # E = 4 mu (lambda + mu) / (lambda + 2 mu) and nu = lambda / (lambda + 2 mu) (2D)
+    m = hex_lattice_moduli(kn, 0.4 * kn, 1.0)
+    lam, mu = m["lame_lambda_pa"], m["shear_modulus_pa"]
+    assert math.isclose(m["youngs_modulus_pa"], 4 * mu * (lam + mu) / (lam + 2 * mu))
+    assert math.isclose(m["poisson_ratio"], lam / (lam + 2 * mu))
