@@ -3,9 +3,9 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))  # tests/paper_tables.py
+sys.path.insert(0, str(Path(__file__).parent))  # tests/paper_tables.py, tests/datafiles.py
 
-DATA = Path(__file__).parent / "data"
+from datafiles import DATA  # noqa: E402
 
 
 @pytest.fixture

@@ -290,9 +290,9 @@ def test_reduce_strength_kinds_and_errors():
 
 @pytest.fixture(scope="module")
 def cyclic_record():
-    from conftest import DATA
+    from datafiles import LAB_IDT_CYCLIC
 
-    return read_lab_record(DATA / "lab" / "idt_cyclic_5hz.csv")
+    return read_lab_record(LAB_IDT_CYCLIC)
 
 
 def _truth():

@@ -444,8 +444,14 @@ def assemble(
             bottom, top = _strips_disk(full, r, 0.5 * width, sw)
             plate_info["strip_width_m"] = float(sw)
 
-    # the image's own aggregate fraction over the same region (pixels)
-    win = labels[int(round(wy / s)):int(round((wy + wh) / s)), int(round(wx / s)):int(round((wx + ww) / s))]
+    # the image's own aggregate fraction over the same region (pixels; for a disk, the
+    # pixels whose centres lie inside the circle)
+    r0, c0 = int(round(wy / s)), int(round(wx / s))
+    win = labels[r0:int(round((wy + wh) / s)), c0:int(round((wx + ww) / s))]
+    if shape == "disk":
+        yy = (np.arange(win.shape[0]) + r0 + 0.5) * s - (bottom_y - 0.5 * width)
+        xx = (np.arange(win.shape[1]) + c0 + 0.5) * s - (off_x + 0.5 * width)
+        win = np.where(yy[:, None] ** 2 + xx[None, :] ** 2 <= (0.5 * width) ** 2, win, LABEL_OUTSIDE)
     n_spec_px = int(np.count_nonzero(win))
     meta = {
         "builder": "assemble",
@@ -458,7 +464,7 @@ def assemble(
         "lattice_disks": int(len(full)),
         "dropped_outside": dropped_outside,
         "tol": tol,
-        "pixel_aggregate_fraction_window": (int(np.count_nonzero(win == LABEL_AGGREGATE)) / n_spec_px
+        "pixel_aggregate_fraction": (int(np.count_nonzero(win == LABEL_AGGREGATE)) / n_spec_px
                                             if n_spec_px else 0.0),
         **plate_info,
     }

@@ -151,7 +151,13 @@ def _from_image(args, radius: float, shape: str):
 
     image = read_section(args.image)
     m_per_px = resolve_scale(image.shape, mm_per_px=args.mm_per_px, dpi=args.dpi)
-    thr = args.threshold if args.threshold == "otsu" else float(args.threshold)
+    from ..errors import InputError
+
+    try:
+        thr = args.threshold if args.threshold == "otsu" else float(args.threshold)
+    except ValueError:
+        raise InputError(f"build: --threshold must be 'otsu' or a number in (0, 1), "
+                         f"got {args.threshold!r}") from None
     params = SegmentParams(polarity=args.polarity, threshold=thr,
                            min_aggregate_size_mm=args.min_aggregate_mm,
                            specimen_mask=args.specimen_mask)

@@ -94,7 +94,7 @@ class SegmentParams:
     """
 
     channel: str = "gray"
-    median_px: int = 5
+    median_px: int = 3
     gaussian_sigma_px: float = 0.0
     bilateral_px: int = 0
     flatten: bool = True
@@ -900,9 +900,11 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -
     # the matrix level just inside the rim (the mode: stones there vary, binder not)
     hist, edges = np.histogram(s[annulus], bins=64, range=(float(p1), float(p99)))
     k = int(np.argmax(hist))
-    rim_step = 0.5 * (edges[k] + edges[k + 1]) - float(np.mean(ref[annulus]))
-    if mode == "auto" and abs(rim_step) < max(6.0 * spread, 0.03 * rng):
-        return full  # "background" as dark as the matrix: it is matrix
+    ref_rim = float(np.mean(ref[annulus]))
+    rim_step = 0.5 * (edges[k] + edges[k + 1]) - ref_rim
+    rim_dark = float(np.percentile(s[annulus], 20)) - ref_rim
+    if mode == "auto" and min(abs(rim_step), abs(rim_dark)) < max(6.0 * spread, 0.03 * rng):
+        return full  # "background" as dark as the matrix just inside: it is matrix
     # place the outline where the edge is half-way from background to matrix
     if abs(rim_step) > 3.0 * spread:
         better = _content_hull((np.abs(s - ref) > 0.5 * abs(rim_step)) & hull_mask.astype(bool), min_px)

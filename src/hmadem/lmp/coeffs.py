@@ -265,6 +265,12 @@ def coefficients(
                   "bond_length_m": length, **c})
     for b in bonds:
         b["line"] = f"bond_coeff {b['type']} " + " ".join(f"{b[k]:.17g}" for k in BOND_ARGS)
+    # sqrt(m_eff / k) of the stiffest bond: the time scale a stable timestep must resolve
+    # (a lattice disk has 6 bonds; explicit runs are stable at about 0.1-0.2 of it)
+    pair_masses = {BOND_AGGREGATE: (AGGREGATE, AGGREGATE), BOND_MATRIX: (MATRIX, MATRIX),
+                   BOND_INTERFACE: (AGGREGATE, INTERFACE)}
+    t_min = min(math.sqrt(_series(mass[a], mass[b_]) / bd["kr"])
+                for bd in bonds for a, b_ in [pair_masses[bd["type"]]])
 
     return {
         "mixture": micro.name,
@@ -277,6 +283,7 @@ def coefficients(
         "bond_units": dict(BOND_UNITS),
         "pair": pairs,
         "bond": bonds,
+        "bond_time_scale_s": t_min,
         "mapping": MAPPING,
     }
 

@@ -499,7 +499,8 @@ def write_mass_factors(path: str | os.PathLike, model: ModelArrays, factors: np.
     from ..io import atomic_file
 
     with atomic_file(path) as fh:
-        fh.write("# hmadem per-atom mass multipliers (density scaling): atom-ID factor\n")
+        fh.write("# hmadem per-atom mass multipliers (density scaling): count, then atom-ID factor\n")
+        fh.write(f"{len(model.ids)}\n")
         fh.write("\n".join(f"{int(i)} {float(f):.17g}" for i, f in zip(model.ids, factors)))
         fh.write("\n")
 

@@ -409,7 +409,7 @@ def bounds(e_am_pa: Any, curves: Mapping[str, tuple[Any, Any]], *,
     optional (e_am_pa, e_hma_pa) points. Log-scaled modulus axis.
     """
     x = np.asarray(e_am_pa, float) / MPA
-    fig, ax = _figure(ax)
+    fig, ax = _figure(ax, (7.6, 4.4))
     styles = ["-", "--", "-.", ":"]
     for (name, (lo, up)), ls in zip(curves.items(), styles * 4):
         lo, up = np.asarray(lo, float) / MPA, np.asarray(up, float) / MPA
@@ -426,7 +426,7 @@ def bounds(e_am_pa: Any, curves: Mapping[str, tuple[Any, Any]], *,
     ax.set_xlabel("E*_AM of the asphalt matrix (MPa)")
     ax.set_ylabel("E* of the mixture (MPa)")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize="small", ncol=2)
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     if title:
         ax.set_title(title)
     return fig

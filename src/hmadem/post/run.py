@@ -72,8 +72,13 @@ BROKEN_SERIES = {
     3: ("broken_bonds_interface", "broken_interface", "broken_bonds_3", "broken_3"),
 }
 
+#: intact-bond counts per bond type in the time series (broken = initial - intact)
+INTACT_SERIES = {1: ("bonds_1", "intact_bonds_1", "bonds_aggregate"),
+                 2: ("bonds_2", "intact_bonds_2", "bonds_matrix"),
+                 3: ("bonds_3", "intact_bonds_3", "bonds_interface")}
+
 _MODEL_FILES = ("model.json", "model.data")
-_RUN_MARKERS = ("results.json", "run.json", "timeseries.csv")
+_RUN_MARKERS = ("results.json", "run.json", "timeseries.csv", "timeseries.txt")
 
 #: LAMMPS atom styles -> MDAnalysis DATAParser atom_style strings
 _MDA_ATOM_STYLES = {
@@ -312,10 +317,14 @@ class RunDir:
 
     ``path``: the run folder. ``model_dir``: the model folder (default: ``model_dir``
     of ``run.json`` relative to the run, else ``RUN/model``, else the run folder or its
-    parent when they hold ``model.json``). Everything is read lazily and cached.
+    parent when they hold ``model.json``). ``plate``, ``strain_column``,
+    ``stress_column``: the defaults of :meth:`curve` (which every strain-based result
+    uses). Everything is read lazily and cached.
     """
 
-    def __init__(self, path: str | os.PathLike, *, model_dir: str | os.PathLike | None = None):
+    def __init__(self, path: str | os.PathLike, *, model_dir: str | os.PathLike | None = None,
+                 plate: str = "top", strain_column: str | None = None,
+                 stress_column: str | None = None):
         p = Path(path)
         if not p.exists():
             raise InputError(f"run folder {p} does not exist")
@@ -326,6 +335,8 @@ class RunDir:
         self.path = p
         self._model_dir_arg = None if model_dir is None else Path(model_dir)
         self._indices: dict[str, DumpIndex] = {}
+        self._curve_defaults = {"plate": plate, "strain_column": strain_column,
+                                "stress_column": stress_column}
 
     def __repr__(self) -> str:
         return f"RunDir({str(self.path)!r})"
@@ -384,35 +395,58 @@ class RunDir:
 
     @cached_property
     def timeseries(self) -> "pd.DataFrame":  # noqa: F821
-        """``timeseries.csv`` as read (column names untouched)."""
+        """The time series: ``timeseries.csv``, else the ``fix ave/time`` file
+        ``timeseries.txt`` (its ``# TimeStep ...`` header names the columns; a leading
+        ``v_``/``c_``/``f_`` is dropped and ``TimeStep`` becomes ``step``)."""
         import pandas as pd
 
         f = self.path / "timeseries.csv"
-        if not f.is_file():
-            raise InputError(f"run {self.path} has no timeseries.csv")
+        txt = self.path / "timeseries.txt"
         try:
-            df = pd.read_csv(f)
+            if f.is_file():
+                df = pd.read_csv(f)
+            elif txt.is_file():
+                f = txt
+                df = _read_ave_time(txt)
+            else:
+                raise InputError(f"run {self.path} has no timeseries.csv or timeseries.txt")
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-            raise InputError(f"{f} is not a readable CSV table: {exc}") from exc
+            raise InputError(f"{f} is not a readable table: {exc}") from exc
         if df.empty:
             raise InputError(f"{f} has no rows")
         return df
 
-    def curve(self, *, plate: str = "top") -> "pd.DataFrame":  # noqa: F821
-        """Strain and stress of the loading branch and beyond, compression positive.
+    def curve(self, *, plate: str | None = None, strain_column: str | None = None,
+              stress_column: str | None = None) -> "pd.DataFrame":  # noqa: F821
+        """Strain and stress of the whole test, compression positive.
 
         Columns: ``strain`` (-, compression positive), ``stress_pa`` (Pa), plus
         ``step``/``time_s`` when the time series has them. ``plate``: "top" (the
         loading plate, as the paper), "bottom" or "mean" (mean of the magnitudes).
+        ``strain_column`` / ``stress_column`` name the time-series columns to use
+        instead (default: the first of :data:`COLUMN_ALIASES` present; the plate strain
+        ``strain`` before a gauge strain ``strain_axial``).
         """
         import pandas as pd
 
+        d = self._curve_defaults
+        plate = plate or d["plate"]
+        strain_column = strain_column or d["strain_column"]
+        stress_column = stress_column or d["stress_column"]
         ts = self.timeseries
-        where = f"{self.path / 'timeseries.csv'}"
-        strain = ts[resolve_column(ts.columns, "strain", where=where)].to_numpy(float)
+        where = "the time series of " + str(self.path)
+        for c in (strain_column, stress_column):
+            if c is not None and c not in ts.columns:
+                raise InputError(f"{where} has no column {c!r}; it has: {', '.join(ts.columns)}")
+        strain = ts[strain_column or resolve_column(ts.columns, "strain", where=where)].to_numpy(float)
+        if stress_column is not None:
+            plate = "column"
         top_c = resolve_column(ts.columns, "stress_top_pa", required=plate == "top", where=where)
-        bot_c = resolve_column(ts.columns, "stress_bottom_pa", required=plate != "top", where=where)
-        if plate == "top":
+        bot_c = resolve_column(ts.columns, "stress_bottom_pa", required=plate in ("bottom", "mean"),
+                               where=where)
+        if plate == "column":
+            s = ts[stress_column].to_numpy(float)
+        elif plate == "top":
             s = ts[top_c].to_numpy(float)
         elif plate == "bottom":
             s = ts[bot_c].to_numpy(float)
@@ -447,6 +481,16 @@ class RunDir:
                 if n in ts.columns:
                     out[f"broken_{t}"] = ts[n].to_numpy()
                     break
+        if not out:  # intact-bond counts per type (compute count/type bond): initial - now
+            counts = self.model.get("counts", {}) if isinstance(self.model.get("counts"), dict) else {}
+            for t, names in INTACT_SERIES.items():
+                for n in names:
+                    if n in ts.columns:
+                        v = ts[n].to_numpy()
+                        n0 = counts.get(f"bonds_{('aggregate', 'matrix', 'interface')[t - 1]}")
+                        n0 = v[0] if not isinstance(n0, (int, float)) else n0
+                        out[f"broken_{t}"] = (n0 - v).astype(np.int64)
+                        break
         if not out:
             return None
         strain = self.curve()["strain"].to_numpy()
@@ -613,15 +657,64 @@ class RunDir:
             return int(hit[0])
         return index
 
-    def bonds(self, index: int | None = -1) -> "pd.DataFrame":  # noqa: F821
+    @property
+    def bond_style(self) -> str | None:
+        """The LAMMPS bond style of the run (run.json ``bond_style``, else the model
+        sidecar's ``lammps.expects`` / ``coefficients.expects``), None if unknown."""
+        for src, paths in ((self.choices, ("bond_style",)),
+                           (self.model, ("lammps.expects.bond_style",
+                                         "coefficients.expects.bond_style", "bond_style"))):
+            for p in paths:
+                cur: Any = src
+                for part in p.split("."):
+                    cur = cur.get(part) if isinstance(cur, Mapping) else None
+                if isinstance(cur, str) and cur:
+                    return cur
+        return None
+
+    def bond_force_factor_is_distance(self) -> bool:
+        """Whether the dumped bond forces are F x r (see :meth:`bonds`).
+
+        True for ``bpm/rotational`` unless run.json says ``"bond_local_force":
+        "force"`` (the runner already divided by the distance).
+        """
+        declared = self.choices.get("bond_local_force")
+        if declared in ("force", "true"):
+            return False
+        if declared in ("force_times_distance", "force*dist"):
+            return True
+        style = (self.bond_style or "").split()
+        return bool(style) and style[0] == "bpm/rotational"
+
+    def bonds(self, index: int | None = -1, *, raw: bool = False) -> "pd.DataFrame":  # noqa: F821
         """Intact bonds at particle frame ``index`` (None: all frames).
 
-        Canonical columns: step, id1, id2, type, force_n (compression > 0) and, when
+        Canonical columns: step, id1, id2, type, force_n (N, compression > 0) and, when
         dumped, dist_m, fx_n, fy_n.
+
+        THE BOND FORCE OF ``bpm/rotational`` (LAMMPS 22 Jul 2025, checked with two
+        disks and on the lattice test run): ``compute bond/local ... force fx fy``
+        reports the bond force multiplied by the bond length r (F = 100 N at
+        r = 2.001 mm is dumped as 0.2001; ``bpm/spring`` reports 100). Unless ``raw``,
+        the force columns are divided by ``dist_m`` for that style (see
+        :meth:`bond_force_factor_is_distance`); without a dist column they cannot be
+        and an InputError says so.
         """
         df = read_local_dump(self.dump_index("bonds"), frames=self._local_frame_for("bonds", index))
-        return _canonical(df, ("id1", "id2", "force_n"), str(self._dump("bonds")),
-                          optional=("type", "dist_m", "fx_n", "fy_n"))
+        df = _canonical(df, ("id1", "id2", "force_n"), str(self._dump("bonds")),
+                        optional=("type", "dist_m", "fx_n", "fy_n"))
+        if not raw and self.bond_force_factor_is_distance():
+            if "dist_m" not in df.columns:
+                raise InputError(
+                    f"{self._dump('bonds')}: bond style {self.bond_style!r} dumps F x r as the "
+                    "bond force; the dump needs the 'dist' column to recover F (or pass raw=True)")
+            d = df["dist_m"].to_numpy(float)
+            for c in ("force_n", "fx_n", "fy_n"):
+                if c in df.columns:
+                    df[c] = df[c].to_numpy(float) / d
+            df.attrs["force_note"] = ("bond/local forces of bpm/rotational divided by the bond "
+                                      "length (LAMMPS reports F x r)")
+        return df
 
     def contacts(self, index: int | None = -1) -> "pd.DataFrame":  # noqa: F821
         """Neighbour pairs at particle frame ``index``: step, id1, id2, force_n, dist_m."""
@@ -724,6 +817,28 @@ class RunDir:
             return "".join(deque(fh, maxlen=n))
 
 
+def _read_ave_time(path: Path) -> "pd.DataFrame":  # noqa: F821
+    """A ``fix ave/time`` output file (scalar mode) as a DataFrame."""
+    import re
+
+    import pandas as pd
+
+    names = None
+    with open(path, errors="replace") as fh:
+        for _ in range(5):
+            line = fh.readline()
+            if not line.startswith("#"):
+                break
+            words = line[1:].split()
+            if words and words[0] in ("TimeStep", "Step", "step"):
+                names = words
+    if names is None:
+        raise InputError(f"{path}: no '# TimeStep ...' header line naming the columns")
+    names = ["step" if n in ("TimeStep", "Step") else re.sub(r"^[vcf]_", "", n) for n in names]
+    return pd.read_csv(path, sep=r"\s+", comment="#", header=None, names=names,
+                       index_col=False)
+
+
 def _data_atom_style(path: Path) -> str | None:
     """The atom style named on the ``Atoms # style`` line of a data file (None if absent)."""
     with open(path, errors="replace") as fh:
@@ -735,10 +850,78 @@ def _data_atom_style(path: Path) -> str | None:
     return None
 
 
+_STRAIN_COLS = {"strain": 1.0, "strain_percent": 1e-2, "strain_pct": 1e-2,
+                "microstrain": 1e-6, "strain_ue": 1e-6, "strain_microstrain": 1e-6}
+_STRESS_COLS = {"stress_pa": 1.0, "stress_kpa": 1e3, "stress_mpa": 1e6}
+
+
+def _read_table(path: str | os.PathLike, what: str):
+    import pandas as pd
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{what} {p} does not exist")
+    try:
+        df = pd.read_csv(p)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise InputError(f"{what} {p} is not a readable CSV table: {exc}") from exc
+    if df.empty:
+        raise InputError(f"{what} {p} has no rows")
+    return df
+
+
+def read_lab_curve(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
+    """A laboratory stress-strain curve (CSV) as (strain, stress_pa), SI.
+
+    Columns say their unit: one of strain | strain_percent | microstrain and one of
+    stress_pa | stress_kpa | stress_mpa (compression positive, or it is flipped).
+    """
+    from .quantities import compression_positive
+
+    df = _read_table(path, "lab curve")
+    cols = {c.strip().lower(): c for c in df.columns}
+    e = next(((cols[c], k) for c, k in _STRAIN_COLS.items() if c in cols), None)
+    s = next(((cols[c], k) for c, k in _STRESS_COLS.items() if c in cols), None)
+    if e is None or s is None:
+        raise InputError(f"lab curve {path}: needs a strain column ({', '.join(_STRAIN_COLS)}) and "
+                         f"a stress column ({', '.join(_STRESS_COLS)}); it has {', '.join(df.columns)}")
+    return (compression_positive(df[e[0]].to_numpy(float) * e[1]),
+            compression_positive(df[s[0]].to_numpy(float) * s[1]))
+
+
+def read_measured(path: str | os.PathLike) -> dict[str, dict[str, float]]:
+    """Measured (laboratory) values per run from a CSV: run -> {measured_*_pa: value}.
+
+    Columns: ``run`` (run folder name) and any of modulus_pa | modulus_mpa and
+    strength_pa | strength_kpa | strength_mpa (a ``measured_`` prefix is allowed).
+    """
+    df = _read_table(path, "measured values")
+    cols = {c.strip().lower().removeprefix("measured_"): c for c in df.columns}
+    if "run" not in cols:
+        raise InputError(f"measured values {path}: needs a 'run' column (the run folder "
+                         f"names); it has {', '.join(df.columns)}")
+    found = {}
+    for qty in ("modulus", "strength"):
+        for unit, k in (("pa", 1.0), ("kpa", 1e3), ("mpa", 1e6)):
+            c = cols.get(f"{qty}_{unit}")
+            if c is not None:
+                found[f"measured_{qty}_pa"] = (c, k)
+                break
+    if not found:
+        raise InputError(f"measured values {path}: needs modulus_pa|modulus_mpa and/or "
+                         f"strength_pa|strength_kpa|strength_mpa; it has {', '.join(df.columns)}")
+    out: dict[str, dict[str, float]] = {}
+    for _, row in df.iterrows():
+        name = Path(str(row[cols["run"]]).rstrip("/")).name
+        out[name] = {key: float(row[c]) * k for key, (c, k) in found.items()
+                     if np.isfinite(float(row[c]))}
+    return out
+
+
 def open_run(path: str | os.PathLike, **kwargs: Any) -> RunDir:
     """Open a run folder; InputError when it is missing or not a run folder."""
     return RunDir(path, **kwargs)
 
 
 __all__ = ["COLUMN_ALIASES", "DumpIndex", "Frame", "RunDir", "index_dump", "open_run",
-           "read_local_dump", "resolve_column"]
+           "read_lab_curve", "read_local_dump", "read_measured", "resolve_column"]

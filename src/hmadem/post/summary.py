@@ -247,7 +247,15 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
             out["modulus_secant_pa"] = q.secant_modulus(e, s, at=secant_at)
             out["secant_strain"] = secant_at
         except InputError as exc:
-            notes.append(f"secant modulus: {exc}")
+            if protocol_of(run) == "modulus" and pk.strain > 0:
+                # a load-unload cycle whose strain measure stays short of the target:
+                # the secant at the cycle's peak
+                out["modulus_secant_pa"] = pk.stress_pa / pk.strain
+                out["secant_strain"] = pk.strain
+                notes.append(f"secant modulus at the cycle's peak strain {pk.strain:.4g} "
+                             f"(the curve does not reach {secant_at:g})")
+            else:
+                notes.append(f"secant modulus: {exc}")
         try:
             fit = q.tangent_modulus(e, s, window=window)
             out.update(modulus_tangent_pa=fit.slope, modulus_tangent_r2=fit.r2,
@@ -256,12 +264,16 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
         except InputError as exc:
             notes.append(f"tangent modulus: {exc}")
         soft = q.softening(e, s)
-        out.update(softening_slope_pa=soft.slope_pa, softening_r2=soft.r2,
-                   stress_drop_pa=soft.stress_drop_pa, relative_stress_drop=soft.relative_drop,
-                   residual_stress_pa=soft.residual_stress_pa)
-        if soft.n_points < 3:
+        if protocol_of(run) == "modulus":
+            pass  # the branch after the peak is the unloading, not softening
+        elif soft.n_points < 3:
             notes.append("no post-peak branch (the peak is at the end of the curve): "
-                         "softening slope undefined")
+                         "no softening values")
+        else:
+            out.update(softening_slope_pa=soft.slope_pa, softening_r2=soft.r2,
+                       stress_drop_pa=soft.stress_drop_pa,
+                       relative_stress_drop=soft.relative_drop,
+                       residual_stress_pa=soft.residual_stress_pa)
         ts = run.timeseries
         from .run import resolve_column
 

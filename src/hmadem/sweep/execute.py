@@ -340,6 +340,7 @@ def launch_point(root: str, point_id: str, ranks: int = 1, retry_failed: bool = 
     if runner:
         cmd += ["--runner", runner]
     t0 = time.time()
+    timed_out = False
     with open(pdir / "worker.log", "ab") as log:
         log.write(f"--- {time.strftime('%Y-%m-%dT%H:%M:%S')} {' '.join(cmd)}\n".encode())
         log.flush()
@@ -350,7 +351,7 @@ def launch_point(root: str, point_id: str, ranks: int = 1, retry_failed: bool = 
         except subprocess.TimeoutExpired:
             proc.kill()
             code = proc.wait()
-            store.mark_killed(point_id, proc.pid, f"worker timed out after {timeout:g} s")
+            timed_out = True
         except BaseException:
             proc.terminate()
             try:
@@ -361,16 +362,15 @@ def launch_point(root: str, point_id: str, ranks: int = 1, retry_failed: bool = 
             raise
     from .worker import EXIT_DONE, EXIT_FAILED, EXIT_SKIPPED
 
-    if code < 0:
-        store.mark_killed(point_id, proc.pid,
-                          f"worker process {proc.pid} was killed by {_signal_name(code)}")
-    elif code not in (EXIT_DONE, EXIT_FAILED, EXIT_SKIPPED):
-        tail = _tail(pdir / "worker.log")
-        store.mark_killed(point_id, proc.pid, f"worker process exited with code {code}: {tail}")
+    outcome = {EXIT_DONE: "done", EXIT_FAILED: "failed", EXIT_SKIPPED: "skipped"}.get(code)
+    if outcome is None:
+        # died without recording an outcome (or gave the point back when interrupted)
+        how = (f"worker process {proc.pid} was killed by {_signal_name(code)}" if code < 0 else
+               f"worker process {proc.pid} exited with code {code}: {_tail(pdir / 'worker.log')}")
+        if timed_out:
+            how = f"worker process {proc.pid} timed out after {timeout:g} s and was killed"
+        outcome = "killed" if store.mark_killed(point_id, proc.pid, how) else "interrupted"
     st = store.state(point_id)
-    outcome = {EXIT_DONE: "done", EXIT_FAILED: "failed", EXIT_SKIPPED: "skipped"}.get(code, "failed")
-    if code < 0:
-        outcome = "killed"
     return {"id": point_id, "outcome": outcome, "state": st.state, "returncode": code,
             "elapsed_s": round(time.time() - t0, 3),
             "error": (st.failed or {}).get("error", "") if st.state == "failed" else ""}

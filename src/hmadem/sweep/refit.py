@@ -12,13 +12,12 @@ reported next to the paper's. :func:`fig9` draws the modulus against V_i per E*_
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
-from ..errors import HmademError, InputError
+from ..errors import InputError
 
 __all__ = ["PAPER", "RefitReport", "refit", "fig9", "modulus_rows", "strength_rows"]
 
@@ -178,51 +177,48 @@ def refit(table_or_dir: Any, *, modulus_column: str = "modulus_pa",
 
 
 def fig9(rows, path: str | os.PathLike, *, fit=None):
-    """The paper's Fig. 9: DEM modulus (MPa) against V_i, one series per E*_AM, with the
-    fitted Eq. 18 (solid) and the paper's (dashed). ``rows``: columns e_am_pa, v_i,
-    modulus_pa. Uses :mod:`hmadem.post`'s figure when it provides one. Returns the path.
-    """
-    try:
-        from ..post import figures as post_figures  # type: ignore[attr-defined]
-    except ImportError:
-        post_figures = None
-    own = getattr(post_figures, "fig9_modulus_vs_vi", None) if post_figures else None
-    if callable(own):
-        try:
-            return own(rows, path, fit=fit)
-        except TypeError:
-            pass  # another signature: draw our own
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    """The paper's Fig. 9: DEM modulus against V_i, one series per E*_AM, written to
+    ``path`` (PNG/SVG/PDF). ``rows``: columns e_am_pa, v_i, modulus_pa. Drawn by
+    :func:`hmadem.post.figures.modulus_vs_fraction` (points and an exponential fit per
+    E*_AM) with the refitted Eq. 18 (solid, when ``fit``) and the paper's (dashed)
+    at each E*_AM added; a small matplotlib fallback if hmadem.post is missing.
+    Returns the path."""
     import numpy as np
 
     from ..correction import modulus_eq18
-    from ..io import atomic_file
     from ..units import MPA
 
     path = Path(path)
-    fig, ax = plt.subplots(figsize=(5.0, 3.8), dpi=130)
-    groups = sorted(set(np.round(np.asarray(rows["e_am_pa"], float) / MPA, 6)))
-    cmap = plt.get_cmap("viridis", max(len(groups), 2))
-    v_all = np.asarray(rows["v_i"], float)
-    vv = np.linspace(max(0.0, v_all.min() - 0.05), min(1.0, v_all.max() + 0.05), 50)
-    for k, e_mpa in enumerate(groups):
-        sel = np.isclose(np.asarray(rows["e_am_pa"], float) / MPA, e_mpa)
-        c = cmap(k)
-        ax.plot(np.asarray(rows["v_i"])[sel], np.asarray(rows["modulus_pa"])[sel] / MPA, "o",
-                color=c, label=f"E*_AM = {e_mpa:g} MPa")
+    e_mpa = np.round(np.asarray(rows["e_am_pa"], float) / MPA, 6)
+    v = np.asarray(rows["v_i"], float)
+    e = np.asarray(rows["modulus_pa"], float)
+    labels = [f"E*_AM = {x:g} MPa" for x in e_mpa]
+    try:
+        from ..post.figures import modulus_vs_fraction, save_figure
+    except ImportError:  # pragma: no cover - hmadem.post ships with hmadem
+        modulus_vs_fraction = save_figure = None
+    if modulus_vs_fraction is not None:
+        fig = modulus_vs_fraction(v, e, groups=labels, fit=False,
+                                  title="Fig. 9: solid refit Eq. 18, dashed paper Eq. 18")
+        ax = fig.axes[0]
+    else:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(6.4, 4.4), layout="constrained")
+        ax = fig.add_subplot()
+        for lab in dict.fromkeys(labels):
+            m = np.array([x == lab for x in labels])
+            ax.plot(v[m], e[m] / MPA, "o", label=lab)
+        ax.set_xlabel("aggregate fraction of the image V_i (-)")
+        ax.set_ylabel("DEM modulus E_i* (MPa)")
+    colours = {ln.get_label(): ln.get_color() for ln in ax.get_lines()}
+    vv = np.linspace(max(0.0, v.min() - 0.05), min(1.0, v.max() + 0.05), 60)
+    for x, lab in dict.fromkeys(zip(e_mpa, labels)):
+        c = colours.get(lab, "0.3")
         if fit is not None:
-            ax.plot(vv, modulus_eq18(e_mpa * MPA, vv, **fit.coefficients) / MPA, "-", color=c)
-        ax.plot(vv, modulus_eq18(e_mpa * MPA, vv) / MPA, "--", color=c, alpha=0.6)
-    ax.set_xlabel("aggregate volume fraction of the image, V_i")
-    ax.set_ylabel("DEM dynamic modulus E_i* (MPa)")
-    ax.set_title("Fig. 9: E_i* vs V_i (solid: refit, dashed: paper Eq. 18)", fontsize=9)
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    with atomic_file(path, "wb") as fh:
-        fig.savefig(fh, format="png")
-    plt.close(fig)
+            ax.plot(vv, modulus_eq18(x * MPA, vv, **fit.coefficients) / MPA, "-", color=c, lw=1)
+        ax.plot(vv, modulus_eq18(x * MPA, vv) / MPA, "--", color=c, lw=1, alpha=0.7)
+    if save_figure is not None:
+        return save_figure(fig, path)
+    fig.savefig(path)
     return path

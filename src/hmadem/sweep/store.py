@@ -578,8 +578,8 @@ def collect(root: str | os.PathLike, *, write: bool = True, include_materials: b
             row.update({k: v for k, v in _headline(results).items() if k not in ("id", "state")})
             row["elapsed_s"] = (st.done or {}).get("elapsed_s")
         elif st.state == "failed":
-            row["error"] = str((st.failed or {}).get("error", "")).splitlines()[0:1]
-            row["error"] = row["error"][0] if row["error"] else ""
+            lines = str((st.failed or {}).get("error", "")).strip().splitlines()
+            row["error"] = lines[0] if lines else ""
         rows.append(row)
     table = pd.DataFrame(rows)
     if "v_i" not in table.columns:

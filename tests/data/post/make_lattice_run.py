@@ -132,6 +132,7 @@ def write_lattice_run(out: str | Path, *, nx: int = 7, ny: int = 9, radius: floa
     counts.update({f"bonds_{n}": int(np.sum(bonds[:, 0] == t)) for t, n in
                    ((1, "aggregate"), (2, "matrix"), (3, "interface"))})
     n_spec = int(np.sum(types < 4))
+    kr = {1: 1e8, 2: 3e7, 3: 3e7}  # bond normal stiffness per bond type, N/m
     # the shape of hmadem.assembly.writer.model_sidecar, trimmed to what post reads
     model = {
         "sidecar_version": 1,
@@ -152,13 +153,15 @@ def write_lattice_run(out: str | Path, *, nx: int = 7, ny: int = 9, radius: floa
                        "poisson_ratio": 0.5, "cnf_percent": 0.0},
         },
         "provenance": {"source": "tests/data/post/make_lattice_run.py", "seed": seed},
+        "lammps": {"expects": {"atom_style": "bpm/sphere", "bond_style": "bpm/rotational smooth no"}},
+        "coefficients": {"bond_kr_n_per_m": {str(t): kr[t] for t in (1, 2, 3)},
+                         "bond_ks_n_per_m": {str(t): 0.5 * kr[t] for t in (1, 2, 3)}},
     }
     (out / "model" / "model.json").write_text(json.dumps(model, indent=2) + "\n")
 
     every = steps // (n_frames - 1)
     ff = float_format
     # bond_coeff: Kr Ks Kt Kb Fr_c Fs_c Tb_c Tt_c gamma_r gamma_s gamma_t gamma_b
-    kr = {1: 1e8, 2: 3e7, 3: 3e7}
     fc = {1: 1e30, 2: strength_n, 3: 0.5 * strength_n}
     h0 = float(pos[types == 5, 1].mean() - pos[types == 4, 1].mean())
     rows = []
@@ -178,7 +181,7 @@ def write_lattice_run(out: str | Path, *, nx: int = 7, ny: int = 9, radius: floa
             group specimen type 1 2 3
             pair_style granular
             pair_coeff * * hooke 3e7 0.2 tangential linear_history 1.5e7 0 0.5 damping mass_velocity
-            bond_style bpm/rotational store/local brk {every} time id1 id2 x y
+            bond_style bpm/rotational smooth no store/local brk {every} time id1 id2 x y
         """)
         for t in (1, 2, 3):
             e.command(f"bond_coeff {t} {kr[t]!r} {0.5 * kr[t]!r} 0 0 {fc[t]!r} {fc[t]!r} 1e30 1e30 "

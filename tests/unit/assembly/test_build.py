@@ -40,7 +40,7 @@ def test_block_counts_by_hand(block):
     assert c["bonds_interface"] == 18
     assert c["bonds_matrix"] == 150 - 9 - 18
     assert block.meta["aggregate_fraction"] == pytest.approx(6 / 61)
-    assert block.meta["pixel_aggregate_fraction_window"] == pytest.approx(4 / 60)
+    assert block.meta["pixel_aggregate_fraction"] == pytest.approx(4 / 60)
 
 
 def test_block_bonds_per_disk(block):

@@ -142,3 +142,12 @@ def test_dask_local_cluster_gives_the_local_pool_table(tmp_path, fake_runner_env
     tb = collect(tmp_path / "dask").set_index("id").sort_index()
     assert list(ta.index) == list(tb.index) == sorted(load_spec(spec).ids)
     pd.testing.assert_series_equal(ta["modulus_pa"], tb["modulus_pa"])
+
+
+def test_a_point_over_its_timeout_is_killed_and_recorded(tmp_path, fake_runner_env, monkeypatch):
+    monkeypatch.setenv("FAKE_RUNNER_DELAY", "20")
+    spec = make_spec(tmp_path, seeds=(1,))
+    rep = run_sweep(spec, tmp_path / "sw", runner=fake_runner_env, progress=False, timeout=1.5)
+    (pid, err), = rep.failed.items()
+    assert "timed out after 1.5 s" in err
+    assert rep.ran[pid]["outcome"] == "killed" and rep.status.counts["failed"] == 1

@@ -291,3 +291,9 @@ def test_user_material_file_is_used_and_its_values_enter_the_id(tmp_path):
     mat.write_text(mat.read_text().replace("bond_strength_kpa=150", "bond_strength_kpa=160"))
     p2 = load_spec(write(tmp_path, text)).points[0]
     assert p1.id != p2.id  # the material snapshot is part of the identity
+
+
+def test_the_example_specs_load():
+    root = Path(__file__).parents[3] / "workflows" / "sweeps"
+    sizes = {p.name: len(load_spec(p)) for p in sorted(root.glob("*.toml"))}
+    assert sizes == {"eq21_strength.toml": 18, "fig9_modulus.toml": 36, "smoke.toml": 4}

@@ -1,0 +1,113 @@
+"""Pictures of phase maps: a colour-coded label image and an overlay on the scan.
+
+matplotlib is imported inside the functions, with the non-interactive Agg backend.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ..errors import ImageError
+from .segment import AGGREGATE, MATRIX, PhaseMap
+
+__all__ = ["phase_map_rgb", "plot_phase_map", "PHASE_COLOURS"]
+
+#: RGB colours of the labels in :func:`phase_map_rgb`: outside, matrix, aggregate
+PHASE_COLOURS = np.array([[0, 0, 0], [70, 70, 78], [235, 200, 120]], np.uint8)
+
+
+def phase_map_rgb(phase_map: PhaseMap) -> np.ndarray:
+    """An ``(H, W, 3)`` uint8 RGB picture of the labels (black outside, dark grey
+    matrix, sand-coloured aggregate), one pixel per pixel."""
+    if not isinstance(phase_map, PhaseMap):
+        raise ImageError(f"phase_map_rgb(): expected a PhaseMap, got {type(phase_map).__name__}")
+    return PHASE_COLOURS[phase_map.labels]
+
+
+def plot_phase_map(
+    image: np.ndarray | None,
+    phase_map: PhaseMap,
+    path: str | os.PathLike,
+    *,
+    title: str | None = None,
+    alpha: float = 0.45,
+    dpi: int = 150,
+) -> None:
+    """Write a PNG: the scan (``image``, grey or RGB, same size as the phase map; None
+    for the labels alone) with the aggregate tinted and outlined and the outside
+    shaded, beside the phase map itself. Axes in mm from the image's top-left corner.
+    Written atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import cv2
+    import matplotlib.pyplot as plt
+
+    from ..io import atomic_file
+
+    if not isinstance(phase_map, PhaseMap):
+        raise ImageError(f"plot_phase_map(): expected a PhaseMap, got {type(phase_map).__name__}")
+    labels = phase_map.labels
+    h, w = labels.shape
+    if image is not None:
+        image = np.asarray(image)
+        if image.shape[:2] != (h, w):
+            raise ImageError(
+                f"plot_phase_map(): image is {image.shape[1]} x {image.shape[0]} px but the "
+                f"phase map is {w} x {h} px"
+            )
+        base = _to_rgb8(image)
+    else:
+        base = phase_map_rgb(phase_map)
+    agg = labels == AGGREGATE
+    over = base.astype(np.float32)
+    tint = np.array([255, 140, 0], np.float32)
+    over[agg] = (1 - alpha) * over[agg] + alpha * tint
+    over[labels == 0] *= 0.35
+    edges = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)).astype(bool)
+    over[edges & agg] = (255, 60, 0)
+    over = np.clip(over, 0, 255).astype(np.uint8)
+
+    mm = phase_map.mm_per_px
+    extent = (0.0, w * mm, h * mm, 0.0)
+    aspect_wide = w >= 1.3 * h
+    fig, axes = plt.subplots(2 if aspect_wide else 1, 1 if aspect_wide else 2,
+                             figsize=(8, 8 * h / w * 1.1) if aspect_wide else (10, 5 * h / w + 1),
+                             constrained_layout=True)
+    axes[0].imshow(over, extent=extent, interpolation="nearest")
+    axes[0].set_title("aggregate outlined on the scan" if image is not None else "aggregate")
+    axes[1].imshow(phase_map_rgb(phase_map), extent=extent, interpolation="nearest")
+    frac = phase_map.aggregate_fraction
+    axes[1].set_title(f"phase map: aggregate fraction {frac:.3f}")
+    for ax in axes:
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+    if title:
+        fig.suptitle(title)
+    from matplotlib.patches import Patch
+
+    axes[1].legend(handles=[Patch(color=PHASE_COLOURS[MATRIX] / 255, label="matrix"),
+                            Patch(color=PHASE_COLOURS[AGGREGATE] / 255, label="aggregate")],
+                   loc="upper right", fontsize=8, framealpha=0.8)
+    try:
+        with atomic_file(path, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
+
+
+def _to_rgb8(image: np.ndarray) -> np.ndarray:
+    img = np.asarray(image)
+    if img.ndim == 3 and img.shape[2] == 4:
+        img = img[..., :3]
+    if img.dtype == np.uint16:
+        img = (img / 257.0).round().astype(np.uint8)
+    elif img.dtype != np.uint8:
+        f = img.astype(np.float64)
+        lo, hi = float(np.nanmin(f)), float(np.nanmax(f))
+        img = ((f - lo) / (hi - lo) * 255 if hi > lo else np.zeros_like(f)).round().astype(np.uint8)
+    if img.ndim == 2:
+        img = np.repeat(img[..., None], 3, axis=2)
+    return img

@@ -1,0 +1,629 @@
+"""Run a virtual test through the LAMMPS Python module, in chunks, with the plain decks.
+
+The driver does not write LAMMPS commands of its own: it sets the decks' variables
+(``variable NAME index VALUE``, exactly what ``lmp -var NAME VALUE`` does), includes
+``lammps_inputs/in.<protocol>`` with ``driver = 1`` (the deck then sets everything
+up and returns before its own chunk loop), and runs the chunks itself --
+``run N`` first, ``run N pre no post no`` afterwards, like ``loop.in`` -- applying
+the same stop rule between chunks. Driver and plain deck therefore cannot drift: the
+time series LAMMPS writes is the same file from the same commands (a test compares
+them).
+
+Between chunks it reads the last time-series row (fix ``series``), shows a progress
+bar, stops after the peak or at the strain limit, and diagnoses blow-ups within one
+chunk (atoms lost before the peak, non-finite or runaway kinetic energy: a kinetic
+energy above twice the work done by the plate means energy is being created, i.e. an
+unstable step). Binary restarts every ``restart_every_chunks`` chunks make a run
+resumable (``resume=True``); the bonds' reference lengths travel in the restart.
+
+Under MPI (``mpirun -np N python ...``) every rank runs the same Python; the values
+read between chunks are LAMMPS's global (all-reduced) values, so every rank takes
+the same decisions; only rank 0 writes files.
+
+Units SI throughout (m, s, N, Pa, J).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import sys
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+from ..errors import EngineError, InputError, RunError
+from ..safety import check_path, check_token
+from . import timestep as ts
+
+PROTOCOLS = ("uniaxial", "modulus", "idt")
+
+#: columns of fix series (output.in), in order, after TimeStep
+SERIES_COLUMNS = (
+    "time_s", "disp_m", "strain_plate", "strain_axial", "strain_lateral", "gauge_v_m",
+    "gauge_h_m", "force_top_n", "force_bottom_n", "stress_top_pa", "stress_bottom_pa",
+    "stress_pa", "ke_j", "bonds_1", "bonds_2", "bonds_3",
+)
+_COL = {name: i for i, name in enumerate(SERIES_COLUMNS)}
+
+#: default top-plate speeds, m/s (see docs/virtual-tests.md for why)
+DEFAULT_RATE_M_S = {"uniaxial": 0.05, "modulus": 0.05, "idt": 0.05}
+
+
+def decks_dir() -> Path:
+    """The folder of the plain decks (``HMADEM_DECKS`` or the repository's lammps_inputs)."""
+    env = os.environ.get("HMADEM_DECKS")
+    candidates = [Path(env)] if env else []
+    here = Path(__file__).resolve()
+    candidates += [here.parents[3] / "lammps_inputs", Path.cwd() / "lammps_inputs"]
+    for c in candidates:
+        if (c / "common.in").is_file():
+            return c.resolve()
+    raise InputError("cannot find the lammps_inputs decks; set HMADEM_DECKS to their folder")
+
+
+def mpi_rank() -> int:
+    """This process's MPI rank from the launcher's environment (0 without MPI)."""
+    for key in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "MPI_LOCALRANKID"):
+        if key in os.environ:
+            try:
+                return int(os.environ[key])
+            except ValueError:
+                pass
+    return 0
+
+
+# ----------------------------------------------------------------------------- settings
+@dataclass(frozen=True)
+class RunSettings:
+    """How a virtual test is run (SI; None = chosen automatically).
+
+    rate_m_s: top plate speed (peak speed of the modulus cycle), m/s.
+    max_strain: plate strain that ends a test. stop_fraction: a test to failure stops
+    once a bond has broken and the stress has fallen below this fraction of its peak.
+    ramp_strain: plate strain covered by the smooth start. target_strain: peak plate
+    strain of the modulus cycle (the paper: 150 microstrain). gauge_m: IDT gauge
+    length, m (None: 50.8/150 of the diameter). dt_s: time step, s (None: safety x
+    2/omega_max). safety: fraction of the critical step. density_scaling: scale the
+    masses of the fast (stiff) disks up to the matrix's sqrt(m/k) (see
+    :mod:`hmadem.lmp.timestep`). row_strain: plate strain between time-series rows
+    (sets nout); nout / nevery / chunk_rows: steps per row, sampling interval inside a
+    row's average, rows per run chunk. dump_every / bond_dump_every: particle / bond
+    dump interval in steps (0: none). restart_every_chunks: binary restart interval
+    (0: none). max_chunks: chunks at most (None: enough for max_strain).
+    allow_unstable: accept dt above the stable step (to provoke a blow-up on purpose).
+    progress: tqdm bar (None: when stderr is a terminal). width_m, height_m: override
+    the load-bearing width and the specimen height of the stress and plate strain.
+    """
+
+    rate_m_s: float | None = None
+    max_strain: float = 0.05
+    stop_fraction: float = 0.7
+    ramp_strain: float = 1e-4
+    target_strain: float = 150e-6
+    gauge_m: float | None = None
+    dt_s: float | None = None
+    safety: float = ts.DEFAULT_SAFETY
+    density_scaling: bool = True
+    row_strain: float = 2e-5
+    nout: int | None = None
+    nevery: int | None = None
+    chunk_rows: int = 1
+    dump_every: int = 0
+    bond_dump_every: int = 0
+    restart_every_chunks: int = 50
+    max_chunks: int | None = None
+    allow_unstable: bool = False
+    progress: bool | None = None
+    width_m: float | None = None
+    height_m: float | None = None
+
+    def __post_init__(self) -> None:
+        def positive(name: str, allow_none: bool = True) -> None:
+            v = getattr(self, name)
+            if v is None and allow_none:
+                return
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                    and v > 0):
+                raise InputError(f"RunSettings(): {name} must be a positive number, got {v!r}")
+
+        for name in ("rate_m_s", "gauge_m", "dt_s", "width_m", "height_m"):
+            positive(name)
+        for name in ("max_strain", "ramp_strain", "target_strain", "row_strain"):
+            positive(name, allow_none=False)
+        if not (isinstance(self.stop_fraction, (int, float)) and 0 < self.stop_fraction < 1):
+            raise InputError(f"RunSettings(): stop_fraction must be in (0, 1), got {self.stop_fraction!r}")
+        if not (isinstance(self.safety, (int, float)) and 0 < self.safety <= 1):
+            raise InputError(f"RunSettings(): safety must be in (0, 1], got {self.safety!r}")
+        for name in ("nout", "nevery", "max_chunks"):
+            v = getattr(self, name)
+            if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
+                raise InputError(f"RunSettings(): {name} must be a positive integer, got {v!r}")
+        for name in ("chunk_rows",):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise InputError(f"RunSettings(): {name} must be a positive integer, got {v!r}")
+        for name in ("dump_every", "bond_dump_every", "restart_every_chunks"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise InputError(f"RunSettings(): {name} must be an integer >= 0, got {v!r}")
+        if self.nout is not None and self.nevery is not None and self.nout % self.nevery:
+            raise InputError(f"RunSettings(): nevery ({self.nevery}) must divide nout ({self.nout})")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+# ----------------------------------------------------------------------------- model
+@dataclass(frozen=True)
+class ModelDir:
+    """A model folder: model.data, coeffs.in and (optionally) model.json."""
+
+    path: Path
+    data: Path
+    coeffs: Path
+    meta: Mapping[str, Any]
+    thickness_m: float
+    radius_m: float
+
+    @classmethod
+    def open(cls, path: str | os.PathLike, *, coeffs: str | os.PathLike | None = None) -> "ModelDir":
+        p = Path(path).resolve()
+        data = p / "model.data"
+        cpath = Path(coeffs).resolve() if coeffs is not None else p / "coeffs.in"
+        for f, what in ((data, "model.data"), (cpath, "coefficient file")):
+            if not f.is_file():
+                raise InputError(f"model folder {p}: {what} {f} is missing (hmadem build writes it)")
+        meta: dict[str, Any] = {}
+        js = p / "model.json"
+        if js.is_file():
+            try:
+                meta = json.loads(js.read_text())
+            except json.JSONDecodeError as exc:
+                raise InputError(f"{js} is not valid JSON: {exc}") from exc
+        flat = _flatten(meta)
+        thickness = flat.get("thickness_m")
+        if thickness is None:
+            m = re.search(r"thickness t = ([0-9.eE+-]+) m", data.open().read(2000))
+            thickness = float(m.group(1)) if m else 1.0
+        radius = flat.get("radius_m")
+        if radius is None:
+            radius = float(ts.read_data_file(data).radii.max())
+        return cls(p, data, cpath, meta, float(thickness), float(radius))
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return _flatten(self.meta).get(key, default)
+
+
+def _flatten(d: Mapping[str, Any], out: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Keys of nested dicts, outermost first (the first occurrence of a key wins)."""
+    out = {} if out is None else out
+    nested = []
+    for k, v in d.items():
+        if isinstance(v, Mapping):
+            nested.append(v)
+        else:
+            out.setdefault(k, v)
+    for v in nested:
+        _flatten(v, out)
+    return out
+
+
+# ----------------------------------------------------------------------------- records
+@dataclass(frozen=True)
+class RunRecord:
+    """What a driver run produced: the time series (pandas DataFrame) and its facts."""
+
+    protocol: str
+    run_dir: Path
+    timeseries: Any  #: pandas.DataFrame
+    info: Mapping[str, Any]
+    timestep: ts.TimestepReport = field(repr=False)
+
+
+def read_timeseries(path: str | os.PathLike, *, initial_bonds: tuple[float, float, float] | None = None):
+    """The time series of a run (timeseries.txt from fix ave/time) as a DataFrame.
+
+    Column names carry their units (``time_s``, ``stress_pa``...); ``step`` is the
+    last step of each averaging window. Repeated steps (a resumed run appends) keep
+    the last occurrence. Adds broken_1..3 (bonds broken per bond type) when
+    ``initial_bonds`` is given, work_j (work done by the top plate, trapezoid of
+    force_top_n over disp_m), stored_energy_j (1/2 force_top_n disp_m, the secant
+    estimate of the energy stored in the specimen and its plate contacts),
+    ke_ratio (ke_j / stored_energy_j) and imbalance (|F_top - F_bottom| / their mean).
+    """
+    import numpy as np
+    import pandas as pd
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"read_timeseries(): {p} does not exist")
+    names = ["step", *SERIES_COLUMNS]
+    df = pd.read_csv(p, sep=r"\s+", comment="#", header=None, names=names, engine="python")
+    df = df.drop_duplicates(subset="step", keep="last").sort_values("step").reset_index(drop=True)
+    df["step"] = df["step"].astype(np.int64)
+    if initial_bonds is not None:
+        for k in (1, 2, 3):
+            df[f"broken_{k}"] = np.rint(initial_bonds[k - 1] - df[f"bonds_{k}"]).astype(np.int64)
+        df["broken_total"] = df["broken_1"] + df["broken_2"] + df["broken_3"]
+    f = df["force_top_n"].to_numpy()
+    d = df["disp_m"].to_numpy()
+    f0 = np.concatenate([[0.0], f])
+    d0 = np.concatenate([[0.0], d])
+    df["work_j"] = np.cumsum(0.5 * (f0[1:] + f0[:-1]) * np.diff(d0))
+    df["stored_energy_j"] = 0.5 * f * d
+    with np.errstate(divide="ignore", invalid="ignore"):
+        df["ke_ratio"] = np.where(df["stored_energy_j"] > 0,
+                                  df["ke_j"] / df["stored_energy_j"], np.nan)
+        mean = 0.5 * (df["force_top_n"] + df["force_bottom_n"])
+        df["imbalance"] = np.where(mean.abs() > 0,
+                                   (df["force_top_n"] - df["force_bottom_n"]).abs() / mean.abs(),
+                                   np.nan)
+    return df
+
+
+# ----------------------------------------------------------------------------- the driver
+class _Progress:
+    def __init__(self, total: int, enabled: bool, desc: str):
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="step", desc=desc, dynamic_ncols=True,
+                            file=sys.stderr, initial=0)
+
+    def update(self, n: int, **post: Any) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+            self.bar.set_postfix(post, refresh=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def _latest_restart(run_dir: Path) -> tuple[Path, int] | None:
+    """The newest binary restart ``restart.<step>`` in ``run_dir`` and its step."""
+    best = None
+    for f in run_dir.glob("restart.*"):
+        m = re.fullmatch(r"restart\.(\d+)", f.name)
+        if m and (best is None or int(m.group(1)) > best[1]):
+            best = (f, int(m.group(1)))
+    return best
+
+
+def _prune_restarts(run_dir: Path, keep: int = 2) -> None:
+    """Delete all but the ``keep`` newest restart files (rank 0)."""
+    found = sorted((int(m.group(1)), f) for f in run_dir.glob("restart.*")
+                   if (m := re.fullmatch(r"restart\.(\d+)", f.name)))
+    for _, f in found[:-keep]:
+        try:
+            f.unlink()
+        except OSError:
+            pass
+
+
+def _truncate_after(path: Path, step: int, kind: str) -> None:
+    """Drop output lines written after ``step`` (rank 0, before a resume appends)."""
+    if not path.is_file():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    out = []
+    if kind == "series":
+        for ln in lines:
+            s = ln.split()
+            if ln.startswith("#") or not s or int(float(s[0])) <= step:
+                out.append(ln)
+    elif kind == "broken":
+        out = [ln for ln in lines if not ln.split() or int(float(ln.split()[0])) <= step]
+    elif kind == "dump":  # frames start with ITEM: TIMESTEP
+        keep = True
+        for i, ln in enumerate(lines):
+            if ln.startswith("ITEM: TIMESTEP"):
+                keep = int(lines[i + 1].split()[0]) <= step
+            if keep:
+                out.append(ln)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text("".join(out))
+    os.replace(tmp, path)
+
+
+def run_protocol(
+    protocol: str,
+    model_dir: str | os.PathLike,
+    run_dir: str | os.PathLike,
+    settings: RunSettings = RunSettings(),
+    *,
+    resume: bool = False,
+    coeffs: str | os.PathLike | None = None,
+    overwrite: bool = False,
+    extra_vars: Mapping[str, Any] | None = None,
+    on_chunk: Callable[[dict[str, float]], None] | None = None,
+) -> RunRecord:
+    """Run ``protocol`` (uniaxial, modulus, idt) on the model in ``model_dir`` and
+    write everything to ``run_dir`` (see the module docstring).
+
+    ``coeffs`` replaces the model's coeffs.in (the quasi-elastic sweep). ``resume``
+    continues from the newest restart in ``run_dir`` with the settings stored in its
+    run.json. ``overwrite`` allows an existing, non-empty ``run_dir``.
+    """
+    import numpy as np
+
+    from .engine import Engine
+
+    if protocol not in PROTOCOLS:
+        raise InputError(f"run_protocol(): protocol must be one of {PROTOCOLS}, got {protocol!r}")
+    if not isinstance(settings, RunSettings):
+        raise InputError(f"run_protocol(): settings must be a RunSettings, got {type(settings).__name__}")
+    t_start = time.perf_counter()
+    rank0 = mpi_rank() == 0
+    run_dir = Path(run_dir).resolve()
+    check_path(str(run_dir), "run folder")
+    decks = decks_dir()
+    restart_from: tuple[Path, int] | None = None
+    prior: dict[str, Any] = {}
+    if resume:
+        rj = run_dir / "run.json"
+        if not rj.is_file():
+            raise InputError(f"resume: {run_dir} has no run.json; start the run without --resume")
+        prior = json.loads(rj.read_text())
+        if prior.get("protocol") != protocol:
+            raise InputError(f"resume: {run_dir} holds a {prior.get('protocol')!r} run, not {protocol!r}")
+        restart_from = _latest_restart(run_dir)
+        if restart_from is None:
+            raise InputError(f"resume: {run_dir} has no restart file yet; start the run again")
+        keep_progress = settings.progress
+        settings = RunSettings(**prior["settings"])
+        settings = replace(settings, progress=keep_progress)
+        model_dir = prior["model_dir"]
+        coeffs = prior.get("coeffs_override")
+    elif run_dir.exists() and any(run_dir.iterdir()) and not overwrite:
+        raise InputError(f"run folder {run_dir} exists and is not empty; choose another, "
+                         "pass overwrite, or resume")
+    model = ModelDir.open(model_dir, coeffs=coeffs)
+    run_dir.mkdir(parents=True, exist_ok=True)
+
+    # ---- time step (identical on every rank: deterministic Lanczos start vector)
+    arrays = ts.read_data_file(model.data)
+    springs = ts.read_coefficients(model.coeffs)
+    if resume:
+        rep = ts.TimestepReport(**{k: v for k, v in prior["timestep_report"].items()
+                                   if k in ts.TimestepReport.__dataclass_fields__},
+                                mass_factors=np.ones(arrays.n_atoms))
+        dt = float(prior["dt_s"])
+    else:
+        rep = ts.critical_timestep(arrays, springs, safety=settings.safety,
+                                   density_scaling=settings.density_scaling)
+        dt = settings.dt_s if settings.dt_s is not None else rep.dt_s
+        dt = float(f"{dt:.6g}")
+        ts.check_timestep(dt, rep, allow_unstable=settings.allow_unstable)
+
+    # ---- output layout and deck variables
+    mob = arrays.mobile
+    y = arrays.positions[mob, 1]
+    h0 = settings.height_m or float(y.max() - y.min() + 2 * arrays.radii[mob].max())
+    rate = settings.rate_m_s or DEFAULT_RATE_M_S[protocol]
+    if settings.nout is None:
+        nout = max(20, int(round(settings.row_strain * h0 / rate / dt)))
+        if protocol == "modulus":  # at least ~100 rows per cycle
+            cycle = math.pi * settings.target_strain * h0 / rate
+            nout = min(nout, max(20, int(cycle / dt / 100)))
+        nout = int(math.ceil(nout / 10.0) * 10)
+    else:
+        nout = settings.nout
+    nevery = settings.nevery or max(1, nout // 10)
+    if nout % nevery:
+        raise InputError(f"nevery ({nevery}) must divide nout ({nout})")
+    nchunk = nout * settings.chunk_rows
+    restart_every = nchunk * settings.restart_every_chunks
+    mass_file = run_dir / "mass_factors.txt"
+    variables: dict[str, Any] = {
+        "data": model.data, "coeffs": model.coeffs, "out": run_dir, "dt": dt,
+        "decks": decks, "thickness": model.thickness_m,
+        "width": settings.width_m or 0, "height": settings.height_m or 0,
+        "nout": nout, "nevery": nevery, "nchunk": nchunk,
+        "dump_every": settings.dump_every, "bond_dump_every": settings.bond_dump_every,
+        "restart_every": restart_every, "rate_m_s": rate,
+        "ramp_strain": settings.ramp_strain, "max_strain": settings.max_strain,
+        "stop_fraction": settings.stop_fraction,
+        "max_chunks": settings.max_chunks or 0,
+        "mass_file": mass_file if (settings.density_scaling and not resume) else "none",
+    }
+    if protocol == "modulus":
+        variables["target_strain"] = settings.target_strain
+    if protocol == "idt":
+        variables["gauge_m"] = settings.gauge_m or 0
+    if restart_from is not None:
+        variables["restart"] = restart_from[0]
+    variables.update(extra_vars or {})
+    deck_cmd = _deck_command(protocol, decks, {k: v for k, v in variables.items()
+                                               if k not in ("restart",)})
+
+    if rank0:
+        from ..io import write_json
+
+        if settings.density_scaling and not resume:
+            ts.write_mass_factors(mass_file, arrays, rep.mass_factors)
+        if resume and restart_from is not None:
+            step0 = restart_from[1]
+            _truncate_after(run_dir / "timeseries.txt", step0, "series")
+            _truncate_after(run_dir / "broken_bonds.txt", step0, "broken")
+            _truncate_after(run_dir / "particles.lammpstrj", step0, "dump")
+            _truncate_after(run_dir / "bonds.dump", step0, "dump")
+        if not resume:
+            write_json(run_dir / "run.json", {
+                "protocol": protocol, "status": "running", "model_dir": str(model.path),
+                "coeffs_override": str(model.coeffs) if coeffs is not None else None,
+                "settings": settings.to_dict(), "dt_s": dt,
+                "timestep_report": rep.to_dict(), "deck_variables": {k: str(v) for k, v in variables.items()},
+                "equivalent_deck_command": deck_cmd,
+            })
+
+    # ---- LAMMPS
+    log = run_dir / "log.lammps"
+    engine = Engine(log=None)
+    info: dict[str, Any] = {}
+    stopped_by = "max_chunks"
+    steps_done = 0
+    loop_time = 0.0
+    try:
+        engine.log = check_path(str(log), "LAMMPS log path")
+        engine.command(f"log {engine.log}" + (" append" if resume else ""))
+        for name, value in variables.items():
+            check_token(name, "deck variable name")
+            engine.command(f"variable {name} index {check_path(_fmt(value), f'deck variable {name}')}")
+        engine.command("variable driver index 1")
+        engine.command(f"include {check_path(str(decks / f'in.{protocol}'), 'deck path')}")
+        n_chunks = int(engine.scalar("v_n_chunks"))
+        h0 = engine.scalar("v_H0")
+        width = engine.scalar("v_W")
+        bonds0 = tuple(engine.scalar(f"v_bonds{k}_0") for k in (1, 2, 3))
+        natoms0 = engine.natoms()
+        step_start = int(engine.thermo("step"))
+        info.update({"height_m": h0, "width_m": width, "initial_bonds": list(bonds0),
+                     "natoms": natoms0, "nout": nout, "nevery": nevery, "nchunk": nchunk,
+                     "n_chunks_max": n_chunks, "rate_m_s": rate, "nprocs": engine.nprocs,
+                     "restart_every_steps": restart_every,
+                     "resumed_from_step": restart_from[1] if restart_from else None,
+                     "lammps_version": int(engine.lmp.version())})
+        progress = settings.progress if settings.progress is not None else sys.stderr.isatty()
+        bar = _Progress(n_chunks * nchunk, bool(progress) and rank0, protocol)
+        bar.update(step_start)
+
+        state = _StopState()
+        if resume:
+            state.restore(run_dir / "timeseries.txt", restart_from[1] if restart_from else 0, nchunk)
+        first = True
+        chunk_index = step_start // nchunk
+        while chunk_index < n_chunks:
+            t0 = time.perf_counter()
+            try:
+                engine.command(f"run {nchunk}" if first else f"run {nchunk} pre no post no")
+            except EngineError as exc:
+                raise _diagnose(exc, state) from exc
+            loop_time += time.perf_counter() - t0
+            first = False
+            chunk_index += 1
+            steps_done += nchunk
+            row = {name: float(engine.lmp.extract_fix("series", 0, 1, i))
+                   for name, i in _COL.items()}
+            row["step"] = int(engine.thermo("step"))
+            natoms = engine.natoms()
+            if rank0 and restart_every and row["step"] % restart_every == 0:
+                _prune_restarts(run_dir)
+            verdict = state.update(row, bonds0, natoms, natoms0, settings, protocol)
+            bar.update(nchunk, strain=f"{row['strain_plate']:.3e}",
+                       stress_MPa=f"{row['stress_pa'] / 1e6:.4g}", broken=int(state.broken))
+            if on_chunk is not None:
+                on_chunk(row)
+            if verdict:
+                stopped_by = verdict
+                break
+        bar.close()
+        info.update({"stopped_by": stopped_by, "steps": int(engine.thermo("step")),
+                     "steps_this_session": steps_done, "peak_stress_pa_live": state.peak})
+    finally:
+        engine.close()
+
+    wall = time.perf_counter() - t_start
+    df = read_timeseries(run_dir / "timeseries.txt", initial_bonds=bonds0)
+    info.update({
+        "run_time_s": wall, "lammps_loop_time_s": loop_time,
+        "particle_steps_per_s": (natoms0 * steps_done / loop_time) if loop_time > 0 else None,
+        "dt_s": dt, "timestep": rep.to_dict(),
+    })
+    if rank0:
+        from ..io import atomic_file, write_json
+
+        with atomic_file(run_dir / "timeseries.csv") as fh:
+            df.to_csv(fh, index=False, float_format="%.12g")
+        record = json.loads((run_dir / "run.json").read_text())
+        record.update({"status": "done", "info": info})
+        write_json(run_dir / "run.json", record)
+    return RunRecord(protocol, run_dir, df, info, rep)
+
+
+def _deck_command(protocol: str, decks: Path, variables: Mapping[str, Any]) -> str:
+    parts = ["lmp", "-in", str(decks / f"in.{protocol}")]
+    for k, v in variables.items():
+        parts += ["-var", k, _fmt(v)]
+    return " ".join(parts)
+
+
+class _StopState:
+    """The stop rule of loop.in, applied between chunks (identical decisions)."""
+
+    def __init__(self) -> None:
+        self.peak = 0.0
+        self.work = 0.0
+        self.f_prev = 0.0
+        self.d_prev = 0.0
+        self.broken = 0.0
+        self.passed_peak = False
+
+    def restore(self, series: Path, step: int, nchunk: int) -> None:
+        """Rebuild the running values from the chunk-end rows up to ``step`` (resume)."""
+        if not series.is_file():
+            return
+        df = read_timeseries(series)
+        rows = df[(df["step"] <= step) & (df["step"] % nchunk == 0)]
+        for f, d, s in zip(rows["force_top_n"], rows["disp_m"], rows["stress_pa"]):
+            self.work += 0.5 * (self.f_prev + f) * (d - self.d_prev)
+            self.f_prev, self.d_prev = float(f), float(d)
+            self.peak = max(self.peak, float(s))
+
+    def update(self, row: Mapping[str, float], bonds0, natoms: int, natoms0: int,
+               settings: RunSettings, protocol: str) -> str | None:
+        ke, f, d, s = row["ke_j"], row["force_top_n"], row["disp_m"], row["stress_pa"]
+        if not all(math.isfinite(v) for v in (ke, f, d, s)):
+            raise RunError(
+                f"blow-up at step {row['step']}: non-finite kinetic energy or plate force "
+                f"(KE = {ke}, F = {f}); the time step is unstable or a parameter is wrong"
+            )
+        self.work += 0.5 * (self.f_prev + f) * (d - self.d_prev)
+        self.f_prev, self.d_prev = f, d
+        self.broken = sum(bonds0) - (row["bonds_1"] + row["bonds_2"] + row["bonds_3"])
+        if ke > 2.0 * self.work and ke > 1e-30:
+            raise RunError(
+                f"blow-up at step {row['step']}: kinetic energy runaway, KE = {ke:.4g} J "
+                f"exceeds twice the work done by the plate ({self.work:.4g} J): energy is "
+                "being created, the time step is unstable (lower dt or the safety factor)"
+            )
+        if s > self.peak:
+            self.peak = s
+        if natoms < natoms0:
+            lost = natoms0 - natoms
+            if self.broken > 0 and s < 0.95 * self.peak:
+                return "atoms_lost_after_peak"
+            raise RunError(
+                f"blow-up at step {row['step']}: {lost} atom(s) left the box before the peak "
+                "(particles flying off: unstable time step or far too fast loading)"
+            )
+        if row["strain_plate"] >= settings.max_strain:
+            return "max_strain"
+        if (protocol != "modulus" and self.broken > 0
+                and s < settings.stop_fraction * self.peak):
+            return "peak"
+        return None
+
+
+def _diagnose(exc: EngineError, state: _StopState) -> EngineError:
+    msg = str(exc)
+    for key, why in (("Lost atoms", "atoms left the box"),
+                     ("Bond atoms", "bonded atoms flew apart beyond the communication cutoff"),
+                     ("Out of range atoms", "atoms moved out of range"),
+                     ("Non-numeric atom coords", "positions became NaN"),
+                     ("nan", "a value became NaN")):
+        if key in msg:
+            return RunError(f"blow-up: {why} (LAMMPS: {msg.splitlines()[0]}); the time step is "
+                            "unstable or the loading far too fast", log_tail=exc.log_tail)
+    return exc

@@ -1,0 +1,360 @@
+"""Self-contained HTML reports of one run or a batch of runs.
+
+One file, no server, no network: figures are embedded as base64 PNG ``<img>`` tags,
+tables are plain HTML, the styles are inline. A run report holds the headline results
+(in MPa, %, microstrain), the quasi-static checks with pass/fail, the figures of
+:func:`hmadem.post.summary.run_figures`, the runner's own results, the run choices,
+the model sidecar and the provenance (files, sizes, versions). A batch report holds
+one row per run, the figures over all runs (curves, modulus vs V_i, measured vs
+predicted, bounds) and the checks of every run.
+
+- :func:`run_report`    RunDir -> HTML string
+- :func:`batch_report`  RunDirs -> HTML string
+- :func:`write_report`  one or more run folders -> the HTML file (batch when > 1)
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import os
+import platform
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+from ..errors import InputError
+from ..units import MICROSTRAIN, MPA
+from .run import RunDir, open_run
+
+_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:2em auto;
+max-width:1100px;color:#222;line-height:1.4;padding:0 1em}
+h1{font-size:1.6em;margin-bottom:.2em} h2{font-size:1.25em;border-bottom:1px solid #ddd;
+padding-bottom:.2em;margin-top:1.6em} .sub{color:#666;margin-top:0}
+table{border-collapse:collapse;margin:.6em 0;font-size:.92em}
+th,td{border:1px solid #ddd;padding:.25em .6em;text-align:left;vertical-align:top}
+th{background:#f4f4f4} td.num{text-align:right;font-variant-numeric:tabular-nums}
+.pass{background:#e3f6e3;color:#145214;font-weight:600} .fail{background:#fbe3e3;
+color:#7a1010;font-weight:600} .na{color:#888}
+figure{display:inline-block;margin:.5em 1em .5em 0;vertical-align:top}
+figure img{max-width:520px;width:100%;border:1px solid #eee}
+figcaption{font-size:.85em;color:#555;max-width:520px}
+pre{background:#f7f7f7;padding:.6em;overflow:auto;font-size:.82em;max-height:24em}
+details{margin:.4em 0} .notes li{color:#7a4a00}
+"""
+
+#: headline rows: key, label, scale, unit, format
+_HEADLINE = [
+    ("modulus_secant_pa", "secant modulus E (at the secant strain)", MPA, "MPa", ".1f"),
+    ("secant_strain", "secant strain", MICROSTRAIN, "microstrain", ".0f"),
+    ("modulus_tangent_pa", "tangent modulus (least squares over the window)", MPA, "MPa", ".1f"),
+    ("modulus_tangent_r2", "R^2 of the tangent fit", 1, "-", ".4f"),
+    ("peak_stress_pa", "peak stress S_i", MPA, "MPa", ".4g"),
+    ("strain_at_peak", "strain at peak", 1e-2, "%", ".4g"),
+    ("softening_slope_pa", "post-peak slope", MPA, "MPa per unit strain", ".4g"),
+    ("relative_stress_drop", "post-peak stress drop / peak", 1e-2, "%", ".3g"),
+    ("residual_stress_pa", "final (residual) stress", MPA, "MPa", ".4g"),
+    ("aggregate_fraction", "aggregate fraction of the image V_i", 1, "-", ".4f"),
+    ("corrected_modulus_pa", "corrected modulus E_c = CF E_i (Eqs. 19-20)", MPA, "MPa", ".1f"),
+    ("corrected_strength_pa", "corrected strength S_c (Eq. 22)", MPA, "MPa", ".4g"),
+    ("its_pa", "indirect tensile strength ITS (Eq. 2)", MPA, "MPa", ".4g"),
+    ("ics_pa", "indirect compressive strength ICS (Eq. 3)", MPA, "MPa", ".4g"),
+    ("peak_load_n", "peak load P", 1, "N", ".4g"),
+    ("strain_at_first_crack", "strain at the first broken bond", 1e-2, "%", ".4g"),
+    ("broken_bonds_aggregate", "broken bonds, aggregate (type 1)", 1, "count", "d"),
+    ("broken_bonds_matrix", "broken bonds, matrix (type 2)", 1, "count", "d"),
+    ("broken_bonds_interface", "broken bonds, interface (type 3)", 1, "count", "d"),
+    ("broken_bonds_total", "broken bonds, total", 1, "count", "d"),
+    ("broken_bonds_at_peak", "broken bonds at the peak", 1, "count", "d"),
+    ("coordination_number_initial", "coordination number Z, first frame", 1, "-", ".3f"),
+    ("coordination_number_final", "coordination number Z, last frame", 1, "-", ".3f"),
+    ("e_am_pa", "matrix modulus E*_AM (model)", MPA, "MPa", ".1f"),
+    ("measured_modulus_pa", "measured modulus (lab)", MPA, "MPa", ".1f"),
+    ("measured_strength_pa", "measured strength (lab)", MPA, "MPa", ".4g"),
+]
+
+_FIG_CAPTIONS = {
+    "curve": "Stress-strain curve of the loading plate (compression positive; dot: peak). Cf. Figs. 7 and 11.",
+    "broken": "Cumulative broken bonds per bond type vs strain; dotted: the first broken bond.",
+    "cracks": "Broken bonds where they broke, by bond type, over the disks of the last frame (grey: aggregate, beige: matrix and interface, dark: plates). Cf. Fig. 6c.",
+    "force_chains": "Force chains at the frame nearest the peak: bonds and contacts as lines between disk centres, black compression, red tension, width by |F|. Cf. Fig. 6a-b.",
+    "forces": "Distributions of bond and contact forces at the same frame (compression > 0).",
+    "curves": "Stress-strain curves of all runs. Cf. Figs. 7 and 11.",
+    "modulus_vs_fraction": "DEM modulus vs aggregate fraction of the image with exponential fits (Eq. 18's form). Cf. Fig. 9.",
+    "measured_vs_predicted": "Measured vs DEM predicted (corrected) values with the line of equality. Cf. Figs. 10 and 12.",
+    "bounds": "DEM moduli between the Voigt-Reuss and Hashin-Shtrikman bounds vs E*_AM. Cf. Fig. 8.",
+}
+
+
+def _e(v: Any) -> str:
+    return html.escape(str(v), quote=True)
+
+
+def _fmt(v: Any, scale: float = 1.0, fmt: str = ".4g") -> str:
+    if v is None:
+        return '<span class="na">-</span>'
+    if isinstance(v, bool):
+        return str(v)
+    if isinstance(v, (int, float)):
+        if isinstance(v, float) and not math.isfinite(v):
+            return '<span class="na">n/a</span>'
+        x = v / scale
+        if fmt == "d":
+            return f"{int(round(x)):d}"
+        return format(x, fmt)
+    return _e(v)
+
+
+def _img(fig, *, dpi: int = 100) -> str:
+    from .figures import figure_bytes
+
+    data = base64.b64encode(figure_bytes(fig, "png", dpi=dpi)).decode("ascii")
+    return f'<img alt="figure" src="data:image/png;base64,{data}">'
+
+
+def _figures_html(figs: Mapping[str, Any], dpi: int) -> str:
+    parts = []
+    for name, fig in figs.items():
+        cap = _FIG_CAPTIONS.get(name, name)
+        parts.append(f'<figure id="fig-{_e(name)}">{_img(fig, dpi=dpi)}'
+                     f"<figcaption>{_e(cap)}</figcaption></figure>")
+    return "\n".join(parts) or '<p class="na">no figures (the run folder lacks the files)</p>'
+
+
+def _kv_table(d: Mapping[str, Any], *, skip: Iterable[str] = ()) -> str:
+    skip = set(skip)
+    rows = []
+    for k, v in d.items():
+        if k in skip:
+            continue
+        if isinstance(v, (dict, list)):
+            v = json.dumps(v, default=str)
+            if len(v) > 160:
+                v = v[:157] + "..."
+            cell = f"<code>{_e(v)}</code>"
+        else:
+            cell = _fmt(v) if isinstance(v, (int, float)) else _e(v)
+        rows.append(f"<tr><th>{_e(k)}</th><td>{cell}</td></tr>")
+    return "<table>" + "".join(rows) + "</table>" if rows else '<p class="na">none</p>'
+
+
+def _checks_table(checks: Sequence[Mapping[str, Any]]) -> str:
+    if not checks:
+        return '<p class="na">no quasi-static indicators in this run</p>'
+    rows = ["<tr><th>check</th><th>value</th><th>limit</th><th>result</th><th>what</th></tr>"]
+    for c in checks:
+        cls = "pass" if c["passed"] else "fail"
+        rows.append(f"<tr><td>{_e(c['name'])}</td><td class='num'>{_fmt(c['value'], 1, '.3g')}</td>"
+                    f"<td class='num'>&le; {_fmt(c['limit'], 1, '.3g')}</td>"
+                    f"<td class='{cls}'>{'PASS' if c['passed'] else 'FAIL'}</td>"
+                    f"<td>{_e(c['what'])}</td></tr>")
+    return "<table>" + "".join(rows) + "</table>"
+
+
+def _headline_table(s: Mapping[str, Any]) -> str:
+    rows = ["<tr><th>quantity</th><th>value</th><th>unit</th></tr>"]
+    for key, label, scale, unit, fmt in _HEADLINE:
+        if key in s and s[key] is not None:
+            rows.append(f"<tr><td>{_e(label)}</td><td class='num'>{_fmt(s[key], scale, fmt)}</td>"
+                        f"<td>{_e(unit)}</td></tr>")
+    if "tangent_window" in s:
+        lo, hi = s["tangent_window"]
+        rows.append(f"<tr><td>tangent-fit window</td><td class='num'>{lo / MICROSTRAIN:.0f} - "
+                    f"{hi / MICROSTRAIN:.0f}</td><td>microstrain</td></tr>")
+    return "<table>" + "".join(rows) + "</table>"
+
+
+def _force_table(s: Mapping[str, Any]) -> str:
+    kinds = [k for k in ("bond_forces", "contact_forces") if k in s]
+    if not kinds:
+        return ""
+    keys = ["n", "n_compressive", "n_tensile", "mean_abs_n", "std_n", "max_compressive_n",
+            "max_tensile_n", "abs_p50_n", "abs_p90_n", "abs_p99_n"]
+    rows = ["<tr><th>statistic</th>" + "".join(f"<th>{_e(k.split('_')[0])}s</th>" for k in kinds) + "</tr>"]
+    for key in keys:
+        unit = " (N)" if key.endswith("_n") and key not in ("n",) else ""
+        rows.append(f"<tr><td>{_e(key)}{unit}</td>" + "".join(
+            f"<td class='num'>{_fmt(s[k].get(key), 1, '.4g')}</td>" for k in kinds) + "</tr>")
+    step = s.get("force_frame_step")
+    return (f"<h3>Pair forces at step {_e(step)}</h3>" if step is not None else "") + \
+        "<table>" + "".join(rows) + "</table>"
+
+
+def _provenance(runs: Sequence[RunDir]) -> str:
+    from .. import __version__
+
+    vers = {"hmadem": __version__, "python": platform.python_version()}
+    for mod in ("numpy", "pandas", "matplotlib", "MDAnalysis"):
+        try:
+            vers[mod] = __import__(mod).__version__
+        except Exception:  # pragma: no cover - optional
+            pass
+    rows = [f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in vers.items()]
+    rows.append(f"<tr><th>generated (UTC)</th><td>{datetime.now(timezone.utc).isoformat(timespec='seconds')}</td></tr>")
+    out = ["<table>" + "".join(rows) + "</table>"]
+    for r in runs:
+        files = []
+        for f in sorted(r.path.iterdir()):
+            if f.is_file():
+                files.append(f"<tr><td>{_e(f.name)}</td><td class='num'>{f.stat().st_size:,}</td></tr>")
+        lv = r.lammps_version()
+        out.append(f"<details><summary>files of {_e(r.path)}"
+                   f"{' &mdash; ' + _e(lv) if lv else ''}</summary>"
+                   f"<table><tr><th>file</th><th>bytes</th></tr>{''.join(files)}</table>"
+                   f"<p>model folder: {_e(r.model_dir) if r.model_dir else 'not found'}</p></details>")
+    return "\n".join(out)
+
+
+def _page(title: str, body: str) -> str:
+    return (
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+        f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+        f"<title>{_e(title)}</title><style>{_CSS}</style></head>\n<body>\n{body}\n</body></html>\n"
+    )
+
+
+def run_report(run: RunDir | str, *, summary: Mapping[str, Any] | None = None,
+               lab: tuple | None = None, dpi: int = 100) -> str:
+    """The HTML report of one run (see the module docstring)."""
+    from .summary import run_figures, summarize_run
+
+    run = run if isinstance(run, RunDir) else open_run(run)
+    s = dict(summary) if summary is not None else summarize_run(run)
+    figs = run_figures(run, lab=lab, summary=s)
+    ok = s.get("quasi_static_ok")
+    verdict = ("<span class='pass'>&nbsp;quasi-static checks PASS&nbsp;</span>" if ok else
+               "<span class='fail'>&nbsp;quasi-static checks FAIL&nbsp;</span>" if ok is False else
+               "<span class='na'>no quasi-static checks</span>")
+    notes = "".join(f"<li>{_e(n)}</li>" for n in s.get("notes", []))
+    model = run.model
+    model_short = {k: model[k] for k in ("radius_m", "thickness_m", "aggregate_fraction",
+                                          "counts", "geometry", "materials") if k in model}
+    body = f"""
+<h1>Virtual test report: {_e(run.name)}</h1>
+<p class="sub">protocol <b>{_e(s.get('protocol') or 'unknown')}</b> &middot; {_e(run.path)} &middot; {verdict}</p>
+<h2>Headline results</h2>
+{_headline_table(s)}
+<h2>Quasi-static checks</h2>
+{_checks_table(s.get('checks', []))}
+{('<h3>Notes</h3><ul class="notes">' + notes + '</ul>') if notes else ''}
+<h2>Figures</h2>
+{_figures_html(figs, dpi)}
+{_force_table(s)}
+<h2>Results reported by the runner (results.json)</h2>
+{_kv_table(run.results)}
+<h2>Run choices (run.json)</h2>
+{_kv_table(run.choices)}
+<h2>Model (model.json)</h2>
+{_kv_table(model_short)}
+<details><summary>full model sidecar</summary><pre>{_e(json.dumps(model, indent=1, default=str))}</pre></details>
+<h2>Provenance</h2>
+{_provenance([run])}
+{('<details><summary>end of the LAMMPS log</summary><pre>' + _e(run.log_tail(25)) + '</pre></details>') if run.log_path() else ''}
+"""
+    _close(figs)
+    return _page(f"hmadem report: {run.name}", body)
+
+
+_BATCH_COLUMNS = [
+    ("run", "run", 1, "", None), ("protocol", "protocol", 1, "", None),
+    ("mixture", "mixture", 1, "", None), ("aggregate_fraction", "V_i", 1, "-", ".3f"),
+    ("modulus_pa", "E_i (MPa)", MPA, "", ".1f"), ("corrected_modulus_pa", "E_c (MPa)", MPA, "", ".1f"),
+    ("modulus_tangent_r2", "R^2 tangent", 1, "", ".4f"),
+    ("peak_stress_pa", "S_i (MPa)", MPA, "", ".4g"), ("corrected_strength_pa", "S_c (MPa)", MPA, "", ".4g"),
+    ("strain_at_peak", "strain at peak (%)", 1e-2, "", ".3g"),
+    ("strain_at_first_crack", "first crack (%)", 1e-2, "", ".3g"),
+    ("broken_bonds_total", "broken bonds", 1, "", "d"),
+    ("coordination_number_final", "Z final", 1, "", ".3f"),
+    ("measured_modulus_pa", "measured E (MPa)", MPA, "", ".1f"),
+    ("quasi_static_ok", "quasi-static", 1, "", None),
+]
+
+
+def batch_report(runs: Sequence[RunDir | str], *, summaries: Sequence[Mapping[str, Any]] | None = None,
+                 quantity: str = "modulus", lab: tuple | None = None, dpi: int = 100) -> str:
+    """The HTML report of several runs: a table, the figures over all runs, checks."""
+    from .summary import batch_figures, summarize_run
+
+    rs = [r if isinstance(r, RunDir) else open_run(r) for r in runs]
+    if not rs:
+        raise InputError("batch_report(): no runs given")
+    ss = list(summaries) if summaries is not None else [summarize_run(r) for r in rs]
+    curves = {}
+    for r in rs:
+        try:
+            curves[r.name] = r.curve()
+        except InputError:
+            pass
+    figs = batch_figures(ss, curves, quantity=quantity, lab=lab)
+    head = "".join(f"<th>{_e(lbl)}</th>" for _, lbl, *_ in _BATCH_COLUMNS)
+    rows = []
+    for s in ss:
+        cells = []
+        for key, _, scale, _, fmt in _BATCH_COLUMNS:
+            v = s.get(key)
+            if key == "quasi_static_ok":
+                cells.append("<td class='pass'>PASS</td>" if v else "<td class='fail'>FAIL</td>"
+                             if v is False else "<td class='na'>-</td>")
+            elif fmt is None:
+                cells.append(f"<td>{_e(v) if v is not None else '-'}</td>")
+            else:
+                cells.append(f"<td class='num'>{_fmt(v, scale, fmt)}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
+    checks = []
+    for s in ss:
+        checks.append(f"<h3>{_e(s['run'])}</h3>{_checks_table(s.get('checks', []))}")
+        if s.get("notes"):
+            checks.append("<ul class='notes'>" + "".join(f"<li>{_e(n)}</li>" for n in s["notes"]) + "</ul>")
+    n_ok = sum(1 for s in ss if s.get("quasi_static_ok"))
+    body = f"""
+<h1>Virtual test batch report: {len(rs)} runs</h1>
+<p class="sub">{n_ok} of {len(rs)} runs pass their quasi-static checks</p>
+<h2>Runs</h2>
+<table><tr>{head}</tr>{''.join(rows)}</table>
+<h2>Figures</h2>
+{_figures_html(figs, dpi)}
+<h2>Quasi-static checks per run</h2>
+{''.join(checks)}
+<h2>Provenance</h2>
+{_provenance(rs)}
+"""
+    _close(figs)
+    return _page(f"hmadem batch report ({len(rs)} runs)", body)
+
+
+def _close(figs: Mapping[str, Any]) -> None:
+    for f in figs.values():
+        f.clear()
+
+
+def write_report(runs: Sequence[str | os.PathLike | RunDir] | str | os.PathLike,
+                 path: str | os.PathLike | None = None, **kwargs: Any) -> Path:
+    """Write the report of one run (or a batch when several) to ``path``.
+
+    Default path: ``RUN/report.html`` for one run, ``report.html`` in the current
+    folder for a batch. Returns the path written (atomically).
+    """
+    from ..io import atomic_file
+
+    if isinstance(runs, (str, os.PathLike, RunDir)):
+        runs = [runs]
+    rs = [r if isinstance(r, RunDir) else open_run(r) for r in runs]
+    if not rs:
+        raise InputError("write_report(): no runs given")
+    text = run_report(rs[0], **kwargs) if len(rs) == 1 else batch_report(rs, **kwargs)
+    out = Path(path) if path is not None else (rs[0].path / "report.html" if len(rs) == 1
+                                               else Path("report.html"))
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise InputError(f"write_report(): the report file must end in .html, got {out.name!r}")
+    with atomic_file(out) as fh:
+        fh.write(text)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(out, 0o666 & ~umask)  # atomic_file's temporary file is private (0600)
+    return out
+
+
+__all__ = ["batch_report", "run_report", "write_report"]
