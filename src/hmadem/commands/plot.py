@@ -3,7 +3,7 @@
 ::
 
     hmadem plot curve RUN1 RUN2 [--lab lab.csv] -o curves.svg
-    hmadem plot force-chains RUN [--frame N] -o chains.png
+    hmadem plot force-chains RUN [--frame N] [--window-mm X0 X1 Y0 Y1] -o chains.png
     hmadem plot cracks RUN -o cracks.png
     hmadem plot modulus-vs-fraction RUN ... -o fig9.png
     hmadem plot measured-vs-predicted RUN ... --measured lab.csv [--quantity strength]
@@ -40,6 +40,8 @@ def register(subparsers: Any) -> None:
                    help="figure file, .png or .svg (default KIND.png in the current folder)")
     p.add_argument("--frame", type=int, default=None,
                    help="particle frame of force-chains (default: nearest the peak; -1 last)")
+    p.add_argument("--window-mm", type=float, nargs=4, metavar=("X0", "X1", "Y0", "Y1"),
+                   help="force-chains: enlarge this part of the specimen, mm (as Fig. 6b)")
     p.add_argument("--strain-unit", choices=("%", "microstrain"), default="%",
                    help="strain axis of curve (default %%)")
     p.add_argument("--quantity", choices=("modulus", "strength"), default="modulus",
@@ -77,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
                              "at that frame")
         seg, f = q.force_segments(fr.ids, fr.x, fr.y, pairs["id1"].to_numpy(),
                                   pairs["id2"].to_numpy(), pairs["force_n"].to_numpy())
-        fig = F.force_chains(seg, f, outline=S._outline(r, fr),
+        window = None if args.window_mm is None else [v * 1e-3 for v in args.window_mm]
+        fig = F.force_chains(seg, f, outline=S._outline(r, fr), window=window,
                              title=f"{r.name}: force chains (step {fr.step})")
     elif kind == "cracks":
         fig = _cracks(runs[0], args)

@@ -17,8 +17,9 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     """Options shared by ``report`` and ``plot``: how to read the runs."""
     p.add_argument("--model-dir", metavar="DIR",
                    help="model folder of the run(s) (default: run.json's model_dir, RUN/model, ...)")
-    p.add_argument("--plate", choices=("top", "bottom", "mean"), default="top",
-                   help="plate whose stress is the curve (default top, the loading plate)")
+    p.add_argument("--plate", choices=("top", "bottom", "mean"), default="mean",
+                   help="plate stress of the curve: mean of both plates (default), top (the "
+                   "loading plate) or bottom")
     p.add_argument("--strain-column", metavar="NAME",
                    help="time-series column of the strain (default: strain, then strain_axial ...)")
     p.add_argument("--stress-column", metavar="NAME",
@@ -66,6 +67,19 @@ def lab_curve(args: argparse.Namespace):
     return read_lab_curve(args.lab) if args.lab else None
 
 
+def _finite(obj: Any) -> Any:
+    """``obj`` with NaN/inf floats as None (strict JSON has no NaN)."""
+    import math
+
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "report",
@@ -92,30 +106,13 @@ def run(args: argparse.Namespace) -> int:
     runs = open_runs(args)
     ss = summaries(args, runs)
     if args.json:
-        emit_json(ss[0] if len(ss) == 1 else {"runs": ss})
+        emit_json(_finite(ss[0] if len(ss) == 1 else {"runs": ss}))
         if not args.output:
             return 0
-    from ..post.report import batch_report, run_report, write_report  # noqa: F401
-    from ..io import atomic_file
-    import os
-    from pathlib import Path
+    from ..post.report import write_report
 
-    lab = lab_curve(args)
-    if len(runs) == 1:
-        text = run_report(runs[0], summary=ss[0], lab=lab)
-        out = Path(args.output) if args.output else runs[0].path / "report.html"
-    else:
-        text = batch_report(runs, summaries=ss, quantity=args.quantity, lab=lab)
-        out = Path(args.output) if args.output else Path("report.html")
-    if out.suffix.lower() not in (".html", ".htm"):
-        from ..errors import InputError
-
-        raise InputError(f"the report file must end in .html, got {out.name!r}")
-    with atomic_file(out) as fh:
-        fh.write(text)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(out, 0o666 & ~umask)
+    out = write_report(runs, args.output, summaries=ss, quantity=args.quantity,
+                       lab=lab_curve(args))
     if not args.json:
         bad = [s["run"] for s in ss if s.get("quasi_static_ok") is False]
         print(f"wrote {out} ({len(runs)} run{'s' if len(runs) > 1 else ''}"

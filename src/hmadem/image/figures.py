@@ -74,7 +74,7 @@ def plot_phase_map(
     extent = (0.0, w * mm, h * mm, 0.0)
     aspect_wide = w >= 1.3 * h
     fig, axes = plt.subplots(2 if aspect_wide else 1, 1 if aspect_wide else 2,
-                             figsize=(8, 8 * h / w * 1.1) if aspect_wide else (10, 5 * h / w + 1),
+                             figsize=(8, 2 * 7.4 * h / w + 1.6) if aspect_wide else (10, 4.6 * h / w + 1.3),
                              constrained_layout=True)
     axes[0].imshow(over, extent=extent, interpolation="nearest")
     axes[0].set_title("aggregate outlined on the scan" if image is not None else "aggregate")

@@ -28,6 +28,7 @@ __all__ = [
     "segment",
     "phase_map_from_mask",
     "detect_specimen",
+    "split_touching",
     "OUTSIDE",
     "MATRIX",
     "AGGREGATE",
@@ -56,14 +57,22 @@ class SegmentParams:
     flatten, flatten_degree
         Correct uneven illumination (scanner vignetting, lighting gradients): a
         smooth multiplicative gain ``exp(polynomial(x, y))`` of total degree
-        ``flatten_degree`` is fitted jointly with one mean level per phase, by robust
-        least squares on log intensity, and divided out; alternated with the
-        threshold three times. Unlike subtracting a blurred copy of the image it is
-        not biased by where the stones happen to lie.
+        ``flatten_degree`` is fitted to the local level of the matrix (the binder
+        is the one phase of uniform tone; stones differ from one another) on tiles of
+        about 2.5 mm, with robust trimming, and divided out; alternated with the
+        detection three times. Unlike subtracting a blurred copy of the image it is
+        not biased by where the stones lie.
     threshold
-        ``'otsu'`` (default; computed within the specimen) or a number in (0, 1): a
-        fraction of the specimen's dynamic range (its 0.5-99.5 percentile span after
-        filtering and flattening).
+        ``'auto'`` (default): the matrix level ``m`` and its noise ``s`` are read off
+        the histogram (the dark side of the matrix peak); particles are detected at
+        ``m + 4 s`` (so that dark stones are found), and each particle's outline is
+        then moved to the level half-way between the matrix and that particle's own
+        median tone, where a blurred edge between the two really lies.
+        ``'otsu'``: one global Otsu threshold within the specimen. A number in
+        (0, 1): a fraction of the specimen's dynamic range (its 0.5-99.5 percentile
+        span after filtering and flattening). The threshold reported on the
+        :class:`PhaseMap` is on that same 0-1 scale (for ``'auto'``, the detection
+        level).
     polarity
         ``'lighter'`` (aggregate lighter than the matrix, the usual sawn face),
         ``'darker'``, or ``'auto'`` (the phase that forms one continuous network is
@@ -80,11 +89,11 @@ class SegmentParams:
         Light particles with an equivalent diameter (diameter of the disk of the same
         area) below this are matrix. Default 2.0 mm: the paper's AM is binder plus the
         fines passing the 2.0 mm sieve.
-    split_touching, split_min_neck
-        Separate touching stones by a distance-transform watershed (off by default).
-        The split lines (one pixel wide) become matrix. Two maxima of the distance
-        map stay one stone unless they are further apart than ``split_min_neck``
-        times the larger of their inscribed radii.
+    split_touching, split_neck_ratio
+        Separate touching stones by a distance-transform watershed (off by default);
+        the split lines (one pixel wide) become matrix. Two lobes are split where the
+        neck between them is narrower than ``split_neck_ratio`` times the smaller
+        lobe's inscribed radius (see :func:`split_touching`).
     specimen_mask
         ``'auto'`` (default): find a background around the specimen (dark or light,
         uniform, touching the image border) and exclude it as label 0, fitting a
@@ -107,7 +116,7 @@ class SegmentParams:
     max_hole_mm: float | None = None
     min_aggregate_size_mm: float = 2.0
     split_touching: bool = False
-    split_min_neck: float = 1.0
+    split_neck_ratio: float = 0.7
     specimen_mask: str = "auto"
 
     def __post_init__(self) -> None:
@@ -138,8 +147,8 @@ class SegmentParams:
                 raise bad(name, "a number >= 0 (mm)")
         if self.max_hole_mm is not None and not _nonneg(self.max_hole_mm):
             raise bad("max_hole_mm", "None or a number >= 0 (mm)")
-        if not (_nonneg(self.split_min_neck) and self.split_min_neck > 0):
-            raise bad("split_min_neck", "a number > 0")
+        if not (_nonneg(self.split_neck_ratio) and 0 < self.split_neck_ratio <= 1):
+            raise bad("split_neck_ratio", "a number in (0, 1]")
         if self.specimen_mask not in _SPECIMEN_MODES:
             raise bad("specimen_mask", f"one of {', '.join(_SPECIMEN_MODES)}")
 
@@ -331,8 +340,8 @@ def segment(
         agg = _fill_holes(agg, spec, max_hole_px)
     agg = _remove_small(agg, min_area)
     if params.split_touching:
-        agg = split_touching(agg, min_radius_px=0.5 * math.sqrt(max(min_area, 1.0) / math.pi),
-                             min_neck=params.split_min_neck)
+        agg = split_touching(agg, min_radius_px=0.8 * math.sqrt(max(min_area, 1.0) / math.pi),
+                             neck_ratio=params.split_neck_ratio)
 
     n_spec = int(np.count_nonzero(spec))
     n_agg = int(np.count_nonzero(agg))
@@ -437,57 +446,128 @@ def detect_specimen(image: np.ndarray, m_per_px: float, mode: str = "auto") -> n
     return _specimen(image, _channel(image, "gray"), m_per_px, mode)
 
 
-def split_touching(agg: np.ndarray, min_radius_px: float = 2.0, min_neck: float = 1.0) -> np.ndarray:
-    """Split touching particles of a boolean mask by a distance-transform watershed;
-    returns a new mask with one-pixel split lines cleared. A stone is split only
-    between distance maxima of at least ``min_radius_px`` that are further apart than
-    ``min_neck`` times the larger of their two distances (inscribed radii)."""
+def split_touching(agg: np.ndarray, min_radius_px: float = 2.0, neck_ratio: float = 0.7) -> np.ndarray:
+    """Split touching particles of a boolean mask; returns a new mask in which
+    one-pixel split lines are cleared.
+
+    Every maximum of the distance map at least ``min_radius_px`` deep starts a lobe.
+    Lowering a level through the distance map, two lobes meet at the neck between
+    them (the highest level at which they connect is the neck's half-width); they
+    are merged unless that neck is narrower than ``neck_ratio`` times the smaller of
+    their two inscribed radii (a marker-controlled watershed with the "dynamics"
+    criterion). The pixels are then shared among the lobes by a power diagram of
+    their maxima (distance squared minus depth squared), which puts the cut between
+    two overlapping disks exactly on their common chord. Two disks that overlap a
+    little are split; an elongated stone, whose distance ridge has no narrow neck,
+    is not.
+    """
     import cv2
-    from scipy.spatial import cKDTree
 
     agg = np.asarray(agg, dtype=bool)
     a8 = agg.astype(np.uint8)
     dist = cv2.distanceTransform(a8, cv2.DIST_L2, 5)
-    k = max(3, 2 * int(round(min_radius_px)) + 1)
-    dil = cv2.dilate(dist, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+    dil = cv2.dilate(dist, np.ones((3, 3), np.uint8))
     peaks = agg & (dist >= dil - 1e-6) & (dist >= min_radius_px)
-    py, px = np.nonzero(peaks)
-    if len(py) < 2:
-        return agg.copy()
-    d = dist[py, px]
-    order = np.argsort(-d, kind="stable")
-    py, px, d = py[order], px[order], d[order]
-    tree = cKDTree(np.column_stack([py, px]))
-    kept = np.zeros(len(py), bool)
-    suppressed = np.zeros(len(py), bool)
-    for i in range(len(py)):
-        if suppressed[i]:
+    out = agg.copy()
+    n_c, comp, stats, _ = cv2.connectedComponentsWithStats(a8, connectivity=4)
+    n_pk, pk_lab = cv2.connectedComponents(peaks.astype(np.uint8), connectivity=8)
+    if n_pk <= 2:
+        return out
+    # particles with two or more separate maxima are the only candidates
+    seen: dict[int, set[int]] = {}
+    for c, pk in zip(comp[peaks].tolist(), pk_lab[peaks].tolist()):
+        seen.setdefault(c, set()).add(pk)
+    for c, pks in seen.items():
+        if len(pks) < 2:
             continue
-        kept[i] = True
-        for j in tree.query_ball_point((py[i], px[i]), r=min_neck * d[i]):
-            if j != i:
-                suppressed[j] = True
-    # one marker per kept peak; background marker 1
-    markers = np.zeros(agg.shape, np.int32)
-    markers[~agg] = 1
-    ky, kx = py[kept], px[kept]
-    markers[ky, kx] = np.arange(2, 2 + len(ky), dtype=np.int32)
-    # particles without any kept peak keep a marker at their own maximum
-    n, comp = cv2.connectedComponents(a8, connectivity=4)
-    has = np.zeros(n, bool)
-    has[comp[ky, kx]] = True
-    missing = np.flatnonzero(~has[1:]) + 1
-    if len(missing):
-        from scipy import ndimage
-
-        pos = ndimage.maximum_position(dist, comp, missing)
-        base = 2 + len(ky)
-        for m_i, (yy, xx) in enumerate(pos):
-            markers[yy, xx] = base + m_i
-    relief = 255 - cv2.normalize(dist, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
-    cv2.watershed(cv2.cvtColor(relief, cv2.COLOR_GRAY2BGR), markers)
-    out = agg & (markers != -1)
+        x, y, w, h, _ = stats[c]
+        mask = comp[y:y + h, x:x + w] == c
+        d = np.where(mask, dist[y:y + h, x:x + w], 0.0)
+        pl = np.where(mask, pk_lab[y:y + h, x:x + w], 0)
+        groups = _merge_lobes(d, pl, sorted(pks), neck_ratio)
+        if len(set(groups.values())) < 2:
+            continue
+        lobe = _power_partition(d, pl, groups, mask)
+        cut = np.zeros_like(mask)
+        cut[:, :-1] |= mask[:, :-1] & mask[:, 1:] & (lobe[:, :-1] != lobe[:, 1:])
+        cut[:-1, :] |= mask[:-1, :] & mask[1:, :] & (lobe[:-1, :] != lobe[1:, :])
+        # crumbs left between cut lines join the line
+        kept = (mask & ~cut).astype(np.uint8)
+        n_k, lab_k, st_k, _ = cv2.connectedComponentsWithStats(kept, connectivity=4)
+        crumbs = st_k[:, cv2.CC_STAT_AREA] < max(4.0, math.pi * min_radius_px ** 2)
+        crumbs[0] = False
+        if crumbs.any():
+            cut |= crumbs[lab_k]
+        out[y:y + h, x:x + w] &= ~cut
     return out
+
+
+def _merge_lobes(d: np.ndarray, pl: np.ndarray, pks: list[int], neck_ratio: float) -> dict[int, int]:
+    """Group the maxima ``pks`` (ids in ``pl``) of one particle's distance map ``d``:
+    sweep the level down and merge two groups when they first connect at a level of
+    at least ``neck_ratio`` times the shallower group's depth. Returns id -> group."""
+    import cv2
+
+    depth = {}
+    where = {}
+    for pk in pks:
+        ys, xs = np.nonzero(pl == pk)
+        depth[pk] = float(d[ys, xs].max())
+        where[pk] = (int(ys[0]), int(xs[0]))
+    parent = {pk: pk for pk in pks}
+    gdepth = dict(depth)
+    apart: set[tuple[int, int]] = set()
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    top = max(depth.values())
+    levels = np.arange(np.floor(top * 2) / 2, 0.49, -0.5)
+    for lev in levels:
+        active = [pk for pk in pks if depth[pk] >= lev]
+        if len(active) < 2:
+            continue
+        _, lab = cv2.connectedComponents((d >= lev).astype(np.uint8), connectivity=4)
+        by_comp: dict[int, list[int]] = {}
+        for pk in active:
+            by_comp.setdefault(int(lab[where[pk]]), []).append(pk)
+        for members in by_comp.values():
+            roots = sorted({find(pk) for pk in members}, key=lambda r: -gdepth[r])
+            for r in roots[1:]:
+                a, b = find(roots[0]), find(r)
+                if a == b or (min(a, b), max(a, b)) in apart:
+                    continue
+                if lev >= neck_ratio * min(gdepth[a], gdepth[b]):
+                    parent[b] = a
+                    gdepth[a] = max(gdepth[a], gdepth[b])
+                else:
+                    apart.add((min(a, b), max(a, b)))
+        if len({find(pk) for pk in pks}) == 1:
+            break
+    return {pk: find(pk) for pk in pks}
+
+
+def _power_partition(d: np.ndarray, pl: np.ndarray, groups: dict[int, int], mask: np.ndarray) -> np.ndarray:
+    """Label each pixel of ``mask`` with the group whose maxima minimise
+    ``|x - p|^2 - depth(p)^2`` (a power diagram)."""
+    h, w = mask.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    best = np.full((h, w), np.inf)
+    lobe = np.zeros((h, w), np.int64)
+    for pk, g in groups.items():
+        ys, xs = np.nonzero(pl == pk)
+        if len(ys) > 16:  # a ridge plateau: a few of its pixels suffice
+            sel = np.linspace(0, len(ys) - 1, 16).astype(int)
+            ys, xs = ys[sel], xs[sel]
+        for py, px in zip(ys.tolist(), xs.tolist()):
+            pw = (yy - py) ** 2 + (xx - px) ** 2 - float(d[py, px]) ** 2
+            better = pw < best
+            best[better] = pw[better]
+            lobe[better] = g
+    return np.where(mask, lobe, 0)
 
 
 # ---------------------------------------------------------------------- helpers
@@ -687,8 +767,8 @@ def _detect(x: np.ndarray, spec: np.ndarray, min_area_px: float,
     """Matrix-anchored detection of particles (``x`` normalised, aggregate lighter).
 
     The matrix level ``m`` is the mode of the pixels below Otsu's threshold and its
-    spread ``s`` is read off the dark side of that mode (speckle of fines and stones
-    only lie above it). Particles are detected at ``m + 4 s`` (no higher than
+    spread ``s`` is read off the dark side of that mode's peak, from its half-height
+    width (speckle of fines and stones only lie above it). Particles are detected at ``m + 4 s`` (no higher than
     Otsu's threshold and at least 0.05 above ``m``), so that dark stones are found
     too; holes are filled and specks below the minimum area dropped. Returns the
     mask, the detection threshold and ``m``.
@@ -702,8 +782,16 @@ def _detect(x: np.ndarray, spec: np.ndarray, min_area_px: float,
     hist = np.convolve(hist, np.ones(5) / 5.0, mode="same")
     k = int(np.argmax(hist))
     m = float(0.5 * (edges[k] + edges[k + 1]))
-    below = low[low <= m]
-    s = float(m - np.percentile(below, 15.9)) if below.size > 20 else 0.0
+    # spread from the half-height width on the dark side of the peak (robust to a
+    # few very dark pixels, e.g. background left inside the specimen mask)
+    left = np.flatnonzero(hist[: k + 1] < 0.5 * hist[k])
+    if left.size:
+        j = int(left[-1])
+        frac = (0.5 * hist[k] - hist[j]) / max(hist[j + 1] - hist[j], 1e-12)
+        hwhm = (k - (j + frac)) * (edges[1] - edges[0])
+    else:
+        hwhm = m - float(edges[0])
+    s = max(float(hwhm) / 1.1774, 0.0)
     t_det = float(min(t_otsu, max(m + 4.0 * s, m + 0.05)))
     det = (x > t_det) & spec
     if max_hole_px > 0:
@@ -828,13 +916,14 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -
 
     The background is modelled from the image border: a smooth (quadratic) level
     fitted robustly to the border ring, so vignetting over a light scanner lid is
-    allowed. Everything that differs from that level by more than a margin (12 % of
+    allowed. Everything that differs from that level by more than a margin (4 % of
     the image's range, or 5x the border noise) is content; the specimen is the convex
     hull of the content, or a circle fitted to it when it is round. In ``'auto'`` mode
     a background is accepted only if the border is mostly background-like, the hull
-    leaves some of the image out, and the matrix just inside the specimen's rim is
-    clearly darker or lighter than the background there (a window cut inside a
-    section has matrix, not background, along its border).
+    leaves some of the image out but covers at least a fifth of it, hardly anything inside the hull looks like the
+    background, and the matrix just inside the specimen's rim is clearly darker or
+    lighter than the background there (a window cut inside a section has matrix,
+    not background, along its border).
     """
     import cv2
 
@@ -876,7 +965,7 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -
         keep = new_keep
     noise = s[ry, rx] - s2[ry, rx]
     spread = float(1.4826 * np.median(np.abs(resid))) + float(1.4826 * np.median(np.abs(noise)))
-    margin = max(0.12 * rng, 5.0 * spread)
+    margin = max(0.04 * rng, 5.0 * spread)
     bg_like_border = float(np.mean(np.abs(resid) < margin))
     if mode == "auto" and (bg_like_border < 0.6 or spread > 0.05 * rng):
         return full
@@ -895,8 +984,15 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -
     annulus = cv2.erode(hull_mask, _disk(r1)).astype(bool) & ~cv2.erode(hull_mask, _disk(r2)).astype(bool)
     if annulus.sum() < 50:
         return full if mode == "auto" else hull_mask.astype(bool)
-    if mode == "auto" and hull_mask.mean() > 0.995:
-        return full
+    if mode == "auto":
+        # a scanned specimen fills much of the frame (not 99.5 %: then it is all specimen)
+        if not 0.2 <= hull_mask.mean() <= 0.995:
+            return full
+        # inside a real specimen next to nothing looks like the background; a
+        # "background" that is also found between the stones is the matrix
+        inner = cv2.erode(hull_mask, _disk(r1)).astype(bool)
+        if np.mean(np.abs(s[inner] - ref[inner]) <= margin) > 0.1:
+            return full
     # the matrix level just inside the rim (the mode: stones there vary, binder not)
     hist, edges = np.histogram(s[annulus], bins=64, range=(float(p1), float(p99)))
     k = int(np.argmax(hist))

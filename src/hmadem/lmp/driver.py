@@ -45,7 +45,7 @@ PROTOCOLS = ("uniaxial", "modulus", "idt")
 SERIES_COLUMNS = (
     "time_s", "disp_m", "strain_plate", "strain_axial", "strain_lateral", "gauge_v_m",
     "gauge_h_m", "force_top_n", "force_bottom_n", "stress_top_pa", "stress_bottom_pa",
-    "stress_pa", "ke_j", "bonds_1", "bonds_2", "bonds_3",
+    "stress_pa", "ke_j", "bonds_1", "bonds_2", "bonds_3", "work_j", "pin_force_x_n",
 )
 _COL = {name: i for i, name in enumerate(SERIES_COLUMNS)}
 
@@ -230,8 +230,7 @@ def read_timeseries(path: str | os.PathLike, *, initial_bonds: tuple[float, floa
     Column names carry their units (``time_s``, ``stress_pa``...); ``step`` is the
     last step of each averaging window. Repeated steps (a resumed run appends) keep
     the last occurrence. Adds broken_1..3 (bonds broken per bond type) when
-    ``initial_bonds`` is given, work_j (work done by the top plate, trapezoid of
-    force_top_n over disp_m), stored_energy_j (1/2 force_top_n disp_m, the secant
+    ``initial_bonds`` is given, stored_energy_j (1/2 force_top_n disp_m, the secant
     estimate of the energy stored in the specimen and its plate contacts),
     ke_ratio (ke_j / stored_energy_j) and imbalance (|F_top - F_bottom| / their mean).
     """
@@ -249,12 +248,7 @@ def read_timeseries(path: str | os.PathLike, *, initial_bonds: tuple[float, floa
         for k in (1, 2, 3):
             df[f"broken_{k}"] = np.rint(initial_bonds[k - 1] - df[f"bonds_{k}"]).astype(np.int64)
         df["broken_total"] = df["broken_1"] + df["broken_2"] + df["broken_3"]
-    f = df["force_top_n"].to_numpy()
-    d = df["disp_m"].to_numpy()
-    f0 = np.concatenate([[0.0], f])
-    d0 = np.concatenate([[0.0], d])
-    df["work_j"] = np.cumsum(0.5 * (f0[1:] + f0[:-1]) * np.diff(d0))
-    df["stored_energy_j"] = 0.5 * f * d
+    df["stored_energy_j"] = 0.5 * df["force_top_n"] * df["disp_m"]
     with np.errstate(divide="ignore", invalid="ignore"):
         df["ke_ratio"] = np.where(df["stored_energy_j"] > 0,
                                   df["ke_j"] / df["stored_energy_j"], np.nan)
@@ -444,6 +438,7 @@ def run_protocol(
         variables["gauge_m"] = settings.gauge_m or 0
     if restart_from is not None:
         variables["restart"] = restart_from[0]
+        variables["work0_j"] = _recalled_work(run_dir, restart_from[1])
     variables.update(extra_vars or {})
     deck_cmd = _deck_command(protocol, decks, {k: v for k, v in variables.items()
                                                if k not in ("restart",)})
@@ -520,6 +515,7 @@ def run_protocol(
             natoms = engine.natoms()
             if rank0 and restart_every and row["step"] % restart_every == 0:
                 _prune_restarts(run_dir)
+                _remember(run_dir, row["step"], engine.scalar("v_work_j"))
             verdict = state.update(row, bonds0, natoms, natoms0, settings, protocol)
             bar.update(nchunk, strain=f"{row['strain_plate']:.3e}",
                        stress_MPa=f"{row['stress_pa'] / 1e6:.4g}", broken=int(state.broken))
@@ -552,6 +548,25 @@ def run_protocol(
     return RunRecord(protocol, run_dir, df, info, rep)
 
 
+def _remember(run_dir: Path, step: int, work: float) -> None:
+    """Keep the plate work at each restart step (a resumed run continues the sum)."""
+    from ..io import write_json
+
+    f = run_dir / "restart_state.json"
+    data = json.loads(f.read_text()) if f.is_file() else {}
+    data[str(int(step))] = {"work_j": float(work)}
+    write_json(f, data)
+
+
+def _recalled_work(run_dir: Path, step: int) -> float:
+    f = run_dir / "restart_state.json"
+    if f.is_file():
+        data = json.loads(f.read_text())
+        if str(int(step)) in data:
+            return float(data[str(int(step))]["work_j"])
+    return 0.0
+
+
 def _deck_command(protocol: str, decks: Path, variables: Mapping[str, Any]) -> str:
     parts = ["lmp", "-in", str(decks / f"in.{protocol}")]
     for k, v in variables.items():
@@ -564,39 +579,31 @@ class _StopState:
 
     def __init__(self) -> None:
         self.peak = 0.0
-        self.work = 0.0
-        self.f_prev = 0.0
-        self.d_prev = 0.0
         self.broken = 0.0
-        self.passed_peak = False
 
     def restore(self, series: Path, step: int, nchunk: int) -> None:
-        """Rebuild the running values from the chunk-end rows up to ``step`` (resume)."""
+        """The peak so far from the chunk-end rows up to ``step`` (resume)."""
         if not series.is_file():
             return
         df = read_timeseries(series)
         rows = df[(df["step"] <= step) & (df["step"] % nchunk == 0)]
-        for f, d, s in zip(rows["force_top_n"], rows["disp_m"], rows["stress_pa"]):
-            self.work += 0.5 * (self.f_prev + f) * (d - self.d_prev)
-            self.f_prev, self.d_prev = float(f), float(d)
-            self.peak = max(self.peak, float(s))
+        if len(rows):
+            self.peak = max(self.peak, float(rows["stress_pa"].max()))
 
     def update(self, row: Mapping[str, float], bonds0, natoms: int, natoms0: int,
                settings: RunSettings, protocol: str) -> str | None:
-        ke, f, d, s = row["ke_j"], row["force_top_n"], row["disp_m"], row["stress_pa"]
-        if not all(math.isfinite(v) for v in (ke, f, d, s)):
+        ke, f, w, s = row["ke_j"], row["force_top_n"], row["work_j"], row["stress_pa"]
+        if not all(math.isfinite(v) for v in (ke, f, w, s)):
             raise RunError(
                 f"blow-up at step {row['step']}: non-finite kinetic energy or plate force "
                 f"(KE = {ke}, F = {f}); the time step is unstable or a parameter is wrong"
             )
-        self.work += 0.5 * (self.f_prev + f) * (d - self.d_prev)
-        self.f_prev, self.d_prev = f, d
         self.broken = sum(bonds0) - (row["bonds_1"] + row["bonds_2"] + row["bonds_3"])
-        if ke > 2.0 * self.work and ke > 1e-30:
+        if ke > 2.0 * w and ke > 1e-30:
             raise RunError(
                 f"blow-up at step {row['step']}: kinetic energy runaway, KE = {ke:.4g} J "
-                f"exceeds twice the work done by the plate ({self.work:.4g} J): energy is "
-                "being created, the time step is unstable (lower dt or the safety factor)"
+                f"exceeds twice the work done by the plate ({w:.4g} J): energy is being "
+                "created, the time step is unstable (lower dt or the safety factor)"
             )
         if s > self.peak:
             self.peak = s

@@ -170,13 +170,25 @@ class Springs:
     pair: Mapping[tuple[int, int], Mapping[str, float]] = field(default_factory=dict)
 
     def pair_springs(self, i: int, j: int) -> tuple[float, float]:
-        key = (min(i, j), max(i, j))
-        if key in self.pair:
-            return self.pair[key]["kn"], self.pair[key]["kt"]
-        for (a, b), v in self.pair.items():  # wildcard "* *" stored as (0, 0)
-            if a == 0 and b == 0:
-                return v["kn"], v["kt"]
-        return 0.0, 0.0
+        c = self.pair.get((min(i, j), max(i, j)), {})
+        return c.get("kn", 0.0), c.get("kt", 0.0)
+
+    def pair_damping(self, i: int, j: int, m_eff: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Normal and tangential damping coefficients (N s/m) of contacts between types
+        i and j for effective masses ``m_eff`` (kg), as pair granular computes them."""
+        c = self.pair.get((min(i, j), max(i, j)), {})
+        model, d0, kn = c.get("damping_model"), c.get("damping", 0.0), c.get("kn", 0.0)
+        if model == "coeff_restitution" and 0 < d0 < 1:
+            ln_e = math.log(d0)
+            zeta = -ln_e / math.sqrt(math.pi ** 2 + ln_e ** 2)
+            eta = 2.0 * zeta * np.sqrt(m_eff * kn)
+        elif model == "velocity":
+            eta = np.full(np.shape(m_eff), d0)
+        elif model == "mass_velocity":
+            eta = d0 * np.asarray(m_eff)
+        else:  # viscoelastic and tsuji scale with the contact area or are not used here
+            eta = np.zeros(np.shape(m_eff))
+        return eta, c.get("x_gamma_t", 0.0) * eta
 
     def check(self) -> None:
         """Refuse impossible stiffnesses (InputError)."""
@@ -234,17 +246,25 @@ def parse_coefficients(text: str) -> Springs:
                 bond[t] = dict(zip(BOND_ARGS, vals))
         elif line[0] == "pair_coeff":
             words = line[3:]
-            kn = kt = 0.0
+            kn = kt = damp0 = 0.0
+            x_gamma_t = 0.0
             if words and words[0] in ("hooke", "hertz"):
                 kn = float(words[1])
+                damp0 = float(words[2])
             if "tangential" in words:
                 k = words.index("tangential")
                 model = words[k + 1]
-                if model in ("linear_history", "mindlin", "mindlin_rescale") and words[k + 2] != "NULL":
-                    kt = float(words[k + 2])
+                if model in ("linear_history", "mindlin", "mindlin_rescale"):
+                    if words[k + 2] != "NULL":
+                        kt = float(words[k + 2])
+                    x_gamma_t = float(words[k + 3])
+                elif model == "linear_nohistory":
+                    x_gamma_t = float(words[k + 2])
+            dmodel = words[words.index("damping") + 1] if "damping" in words else "viscoelastic"
             for i in _types(line[1]):
                 for j in _types(line[2]):
-                    pair[(min(i, j), max(i, j))] = {"kn": kn, "kt": kt}
+                    pair[(min(i, j), max(i, j))] = {"kn": kn, "kt": kt, "damping_model": dmodel,
+                                                    "damping": damp0, "x_gamma_t": x_gamma_t}
     return Springs(bond, pair)
 
 
@@ -272,56 +292,55 @@ def _touching_pairs(model: ModelArrays, tol: float = 1e-6) -> np.ndarray:
 
 
 def spring_list(model: ModelArrays, springs: Springs) -> dict[str, np.ndarray]:
-    """Every spring of the linearised model: pair indices (i, j), kn, ks (N/m), kb
-    (N m/rad). Bonded pairs take the stiffer of bond and contact per component."""
+    """Every spring and dashpot of the linearised model: pair indices (i, j); stiffness
+    kn, ks (N/m), kb (N m/rad); damping cn, cs (N s/m), cb (N m s). Bonded pairs take
+    the larger of bond and contact value per component (after a break the contact
+    takes over)."""
     springs.check()
     bonds = np.sort(np.asarray(model.bonds, dtype=np.int64).reshape(-1, 2), axis=1)
-    kr = np.zeros(len(bonds))
-    ks = np.zeros(len(bonds))
-    kb = np.zeros(len(bonds))
+    nb = len(bonds)
+    vals = {k: np.zeros(nb) for k in ("kn", "ks", "kb", "cn", "cs", "cb")}
+    rb = 0.5 * (model.radii[bonds[:, 0]] + model.radii[bonds[:, 1]]) if nb else np.zeros(0)
     for t in np.unique(model.bond_types):
         if int(t) not in springs.bond:
             raise InputError(f"bond type {int(t)} has no bond_coeff")
         sel = model.bond_types == t
         c = springs.bond[int(t)]
-        kr[sel], ks[sel], kb[sel] = c["kr"], c["ks"], c.get("kb", 0.0)
+        vals["kn"][sel], vals["ks"][sel], vals["kb"][sel] = c["kr"], c["ks"], c.get("kb", 0.0)
+        vals["cn"][sel] = c.get("gamma_n", 0.0)
+        vals["cs"][sel] = c.get("gamma_s", 0.0)
+        # rolling damping torque 0.5 gamma_r |r| |w1 - w2|, |r| = 2 Rbar
+        vals["cb"][sel] = c.get("gamma_r", 0.0) * rb[sel]
     contacts = _touching_pairs(model)
-    # contact springs for every touching pair (bonded or not)
     ti, tj = model.types[contacts[:, 0]], model.types[contacts[:, 1]]
-    ckn = np.zeros(len(contacts))
-    ckt = np.zeros(len(contacts))
+    mi, mj = model.masses[contacts[:, 0]], model.masses[contacts[:, 1]]
+    m_eff = mi * mj / (mi + mj)
+    ck = {k: np.zeros(len(contacts)) for k in ("kn", "ks", "cn", "cs")}
     for a, b in {(int(min(x, y)), int(max(x, y))) for x, y in zip(ti, tj)}:
         sel = (np.minimum(ti, tj) == a) & (np.maximum(ti, tj) == b)
-        ckn[sel], ckt[sel] = springs.pair_springs(a, b)
-    # merge: bonded pairs -> max(bond, contact); unbonded touching pairs -> contact
+        ck["kn"][sel], ck["ks"][sel] = springs.pair_springs(a, b)
+        ck["cn"][sel], ck["cs"][sel] = springs.pair_damping(a, b, m_eff[sel])
     n = model.n_atoms
-    key_b = bonds[:, 0] * n + bonds[:, 1]
-    key_c = contacts[:, 0] * n + contacts[:, 1]
-    pos = {int(k): m for m, k in enumerate(key_b)}
-    extra_i, extra_kn, extra_kt = [], [], []
-    for m, k in enumerate(key_c):
+    pos = {int(k): m for m, k in enumerate(bonds[:, 0] * n + bonds[:, 1])}
+    extra = []
+    for m, k in enumerate(contacts[:, 0] * n + contacts[:, 1]):
         idx = pos.get(int(k))
         if idx is None:
-            extra_i.append(m)
+            extra.append(m)
         else:
-            kr[idx] = max(kr[idx], ckn[m])
-            ks[idx] = max(ks[idx], ckt[m])
-    extra_i = np.asarray(extra_i, dtype=np.int64)
-    pairs = np.vstack([bonds, contacts[extra_i]]) if len(extra_i) else bonds
-    return {
-        "pairs": pairs,
-        "kn": np.concatenate([kr, ckn[extra_i]]) if len(extra_i) else kr,
-        "ks": np.concatenate([ks, ckt[extra_i]]) if len(extra_i) else ks,
-        "kb": np.concatenate([kb, np.zeros(len(extra_i))]) if len(extra_i) else kb,
-    }
+            for key in ("kn", "ks", "cn", "cs"):
+                vals[key][idx] = max(vals[key][idx], ck[key][m])
+    extra = np.asarray(extra, dtype=np.int64)
+    out = {"pairs": np.vstack([bonds, contacts[extra]]) if len(extra) else bonds}
+    for key in ("kn", "ks", "kb", "cn", "cs", "cb"):
+        add = ck[key][extra] if key in ck else np.zeros(len(extra))
+        out[key] = np.concatenate([vals[key], add]) if len(extra) else vals[key]
+    return out
 
 
-def stiffness_matrix(model: ModelArrays, springs: Springs | dict[str, np.ndarray]):
-    """The (3N, 3N) sparse stiffness of the linearised model at its reference state
-    (DOFs x, y, theta of every disk; plates included, remove them to hold them fixed)."""
+def _assemble(model: ModelArrays, s: dict[str, np.ndarray], kn: str, ks: str, kb: str):
     import scipy.sparse as sp
 
-    s = springs if isinstance(springs, dict) else spring_list(model, springs)
     p = s["pairs"]
     a, b = p[:, 0], p[:, 1]
     d = model.positions[a] - model.positions[b]
@@ -335,14 +354,27 @@ def stiffness_matrix(model: ModelArrays, springs: Springs | dict[str, np.ndarray
     g_n = np.stack([nx, ny, z, -nx, -ny, z], axis=1)
     g_s = np.stack([-ny, nx, -ra, ny, -nx, -rb], axis=1)
     g_b = np.stack([z, z, np.ones_like(z), z, z, -np.ones_like(z)], axis=1)
-    k_loc = (s["kn"][:, None, None] * g_n[:, :, None] * g_n[:, None, :]
-             + s["ks"][:, None, None] * g_s[:, :, None] * g_s[:, None, :]
-             + s["kb"][:, None, None] * g_b[:, :, None] * g_b[:, None, :])
+    k_loc = (s[kn][:, None, None] * g_n[:, :, None] * g_n[:, None, :]
+             + s[ks][:, None, None] * g_s[:, :, None] * g_s[:, None, :]
+             + s[kb][:, None, None] * g_b[:, :, None] * g_b[:, None, :])
     idx = np.stack([3 * a, 3 * a + 1, 3 * a + 2, 3 * b, 3 * b + 1, 3 * b + 2], axis=1)
     rows = np.repeat(idx[:, :, None], 6, axis=2).ravel()
     cols = np.repeat(idx[:, None, :], 6, axis=1).ravel()
     n3 = 3 * model.n_atoms
     return sp.csr_matrix((k_loc.ravel(), (rows, cols)), shape=(n3, n3))
+
+
+def damping_matrix(model: ModelArrays, springs: Springs | dict[str, np.ndarray]):
+    """The (3N, 3N) sparse damping matrix of the bond and contact dashpots (N s/m)."""
+    s = springs if isinstance(springs, dict) else spring_list(model, springs)
+    return _assemble(model, s, "cn", "cs", "cb")
+
+
+def stiffness_matrix(model: ModelArrays, springs: Springs | dict[str, np.ndarray]):
+    """The (3N, 3N) sparse stiffness of the linearised model at its reference state
+    (DOFs x, y, theta of every disk; plates included, remove them to hold them fixed)."""
+    s = springs if isinstance(springs, dict) else spring_list(model, springs)
+    return _assemble(model, s, "kn", "ks", "kb")
 
 
 # ----------------------------------------------------------------------------- time step
@@ -361,6 +393,11 @@ class TimestepReport:
     mass_factors: np.ndarray = field(repr=False)  #: per-atom mass multipliers (1 = unscaled)
     tau_target_s: float | None = None
     dt_critical_unscaled_s: float | None = None
+    #: estimated P-wave speed of the slowest phase, m/s: 0.8 R / tau, tau the largest
+    #: per-type median of sqrt(m/k) (exact to ~1 % for a hexagonal lattice, Ks = Kr/3)
+    wave_speed_m_s: float | None = None
+    dt_undamped_s: float | None = None  #: 2 / omega_max (no dashpots)
+    damping_rate_max_s: float | None = None  #: largest eigenvalue of M^-1/2 C M^-1/2, 1/s
 
     def to_dict(self) -> dict[str, Any]:
         f = self.mass_factors
@@ -375,6 +412,9 @@ class TimestepReport:
             "density_scaling": self.density_scaling,
             "tau_target_s": self.tau_target_s,
             "dt_critical_unscaled_s": self.dt_critical_unscaled_s,
+            "wave_speed_m_s": self.wave_speed_m_s,
+            "dt_undamped_s": self.dt_undamped_s,
+            "damping_rate_max_s": self.damping_rate_max_s,
             "mass_factor_max": float(f.max()) if len(f) else 1.0,
             "mass_factor_mean": float(f.mean()) if len(f) else 1.0,
             "scaled_fraction": float(np.mean(f > 1.0 + 1e-12)) if len(f) else 0.0,
@@ -396,8 +436,9 @@ def _local_times(model: ModelArrays, s: dict[str, np.ndarray], masses: np.ndarra
     return tau, tau_r
 
 
-def _omega_max(model: ModelArrays, K, masses: np.ndarray) -> tuple[float, float, str]:
-    """(omega_max, omega_gershgorin, method) with the plates held fixed."""
+def _lam_max(model: ModelArrays, X, masses: np.ndarray) -> tuple[float, float, str]:
+    """Largest eigenvalue of M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed),
+    its Gershgorin bound, and the method ("lanczos", "dense" or "gershgorin")."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spl
 
@@ -405,24 +446,36 @@ def _omega_max(model: ModelArrays, K, masses: np.ndarray) -> tuple[float, float,
     if len(mob) == 0:
         raise InputError("critical_timestep(): the model has no mobile disk")
     dof = np.stack([3 * mob, 3 * mob + 1, 3 * mob + 2], axis=1).ravel()
-    Km = K[dof][:, dof]
+    Xm = X[dof][:, dof]
     inertia = 0.5 * masses[mob] * model.radii[mob] ** 2
     minv = np.stack([1 / masses[mob], 1 / masses[mob], 1 / inertia], axis=1).ravel()
     d = sp.diags(np.sqrt(minv))
-    A = (d @ Km @ d).tocsr()
-    gersh = float(np.max(np.asarray(abs(A).sum(axis=1)).ravel()))
-    w_g = math.sqrt(gersh)
-    if A.shape[0] <= 3:
+    A = (d @ Xm @ d).tocsr()
+    gersh = float(np.max(np.asarray(abs(A).sum(axis=1)).ravel())) if A.nnz else 0.0
+    if A.nnz == 0:
+        return 0.0, 0.0, "dense"
+    if A.shape[0] <= 30:
         lam = float(np.max(np.linalg.eigvalsh(A.toarray())))
-        return math.sqrt(max(lam, 0.0)), w_g, "dense"
+        return max(lam, 0.0), gersh, "dense"
     try:
-        lam = float(spl.eigsh(A, k=1, which="LA", tol=1e-6, maxiter=5000,
+        # a fixed start vector keeps the result identical on every MPI rank
+        v0 = np.cos(np.arange(A.shape[0]) * 0.7) + 1.5
+        lam = float(spl.eigsh(A, k=1, which="LA", tol=1e-6, maxiter=5000, v0=v0,
                               return_eigenvectors=False)[0])
-        if not (math.isfinite(lam) and lam > 0):
+        if not (math.isfinite(lam) and lam >= 0):
             raise ValueError(lam)
-        return math.sqrt(lam), w_g, "lanczos"
+        return lam, gersh, "lanczos"
     except Exception:  # ArpackNoConvergence or a degenerate matrix: use the rigorous bound
-        return w_g, w_g, "gershgorin"
+        return gersh, gersh, "gershgorin"
+
+
+def _damped_limit(omega: float, beta: float) -> float:
+    """Largest stable dt of leapfrog / velocity Verlet with lagged velocity damping for
+    an oscillator of frequency omega (rad/s) and damping rate beta = c/m (1/s):
+    4 - (omega dt)^2 - 2 beta dt > 0."""
+    if omega <= 0:
+        return math.inf
+    return (-beta + math.sqrt(beta * beta + 4.0 * omega * omega)) / (omega * omega)
 
 
 def mass_scaling_factors(model: ModelArrays, springs: Springs | dict[str, np.ndarray],
@@ -450,31 +503,49 @@ def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = D
                       density_scaling: bool = False, tau_target: float | None = None) -> TimestepReport:
     """The stable step of ``model`` with ``springs`` (see the module docstring).
 
+    dt_critical_s accounts for the dashpots: with omega_max the highest frequency and
+    beta_max the largest damping rate (largest eigenvalue of M^-1/2 C M^-1/2, taken
+    together as if one mode had both: conservative), velocity Verlet with the damping
+    forces of LAMMPS (computed from the half-step velocities) is stable for
+    dt < (-beta + sqrt(beta^2 + 4 omega^2)) / omega^2 (2 / omega without damping).
+
     Raises InputError for impossible parameters: non-positive stiffness or mass, a
     safety factor outside (0, 1].
     """
+    from dataclasses import replace as _replace
+
     if not (isinstance(safety, (int, float)) and math.isfinite(safety) and 0 < safety <= 1):
         raise InputError(f"critical_timestep(): safety must be in (0, 1], got {safety!r}")
     s = spring_list(model, springs)
     K = stiffness_matrix(model, s)
+    _, tau_slow = mass_scaling_factors(model, s, None)
+    mob0 = model.mobile
+    r_mean = float(np.mean(model.radii[mob0])) if np.any(mob0) else float("nan")
+    wave = 0.8 * r_mean / tau_slow if tau_slow > 0 else None
     factors = np.ones(model.n_atoms)
     target = None
     dt_unscaled = None
     if density_scaling:
-        w0, _, _ = _omega_max(model, K, model.masses)
-        dt_unscaled = 2.0 / w0
+        lam0, _, _ = _lam_max(model, K, model.masses)
+        beta0, _, _ = _lam_max(model, damping_matrix(model, s), model.masses)
+        dt_unscaled = _damped_limit(math.sqrt(lam0), beta0)
         factors, target = mass_scaling_factors(model, s, tau_target)
     masses = model.masses * factors
-    w, w_g, method = _omega_max(model, K, masses)
+    scaled = _replace(model, masses=masses)
+    s_scaled = spring_list(scaled, springs)  # contact damping depends on the masses
+    lam, lam_g, method = _lam_max(scaled, K, masses)
+    beta, beta_g, _ = _lam_max(scaled, damping_matrix(scaled, s_scaled), masses)
+    w = math.sqrt(lam)
     tau, tau_r = _local_times(model, s, masses)
-    mob = model.mobile
-    dt_local = float(min(np.min(tau[mob]), np.min(tau_r[mob])))
-    dt_crit = 2.0 / w
+    dt_local = float(min(np.min(tau[mob0]), np.min(tau_r[mob0])))
+    dt_crit = _damped_limit(w, beta)
     return TimestepReport(
         dt_s=safety * dt_crit, dt_critical_s=dt_crit, dt_local_s=dt_local,
-        dt_gershgorin_s=2.0 / w_g, safety=float(safety), method=method, omega_max_rad_s=w,
-        density_scaling=bool(density_scaling), mass_factors=factors, tau_target_s=target,
-        dt_critical_unscaled_s=dt_unscaled,
+        dt_gershgorin_s=_damped_limit(math.sqrt(lam_g), beta_g), safety=float(safety),
+        method=method, omega_max_rad_s=w, density_scaling=bool(density_scaling),
+        mass_factors=factors, tau_target_s=target, dt_critical_unscaled_s=dt_unscaled,
+        wave_speed_m_s=wave, dt_undamped_s=2.0 / w if w > 0 else math.inf,
+        damping_rate_max_s=beta,
     )
 
 

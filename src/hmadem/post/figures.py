@@ -146,6 +146,7 @@ def stress_strain(curves: Any, *, lab: tuple[Any, Any] | None = None,
 
 
 def force_chains(segments: Any, forces: Any, *, outline: Sequence[float] | None = None,
+                 window: Sequence[float] | None = None,
                  max_width: float = 3.0, min_width: float = 0.15, threshold: float = 0.0,
                  compressive_color: str = "black", tensile_color: str = "red",
                  title: str | None = None, figsize=(6.4, 6.4), ax=None):
@@ -154,7 +155,9 @@ def force_chains(segments: Any, forces: Any, *, outline: Sequence[float] | None 
 
     segments: (K, 2, 2) line ends in m (from :func:`hmadem.post.quantities.force_segments`);
     forces: (K,) N; outline: optional (xmin, xmax, ymin, ymax) in m drawn as a grey
-    rectangle; threshold: pairs with |F| < threshold x max|F| are not drawn. Drawn as
+    rectangle; window: optional (xmin, xmax, ymin, ymax) in m to enlarge (as Fig. 6b):
+    only pairs with an end inside are drawn, and widths scale with the largest |F| in
+    it; threshold: pairs with |F| < threshold x max|F| are not drawn. Drawn as
     one :class:`~matplotlib.collections.LineCollection` (fast for 1e5+ lines),
     weakest first so the strong chains lie on top.
     """
@@ -167,6 +170,14 @@ def force_chains(segments: Any, forces: Any, *, outline: Sequence[float] | None 
         raise InputError(f"force_chains(): segments must be (K, 2, 2) with K forces, got "
                          f"{seg.shape} and {f.shape}")
     fig, ax = _figure(ax, figsize)
+    if window is not None:
+        wx0, wx1, wy0, wy1 = (float(v) for v in window)
+        if not (wx1 > wx0 and wy1 > wy0):
+            raise InputError(f"force_chains(): window must be (xmin, xmax, ymin, ymax) with "
+                             f"max > min, got {tuple(window)!r}")
+        inside = ((seg[..., 0] >= wx0) & (seg[..., 0] <= wx1) &
+                  (seg[..., 1] >= wy0) & (seg[..., 1] <= wy1)).any(axis=1)
+        seg, f = seg[inside], f[inside]
     a = np.abs(f)
     fmax = float(a.max()) if a.size else 0.0
     keep = a >= threshold * fmax if fmax > 0 else np.zeros(len(f), bool)
@@ -180,7 +191,10 @@ def force_chains(segments: Any, forces: Any, *, outline: Sequence[float] | None 
     if outline is not None:
         x0, x1, y0, y1 = (v / MM for v in outline)
         ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="0.6", lw=0.8)
-    if len(seg):
+    if window is not None:
+        ax.set_xlim(wx0 / MM, wx1 / MM)
+        ax.set_ylim(wy0 / MM, wy1 / MM)
+    elif len(seg):
         ax.autoscale_view()
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")

@@ -14,10 +14,12 @@ function                            what
 :func:`softening`                   post-peak slope, stress drop, residual stress
 :func:`idt_strengths`               ITS, ICS (Eqs. 2-3, via :mod:`hmadem.lab`)
 :func:`idt_modulus`                 E* of an IDT (Eq. 1, via :mod:`hmadem.lab`)
+:func:`idt_modulus_fit`             E* (Eq. 1) and nu of a ramp record by least squares
 :func:`corrected_modulus`           E_c = CF E_i (Eqs. 19-20, via :mod:`hmadem.correction`)
 :func:`corrected_strength`          S_c = (V_o/V_i)^0.655 S_i (Eq. 22)
 :func:`broken_counts`               cumulative broken bonds per type on a strain grid
 :func:`first_crack_strain`          strain at which the n-th bond breaks
+:func:`find_contacts`               overlapping disk pairs from positions (no pair dump)
 :func:`coordination_number`         2 (bonds + contacts) / particles
 :func:`force_segments`              line segments and forces of a force-chain plot
 :func:`force_statistics`            summary of a bond or contact force distribution
@@ -242,6 +244,61 @@ def idt_modulus(load_n: float, dv_m: float, dh_m: float, thickness_m: float, *,
     return float(lab.idt_dynamic_modulus(load_n, a, thickness_m, dv_m, dh_m, c, signs="magnitude"))
 
 
+@dataclass(frozen=True)
+class IDTModulusFit:
+    """E (Eq. 1) from a ramp record: P fitted on gamma2 D_V - beta2 D_H (SI)."""
+
+    modulus_pa: float
+    poisson_ratio: float
+    r2: float
+    n_points: int
+    load_lo_n: float
+    load_hi_n: float
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def idt_modulus_fit(load_n: Any, dv_m: Any, dh_m: Any, thickness_m: float, coeffs: Any, *,
+                    window: tuple[float, float] = (0.1, 0.4)) -> IDTModulusFit:
+    """E* of an IDT ramp (Eq. 1) as a least-squares slope, with nu (Kim et al.).
+
+    load_n: load P (N) in loading order; dv_m, dh_m: vertical and horizontal gauge
+    length changes (m) with the elastic solution's signs (D_V < 0 shortening, D_H > 0
+    extending: the runner's gauge_v_m, gauge_h_m); thickness_m: t (m); coeffs: an
+    :class:`hmadem.lab.IDTCoefficients` for the specimen's strip width, diameter and
+    gauge (``hmadem.lab.idt_coefficients``). Eq. 1 is linear in P: over the points of
+    the loading branch with window[0] <= P/P_max <= window[1],
+    E = 2/(pi a t) (beta1 gamma2 - beta2 gamma1) dP/dX with X = gamma2 D_V - beta2 D_H;
+    nu from the mean of Kim's ratio over the same points.
+    """
+    func = "idt_modulus_fit"
+    p = np.asarray(load_n, float)
+    dv = np.asarray(dv_m, float)
+    dh = np.asarray(dh_m, float)
+    if not (p.shape == dv.shape == dh.shape):
+        raise InputError(f"{func}(): load_n, dv_m, dh_m must have the same length, got "
+                         f"{p.size}, {dv.size}, {dh.size}")
+    lo, hi = window
+    if not 0 <= lo < hi <= 1:
+        raise InputError(f"{func}(): window must be 0 <= lo < hi <= 1 (fractions of the peak "
+                         f"load), got {window!r}")
+    k = int(np.nanargmax(p))
+    pm = p[k]
+    if not pm > 0:
+        raise InputError(f"{func}(): the load never becomes positive")
+    sel = np.zeros(p.size, bool)
+    sel[: k + 1] = (p[: k + 1] >= lo * pm) & (p[: k + 1] <= hi * pm)
+    c = coeffs
+    x = c.gamma2 * dv[sel] - c.beta2 * dh[sel]
+    fit = _fit(func, x, p[sel], lo * pm, hi * pm)
+    e = 2.0 / (math.pi * c.strip_width_m * thickness_m) * c.determinant * fit.slope
+    with np.errstate(divide="ignore", invalid="ignore"):
+        nu = (c.beta1 * dh[sel] - c.gamma1 * dv[sel]) / x
+    return IDTModulusFit(float(e), float(np.nanmean(nu)), fit.r2, fit.n_points,
+                         float(lo * pm), float(hi * pm))
+
+
 # ------------------------------------------------------- aggregate-volume correction
 
 
@@ -337,6 +394,37 @@ def first_crack_strain(strain: Any, broken: Any, n: int = 1) -> float:
 def in_contact(dist_m: Any, r1_m: Any, r2_m: Any, *, tol: float = 0.0) -> np.ndarray:
     """Whether two disks overlap: dist < r1 + r2 - tol (all in m)."""
     return np.asarray(dist_m, float) < np.asarray(r1_m, float) + np.asarray(r2_m, float) - tol
+
+
+def find_contacts(ids: Any, x: Any, y: Any, radius: Any, *, exclude: tuple[Any, Any] | None = None,
+                  tol: float = 0.0) -> "pd.DataFrame":  # noqa: F821
+    """Overlapping disk pairs from positions (when no pair/local dump was written).
+
+    ids, x, y, radius: the disks (m); exclude: optional (id1, id2) arrays of pairs not
+    to report (the bonds: a bonded pair is a bond, not a contact); tol: a pair is in
+    contact when dist < r1 + r2 - tol. Returns a DataFrame id1 < id2, dist_m, overlap_m.
+    """
+    import pandas as pd
+    from scipy.spatial import cKDTree
+
+    ids = np.asarray(ids)
+    xy = np.column_stack([np.asarray(x, float), np.asarray(y, float)])
+    r = np.broadcast_to(np.asarray(radius, float), (len(ids),))
+    if len(ids) < 2:
+        return pd.DataFrame({"id1": [], "id2": [], "dist_m": [], "overlap_m": []})
+    pairs = cKDTree(xy).query_pairs(2.0 * float(r.max()), output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = np.hypot(*(xy[i] - xy[j]).T)
+    overlap = r[i] + r[j] - d
+    keep = overlap > tol
+    a, b = ids[i[keep]], ids[j[keep]]
+    out = pd.DataFrame({"id1": np.minimum(a, b), "id2": np.maximum(a, b), "dist_m": d[keep],
+                        "overlap_m": overlap[keep]})
+    if exclude is not None and len(out):
+        bonded = pd.DataFrame({"id1": np.asarray(exclude[0]), "id2": np.asarray(exclude[1]),
+                               "type": 1})
+        out = out[bond_types_for(out["id1"].to_numpy(), out["id2"].to_numpy(), bonded) == 0]
+    return out.sort_values(["id1", "id2"], ignore_index=True)
 
 
 def coordination_number(n_particles: int, n_bonds: int, n_contacts: int = 0) -> float:
@@ -466,8 +554,10 @@ def quasi_static_checks(values: Mapping[str, Any],
 __all__ = [
     "BOND_TYPE_NAMES", "Check", "LinearFit", "Peak", "QUASI_STATIC_LIMITS", "SECANT_STRAIN",
     "Softening", "V_O", "bond_types_for", "broken_counts", "compression_positive",
-    "coordination_number", "corrected_modulus", "corrected_strength", "first_crack_strain",
-    "force_segments", "force_statistics", "idt_modulus", "idt_strengths", "in_contact",
+    "coordination_number", "corrected_modulus", "corrected_strength", "find_contacts",
+    "first_crack_strain",
+    "force_segments", "force_statistics", "idt_modulus", "idt_modulus_fit", "idt_strengths",
+    "in_contact", "IDTModulusFit",
     "loading_branch", "pair_index", "peak", "quasi_static_checks", "secant_modulus",
     "softening", "stress_imbalance", "tangent_modulus",
 ]

@@ -63,6 +63,9 @@ _HEADLINE = [
     ("its_pa", "indirect tensile strength ITS (Eq. 2)", MPA, "MPa", ".4g"),
     ("ics_pa", "indirect compressive strength ICS (Eq. 3)", MPA, "MPa", ".4g"),
     ("peak_load_n", "peak load P", 1, "N", ".4g"),
+    ("idt_modulus_pa", "IDT modulus E (Eq. 1, fit over 10-40 % of the peak load)", MPA, "MPa", ".1f"),
+    ("idt_poisson_ratio", "IDT Poisson ratio (Kim et al.)", 1, "-", ".3f"),
+    ("idt_modulus_r2", "R^2 of the IDT fit", 1, "-", ".4f"),
     ("strain_at_first_crack", "strain at the first broken bond", 1e-2, "%", ".4g"),
     ("broken_bonds_aggregate", "broken bonds, aggregate (type 1)", 1, "count", "d"),
     ("broken_bonds_matrix", "broken bonds, matrix (type 2)", 1, "count", "d"),
@@ -330,12 +333,15 @@ def _close(figs: Mapping[str, Any]) -> None:
         f.clear()
 
 
-def write_report(runs: Sequence[str | os.PathLike | RunDir] | str | os.PathLike,
-                 path: str | os.PathLike | None = None, **kwargs: Any) -> Path:
+def write_report(runs: Sequence[str | os.PathLike | RunDir] | str | os.PathLike | RunDir,
+                 path: str | os.PathLike | None = None, *,
+                 summaries: Sequence[Mapping[str, Any]] | None = None,
+                 quantity: str = "modulus", lab: tuple | None = None, dpi: int = 100) -> Path:
     """Write the report of one run (or a batch when several) to ``path``.
 
     Default path: ``RUN/report.html`` for one run, ``report.html`` in the current
-    folder for a batch. Returns the path written (atomically).
+    folder for a batch. ``summaries``: precomputed :func:`summarize_run` dicts (one
+    per run). Returns the path written (atomically).
     """
     from ..io import atomic_file
 
@@ -344,16 +350,18 @@ def write_report(runs: Sequence[str | os.PathLike | RunDir] | str | os.PathLike,
     rs = [r if isinstance(r, RunDir) else open_run(r) for r in runs]
     if not rs:
         raise InputError("write_report(): no runs given")
-    text = run_report(rs[0], **kwargs) if len(rs) == 1 else batch_report(rs, **kwargs)
+    if summaries is not None and len(summaries) != len(rs):
+        raise InputError(f"write_report(): {len(summaries)} summaries for {len(rs)} runs")
     out = Path(path) if path is not None else (rs[0].path / "report.html" if len(rs) == 1
                                                else Path("report.html"))
     if out.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"write_report(): the report file must end in .html, got {out.name!r}")
+    if len(rs) == 1:
+        text = run_report(rs[0], summary=summaries[0] if summaries else None, lab=lab, dpi=dpi)
+    else:
+        text = batch_report(rs, summaries=summaries, quantity=quantity, lab=lab, dpi=dpi)
     with atomic_file(out) as fh:
         fh.write(text)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(out, 0o666 & ~umask)  # atomic_file's temporary file is private (0600)
     return out
 
 

@@ -46,19 +46,21 @@ from ..errors import InputError
 COLUMN_ALIASES: dict[str, tuple[str, ...]] = {
     "step": ("step", "timestep", "Step", "time_step"),
     "time_s": ("time_s", "time", "t_s"),
-    "strain": ("strain", "axial_strain", "strain_yy", "eps_yy", "strain_axial"),
+    "strain": ("strain", "strain_plate", "plate_strain", "axial_strain", "strain_yy", "eps_yy",
+               "strain_axial"),
     "stress_top_pa": ("stress_top_pa", "top_stress_pa", "sigma_top_pa", "stress_pa",
                       "plate_top_stress_pa", "stress_yy_top_pa"),
     "stress_bottom_pa": ("stress_bottom_pa", "bottom_stress_pa", "sigma_bottom_pa",
                          "plate_bottom_stress_pa", "stress_yy_bottom_pa"),
     "load_n": ("load_n", "force_top_n", "top_force_n", "plate_top_force_n"),
+    "load_bottom_n": ("force_bottom_n", "bottom_force_n", "plate_bottom_force_n"),
     "ke_j": ("ke_j", "kinetic_energy_j", "ke"),
     # local dumps
     "id1": ("id1", "batom1", "patom1", "atom1", "i", "c_bprop[1]"),
     "id2": ("id2", "batom2", "patom2", "atom2", "j", "c_bprop[2]"),
     "type": ("type", "btype", "bond_type"),
     "dist_m": ("dist_m", "dist", "distance_m", "r_m"),
-    "force_n": ("force_n", "force", "f_n", "fmag_n"),
+    "force_n": ("force_n", "force_normal_n", "force", "f_n", "fmag_n"),
     "fx_n": ("fx_n", "fx"),
     "fy_n": ("fy_n", "fy"),
     "x_m": ("x_m", "x", "xc_m"),
@@ -71,6 +73,9 @@ BROKEN_SERIES = {
     2: ("broken_bonds_matrix", "broken_matrix", "broken_bonds_2", "broken_2"),
     3: ("broken_bonds_interface", "broken_interface", "broken_bonds_3", "broken_3"),
 }
+
+#: columns of a header-less broken-bond file (f_ID[1..5] of bpm store/local time id1 id2 x y)
+BROKEN_COLUMNS = ("step", "id1", "id2", "x_m", "y_m")
 
 #: intact-bond counts per bond type in the time series (broken = initial - intact)
 INTACT_SERIES = {1: ("bonds_1", "intact_bonds_1", "bonds_aggregate"),
@@ -192,6 +197,20 @@ def index_dump(path: str | os.PathLike) -> DumpIndex:
                      np.asarray(counts, dtype=np.int64), columns,
                      np.asarray(starts, dtype=np.int64), np.asarray(ends, dtype=np.int64),
                      tuple(box))  # type: ignore[arg-type]
+
+
+def _looks_numeric(path: Path) -> bool:
+    """Whether the first line of a file is whitespace-separated numbers (or it is empty)."""
+    try:
+        with open(path, "rb") as fh:
+            line = fh.readline(4096).split()
+    except OSError:
+        return False
+    try:
+        [float(w) for w in line]
+    except ValueError:
+        return False
+    return True
 
 
 def _dump_kind(path: Path) -> str | None:
@@ -323,7 +342,7 @@ class RunDir:
     """
 
     def __init__(self, path: str | os.PathLike, *, model_dir: str | os.PathLike | None = None,
-                 plate: str = "top", strain_column: str | None = None,
+                 plate: str = "mean", strain_column: str | None = None,
                  stress_column: str | None = None):
         p = Path(path)
         if not p.exists():
@@ -421,8 +440,9 @@ class RunDir:
         """Strain and stress of the whole test, compression positive.
 
         Columns: ``strain`` (-, compression positive), ``stress_pa`` (Pa), plus
-        ``step``/``time_s`` when the time series has them. ``plate``: "top" (the
-        loading plate, as the paper), "bottom" or "mean" (mean of the magnitudes).
+        ``step``/``time_s`` when the time series has them. ``plate``: "mean" (mean of
+        the two plates' magnitudes, the runner's ``stress_pa``; default), "top" (the
+        loading plate) or "bottom".
         ``strain_column`` / ``stress_column`` name the time-series columns to use
         instead (default: the first of :data:`COLUMN_ALIASES` present; the plate strain
         ``strain`` before a gauge strain ``strain_axial``).
@@ -441,8 +461,10 @@ class RunDir:
         strain = ts[strain_column or resolve_column(ts.columns, "strain", where=where)].to_numpy(float)
         if stress_column is not None:
             plate = "column"
+        if plate not in ("top", "bottom", "mean", "column"):
+            raise InputError(f"curve(): plate must be 'top', 'bottom' or 'mean', got {plate!r}")
         top_c = resolve_column(ts.columns, "stress_top_pa", required=plate == "top", where=where)
-        bot_c = resolve_column(ts.columns, "stress_bottom_pa", required=plate in ("bottom", "mean"),
+        bot_c = resolve_column(ts.columns, "stress_bottom_pa", required=plate == "bottom",
                                where=where)
         if plate == "column":
             s = ts[stress_column].to_numpy(float)
@@ -450,12 +472,15 @@ class RunDir:
             s = ts[top_c].to_numpy(float)
         elif plate == "bottom":
             s = ts[bot_c].to_numpy(float)
-        elif plate == "mean":
-            if top_c is None:
-                raise InputError(f"{where} has no top-plate stress for plate='mean'")
+        elif top_c is not None and bot_c is not None:  # mean of the two plates' magnitudes
             s = 0.5 * (np.abs(ts[top_c].to_numpy(float)) + np.abs(ts[bot_c].to_numpy(float)))
+        elif "stress_pa" in ts.columns:
+            s = ts["stress_pa"].to_numpy(float)
+        elif top_c is not None or bot_c is not None:
+            s = ts[top_c or bot_c].to_numpy(float)
         else:
-            raise InputError(f"curve(): plate must be 'top', 'bottom' or 'mean', got {plate!r}")
+            raise InputError(f"{where} has no plate stress column (stress_top_pa, "
+                             f"stress_bottom_pa or stress_pa); it has: {', '.join(ts.columns)}")
         from .quantities import compression_positive
 
         out = {"strain": compression_positive(strain), "stress_pa": compression_positive(s)}
@@ -520,12 +545,15 @@ class RunDir:
             return roles
         for f in sorted(self.path.iterdir()):
             if not f.is_file() or f.suffix in (".json", ".csv", ".in", ".data", ".html",
-                                               ".png", ".svg", ".npz", ".txt"):
-                continue
-            kind = _dump_kind(f)
-            if kind is None:
+                                               ".png", ".svg", ".npz"):
                 continue
             low = f.name.lower()
+            kind = _dump_kind(f)
+            if kind is None:
+                # the runner's broken_bonds.txt: a dump local written with 'header no'
+                if ("broken" in low or "break" in low) and _looks_numeric(f):
+                    roles["broken"].append(f)
+                continue
             if kind == "atoms":
                 roles["particles"].append(f)
             elif "broken" in low or "break" in low:
@@ -586,13 +614,14 @@ class RunDir:
         path = self._dump("particles")
         cols = [c for c in self.dump_index("particles").columns if c != "id"]
         kw = dict(format="LAMMPSDUMP", additional_columns=cols, dt=1.0,
-                  lammps_coordinate_convention="auto")
+                  lammps_coordinate_convention="auto", to_guess=())
         kw.update(kwargs)
         trajectory = [str(p) for p in self.dumps["particles"]]
         traj = trajectory[0] if len(trajectory) == 1 else trajectory
         topo = self._data_topology()
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # dt, missing masses, guessing
+            warnings.simplefilter("ignore", UserWarning)  # masses "guessed" by the parser
+            warnings.simplefilter("ignore", PendingDeprecationWarning)
             if topo is not None:
                 try:
                     return mda.Universe(str(topo[0]), traj, atom_style=topo[1], **kw)
@@ -693,12 +722,15 @@ class RunDir:
         dumped, dist_m, fx_n, fy_n.
 
         THE BOND FORCE OF ``bpm/rotational`` (LAMMPS 22 Jul 2025, checked with two
-        disks and on the lattice test run): ``compute bond/local ... force fx fy``
-        reports the bond force multiplied by the bond length r (F = 100 N at
-        r = 2.001 mm is dumped as 0.2001; ``bpm/spring`` reports 100). Unless ``raw``,
-        the force columns are divided by ``dist_m`` for that style (see
-        :meth:`bond_force_factor_is_distance`); without a dist column they cannot be
-        and an InputError says so.
+        disks and on the lattice test run): ``compute bond/local ... force`` (and
+        ``fx fy fz``) report the NORMAL bond force multiplied by the bond length r
+        (F = 100 N at r = 2.001 mm is dumped as 0.2001; ``bpm/spring`` reports 100).
+        The style's extra values ``b5 b6 b7`` are the total bond force vector on the
+        first atom, in N, unscaled; ``b1`` is the reference length. Unless ``raw``,
+        ``force_n`` (from the ``force`` keyword: the runner's ``force_normal_n``) is
+        divided by ``dist_m`` for that style (see :meth:`bond_force_factor_is_distance`);
+        ``fx_n``/``fy_n`` are left as dumped (the runner's are b5/b6). Without a dist
+        column the force cannot be recovered and an InputError says so.
         """
         df = read_local_dump(self.dump_index("bonds"), frames=self._local_frame_for("bonds", index))
         df = _canonical(df, ("id1", "id2", "force_n"), str(self._dump("bonds")),
@@ -708,11 +740,8 @@ class RunDir:
                 raise InputError(
                     f"{self._dump('bonds')}: bond style {self.bond_style!r} dumps F x r as the "
                     "bond force; the dump needs the 'dist' column to recover F (or pass raw=True)")
-            d = df["dist_m"].to_numpy(float)
-            for c in ("force_n", "fx_n", "fy_n"):
-                if c in df.columns:
-                    df[c] = df[c].to_numpy(float) / d
-            df.attrs["force_note"] = ("bond/local forces of bpm/rotational divided by the bond "
+            df["force_n"] = df["force_n"].to_numpy(float) / df["dist_m"].to_numpy(float)
+            df.attrs["force_note"] = ("bond/local 'force' of bpm/rotational divided by the bond "
                                       "length (LAMMPS reports F x r)")
         return df
 
@@ -726,12 +755,34 @@ class RunDir:
     def broken_bonds(self) -> "pd.DataFrame":  # noqa: F821
         """Every broken bond: step (of breaking), id1, id2, x_m, y_m and its bond type.
 
-        The type comes from the dump when it has one, else from ``model.data``'s bond
-        list (0 where the pair is not found).
+        Read from a ``dump local`` of ``bond_style bpm/rotational store/local``
+        (with ``ITEM:`` headers, or written with ``dump_modify header no`` as the
+        runner's ``broken_bonds.txt``: columns :data:`BROKEN_COLUMNS` unless run.json
+        has ``broken_columns``). The type comes from the dump when it has one, else
+        from ``model.data``'s bond list (0 where the pair is not found).
         """
-        df = read_local_dump(self.dump_index("broken"))
-        df = _canonical(df, ("id1", "id2"), str(self._dump("broken")),
-                        optional=("type", "x_m", "y_m"))
+        import pandas as pd
+
+        path = self._dump("broken")
+        if _dump_kind(path) == "entries":
+            df = read_local_dump(self.dump_index("broken"))
+        else:
+            names = self.choices.get("broken_columns") or list(BROKEN_COLUMNS)
+            try:
+                df = pd.read_csv(path, sep=r"\s+", header=None, names=list(names),
+                                 index_col=False, comment="#")
+            except pd.errors.EmptyDataError:
+                df = pd.DataFrame({c: np.empty(0) for c in names})
+            except (pd.errors.ParserError, ValueError) as exc:
+                raise InputError(f"{path} is not a table of broken bonds "
+                                 f"({' '.join(names)}): {exc}") from exc
+            for c in ("step", "id1", "id2", "type"):
+                if c in df.columns and len(df):
+                    df[c] = df[c].to_numpy().astype(np.int64)
+        df = _canonical(df, ("id1", "id2"), str(path), optional=("type", "x_m", "y_m"))
+        if "step" not in df.columns:
+            raise InputError(f"{path}: no step column (the break step): columns are "
+                             f"{', '.join(df.columns)}")
         if "type" not in df.columns:
             try:
                 mb = self.model_bonds()
@@ -739,7 +790,7 @@ class RunDir:
                 mb = None
             from .quantities import bond_types_for
 
-            df["type"] = (np.zeros(len(df), int) if mb is None else
+            df["type"] = (np.zeros(len(df), int) if mb is None or not len(df) else
                           bond_types_for(df["id1"].to_numpy(), df["id2"].to_numpy(), mb))
         return df
 
@@ -756,8 +807,10 @@ class RunDir:
                              "'Atoms # bpm/sphere'")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
+            warnings.simplefilter("ignore", PendingDeprecationWarning)
             try:
-                u = mda.Universe(str(data), format="DATA", atom_style=_MDA_ATOM_STYLES[style])
+                u = mda.Universe(str(data), format="DATA", atom_style=_MDA_ATOM_STYLES[style],
+                                 to_guess=())
             except (ValueError, IndexError) as exc:
                 raise InputError(f"MDAnalysis cannot read {data}: {exc}") from exc
         ids = np.asarray(u.atoms.ids)

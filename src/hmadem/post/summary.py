@@ -167,20 +167,36 @@ def _is_bonded(pairs, bonds) -> np.ndarray:
     return t > 0
 
 
-def coordination(run: RunDir, index: int) -> dict[str, float]:
+def coordination(run: RunDir, index: int) -> dict[str, Any]:
     """Coordination of the specimen disks (types 1-3) at particle frame ``index``.
 
     Counts intact bonds and (unbonded) contacts whose two disks are both specimen
-    disks; Z = 2 (bonds + contacts) / specimen disks.
+    disks; Z = 2 (bonds + contacts) / specimen disks. Contacts come from the pair dump
+    when there is one, else from the disks' positions and radii
+    (:func:`~hmadem.post.quantities.find_contacts`; ``contacts_from`` says which).
     """
     fr, pairs = frame_pairs(run, index)
     spec = np.isin(fr.types, SPECIMEN_TYPES)
+    kind = pairs["kind"].to_numpy()
+    source = "pair dump"
+    if not run.has("contacts") and fr.radius is not None:
+        bonds = pairs[kind == "bond"]
+        c = q.find_contacts(fr.ids, fr.x, fr.y, fr.radius,
+                            exclude=(bonds["id1"].to_numpy(), bonds["id2"].to_numpy()))
+        import pandas as pd
+
+        pairs = pd.concat([bonds, pd.DataFrame({"id1": c["id1"], "id2": c["id2"],
+                                                "force_n": np.nan, "kind": "contact"})],
+                          ignore_index=True)
+        kind = pairs["kind"].to_numpy()
+        source = "positions"
     i, j, ok = q.pair_index(fr.ids, pairs["id1"].to_numpy(), pairs["id2"].to_numpy())
     inside = ok & spec[i] & spec[j]
-    nb = int(np.sum(inside & (pairs["kind"].to_numpy() == "bond")))
-    nc = int(np.sum(inside & (pairs["kind"].to_numpy() == "contact")))
+    nb = int(np.sum(inside & (kind == "bond")))
+    nc = int(np.sum(inside & (kind == "contact")))
     ns = int(spec.sum())
     return {"step": fr.step, "n_particles": ns, "n_bonds": nb, "n_contacts": nc,
+            "contacts_from": source,
             "coordination_number": q.coordination_number(ns, nb, nc) if ns else math.nan}
 
 
@@ -198,17 +214,72 @@ def break_table(run: RunDir):
 
 
 def broken_curve(run: RunDir):
-    """(strain, {type: cumulative count}) from the time series, else from the dump."""
+    """(strain, {bond type: cumulative broken count}) on the time series' strains.
+
+    From the broken-bond dump when there is one (exact events: each break is counted
+    from the first time-series row at or after its step), else from the time series'
+    counts (which a ``fix ave/time`` average over each row's window smears).
+    """
+    c = run.curve()
+    if run.has("broken") and "step" in c:
+        bb = run.broken_bonds()
+        grid_steps = c["step"].to_numpy(float)
+        bc = q.broken_counts(bb["step"].to_numpy(float), bb["type"].to_numpy(), grid_steps)
+        types = sorted(set(bb["type"].tolist()) | {1, 2, 3})
+        counts = {t: bc[f"broken_{t}"].to_numpy() for t in (1, 2, 3)}
+        if any(t not in (1, 2, 3) for t in types):
+            counts[0] = bc["broken_total"].to_numpy() - sum(counts.values())
+        return c["strain"].to_numpy(), counts
     s = run.broken_series()
     if s is not None:
-        counts = {int(c.split("_")[1]): s[c].to_numpy() for c in s.columns if c.startswith("broken_")}
+        counts = {int(k.split("_")[1]): s[k].to_numpy() for k in s.columns if k.startswith("broken_")}
         return s["strain"].to_numpy(), counts
-    bb = break_table(run)
-    if bb is None:
-        return None
-    grid = run.curve()["strain"].to_numpy()
-    bc = q.broken_counts(bb["strain"].to_numpy(), bb["type"].to_numpy(), grid)
-    return grid, {t: bc[f"broken_{t}"].to_numpy() for t in (1, 2, 3)}
+    return None
+
+
+def idt_load(run: RunDir) -> np.ndarray | None:
+    """The IDT load P (N) per time-series row: mean of the two strips' forces (or one)."""
+    from .run import resolve_column
+
+    ts = run.timeseries
+    top = resolve_column(ts.columns, "load_n", required=False)
+    bot = resolve_column(ts.columns, "load_bottom_n", required=False)
+    if top and bot:
+        return 0.5 * (np.abs(ts[top].to_numpy(float)) + np.abs(ts[bot].to_numpy(float)))
+    if top or bot:
+        return np.abs(ts[top or bot].to_numpy(float))
+    return None
+
+
+def _idt(run: RunDir, notes: list[str]) -> dict[str, Any]:
+    """ITS, ICS (Eqs. 2-3) and E, nu (Eq. 1) of an IDT run."""
+    from .. import lab
+
+    out: dict[str, Any] = {}
+    d = _num(run.model, "geometry.diameter_m", "diameter_m") or _num(run.choices, "diameter_m")
+    t = _num(run.model, "thickness_m") or _num(run.choices, "thickness_m")
+    p = idt_load(run)
+    load = _num(run.results, "peak_load_n", "load_at_failure_n")
+    if load is None and p is not None:
+        load = float(np.nanmax(p))
+    if not (load and d and t):
+        notes.append("IDT: ITS/ICS need the peak load (results peak_load_n or force_top_n/"
+                     "force_bottom_n columns), the diameter and the thickness")
+        return out
+    out["peak_load_n"] = load
+    out.update(q.idt_strengths(load, d, t))
+    ts = run.timeseries
+    a = _num(run.model, "geometry.strip_width_m", "strip_width_m")
+    g = _num(run.choices, "settings.gauge_m", "gauge_m") or d * 50.8 / 150.0
+    if p is None or a is None or not {"gauge_v_m", "gauge_h_m"} <= set(ts.columns):
+        notes.append("IDT: E (Eq. 1) needs the gauges gauge_v_m, gauge_h_m and the strip width")
+        return out
+    coeffs = lab.idt_coefficients(a, d, g)
+    fit = q.idt_modulus_fit(p, ts["gauge_v_m"].to_numpy(float), ts["gauge_h_m"].to_numpy(float),
+                            t, coeffs)
+    out.update(idt_modulus_pa=fit.modulus_pa, idt_poisson_ratio=fit.poisson_ratio,
+               idt_modulus_r2=fit.r2, idt_gauge_m=g, idt_strip_width_m=a)
+    return out
 
 
 def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
@@ -296,21 +367,10 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
 
     # -- IDT --------------------------------------------------------------------------
     if is_idt(run):
-        load = _num(run.results, "peak_load_n", "load_at_failure_n")
-        ts = run.timeseries
-        from .run import resolve_column
-
-        lc = resolve_column(ts.columns, "load_n", required=False)
-        if load is None and lc is not None:
-            load = float(np.nanmax(np.abs(ts[lc].to_numpy(float))))
-        d = _num(run.model, "geometry.diameter_m", "diameter_m") or _num(run.choices, "diameter_m")
-        t = _num(run.model, "thickness_m") or _num(run.choices, "thickness_m")
-        if load and d and t:
-            out["peak_load_n"] = load
-            out.update(q.idt_strengths(load, d, t))
-        else:
-            notes.append("IDT: ITS/ICS need the peak load (results peak_load_n or a load_n "
-                         "column), the diameter and the thickness")
+        try:
+            out.update(_idt(run, notes))
+        except InputError as exc:
+            notes.append(f"IDT: {exc}")
 
     # -- cracking ----------------------------------------------------------------------
     bc = None
@@ -322,7 +382,7 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
         strain, counts = bc
         total = np.sum([np.asarray(c) for c in counts.values()], axis=0)
         for t, c in counts.items():
-            out[f"broken_bonds_{q.BOND_TYPE_NAMES.get(t, t)}"] = int(np.asarray(c)[-1])
+            out[f"broken_bonds_{q.BOND_TYPE_NAMES.get(t, 'unknown_type')}"] = int(np.asarray(c)[-1])
         out["broken_bonds_total"] = int(total[-1])
         out["strain_at_first_crack"] = q.first_crack_strain(strain, total)
         if "peak_stress_pa" in out:
@@ -339,6 +399,7 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
             out["coordination_number_final"] = last["coordination_number"]
             out["contacts_final"] = last["n_contacts"]
             out["bonds_final"] = last["n_bonds"]
+            out["contacts_from"] = last["contacts_from"]
             kp = peak_frame(run)
             fr, pairs = frame_pairs(run, kp)
             out["force_frame_step"] = fr.step

@@ -47,7 +47,7 @@ __all__ = [
 ]
 
 #: run-option fields of the protocol's options class that a sweep point sets itself
-PROTOCOL_OPTION_SKIP: tuple[str, ...] = ()
+PROTOCOL_OPTION_SKIP: tuple[str, ...] = ("rate_m_s", "progress")
 
 
 # ---------------------------------------------------------------- adapters
@@ -68,15 +68,12 @@ def synth_params(fraction: float, seed: int, width_mm: float | None, height_mm: 
 
 
 def protocol_options_class(protocol: str):
-    """The options dataclass of ``protocol`` in :mod:`hmadem.protocols`, or None."""
-    try:
-        from .. import protocols
-    except ImportError:
-        return None
-    getter = getattr(protocols, "options_class", None)
-    if callable(getter):
-        return getter(protocol)
-    return None
+    """The options dataclass of a point's ``[run]`` table: the driver's
+    :class:`hmadem.lmp.driver.RunSettings` (``rate_m_s`` comes from the point's
+    ``loading_rate_m_s``; ``progress`` is not a parameter)."""
+    from ..lmp.driver import RunSettings
+
+    return RunSettings
 
 
 def mixture_from_config(config: PointConfig):
@@ -123,6 +120,16 @@ def micro_from_config(config: PointConfig):
                   tau_po=itf.tau_po * s)
     return replace(micro, aggregate=phase(micro.aggregate), matrix=phase(micro.matrix),
                    interface=itf)
+
+
+def runner_ready() -> bool:
+    """Whether the protocol driver that :func:`run_point` calls is importable."""
+    try:
+        from ..lmp import driver  # noqa: F401
+        from ..post import summary  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 # ---------------------------------------------------------------- one point
@@ -191,16 +198,21 @@ def build_assembly(config: PointConfig, micro):
     return asm, info
 
 
-def run_point(config: PointConfig, workdir: str | os.PathLike, *, ranks: int = 1,
-              resume: bool = True) -> dict[str, Any]:
-    """Run one sweep point in ``workdir``; returns its summary (V_i, counts, results).
+#: files of a point's output folder that belong to the model build, not the run
+_BUILD_FILES = ("model", "section.json")
 
-    Writes ``workdir/outputs/`` (what the store publishes): ``section.json``,
-    ``model/`` (model.data, coeffs.in, model.json by
-    :func:`hmadem.assembly.write_model`) and the protocol's run folder contents
-    (results.json, timeseries.csv, log.lammps). The model folder is reused when a
-    previous attempt left it complete; with ``resume`` the protocol continues from its
-    checkpoint if it supports ``resume=True``.
+
+def _outputs(workdir: str | os.PathLike) -> Path:
+    workdir = Path(check_path(str(Path(workdir).resolve()), "run_point(): workdir"))
+    return workdir / "outputs"
+
+
+def prepare_point(config: PointConfig, workdir: str | os.PathLike, *,
+                  resume: bool = True) -> dict[str, Any]:
+    """The part of a point done by one process: the section and the model folder
+    (reused when an earlier attempt left them complete) and whether the run resumes.
+
+    Returns the plan that :func:`execute_plan` runs (on every MPI rank).
     """
     import json
 
@@ -208,24 +220,109 @@ def run_point(config: PointConfig, workdir: str | os.PathLike, *, ranks: int = 1
 
     if not isinstance(config, PointConfig):
         raise InputError(f"run_point(): config must be a PointConfig, got {type(config).__name__}")
-    workdir = Path(check_path(str(Path(workdir).resolve()), "run_point(): workdir"))
-    out = workdir / "outputs"
+    out = _outputs(workdir)
     out.mkdir(parents=True, exist_ok=True)
-    micro = micro_from_config(config)
     model_dir = out / "model"
     section_json = out / "section.json"
-    if model_dir.is_dir() and section_json.is_file() and (model_dir / "model.json").is_file():
+    if (model_dir / "model.json").is_file() and section_json.is_file():
         info = json.loads(section_json.read_text("utf-8"))
     else:
+        micro = micro_from_config(config)
         asm, info = build_assembly(config, micro)
         _write_model(model_dir, asm, micro, config)
         write_json(section_json, info)
-    results = _run_protocol(config, model_dir, out / "run", ranks=ranks, resume=resume)
-    summary = {"v_i": info["v_i"], "v_i_disks": info.get("v_i_disks"),
-               "n_disks": info.get("n_disks"), "n_bonds": info.get("n_bonds")}
-    summary.update({k: v for k, v in results.items()
-                    if isinstance(v, (int, float, str, bool)) or v is None})
-    return summary
+    can_resume = resume and _resumable(out)
+    if not can_resume:  # a broken earlier run without a checkpoint: start it afresh
+        _clear_run(out)
+    return {"run_dir": str(out), "model_dir": str(model_dir), "resume": bool(can_resume),
+            "section": info}
+
+
+def _resumable(run_dir: Path) -> bool:
+    import re
+
+    return (run_dir / "run.json").is_file() and any(
+        re.fullmatch(r"restart\.\d+", f.name) for f in run_dir.glob("restart.*"))
+
+
+def execute_plan(config: PointConfig, plan: dict[str, Any]) -> Any:
+    """Run the point's virtual test as planned (every MPI rank calls this).
+
+    A resumed run that fails is run once more from the start (a checkpoint is an
+    optimisation, not a result): ``plan["resume_failed"]`` then holds the error.
+    """
+    from ..lmp import driver
+
+    settings = driver.RunSettings(rate_m_s=config.loading_rate_m_s, progress=False,
+                                  **dict(config.run))
+    run = lambda resume: driver.run_protocol(  # noqa: E731
+        config.protocol, plan["model_dir"], plan["run_dir"], settings, resume=resume,
+        overwrite=True)
+    if not plan["resume"]:
+        return run(False)
+    try:
+        return run(True)
+    except HmademError as exc:
+        plan["resume_failed"] = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
+        print(f"hmadem sweep: resuming {plan['run_dir']} failed ({plan['resume_failed']}); "
+              "running it again from the start", file=sys.stderr, flush=True)
+        if driver.mpi_rank() == 0:
+            _clear_run(Path(plan["run_dir"]))
+        return run(False)
+
+
+def _clear_run(out: Path) -> None:
+    import shutil
+
+    for f in out.iterdir():
+        if f.name not in _BUILD_FILES:
+            shutil.rmtree(f) if f.is_dir() else f.unlink()
+
+
+def finish_point(config: PointConfig, plan: Mapping[str, Any], record: Any = None) -> dict[str, Any]:
+    """Reduce the run folder to its headline numbers (``results.json``, beside the
+    run's files) and return the point's summary (one process)."""
+    from ..io import write_json
+    from ..post.summary import summarize_run
+
+    out = Path(plan["run_dir"])
+    res = summarize_run(out)
+    info = plan["section"]
+    res.update({"v_i": info["v_i"], "v_i_disks": info.get("v_i_disks"),
+                "n_disks": info.get("n_disks"), "n_bonds": info.get("n_bonds"),
+                "sweep_point": config.id})
+    if record is not None:
+        for k in ("stopped_by", "steps", "run_time_s", "dt_s", "nprocs", "resumed_from_step"):
+            if k in record.info:
+                res.setdefault(k, record.info[k])
+    res["resumed"] = bool(plan["resume"]) and not plan.get("resume_failed")
+    if plan.get("resume_failed"):
+        res["resume_failed"] = True  # resuming raised; the run was repeated from the start
+        res["resume_error"] = plan["resume_failed"]
+    res.pop("path", None)
+    write_json(out / "results.json", res)
+    return {k: v for k, v in res.items()
+            if isinstance(v, (int, float, str, bool)) or v is None}
+
+
+def run_point(config: PointConfig, workdir: str | os.PathLike, *, ranks: int = 1,
+              resume: bool = True) -> dict[str, Any]:
+    """Run one sweep point in ``workdir``; returns its summary (V_i, counts, results).
+
+    The pipeline, through the other stages' public API: the section
+    (:func:`hmadem.image.synth.synthesize`, or :func:`hmadem.image.io.read_section`
+    + :func:`hmadem.image.segment.segment`) -> :func:`hmadem.assembly.build.assemble`
+    -> :func:`hmadem.assembly.writer.write_model` -> the virtual test
+    (:func:`hmadem.lmp.driver.run_protocol`) -> :func:`hmadem.post.summary.summarize_run`.
+    ``workdir/outputs/`` becomes a complete run folder (run.json, timeseries.csv,
+    log.lammps, results.json, section.json, model/), which the store publishes. With
+    ``resume`` a run broken off after a checkpoint continues from it. ``ranks`` > 1
+    is handled by the worker (``mpirun``); here it must be the ranks this process
+    runs with.
+    """
+    plan = prepare_point(config, workdir, resume=resume)
+    record = execute_plan(config, plan)
+    return finish_point(config, plan, record)
 
 
 def paper_point(config: PointConfig, workdir: str | os.PathLike, *, ranks: int = 1,
@@ -276,19 +373,6 @@ def _write_model(model_dir: Path, asm, micro, config: PointConfig) -> None:
            figure=False)
 
 
-def _run_protocol(config: PointConfig, model_dir: Path, run_dir: Path, *, ranks: int,
-                  resume: bool) -> dict[str, Any]:
-    try:
-        from .. import protocols
-    except ImportError:
-        raise HmademError("run_point(): hmadem.protocols is not available yet") from None
-    runner = getattr(protocols, "run", None)
-    if runner is None:
-        raise HmademError("run_point(): hmadem.protocols.run is not available yet")
-    results = runner(config.protocol, model_dir, run_dir, **dict(config.run))
-    return dict(results)
-
-
 # ---------------------------------------------------------------- executors
 
 
@@ -333,6 +417,13 @@ def launch_point(root: str, point_id: str, ranks: int = 1, retry_failed: bool = 
     pdir = store.point_dir(point_id)
     cmd = [python or sys.executable, "-m", "hmadem.sweep.worker", str(store.root), point_id,
            "--ranks", str(int(ranks))]
+    if ranks > 1:
+        import uuid
+
+        from ..lmp.engine import mpirun_executable
+
+        cmd = [mpirun_executable(), "-np", str(int(ranks))] + cmd + ["--launch-token",
+                                                                     uuid.uuid4().hex]
     if not retry_failed:
         cmd.append("--no-retry-failed")
     if not resume:
@@ -369,7 +460,9 @@ def launch_point(root: str, point_id: str, ranks: int = 1, retry_failed: bool = 
                f"worker process {proc.pid} exited with code {code}: {_tail(pdir / 'worker.log')}")
         if timed_out:
             how = f"worker process {proc.pid} timed out after {timeout:g} s and was killed"
-        outcome = "killed" if store.mark_killed(point_id, proc.pid, how) else "interrupted"
+        # under mpirun the marker holds rank 0's pid, not the launcher's
+        owner = proc.pid if ranks == 1 else None
+        outcome = "killed" if store.mark_killed(point_id, owner, how) else "interrupted"
     st = store.state(point_id)
     return {"id": point_id, "outcome": outcome, "state": st.state, "returncode": code,
             "elapsed_s": round(time.time() - t0, 3),
@@ -541,13 +634,8 @@ def _run_dask(root: str, todo: Sequence[str], arrived: Callable[[dict[str, Any]]
 
 
 def _check_mpi(ranks: int) -> None:
-    """ranks_per_run > 1 needs a protocol runner that takes ``nprocs``."""
-    try:
-        from .. import protocols
-    except ImportError:
-        raise HmademError("run_sweep(): ranks_per_run > 1 needs hmadem.protocols") from None
-    if not getattr(protocols, "SUPPORTS_MPI", False):
-        raise HmademError(
-            f"run_sweep(): ranks_per_run = {ranks} needs MPI support in the protocol driver, "
-            "which this hmadem lacks; use workers instead (one rank per run)"
-        )
+    """ranks_per_run > 1: the driver runs under ``mpirun -np R python`` (every rank the
+    same Python, rank 0 writing files); mpirun must be there."""
+    from ..lmp.engine import mpirun_executable
+
+    mpirun_executable()

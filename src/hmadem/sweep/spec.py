@@ -4,7 +4,7 @@ A spec is data only: nothing in it is executed, and every string that will reach
 LAMMPS (protocol, mixture and material names, image paths, run options) is checked
 here, when the spec is loaded, with :mod:`hmadem.safety`. The format::
 
-    mode = "grid"                  # or "points"
+    mode = "grid"                  # or "points" (the default when [[points]] is given)
     name = "modulus_vs_vi"         # optional, a token
     materials = ["mine.toml"]      # optional extra material files (beside the spec)
 
@@ -304,7 +304,7 @@ def parse_spec(data: Mapping[str, Any], *, base_dir: str | os.PathLike = ".",
         raise InputError(f"{where}: the spec must be a table, got {type(data).__name__}")
     _check_keys(data, _TOP_KEYS, where, "top-level key")
     base_dir = Path(base_dir)
-    mode = data.get("mode", "grid")
+    mode = data.get("mode", "points" if "points" in data else "grid")
     if mode not in MODES:
         raise InputError(f"{where}: mode must be one of {MODES}, got {mode!r}")
     if "name" in data:
@@ -394,6 +394,7 @@ class _Context:
     library: Any
     base_dir: Path
     where: str
+    hashes: dict[str, str] = field(default_factory=dict)  # image path -> sha256
 
 
 def _check_keys(d: Mapping[str, Any], allowed: Iterable[str], where: str, what: str) -> None:
@@ -702,7 +703,10 @@ def _resolve_section(sec: Any, ctx: _Context) -> SyntheticSection | ImageSection
         seg_opts = _dataclass_options(SegmentParams, seg, "section.segment")
         from ..image.io import file_sha256
 
-        return ImageSection(str(path), file_sha256(path), mm_per_px, window, _frozen(seg_opts))
+        key = str(path)
+        if key not in ctx.hashes:
+            ctx.hashes[key] = file_sha256(path)
+        return ImageSection(key, ctx.hashes[key], mm_per_px, window, _frozen(seg_opts))
     raise InputError(f"section.source must be \"synthetic\" or \"image\", got {source!r}")
 
 

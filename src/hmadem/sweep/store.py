@@ -427,6 +427,10 @@ class Store:
             # clean leftovers of killed attempts: staging folders
             for p in pdir.glob(".result.*"):
                 shutil.rmtree(p, ignore_errors=True)
+            for p in pdir.glob(".mpi-*.json"):  # MPI plans of launches long gone
+                with contextlib.suppress(OSError):
+                    if time.time() - p.stat().st_mtime > 3600:
+                        p.unlink()
             self._log(point_id, {"attempt": attempt, "event": "start", "pid": own_pid,
                                  "host": info["host"], "time": info["started"],
                                  "ranks": int(ranks)})
@@ -446,18 +450,22 @@ class Store:
             "error": error, "traceback": traceback,
         })
 
-    def mark_killed(self, point_id: str, pid: int, how: str) -> bool:
-        """After a worker ``pid`` died without recording an outcome (signal, crash),
-        record the point failed with ``how`` and drop its marker. True if it did."""
+    def mark_killed(self, point_id: str, pid: int | None, how: str) -> bool:
+        """After a worker ``pid`` (None: whoever holds the marker) died without
+        recording an outcome (signal, crash), record the point failed with ``how`` and
+        drop its marker. True if it did."""
         pdir = self.point_dir(point_id)
         info = _read_json(pdir / RUNNING)
-        if not info or int(info.get("pid", -1)) != int(pid) or (pdir / RESULT).is_dir():
+        if not info or info.get("unreadable") or (pdir / RESULT).is_dir():
             return False
-        if pid_alive(int(pid), info.get("pid_start")) and info.get("host") == socket.gethostname():
+        if pid is not None and int(info.get("pid", -1)) != int(pid):
+            return False
+        owner = int(info.get("pid", -1))
+        if info.get("host") == socket.gethostname() and pid_alive(owner, info.get("pid_start")):
             return False
         self._write_failed(point_id, how, "", info.get("attempt"))
         self._log(point_id, {"attempt": info.get("attempt"), "event": "end", "outcome": "killed",
-                             "pid": pid, "time": _now(), "error": how})
+                             "pid": owner, "time": _now(), "error": how})
         self._drop_marker(point_id, info.get("token", ""))
         return True
 

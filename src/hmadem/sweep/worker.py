@@ -1,22 +1,29 @@
 """One sweep point in its own process: ``python -m hmadem.sweep.worker SWEEP_DIR ID``.
 
-Claims the point (a running marker with this process's pid), runs
-:func:`hmadem.sweep.execute.run_point` in the point's work folder, then publishes the
-result atomically or records the failure. Exit codes: 0 done, 1 failed, 3 skipped
-(done already, or running in another process), 2 usage error.
+Claims the point (a running marker with this process's pid), runs it in the point's
+work folder, then publishes the result atomically or records the failure. Exit
+codes: 0 done, 1 failed, 3 skipped (done already, or running in another process),
+2 usage error.
 
-With ``--ranks R > 1`` the LAMMPS run inside uses R MPI ranks (the driver launches
-them); this process stays one.
+With ``--ranks R > 1`` the executor starts ``mpirun -np R python -m
+hmadem.sweep.worker ... --launch-token T``. Every rank runs this module (the driver's
+MPI model: the same Python everywhere, files written by rank 0 only). Rank 0 claims
+the point, builds the model and decides whether the run resumes, then writes
+``points/<id>/.mpi-T.json``; the other ranks wait for that file (a barrier through the
+file system: hmadem does not need mpi4py), and all ranks run the LAMMPS test
+together. Rank 0 alone records the outcome.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
+import time
+from pathlib import Path
 
 EXIT_DONE, EXIT_FAILED, EXIT_USAGE, EXIT_SKIPPED = 0, 1, 2, 3
-
-
 DEFAULT_RUNNER = "hmadem.sweep.execute:run_point"
 
 
@@ -40,12 +47,29 @@ def load_runner(spec: str):
 
 
 def run_one(root: str, point_id: str, *, ranks: int = 1, retry_failed: bool = True,
-            resume: bool = True, runner: str = DEFAULT_RUNNER) -> int:
+            resume: bool = True, runner: str = DEFAULT_RUNNER,
+            launch_token: str | None = None) -> int:
     """Claim, run and record one point in this process; returns the exit code."""
+    from ..lmp.driver import mpi_rank
     from .spec import point_from_dict
     from .store import Store
 
     store = Store(root)
+    if ranks > 1:
+        if runner != DEFAULT_RUNNER:
+            from ..errors import InputError
+
+            raise InputError("run_one(): ranks > 1 runs the default runner only")
+        if not launch_token:
+            from ..errors import InputError
+
+            raise InputError("run_one(): ranks > 1 needs the launch token of the executor")
+        go_file = store.point_dir(point_id) / f".mpi-{launch_token}.json"
+        if mpi_rank() != 0:
+            return _follow(store, point_id, go_file)
+        return _lead(store, point_id, go_file, ranks=ranks, retry_failed=retry_failed,
+                     resume=resume)
+
     run_point = load_runner(runner)
     claim = store.claim(point_id, ranks=ranks, retry_failed=retry_failed)
     if claim is None:
@@ -63,6 +87,66 @@ def run_one(root: str, point_id: str, *, ranks: int = 1, retry_failed: bool = Tr
     return EXIT_DONE
 
 
+def _write_go(path: Path, data: dict) -> None:
+    from ..io import write_json
+
+    write_json(path, data)
+
+
+def _lead(store, point_id: str, go_file: Path, *, ranks: int, retry_failed: bool,
+          resume: bool) -> int:
+    from .execute import execute_plan, finish_point, prepare_point
+    from .spec import point_from_dict
+
+    claim = store.claim(point_id, ranks=ranks, retry_failed=retry_failed)
+    if claim is None:
+        _write_go(go_file, {"proceed": False})
+        return EXIT_SKIPPED
+    try:
+        try:
+            config = point_from_dict(store.config(point_id))
+            plan = prepare_point(config, claim.workdir, resume=resume)
+        except BaseException:
+            _write_go(go_file, {"proceed": False})
+            raise
+        _write_go(go_file, {"proceed": True, "plan": plan})
+        record = execute_plan(config, plan)
+        # every rank has read the plan once the collective run is over
+        go_file.unlink(missing_ok=True)
+        summary = finish_point(config, plan, record)
+    except (KeyboardInterrupt, SystemExit):
+        claim.release()
+        raise
+    except BaseException as exc:  # noqa: BLE001
+        claim.failed(exc)
+        return EXIT_FAILED
+    claim.done(claim.workdir / "outputs", summary)
+    return EXIT_DONE
+
+
+def _follow(store, point_id: str, go_file: Path, timeout: float = 3600.0) -> int:
+    """Ranks > 0: wait for rank 0's plan, then run the LAMMPS test with it."""
+    from .execute import execute_plan
+    from .spec import point_from_dict
+
+    t0 = time.time()
+    while True:
+        try:
+            go = json.loads(go_file.read_text("utf-8"))
+            break
+        except (FileNotFoundError, ValueError):
+            if time.time() - t0 > timeout:
+                print(f"rank {os.environ.get('PMI_RANK')}: no plan from rank 0 in {timeout:g} s",
+                      file=sys.stderr)
+                return EXIT_FAILED
+            time.sleep(0.05)
+    if not go.get("proceed"):
+        return EXIT_SKIPPED
+    config = point_from_dict(store.config(point_id))
+    execute_plan(config, go["plan"])
+    return EXIT_DONE
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m hmadem.sweep.worker",
                                 description="run one point of a sweep folder")
@@ -75,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="start the run afresh even if a checkpoint exists")
     p.add_argument("--runner", default=DEFAULT_RUNNER,
                    help="the point runner, module:function (default %(default)s)")
+    p.add_argument("--launch-token", default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     import signal
 
@@ -85,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return run_one(args.root, args.point_id, ranks=args.ranks,
                        retry_failed=not args.no_retry_failed, resume=not args.no_resume,
-                       runner=args.runner)
+                       runner=args.runner, launch_token=args.launch_token)
     except HmademError as exc:
         print(f"hmadem sweep worker: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -15,7 +15,9 @@ The folder it writes (the layout :mod:`hmadem.post.run` assumes, see docs/post.m
                          broken_bonds_aggregate,broken_bonds_matrix,
                          broken_bonds_interface,ke_j
       dump.particles     dump custom: id type x y z vx vy vz fx fy fz radius
-      dump.bonds         dump local: id1 id2 type dist_m fx_n fy_n force_n (intact bonds)
+      dump.bonds         dump local: id1 id2 type dist_m force_normal_n r0_m fx_n fy_n
+                         (intact bonds; bond/local dist force b1 b5 b6, as the runner's
+                         output.in: force_normal_n is LAMMPS's F x r, fx_n fy_n in N)
       dump.broken        dump local: step id1 id2 x_m y_m (bonds broken since last frame)
       dump.contacts      dump local: id1 id2 dist_m force_n fx_n fy_n (neighbour pairs)
       expected_positions.npz  x, y (frames, atoms) in id order, from lmp.numpy at each
@@ -188,7 +190,7 @@ def write_lattice_run(out: str | Path, *, nx: int = 7, ny: int = 9, radius: floa
                       f"{bond_damping!r} {bond_damping!r} 0 0")
         e.commands(f"""
             special_bonds lj 0 1 1 coul 1 1 1
-            compute bl all bond/local dist fx fy force
+            compute bl all bond/local dist force b1 b5 b6
             compute bp all property/local batom1 batom2 btype
             compute pl all pair/local dist force p1 p2
             compute pp all property/local patom1 patom2
@@ -204,8 +206,8 @@ def write_lattice_run(out: str | Path, *, nx: int = 7, ny: int = 9, radius: floa
             thermo_modify lost error
             dump d1 all custom {every} {out / 'dump.particles'} id type x y z vx vy vz fx fy fz radius
             dump_modify d1 format float {ff} sort id
-            dump d2 all local {every} {out / 'dump.bonds'} c_bp[1] c_bp[2] c_bp[3] c_bl[1] c_bl[2] c_bl[3] c_bl[4]
-            dump_modify d2 colname 1 id1 colname 2 id2 colname 3 type colname 4 dist_m colname 5 fx_n colname 6 fy_n colname 7 force_n format float {ff}
+            dump d2 all local {every} {out / 'dump.bonds'} c_bp[1] c_bp[2] c_bp[3] c_bl[1] c_bl[2] c_bl[3] c_bl[4] c_bl[5]
+            dump_modify d2 colname 1 id1 colname 2 id2 colname 3 type colname 4 dist_m colname 5 force_normal_n colname 6 r0_m colname 7 fx_n colname 8 fy_n format float {ff}
             dump d3 all local {every} {out / 'dump.broken'} f_brk[1] f_brk[2] f_brk[3] f_brk[4] f_brk[5]
             dump_modify d3 colname 1 step colname 2 id1 colname 3 id2 colname 4 x_m colname 5 y_m format float {ff}
         """)
