@@ -494,9 +494,10 @@ def run_protocol(
         bar = _Progress(n_chunks * nchunk, bool(progress) and rank0, protocol)
         bar.update(step_start)
 
-        state = _StopState()
+        state = _StopState(ke_floor=0.5 * engine.scalar("v_M_spec") * rate ** 2)
         if resume:
-            state.restore(run_dir / "timeseries.txt", restart_from[1] if restart_from else 0, nchunk)
+            state.restore(run_dir / "timeseries.txt", restart_from[1] if restart_from else 0,
+                          nchunk, settings.ramp_strain)
         first = True
         chunk_index = step_start // nchunk
         while chunk_index < n_chunks:
@@ -577,35 +578,41 @@ def _deck_command(protocol: str, decks: Path, variables: Mapping[str, Any]) -> s
 class _StopState:
     """The stop rule of loop.in, applied between chunks (identical decisions)."""
 
-    def __init__(self) -> None:
+    def __init__(self, ke_floor: float = 0.0) -> None:
         self.peak = 0.0
         self.broken = 0.0
+        self.ke_floor = ke_floor  #: M v^2 / 2, J
 
-    def restore(self, series: Path, step: int, nchunk: int) -> None:
+    def restore(self, series: Path, step: int, nchunk: int, ramp_strain: float) -> None:
         """The peak so far from the chunk-end rows up to ``step`` (resume)."""
+        import numpy as np
+
         if not series.is_file():
             return
         df = read_timeseries(series)
         rows = df[(df["step"] <= step) & (df["step"] % nchunk == 0)]
+        rows = rows[rows["strain_plate"] > 2.0 * ramp_strain]
         if len(rows):
-            self.peak = max(self.peak, float(rows["stress_pa"].max()))
+            self.peak = max(self.peak, float(np.minimum(rows["stress_top_pa"],
+                                                        rows["stress_bottom_pa"]).max()))
 
     def update(self, row: Mapping[str, float], bonds0, natoms: int, natoms0: int,
                settings: RunSettings, protocol: str) -> str | None:
-        ke, f, w, s = row["ke_j"], row["force_top_n"], row["work_j"], row["stress_pa"]
+        ke, f, w = row["ke_j"], row["force_top_n"], row["work_j"]
+        s = min(row["stress_top_pa"], row["stress_bottom_pa"])
         if not all(math.isfinite(v) for v in (ke, f, w, s)):
             raise RunError(
                 f"blow-up at step {row['step']}: non-finite kinetic energy or plate force "
                 f"(KE = {ke}, F = {f}); the time step is unstable or a parameter is wrong"
             )
         self.broken = sum(bonds0) - (row["bonds_1"] + row["bonds_2"] + row["bonds_3"])
-        if ke > 2.0 * w and ke > 1e-30:
+        if ke > 2.0 * w and ke > self.ke_floor:
             raise RunError(
                 f"blow-up at step {row['step']}: kinetic energy runaway, KE = {ke:.4g} J "
                 f"exceeds twice the work done by the plate ({w:.4g} J): energy is being "
                 "created, the time step is unstable (lower dt or the safety factor)"
             )
-        if s > self.peak:
+        if s > self.peak and row["strain_plate"] > 2.0 * settings.ramp_strain:
             self.peak = s
         if natoms < natoms0:
             lost = natoms0 - natoms

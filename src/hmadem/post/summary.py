@@ -237,6 +237,30 @@ def broken_curve(run: RunDir):
     return None
 
 
+def _dynamics(run: RunDir, curve, k_peak: int) -> dict[str, float]:
+    """Quasi-static indicators from the time series: plate imbalance at the peak and
+    the largest kinetic / stored energy ratio on the loading branch once the stress
+    exceeds 10 % of the peak (the start-up transient is excluded)."""
+    from .run import resolve_column
+
+    ts = run.timeseries
+    out = {}
+    top = resolve_column(ts.columns, "stress_top_pa", required=False)
+    bot = resolve_column(ts.columns, "stress_bottom_pa", required=False)
+    if top and bot:
+        imb = q.stress_imbalance(ts[top].to_numpy(), ts[bot].to_numpy())
+        out["imbalance_at_peak_post"] = float(imb[k_peak])
+    if "ke_ratio" in ts.columns:
+        s = curve["stress_pa"].to_numpy()
+        sel = np.zeros(len(s), bool)
+        sel[: k_peak + 1] = s[: k_peak + 1] >= 0.1 * s[k_peak]
+        kr = ts["ke_ratio"].to_numpy(float)[sel]
+        kr = kr[np.isfinite(kr)]
+        if kr.size:
+            out["ke_ratio_max_post"] = float(kr.max())
+    return out
+
+
 def idt_load(run: RunDir) -> np.ndarray | None:
     """The IDT load P (N) per time-series row: mean of the two strips' forces (or one)."""
     from .run import resolve_column
@@ -309,11 +333,13 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
         curve = run.curve()
     except InputError as exc:
         notes.append(f"no stress-strain curve: {exc}")
+    idt = is_idt(run)
     if curve is not None:
         e, s = curve["strain"].to_numpy(), curve["stress_pa"].to_numpy()
         pk = q.peak(e, s)
         out.update(peak_stress_pa=pk.stress_pa, strain_at_peak=pk.strain,
                    max_strain=float(np.nanmax(e)))
+    if curve is not None and not idt:  # an IDT's stress_pa is F / (D t): no moduli from it
         try:
             out["modulus_secant_pa"] = q.secant_modulus(e, s, at=secant_at)
             out["secant_strain"] = secant_at
@@ -345,32 +371,28 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
                        stress_drop_pa=soft.stress_drop_pa,
                        relative_stress_drop=soft.relative_drop,
                        residual_stress_pa=soft.residual_stress_pa)
-        ts = run.timeseries
-        from .run import resolve_column
+    if curve is not None:
+        out.update(_dynamics(run, curve, pk.index))
 
-        top = resolve_column(ts.columns, "stress_top_pa", required=False)
-        bot = resolve_column(ts.columns, "stress_bottom_pa", required=False)
-        if top and bot:
-            imb = q.stress_imbalance(ts[top].to_numpy(), ts[bot].to_numpy())
-            out["imbalance_at_peak_post"] = float(imb[pk.index])
-    # the modulus that goes into Eqs. 19-20 and the batch plots
-    e_i = out.get("modulus_secant_pa") or _num(run.results, "modulus_pa", "modulus_secant_pa")
+    # -- IDT --------------------------------------------------------------------------
+    if idt:
+        try:
+            out.update(_idt(run, notes))
+        except InputError as exc:
+            notes.append(f"IDT: {exc}")
+
+    # the modulus that goes into Eqs. 19-20 and the batch plots (Eq. 1's for an IDT)
+    e_i = (out.get("idt_modulus_pa") if idt else out.get("modulus_secant_pa")) or \
+        _num(run.results, "modulus_pa", "modulus_secant_pa")
     if e_i is not None:
         out["modulus_pa"] = e_i
     if v_i is not None and 0 < v_i <= 1:
         if e_i is not None and e_i > 0:
             out["corrected_modulus_pa"] = float(q.corrected_modulus(e_i, v_i, v_o))
         s_i = out.get("peak_stress_pa")
-        if s_i is not None and s_i > 0:
+        if s_i is not None and s_i > 0 and not idt:
             out["corrected_strength_pa"] = float(q.corrected_strength(s_i, v_i, v_o))
         out["v_o"] = v_o
-
-    # -- IDT --------------------------------------------------------------------------
-    if is_idt(run):
-        try:
-            out.update(_idt(run, notes))
-        except InputError as exc:
-            notes.append(f"IDT: {exc}")
 
     # -- cracking ----------------------------------------------------------------------
     bc = None
@@ -414,8 +436,9 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
 
     # -- quasi-static checks -----------------------------------------------------------------
     vals = dict(run.results)
-    if "imbalance_at_peak" not in vals and "imbalance_at_peak_post" in out:
-        vals["imbalance_at_peak"] = out["imbalance_at_peak_post"]
+    for key in ("imbalance_at_peak", "ke_ratio_max"):
+        if key not in vals and f"{key}_post" in out:
+            vals[key] = out[f"{key}_post"]
     out["checks"] = [c.to_dict() for c in q.quasi_static_checks(vals)]
     if not out["checks"]:
         notes.append("no quasi-static indicator (imbalance_at_peak, ke_ratio_max) to check")

@@ -417,13 +417,14 @@ def launch_point(root: str, point_id: str, ranks: int = 1, retry_failed: bool = 
     pdir = store.point_dir(point_id)
     cmd = [python or sys.executable, "-m", "hmadem.sweep.worker", str(store.root), point_id,
            "--ranks", str(int(ranks))]
+    token = None
     if ranks > 1:
         import uuid
 
         from ..lmp.engine import mpirun_executable
 
-        cmd = [mpirun_executable(), "-np", str(int(ranks))] + cmd + ["--launch-token",
-                                                                     uuid.uuid4().hex]
+        token = uuid.uuid4().hex
+        cmd = [mpirun_executable(), "-np", str(int(ranks))] + cmd + ["--launch-token", token]
     if not retry_failed:
         cmd.append("--no-retry-failed")
     if not resume:
@@ -451,6 +452,9 @@ def launch_point(root: str, point_id: str, ranks: int = 1, retry_failed: bool = 
                 proc.kill()
                 proc.wait()
             raise
+    if token is not None:  # the ranks' handshake files
+        for suffix in (".json", ".end"):
+            (pdir / f".mpi-{token}{suffix}").unlink(missing_ok=True)
     from .worker import EXIT_DONE, EXIT_FAILED, EXIT_SKIPPED
 
     outcome = {EXIT_DONE: "done", EXIT_FAILED: "failed", EXIT_SKIPPED: "skipped"}.get(code)

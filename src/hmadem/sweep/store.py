@@ -450,10 +450,11 @@ class Store:
             "error": error, "traceback": traceback,
         })
 
-    def mark_killed(self, point_id: str, pid: int | None, how: str) -> bool:
+    def mark_killed(self, point_id: str, pid: int | None, how: str, *,
+                    grace: float = 5.0) -> bool:
         """After a worker ``pid`` (None: whoever holds the marker) died without
         recording an outcome (signal, crash), record the point failed with ``how`` and
-        drop its marker. True if it did."""
+        drop its marker. True if it did. A live owner is given ``grace`` seconds to exit."""
         pdir = self.point_dir(point_id)
         info = _read_json(pdir / RUNNING)
         if not info or info.get("unreadable") or (pdir / RESULT).is_dir():
@@ -461,8 +462,12 @@ class Store:
         if pid is not None and int(info.get("pid", -1)) != int(pid):
             return False
         owner = int(info.get("pid", -1))
-        if info.get("host") == socket.gethostname() and pid_alive(owner, info.get("pid_start")):
-            return False
+        if info.get("host") == socket.gethostname():
+            t0 = time.time()  # an owner under mpirun may take a moment to go
+            while pid_alive(owner, info.get("pid_start")):
+                if time.time() - t0 > grace:
+                    return False
+                time.sleep(0.05)
         self._write_failed(point_id, how, "", info.get("attempt"))
         self._log(point_id, {"attempt": info.get("attempt"), "event": "end", "outcome": "killed",
                              "pid": owner, "time": _now(), "error": how})

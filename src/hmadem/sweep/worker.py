@@ -65,10 +65,15 @@ def run_one(root: str, point_id: str, *, ranks: int = 1, retry_failed: bool = Tr
 
             raise InputError("run_one(): ranks > 1 needs the launch token of the executor")
         go_file = store.point_dir(point_id) / f".mpi-{launch_token}.json"
+        end_file = go_file.with_suffix(".end")
         if mpi_rank() != 0:
-            return _follow(store, point_id, go_file)
-        return _lead(store, point_id, go_file, ranks=ranks, retry_failed=retry_failed,
-                     resume=resume)
+            return _follow(store, point_id, go_file, end_file)
+        try:
+            return _lead(store, point_id, go_file, ranks=ranks, retry_failed=retry_failed,
+                         resume=resume)
+        finally:
+            # mpirun ends every rank as soon as one exits: the others wait for this
+            end_file.write_text("end\n")
 
     run_point = load_runner(runner)
     claim = store.claim(point_id, ranks=ranks, retry_failed=retry_failed)
@@ -124,8 +129,10 @@ def _lead(store, point_id: str, go_file: Path, *, ranks: int, retry_failed: bool
     return EXIT_DONE
 
 
-def _follow(store, point_id: str, go_file: Path, timeout: float = 3600.0) -> int:
-    """Ranks > 0: wait for rank 0's plan, then run the LAMMPS test with it."""
+def _follow(store, point_id: str, go_file: Path, end_file: Path,
+            timeout: float = 3600.0) -> int:
+    """Ranks > 0: wait for rank 0's plan, run the LAMMPS test with it, then wait until
+    rank 0 has recorded the outcome (mpirun would end rank 0 when this rank exits)."""
     from .execute import execute_plan
     from .spec import point_from_dict
 
@@ -135,16 +142,24 @@ def _follow(store, point_id: str, go_file: Path, timeout: float = 3600.0) -> int
             go = json.loads(go_file.read_text("utf-8"))
             break
         except (FileNotFoundError, ValueError):
+            if end_file.exists():  # rank 0 finished without a plan for us
+                return EXIT_SKIPPED
             if time.time() - t0 > timeout:
                 print(f"rank {os.environ.get('PMI_RANK')}: no plan from rank 0 in {timeout:g} s",
                       file=sys.stderr)
                 return EXIT_FAILED
             time.sleep(0.05)
-    if not go.get("proceed"):
-        return EXIT_SKIPPED
-    config = point_from_dict(store.config(point_id))
-    execute_plan(config, go["plan"])
-    return EXIT_DONE
+    code = EXIT_SKIPPED
+    if go.get("proceed"):
+        config = point_from_dict(store.config(point_id))
+        try:
+            execute_plan(config, go["plan"])
+            code = EXIT_DONE
+        except Exception:  # noqa: BLE001 - rank 0 records the failure
+            code = EXIT_FAILED
+    while not end_file.exists():
+        time.sleep(0.05)
+    return code
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -212,3 +212,16 @@ def test_bad_inputs():
         segment(np.tile(np.arange(20, dtype=np.uint8), (20, 1)) * 10, MM, SegmentParams(channel="S"))
     with pytest.raises(ImageError, match="labels must be 0, 1 or 2"):
         PhaseMap(np.full((5, 5), 3, np.uint8), MM)
+
+
+def test_explicit_specimen_mask_and_forced_modes(disk_section, disk_scan):
+    s = disk_section
+    truth_spec = s.labels > 0
+    pm = segment(disk_scan, s.m_per_px, specimen_mask=truth_spec)
+    np.testing.assert_array_equal(pm.labels > 0, truth_spec)
+    assert abs(pm.aggregate_fraction - s.true_fraction) < 0.03
+    circle = detect_specimen(disk_scan, s.m_per_px, mode="circle")
+    assert np.mean(circle == truth_spec) > 0.997
+    assert detect_specimen(disk_scan, s.m_per_px, mode="none").all()
+    with pytest.raises(ImageError, match="specimen_mask has shape"):
+        segment(disk_scan, s.m_per_px, specimen_mask=truth_spec[:-1])
