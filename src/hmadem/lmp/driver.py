@@ -108,6 +108,7 @@ class RunSettings:
     dt_s: float | None = None
     safety: float = ts.DEFAULT_SAFETY
     density_scaling: bool = True
+    mass_factor_max: float = math.inf
     row_strain: float = 2e-5
     nout: int | None = None
     nevery: int | None = None
@@ -396,7 +397,8 @@ def run_protocol(
         dt = float(prior["dt_s"])
     else:
         rep = ts.critical_timestep(arrays, springs, safety=settings.safety,
-                                   density_scaling=settings.density_scaling)
+                                   density_scaling=settings.density_scaling,
+                                   max_factor=settings.mass_factor_max)
         dt = settings.dt_s if settings.dt_s is not None else rep.dt_s
         dt = float(f"{dt:.6g}")
         ts.check_timestep(dt, rep, allow_unstable=settings.allow_unstable)

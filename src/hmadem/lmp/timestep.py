@@ -479,10 +479,11 @@ def _damped_limit(omega: float, beta: float) -> float:
 
 
 def mass_scaling_factors(model: ModelArrays, springs: Springs | dict[str, np.ndarray],
-                         tau_target: float | None = None) -> tuple[np.ndarray, float]:
+                         tau_target: float | None = None,
+                         max_factor: float = math.inf) -> tuple[np.ndarray, float]:
     """Per-atom mass factors >= 1 that lift every mobile disk's local time sqrt(m/k) to
     at least ``tau_target`` (s; default: the largest per-type median local time), and
-    the target used. Plates keep factor 1."""
+    the target used; no factor exceeds ``max_factor``. Plates keep factor 1."""
     s = springs if isinstance(springs, dict) else spring_list(model, springs)
     tau, _ = _local_times(model, s, model.masses)
     mob = model.mobile & np.isfinite(tau)
@@ -495,12 +496,13 @@ def mass_scaling_factors(model: ModelArrays, springs: Springs | dict[str, np.nda
     f = np.ones(model.n_atoms)
     with np.errstate(divide="ignore", invalid="ignore"):
         need = mob & (tau < tau_target)
-        f[need] = (tau_target / tau[need]) ** 2
+        f[need] = np.minimum((tau_target / tau[need]) ** 2, max_factor)
     return f, float(tau_target)
 
 
 def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = DEFAULT_SAFETY,
-                      density_scaling: bool = False, tau_target: float | None = None) -> TimestepReport:
+                      density_scaling: bool = False, tau_target: float | None = None,
+                      max_factor: float = math.inf) -> TimestepReport:
     """The stable step of ``model`` with ``springs`` (see the module docstring).
 
     dt_critical_s accounts for the dashpots: with omega_max the highest frequency and
@@ -529,7 +531,9 @@ def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = D
         lam0, _, _ = _lam_max(model, K, model.masses)
         beta0, _, _ = _lam_max(model, damping_matrix(model, s), model.masses)
         dt_unscaled = _damped_limit(math.sqrt(lam0), beta0)
-        factors, target = mass_scaling_factors(model, s, tau_target)
+        if not (max_factor >= 1):
+            raise InputError(f"critical_timestep(): max_factor must be >= 1, got {max_factor!r}")
+        factors, target = mass_scaling_factors(model, s, tau_target, max_factor)
     masses = model.masses * factors
     scaled = _replace(model, masses=masses)
     s_scaled = spring_list(scaled, springs)  # contact damping depends on the masses

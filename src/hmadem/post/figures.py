@@ -29,7 +29,7 @@ import io
 import math
 import os
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -423,7 +423,7 @@ def bounds(e_am_pa: Any, curves: Mapping[str, tuple[Any, Any]], *,
     optional (e_am_pa, e_hma_pa) points. Log-scaled modulus axis.
     """
     x = np.asarray(e_am_pa, float) / MPA
-    fig, ax = _figure(ax, (7.6, 4.4))
+    fig, ax = _figure(ax, (8.8, 4.8))
     styles = ["-", "--", "-.", ":"]
     for (name, (lo, up)), ls in zip(curves.items(), styles * 4):
         lo, up = np.asarray(lo, float) / MPA, np.asarray(up, float) / MPA

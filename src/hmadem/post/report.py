@@ -43,7 +43,7 @@ figure{display:inline-block;margin:.5em 1em .5em 0;vertical-align:top}
 figure img{max-width:520px;width:100%;border:1px solid #eee}
 figcaption{font-size:.85em;color:#555;max-width:520px}
 pre{background:#f7f7f7;padding:.6em;overflow:auto;font-size:.82em;max-height:24em}
-details{margin:.4em 0} .notes li{color:#7a4a00}
+details{margin:.4em 0} .notes li{color:#7a4a00} .wide{overflow-x:auto}
 """
 
 #: headline rows: key, label, scale, unit, format
@@ -316,7 +316,7 @@ def batch_report(runs: Sequence[RunDir | str], *, summaries: Sequence[Mapping[st
 <h1>Virtual test batch report: {len(rs)} runs</h1>
 <p class="sub">{n_ok} of {len(rs)} runs pass their quasi-static checks</p>
 <h2>Runs</h2>
-<table><tr>{head}</tr>{''.join(rows)}</table>
+<div class="wide"><table><tr>{head}</tr>{''.join(rows)}</table></div>
 <h2>Figures</h2>
 {_figures_html(figs, dpi)}
 <h2>Quasi-static checks per run</h2>

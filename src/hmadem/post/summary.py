@@ -25,6 +25,8 @@ from ..errors import InputError
 from . import quantities as q
 from .run import RunDir, open_run
 
+#: stamped into every summary (and so into results.json files written from one)
+SUMMARY_MARK = "hmadem.post.summary v1"
 #: the atom types of the specimen (not the plates)
 SPECIMEN_TYPES = (1, 2, 3)
 
@@ -435,7 +437,7 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
         notes.append("no particle dump: no coordination numbers or force chains")
 
     # -- quasi-static checks -----------------------------------------------------------------
-    vals = dict(run.results)
+    vals = {} if run.results.get("summarized_by", "").startswith("hmadem.post") else dict(run.results)
     for key in ("imbalance_at_peak", "ke_ratio_max"):
         if key not in vals and f"{key}_post" in out:
             vals[key] = out[f"{key}_post"]
@@ -443,8 +445,13 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
     if not out["checks"]:
         notes.append("no quasi-static indicator (imbalance_at_peak, ke_ratio_max) to check")
     out["quasi_static_ok"] = all(c["passed"] for c in out["checks"]) if out["checks"] else None
-    out["runner_results"] = dict(run.results)
+    # results.json may itself be an earlier summary (hmadem.sweep writes one): keep its
+    # flat numbers, never nest it again
+    out["runner_results"] = {k: v for k, v in run.results.items()
+                             if k not in ("runner_results", "checks", "notes", "bond_forces",
+                                          "contact_forces", "summarized_by")}
     out["notes"] = notes
+    out["summarized_by"] = SUMMARY_MARK
     return out
 
 

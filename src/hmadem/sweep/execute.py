@@ -31,7 +31,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 from ..errors import HmademError, InputError
 from ..safety import check_path
-from .spec import PointConfig, Sweep, load_spec
+from .spec import PointConfig, Sweep, dataclass_kwargs, load_spec
 from .store import Store, StatusReport, status
 
 __all__ = [
@@ -58,10 +58,7 @@ def synth_params(fraction: float, seed: int, width_mm: float | None, height_mm: 
     """The :class:`hmadem.image.synth.SynthParams` of a synthetic section."""
     from ..image.synth import SynthParams
 
-    opts = {k: v for k, v in options.items() if k != "gradation"}
-    for k in ("vertices", "aspect"):
-        if isinstance(opts.get(k), list):
-            opts[k] = tuple(opts[k])
+    opts = dataclass_kwargs(SynthParams, {k: v for k, v in options.items() if k != "gradation"})
     size = ({"diameter_mm": diameter_mm} if diameter_mm is not None
             else {"width_mm": width_mm, "height_mm": height_mm})
     return SynthParams(target_fraction=fraction, seed=seed, **size, **opts)
@@ -167,7 +164,7 @@ def section_labels(config: PointConfig):
     if sec.window is not None:
         image = crop_window(image, m_per_px, *sec.window)
     seg = dict(sec.segment)
-    pm = segment(image, m_per_px, SegmentParams(**seg))
+    pm = segment(image, m_per_px, SegmentParams(**dataclass_kwargs(SegmentParams, seg)))
     return pm.labels, m_per_px, None, {"v_i": float(pm.aggregate_fraction), "source": "image",
                                        "path": sec.path, "sha256": sec.sha256}
 
@@ -254,7 +251,7 @@ def execute_plan(config: PointConfig, plan: dict[str, Any]) -> Any:
     from ..lmp import driver
 
     settings = driver.RunSettings(rate_m_s=config.loading_rate_m_s, progress=False,
-                                  **dict(config.run))
+                                  **dataclass_kwargs(driver.RunSettings, config.run))
     run = lambda resume: driver.run_protocol(  # noqa: E731
         config.protocol, plan["model_dir"], plan["run_dir"], settings, resume=resume,
         overwrite=True)
@@ -369,7 +366,8 @@ def _write_model(model_dir: Path, asm, micro, config: PointConfig) -> None:
     from ..lmp.coeffs import CoeffOptions
 
     writer(model_dir, asm, micro, {"sweep_point": config.id, "config": config.to_dict()},
-           mixture=mixture_from_config(config), coeff_options=CoeffOptions(**dict(config.coeffs)),
+           mixture=mixture_from_config(config),
+           coeff_options=CoeffOptions(**dataclass_kwargs(CoeffOptions, config.coeffs)),
            figure=False)
 
 

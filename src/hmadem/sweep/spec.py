@@ -522,11 +522,18 @@ def _str(v: Any, key: str) -> str:
     return v
 
 
-def _scalar_option(v: Any, key: str) -> Any:
-    """A free run/synth option: a finite number, a bool, a safe token, or a list of them."""
+#: how an infinite option value is recorded (JSON has no inf)
+_INF = {"inf": math.inf, "-inf": -math.inf}
+
+
+def _scalar_option(v: Any, key: str, *, allow_inf: bool = False) -> Any:
+    """A free run/synth option: a finite number, a bool, a safe token, or a list of them.
+    With ``allow_inf`` an infinite number is accepted and recorded as "inf"/"-inf"."""
     if isinstance(v, bool):
         return v
     if _is_number(v):
+        if isinstance(v, float) and math.isinf(v) and allow_inf:
+            return "inf" if v > 0 else "-inf"
         if isinstance(v, float) and not math.isfinite(v):
             raise InputError(f"{key} must be finite, got {v!r}")
         return v + 0.0 if isinstance(v, float) else int(v)
@@ -537,20 +544,36 @@ def _scalar_option(v: Any, key: str) -> Any:
     raise InputError(f"{key} must be a number, bool, name or list of them, got {v!r}")
 
 
+def dataclass_kwargs(cls: Any, recorded: Mapping[str, Any]) -> dict[str, Any]:
+    """Keyword arguments for ``cls`` from recorded (JSON) option values: lists back to
+    tuples where the default is one, "inf"/"-inf" back to floats."""
+    defaults = {f.name: f.default for f in fields(cls)}
+    out = {}
+    for k, v in recorded.items():
+        d = defaults.get(k)
+        if isinstance(v, str) and v in _INF and not (isinstance(d, str) and d == v):
+            v = _INF[v]
+        elif isinstance(v, (list, tuple)) and isinstance(d, tuple):
+            v = tuple(v)
+        out[k] = v
+    return out
+
+
 def _dataclass_options(cls: Any, given: Mapping[str, Any], key: str, *,
                        skip: Iterable[str] = ()) -> dict[str, Any]:
     """Check ``given`` against the fields of dataclass ``cls`` and return every field
-    (defaults filled in) as plain values, constructing ``cls`` to run its checks."""
+    (defaults filled in) as plain JSON values, constructing ``cls`` to run its checks."""
     skip = set(skip)
     names = [f.name for f in fields(cls) if f.name not in skip and f.init]
     _check_keys(given, names, key, "option")
-    clean = {k: _scalar_option(v, f"{key}.{k}") if not isinstance(v, str) else v
-             for k, v in given.items()}
-    for k, v in clean.items():
+    clean = {}
+    for k, v in given.items():
         if isinstance(v, str):
-            check_token(v, f"{key}.{k}")
+            clean[k] = check_token(v, f"{key}.{k}")
+        else:
+            clean[k] = _scalar_option(v, f"{key}.{k}", allow_inf=True)
     try:
-        obj = cls(**clean)
+        obj = cls(**dataclass_kwargs(cls, clean))
     except HmademError as exc:
         raise InputError(f"{key}: {exc}") from None
     except (TypeError, ValueError) as exc:
@@ -562,6 +585,8 @@ def _dataclass_options(cls: Any, given: Mapping[str, Any], key: str, *,
         v = getattr(obj, f.name)
         if isinstance(v, tuple):
             v = list(v)
+        if isinstance(v, float) and math.isinf(v):
+            v = "inf" if v > 0 else "-inf"
         if v is not None and not isinstance(v, (bool, int, float, str, list)):
             raise InputError(f"{key}.{f.name}: cannot record a {type(v).__name__} in a sweep point")
         out[f.name] = v

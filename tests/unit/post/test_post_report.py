@@ -1,10 +1,10 @@
 """hmadem.post.report: the HTML holds the numbers, embeds its figures, opens in Chromium."""
 
-import json
 import re
 import shutil
 import subprocess
 import tempfile
+
 import numpy as np
 import pytest
 

@@ -238,3 +238,24 @@ def test_contacts_from_positions_match_lammps_pair_dump(tiny):
         assert set(zip(geo["id1"], geo["id2"])) == lmp - bonded
     assert len(geo) > 10  # the plate contacts of the last frame
     assert np.allclose(geo["overlap_m"], 2 * RADIUS - geo["dist_m"])
+
+
+def test_summary_written_as_results_json_is_not_nested_again(tmp_path, driver_dir):
+    """hmadem.sweep writes summarize_run's dict as results.json; summarizing again
+    must give the same numbers, not a deeper and deeper runner_results."""
+    import json
+
+    from hmadem.io import write_json
+    from hmadem.post.summary import summarize_run
+
+    run = tmp_path / "r"
+    shutil.copytree(driver_dir, run)
+    first = summarize_run(run)
+    write_json(run / "results.json", first)
+    second = summarize_run(run)
+    assert "runner_results" not in second["runner_results"]
+    assert second["runner_results"]["peak_stress_pa"] == first["peak_stress_pa"]
+    assert second["checks"] == first["checks"]
+    for k in ("modulus_pa", "peak_stress_pa", "broken_bonds_total", "coordination_number_final"):
+        assert second[k] == first[k]
+    json.dumps(second, default=str)

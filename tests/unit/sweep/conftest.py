@@ -14,22 +14,3 @@ def fake_runner_env(monkeypatch):
     monkeypatch.setenv("PYTHONPATH", str(HERE) + (os.pathsep + old if old else ""))
     monkeypatch.setenv("FAKE_RUNNER_DELAY", "0")
     return FAKE
-
-
-def spec_text(seeds=(1, 2, 3), fraction=0.4, extra=""):
-    return f"""
-name = "t"
-[base]
-protocol = "modulus"
-mixture = "ac5_neat"
-radius_mm = 0.25
-{extra}
-[base.section]
-source = "synthetic"
-fraction = {fraction}
-seed = 1
-width_mm = 5
-height_mm = 10
-[axes]
-"section.seed" = {list(seeds)}
-"""

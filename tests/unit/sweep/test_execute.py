@@ -11,11 +11,29 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from conftest import spec_text
 from hmadem.errors import InputError
 from hmadem.sweep.execute import plan_pool, run_sweep
 from hmadem.sweep.spec import load_spec
 from hmadem.sweep.store import RUNNING, Store, collect, status
+
+
+def spec_text(seeds=(1, 2, 3), fraction=0.4, extra=""):
+    return f"""
+name = "t"
+[base]
+protocol = "modulus"
+mixture = "ac5_neat"
+radius_mm = 0.25
+{extra}
+[base.section]
+source = "synthetic"
+fraction = {fraction}
+seed = 1
+width_mm = 5
+height_mm = 10
+[axes]
+"section.seed" = {list(seeds)}
+"""
 
 
 def invocations(root: Path, pid: str) -> int:
