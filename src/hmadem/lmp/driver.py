@@ -50,7 +50,10 @@ SERIES_COLUMNS = (
 _COL = {name: i for i, name in enumerate(SERIES_COLUMNS)}
 
 #: default top-plate speeds, m/s (see docs/virtual-tests.md for why)
-DEFAULT_RATE_M_S = {"uniaxial": 0.05, "modulus": 0.05, "idt": 0.05}
+DEFAULT_RATE_M_S = {"uniaxial": 0.02, "modulus": 0.005, "idt": 0.02}
+#: deck variables read back after setup, per protocol (absent ones are skipped)
+INFO_VARIABLES = ("H0", "W", "R", "M_spec", "L_v0", "L_h0", "tau_s", "t_reverse_s", "cycle_s",
+                  "D", "GL", "D_m", "x_c0", "y_c0")
 
 
 def decks_dir() -> Path:
@@ -107,12 +110,13 @@ class RunSettings:
     gauge_m: float | None = None
     dt_s: float | None = None
     safety: float = ts.DEFAULT_SAFETY
-    density_scaling: bool = True
+    density_scaling: bool = False
     mass_factor_max: float = math.inf
     row_strain: float = 2e-5
     nout: int | None = None
     nevery: int | None = None
-    chunk_rows: int = 1
+    chunk_rows: int | None = None
+    min_chunk_steps: int = 200
     dump_every: int = 0
     bond_dump_every: int = 0
     restart_every_chunks: int = 50
@@ -143,9 +147,9 @@ class RunSettings:
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
                 raise InputError(f"RunSettings(): {name} must be a positive integer, got {v!r}")
-        for name in ("chunk_rows",):
+        for name in ("chunk_rows", "min_chunk_steps"):
             v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
+            if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
                 raise InputError(f"RunSettings(): {name} must be a positive integer, got {v!r}")
         for name in ("dump_every", "bond_dump_every", "restart_every_chunks"):
             v = getattr(self, name)
@@ -419,7 +423,8 @@ def run_protocol(
     nevery = settings.nevery or max(1, nout // 10)
     if nout % nevery:
         raise InputError(f"nevery ({nevery}) must divide nout ({nout})")
-    nchunk = nout * settings.chunk_rows
+    chunk_rows = settings.chunk_rows or max(1, math.ceil(settings.min_chunk_steps / nout))
+    nchunk = nout * chunk_rows
     restart_every = nchunk * settings.restart_every_chunks
     mass_file = run_dir / "mass_factors.txt"
     variables: dict[str, Any] = {
@@ -486,6 +491,15 @@ def run_protocol(
         bonds0 = tuple(engine.scalar(f"v_bonds{k}_0") for k in (1, 2, 3))
         natoms0 = engine.natoms()
         step_start = int(engine.thermo("step"))
+        deck_values = {}
+        for name in INFO_VARIABLES:
+            try:  # LAMMPS raises a bare Exception for an undefined variable
+                value = engine.lmp.extract_variable(name)
+            except Exception:
+                continue
+            if value is not None:
+                deck_values[name] = float(value)
+        info.update({"deck": deck_values})
         info.update({"height_m": h0, "width_m": width, "initial_bonds": list(bonds0),
                      "natoms": natoms0, "nout": nout, "nevery": nevery, "nchunk": nchunk,
                      "n_chunks_max": n_chunks, "rate_m_s": rate, "nprocs": engine.nprocs,

@@ -19,7 +19,9 @@ Two figures are reported:
   k_i the sum of Kr + Ks over the disk's springs (the PFC-style estimate; it is
   1.3-2 times below 2 / omega_max on hexagonal lattices).
 
-The step used is ``safety * dt_critical_s`` (default safety 0.5).
+The step used is ``safety * dt_critical_s`` (default safety 0.7; the bound with
+dashpots is itself conservative: on hmadem's lattices LAMMPS stayed stable up to
+1.2-1.4 times it).
 
 Density scaling (``density_scaling=True``): a stiff aggregate disk has sqrt(m/k) ten
 times below a matrix disk, so without scaling the aggregate sets the step for
@@ -55,7 +57,7 @@ PLATE_TYPES = (4, 5)
 #: bond_coeff argument order of bond_style bpm/rotational (as hmadem.lmp.coeffs writes it)
 BOND_ARGS = ("kr", "ks", "kt", "kb", "fcr", "fcs", "tct", "tcb",
              "gamma_n", "gamma_s", "gamma_r", "gamma_t")
-DEFAULT_SAFETY = 0.5
+DEFAULT_SAFETY = 0.7
 
 
 # ----------------------------------------------------------------------------- model data

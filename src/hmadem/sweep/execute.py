@@ -19,13 +19,12 @@ off; a failing point is recorded with its error while the others go on.
 
 from __future__ import annotations
 
-import math
 import os
 import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -252,9 +251,12 @@ def execute_plan(config: PointConfig, plan: dict[str, Any]) -> Any:
 
     settings = driver.RunSettings(rate_m_s=config.loading_rate_m_s, progress=False,
                                   **dataclass_kwargs(driver.RunSettings, config.run))
-    run = lambda resume: driver.run_protocol(  # noqa: E731
-        config.protocol, plan["model_dir"], plan["run_dir"], settings, resume=resume,
-        overwrite=True)
+    test = protocol_function(config.protocol)
+    if test is None:  # no hmadem.protocols function: the driver, summarised in finish_point
+        test = lambda model_dir, run_dir, settings, **kw: driver.run_protocol(  # noqa: E731
+            config.protocol, model_dir, run_dir, settings, **kw)
+    run = lambda resume: test(plan["model_dir"], plan["run_dir"], settings,  # noqa: E731
+                              resume=resume, overwrite=True)
     if not plan["resume"]:
         return run(False)
     try:
@@ -276,22 +278,43 @@ def _clear_run(out: Path) -> None:
             shutil.rmtree(f) if f.is_dir() else f.unlink()
 
 
+def protocol_function(protocol: str):
+    """The virtual test ``protocol`` of :mod:`hmadem.protocols` (the function of that
+    name in the module of that name, e.g. ``hmadem.protocols.uniaxial.uniaxial``), or
+    None when hmadem.protocols does not provide it."""
+    import importlib
+
+    try:
+        mod = importlib.import_module(f"{__package__.rsplit('.', 1)[0]}.protocols.{protocol}")
+    except ImportError:
+        return None
+    fn = getattr(mod, protocol, None)
+    return fn if callable(fn) else None
+
+
 def finish_point(config: PointConfig, plan: Mapping[str, Any], record: Any = None) -> dict[str, Any]:
-    """Reduce the run folder to its headline numbers (``results.json``, beside the
-    run's files) and return the point's summary (one process)."""
+    """The run's headline numbers in ``results.json`` (the protocol's, or
+    :func:`hmadem.post.summary.summarize_run`'s when the driver ran alone) with the
+    point's V_i, counts and resume facts added; returns the scalar ones (one process)."""
+    import json
+
     from ..io import write_json
-    from ..post.summary import summarize_run
 
     out = Path(plan["run_dir"])
-    res = summarize_run(out)
+    if hasattr(record, "to_dict"):  # a hmadem.protocols result, written by the protocol
+        res = json.loads((out / "results.json").read_text("utf-8"))
+    else:
+        from ..post.summary import summarize_run
+
+        res = summarize_run(out)
+        info_rec = getattr(record, "info", {}) or {}
+        for k in ("stopped_by", "steps", "run_time_s", "dt_s", "nprocs"):
+            if k in info_rec:
+                res.setdefault(k, info_rec[k])
     info = plan["section"]
     res.update({"v_i": info["v_i"], "v_i_disks": info.get("v_i_disks"),
                 "n_disks": info.get("n_disks"), "n_bonds": info.get("n_bonds"),
                 "sweep_point": config.id})
-    if record is not None:
-        for k in ("stopped_by", "steps", "run_time_s", "dt_s", "nprocs", "resumed_from_step"):
-            if k in record.info:
-                res.setdefault(k, record.info[k])
     res["resumed"] = bool(plan["resume"]) and not plan.get("resume_failed")
     if plan.get("resume_failed"):
         res["resume_failed"] = True  # resuming raised; the run was repeated from the start
@@ -299,7 +322,8 @@ def finish_point(config: PointConfig, plan: Mapping[str, Any], record: Any = Non
     res.pop("path", None)
     write_json(out / "results.json", res)
     return {k: v for k, v in res.items()
-            if isinstance(v, (int, float, str, bool)) or v is None}
+            if (isinstance(v, (int, float, bool)) or v is None
+                or (isinstance(v, str) and len(v) <= 80))}
 
 
 def run_point(config: PointConfig, workdir: str | os.PathLike, *, ranks: int = 1,

@@ -446,7 +446,9 @@ def _merge(doc: dict[str, Any], over: Mapping[str, Any], *, where: str) -> dict[
     return doc
 
 
-def _set_dotted(doc: dict[str, Any], key: str, value: Any, *, where: str) -> dict[str, Any]:
+def _set_dotted(doc: dict[str, Any], key: str, value: Any, *, where: str,
+                prefix: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Set ``key`` (dotted) in ``doc`` (the table at ``prefix`` of the point)."""
     parts = key.split(".")
     if any(not p for p in parts):
         raise InputError(f"{where}: key {key!r} has an empty part")
@@ -459,19 +461,26 @@ def _set_dotted(doc: dict[str, Any], key: str, value: Any, *, where: str) -> dic
             raise InputError(f"{where}: {key!r} reaches into {p!r}, which is not a table")
         node = nxt
     last = parts[-1]
+    full = prefix + tuple(parts)
     if isinstance(value, Mapping):
-        if parts == ["section"] and "source" in value and value["source"] != (
+        if full == ("section",) and "source" in value and value["source"] != (
                 node.get("section") or {}).get("source"):
-            node[last] = {}
+            node[last] = {}  # another kind of section: start it over
         cur = node.get(last)
         if not isinstance(cur, dict):
             cur = node[last] = {}
         for k, v in value.items():
-            _set_dotted(cur, k, v, where=where)
-    else:
-        if parts == ["section", "source"] and isinstance(node, dict) and node.get("source") != value:
-            node.clear()
-        node[last] = copy.deepcopy(value)
+            _set_dotted(cur, k, v, where=where, prefix=full)
+        return doc
+    if full == ("section", "source") and node.get("source") != value:
+        node.clear()
+    if full[:-1] == ("section",):
+        # a rectangle or a disk: the shape an override gives replaces the other
+        drop = (("width_mm", "height_mm") if last == "diameter_mm" else
+                ("diameter_mm",) if last in ("width_mm", "height_mm") else ())
+        for k in drop:
+            node.pop(k, None)
+    node[last] = copy.deepcopy(value)
     return doc
 
 

@@ -544,15 +544,18 @@ def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def _headline(results: Mapping[str, Any]) -> dict[str, Any]:
-    """The scalar numbers (and short strings) at the top of a results.json."""
+    """The scalar numbers (and short strings) at the top of a results.json, and those
+    of tables of numbers one level down (``broken_bonds.total``)."""
     out = {}
     for k, v in results.items():
-        if isinstance(v, bool):
-            out[k] = v
-        elif isinstance(v, (int, float)) or v is None:
+        if isinstance(v, (bool, int, float)) or v is None:
             out[k] = v
         elif isinstance(v, str) and len(v) <= 80:
             out[k] = v
+        elif isinstance(v, Mapping) and k not in ("extra", "timestep", "materials"):
+            for k2, v2 in v.items():
+                if isinstance(v2, (int, float)) and not isinstance(v2, bool):
+                    out[f"{k}.{k2}"] = v2
     return out
 
 

@@ -297,3 +297,17 @@ def test_the_example_specs_load():
     root = Path(__file__).parents[3] / "workflows" / "sweeps"
     sizes = {p.name: len(load_spec(p)) for p in sorted(root.glob("*.toml"))}
     assert sizes == {"eq21_strength.toml": 18, "fig9_modulus.toml": 36, "smoke.toml": 4}
+
+
+def test_an_override_switches_rectangle_and_disk_and_source(tmp_path):
+    text = 'mode = "points"\n' + BASE.replace('protocol = "modulus"', 'protocol = "uniaxial"') + """
+[[points]]
+protocol = "idt"
+section.diameter_mm = 10
+[[points]]
+section = {source = "synthetic", fraction = 0.3, seed = 2, width_mm = 6, height_mm = 12}
+"""
+    s = load_spec(write(tmp_path, text))
+    disk, rect = s.points
+    assert disk.section.diameter_mm == 10.0 and disk.section.width_mm is None
+    assert rect.section.width_mm == 6.0 and rect.section.fraction == 0.3

@@ -1,0 +1,115 @@
+"""``hmadem run uniaxial|modulus|idt MODEL_DIR -o RUN_DIR``: a virtual test on LAMMPS."""
+
+from __future__ import annotations
+
+import argparse
+
+PROTOCOLS = ("uniaxial", "modulus", "idt")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "run",
+        help="run a virtual test (uniaxial, modulus, idt) on a model folder",
+        description="Run a virtual test through LAMMPS's Python module with the plain decks "
+        "of lammps_inputs/: uniaxial compression to failure, the 150-microstrain "
+        "load-unload modulus test, or indirect tension of a disk. Writes timeseries.csv, "
+        "results.json, run.json, log.lammps, dumps and restarts to RUN_DIR and prints the "
+        "headline results (SI units). Time step, damping, rate and stop rule: see "
+        "docs/virtual-tests.md.",
+    )
+    p.add_argument("protocol", choices=PROTOCOLS)
+    p.add_argument("model_dir", metavar="MODEL_DIR", help="folder written by `hmadem build`")
+    p.add_argument("-o", "--output", required=True, metavar="RUN_DIR", help="run folder")
+    p.add_argument("--rate-m-s", type=float, default=None,
+                   help="top plate speed, m/s (default: 0.02 uniaxial/IDT, 0.005 modulus)")
+    p.add_argument("--max-strain", type=float, default=None, help="plate strain that ends the test")
+    p.add_argument("--stop-fraction", type=float, default=None,
+                   help="stop once the stress fell below this fraction of its peak (0.7)")
+    p.add_argument("--target-strain", type=float, default=None,
+                   help="peak plate strain of the modulus cycle (150e-6)")
+    p.add_argument("--dt", type=float, default=None, help="time step, s (default: chosen)")
+    p.add_argument("--safety", type=float, default=None,
+                   help="fraction of the critical time step (0.7)")
+    p.add_argument("--density-scaling", action="store_true",
+                   help="scale up the masses of stiff disks (larger step; see docs)")
+    p.add_argument("--dump-every", type=int, default=0, metavar="N",
+                   help="particle dump every N steps (0: none)")
+    p.add_argument("--bond-dump-every", type=int, default=0, metavar="N",
+                   help="intact-bond dump every N steps (0: none)")
+    p.add_argument("--restart-every", type=int, default=None, metavar="K",
+                   help="binary restart every K chunks (50; 0: none)")
+    p.add_argument("--resume", action="store_true", help="continue from the newest restart")
+    p.add_argument("--overwrite", action="store_true", help="replace a non-empty RUN_DIR")
+    p.add_argument("--np", type=int, default=1, metavar="N",
+                   help="MPI ranks: re-runs this command under mpirun -np N")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print results.json instead of a summary")
+    p.set_defaults(func=run)
+
+
+def _settings(args: argparse.Namespace):
+    from ..lmp.driver import RunSettings
+
+    kw = {}
+    for arg, field in (("rate_m_s", "rate_m_s"), ("max_strain", "max_strain"),
+                       ("stop_fraction", "stop_fraction"), ("target_strain", "target_strain"),
+                       ("dt", "dt_s"), ("safety", "safety"),
+                       ("restart_every", "restart_every_chunks")):
+        v = getattr(args, arg)
+        if v is not None:
+            kw[field] = v
+    kw["density_scaling"] = bool(args.density_scaling)
+    kw["dump_every"] = args.dump_every
+    kw["bond_dump_every"] = args.bond_dump_every
+    if args.no_progress:
+        kw["progress"] = False
+    return RunSettings(**kw)
+
+
+def _under_mpirun(args: argparse.Namespace) -> int:
+    import subprocess
+    import sys
+
+    from ..errors import InputError
+    from ..lmp.engine import mpirun_executable
+
+    if args.np < 1:
+        raise InputError(f"--np must be >= 1, got {args.np}")
+    argv = [a for a in sys.argv[1:]]
+    # drop "--np N" / "--np=N" and run the same command on N ranks
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+            continue
+        if a == "--np":
+            skip = True
+            continue
+        if a.startswith("--np="):
+            continue
+        out.append(a)
+    cmd = [mpirun_executable(), "-np", str(args.np), sys.executable, "-m", "hmadem.cli", *out]
+    return subprocess.call(cmd)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    from ..lmp.driver import mpi_rank
+    from ._common import emit_json
+
+    if args.np and args.np > 1:
+        return _under_mpirun(args)
+    from .. import protocols
+
+    settings = _settings(args)
+    func = {"uniaxial": protocols.uniaxial, "modulus": protocols.modulus, "idt": protocols.idt}[args.protocol]
+    result = func(args.model_dir, args.output, settings, resume=args.resume,
+                  overwrite=args.overwrite)
+    if mpi_rank() == 0:
+        if args.json:
+            emit_json(json.loads(json.dumps(result.to_dict(), default=str)))
+        else:
+            print(result.summary())
+    return 0

@@ -1,0 +1,81 @@
+"""Elastic modulus by one load-unload cycle to 150 microstrain (the paper's calibration
+of aggregate and matrix models; lammps_inputs/in.modulus)."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import results as R
+from ._run import run_and_record
+
+#: fit window on each branch, fractions of the peak plate strain
+FIT_WINDOW = (0.2, 0.8)
+
+
+def analyse_modulus(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX_IMBALANCE,
+                    window: tuple[float, float] = FIT_WINDOW) -> dict[str, Any]:
+    """Loading- and unloading-branch moduli of a cycle series.
+
+    The loading branch is the rows before the reversal (``info['deck']['t_reverse_s']``;
+    the plate moves at constant speed there), restricted to plate strains within
+    ``window`` x the peak plate strain; modulus_pa is the slope of stress_pa against
+    the gauge strain (strain_axial), modulus_plate_pa against the plate strain.
+    """
+    deck = info.get("deck", {}) or {}
+    t_rev = deck.get("t_reverse_s")
+    tau = deck.get("tau_s", 0.0)
+    i = R.peak_row(df, "strain_plate")
+    e_max = float(df["strain_plate"].iloc[i])
+    t = df["time_s"].to_numpy()
+    loading = df[(t <= (t_rev if t_rev is not None else t[i])) & (np.arange(len(df)) <= i)]
+    rows = R.window(loading, "strain_plate", window[0] * e_max, window[1] * e_max)
+    fit = R.linear_fit(rows["strain_axial"], rows["stress_pa"])
+    fit_p = R.linear_fit(rows["strain_plate"], rows["stress_pa"])
+    nu = R.linear_fit(rows["strain_axial"], rows["strain_lateral"])
+    after = t >= ((t_rev if t_rev is not None else t[i]) + 2.0 * (tau or 0.0))
+    unload = R.window(df[after], "strain_plate", window[0] * e_max, window[1] * e_max)
+    fit_u = R.linear_fit(unload["strain_axial"], unload["stress_pa"])
+    ip = R.peak_row(df)
+    out: dict[str, Any] = {
+        "modulus_pa": fit[0] if fit else None,
+        "modulus_plate_pa": fit_p[0] if fit_p else None,
+        "modulus_unloading_pa": fit_u[0] if fit_u else None,
+        "poisson_ratio": nu[0] if nu else None,
+        "peak_stress_pa": float(df["stress_pa"].iloc[ip]),
+        "peak_force_n": float(0.5 * (df["force_top_n"].iloc[ip] + df["force_bottom_n"].iloc[ip])),
+        "strain_at_peak": e_max,
+        "strain_axial_at_peak": float(df["strain_axial"].iloc[i]),
+        "broken_bonds": R.broken_counts(df, len(df) - 1),
+        "broken_bonds_at_peak": R.broken_counts(df, ip),
+    }
+    # quasi-static checks over the loading branch, at the top of the cycle
+    out.update(R.quasi_static_metrics(df, peak=ip, max_imbalance=max_imbalance))
+    warnings = []
+    if not out["quasi_static"]:
+        warnings.append(
+            f"imbalance at the peak {100 * (out['imbalance_at_peak'] or float('nan')):.3g} % > "
+            f"{100 * max_imbalance:g} %: not quasi-static; lower rate_m_s")
+    if fit is None:
+        warnings.append("fewer than 3 rows on the loading branch: no modulus")
+    if out["broken_bonds"].get("total", 0):
+        warnings.append(f"{out['broken_bonds']['total']} bond(s) broke during the cycle: the "
+                        "modulus is not purely elastic")
+    out["warnings"] = tuple(warnings)
+    out["extra"] = {"fit_window_fraction_of_peak_strain": list(window),
+                    "loading_rows": int(len(rows)), "unloading_rows": int(len(unload)),
+                    "residual_strain_axial": float(df["strain_axial"].iloc[-1])}
+    return out
+
+
+def modulus(model_dir: str | os.PathLike, run_dir: str | os.PathLike, settings=None, *,
+            resume: bool = False, overwrite: bool = False, coeffs=None,
+            extra_vars: Mapping[str, Any] | None = None, **overrides: Any) -> R.TestResult:
+    """Load the specimen of ``model_dir`` to ``target_strain`` (default 150e-6) and
+    unload it; the modulus is the slope of the loading branch (see
+    :func:`analyse_modulus`). Other arguments as :func:`hmadem.protocols.uniaxial`."""
+    return run_and_record("modulus", analyse_modulus, model_dir, run_dir, settings,
+                          resume=resume, overwrite=overwrite, coeffs=coeffs,
+                          extra_vars=extra_vars, overrides=overrides)

@@ -1,0 +1,116 @@
+"""The quasi-elastic E*(f) of the paper: the modulus test repeated with the matrix
+modulus replaced by the matrix's dynamic modulus E*_AM(f) at each frequency.
+
+Only the coefficients change between frequencies (Eqs. 11-14 scale with E_AM), so
+every run reuses the model's geometry (model.data) with a coeffs.in rewritten from
+the same micro options and coefficient options as the model (read from its
+model.json). The time step is recomputed per frequency.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..errors import InputError
+from . import results as R
+
+
+@dataclass(frozen=True)
+class QuasiElasticResult:
+    """E* per frequency: ``rows`` of dicts (frequency_hz, matrix_modulus_pa,
+    modulus_pa, modulus_plate_pa, imbalance_at_peak, run_dir) and the per-run
+    TestResults."""
+
+    rows: tuple[Mapping[str, Any], ...]
+    results: tuple[R.TestResult, ...] = field(repr=False)
+
+    def to_frame(self):
+        import pandas as pd
+
+        return pd.DataFrame(list(self.rows))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"rows": [dict(r) for r in self.rows],
+                "results": [r.to_dict() for r in self.results]}
+
+
+def _mixture(model_json: Mapping[str, Any], mixture):
+    from ..materials import Mixture, load_library
+
+    if isinstance(mixture, Mixture):
+        return mixture
+    name = mixture or (model_json.get("materials") or {}).get("mixture")
+    if not name:
+        raise InputError("quasi_elastic(): give mixture= (a Mixture or a library name); "
+                         "the model's model.json names none")
+    return load_library().mixture(name)
+
+
+def write_frequency_coefficients(model_dir: str | os.PathLike, path: str | os.PathLike,
+                                 matrix_modulus_pa: float, *, mixture=None) -> dict[str, Any]:
+    """coeffs.in for the model of ``model_dir`` with the matrix modulus replaced (Pa)."""
+    import json
+
+    from ..lmp.coeffs import CoeffOptions, write_coefficients
+    from ..micro import MicroOptions, mixture_micro
+
+    if not (isinstance(matrix_modulus_pa, (int, float)) and math.isfinite(matrix_modulus_pa)
+            and matrix_modulus_pa > 0):
+        raise InputError(f"quasi_elastic(): E*_AM must be a positive modulus (Pa), got {matrix_modulus_pa!r}")
+    mj = Path(model_dir) / "model.json"
+    if not mj.is_file():
+        raise InputError(f"quasi_elastic(): {mj} is missing (hmadem build writes it)")
+    side = json.loads(mj.read_text())
+    mix = _mixture(side, mixture).with_matrix_modulus(float(matrix_modulus_pa))
+    o = dict((side.get("micro") or {}).get("options") or {})
+    mopt = MicroOptions(radius=o.pop("radius_m", side.get("radius_m")),
+                        thickness=o.pop("thickness_m", side.get("thickness_m")),
+                        **{k: v for k, v in o.items() if k in MicroOptions.__dataclass_fields__})
+    copt = CoeffOptions(**{k: v for k, v in ((side.get("coefficients") or {}).get("options") or {}).items()
+                           if k in CoeffOptions.__dataclass_fields__})
+    names = {"aggregate": 1, "matrix": 2, "interface": 3, "plate_bottom": 4, "plate_top": 5}
+    density = {names[k]: float(v) for k, v in (side.get("density_kg_m3") or {}).items() if k in names}
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return write_coefficients(path, mixture_micro(mix, mopt), density=density or None, options=copt)
+
+
+def quasi_elastic(model_dir: str | os.PathLike, run_root: str | os.PathLike,
+                  moduli: Mapping[float, float], settings=None, *, mixture=None,
+                  overwrite: bool = False, **overrides: Any) -> QuasiElasticResult:
+    """Run the modulus protocol once per frequency of ``moduli`` (frequency in Hz ->
+    E*_AM in Pa) on the model of ``model_dir``; runs go to ``run_root/f_<f>Hz``; the
+    table goes to ``run_root/quasi_elastic.csv``. ``mixture`` (a Mixture or library
+    name) defaults to the one named in model.json."""
+    from ..io import atomic_file, write_json
+    from ..lmp.driver import mpi_rank
+    from .modulus import modulus
+
+    if not isinstance(moduli, Mapping) or not moduli:
+        raise InputError("quasi_elastic(): moduli must be a non-empty mapping of frequency "
+                         "(Hz) to matrix modulus E*_AM (Pa)")
+    root = Path(run_root)
+    rows, results = [], []
+    for f, e_am in sorted(moduli.items()):
+        if not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
+            raise InputError(f"quasi_elastic(): frequencies must be positive (Hz), got {f!r}")
+        run = root / f"f_{f:g}Hz"
+        coeffs = root / f"coeffs_f_{f:g}Hz.in"
+        if mpi_rank() == 0:
+            write_frequency_coefficients(model_dir, coeffs, e_am, mixture=mixture)
+        res = modulus(model_dir, run, settings, coeffs=coeffs, overwrite=overwrite, **overrides)
+        results.append(res)
+        rows.append({"frequency_hz": float(f), "matrix_modulus_pa": float(e_am),
+                     "modulus_pa": res.modulus_pa, "modulus_plate_pa": res.modulus_plate_pa,
+                     "poisson_ratio": res.poisson_ratio,
+                     "imbalance_at_peak": res.imbalance_at_peak,
+                     "quasi_static": res.quasi_static, "run_dir": str(run)})
+    out = QuasiElasticResult(tuple(rows), tuple(results))
+    if mpi_rank() == 0:
+        with atomic_file(root / "quasi_elastic.csv") as fh:
+            out.to_frame().to_csv(fh, index=False, float_format="%.10g")
+        write_json(root / "quasi_elastic.json", out.to_dict())
+    return out

@@ -1,0 +1,205 @@
+"""Results of a virtual test, and the analysis of its time series (pure functions).
+
+Everything here works on the DataFrame of :func:`hmadem.lmp.driver.read_timeseries`
+(SI, column names with units) and needs no LAMMPS, so it is tested on synthetic
+series.
+
+Quasi-static checks (:func:`quasi_static_metrics`):
+
+- ``imbalance`` = |F_top - F_bottom| / mean(F_top, F_bottom), the force the specimen
+  needs to accelerate (plus its damping), relative to the load. Reported at the
+  peak row, and as mean and max over the *loaded rows* (rows up to the peak whose
+  stress exceeds ``loaded_fraction`` of the peak: below that the ratio of two small
+  forces means nothing). A run is flagged when the imbalance at the peak exceeds
+  ``max_imbalance`` (default 2 %).
+- ``ke_ratio`` = kinetic energy / stored energy, with the stored energy estimated as
+  F_top d / 2 (exact for a linear elastic specimen with its plate contacts, and for
+  one damaged by bond breaking, which unloads to the origin).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import InputError
+
+#: imbalance at the peak above which a run is not quasi-static
+MAX_IMBALANCE = 0.02
+#: rows below this fraction of the peak stress do not enter the run-wide checks
+LOADED_FRACTION = 0.2
+
+
+@dataclass(frozen=True)
+class TestResult:
+    """Headline results of one virtual test (SI; None where not applicable).
+
+    modulus_pa: slope of stress vs gauge (axial) strain on the loading branch;
+    modulus_plate_pa: the same against the plate strain (includes the plate
+    contacts); poisson_ratio: lateral / axial gauge strain on the same rows.
+    peak_stress_pa: largest mean plate stress, F / (W t); strain_at_peak: plate
+    strain there; its_pa, ics_pa: IDT strengths (Eqs. 2-3); idt_modulus_pa: Eq. 1.
+    Quasi-static checks: see :func:`quasi_static_metrics`.
+    """
+
+    protocol: str
+    run_dir: str
+    peak_stress_pa: float | None = None
+    peak_force_n: float | None = None
+    strain_at_peak: float | None = None
+    strain_axial_at_peak: float | None = None
+    modulus_pa: float | None = None
+    modulus_plate_pa: float | None = None
+    modulus_unloading_pa: float | None = None
+    poisson_ratio: float | None = None
+    its_pa: float | None = None
+    ics_pa: float | None = None
+    idt_modulus_pa: float | None = None
+    idt_poisson_ratio: float | None = None
+    imbalance_at_peak: float | None = None
+    imbalance_mean: float | None = None
+    imbalance_max: float | None = None
+    ke_ratio_at_peak: float | None = None
+    ke_ratio_max: float | None = None
+    quasi_static: bool | None = None
+    broken_bonds: Mapping[str, int] = field(default_factory=dict)
+    broken_bonds_at_peak: Mapping[str, int] = field(default_factory=dict)
+    stopped_by: str | None = None
+    steps: int | None = None
+    dt_s: float | None = None
+    run_time_s: float | None = None
+    particle_steps_per_s: float | None = None
+    n_particles: int | None = None
+    nprocs: int | None = None
+    rate_m_s: float | None = None
+    warnings: tuple[str, ...] = ()
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["warnings"] = list(self.warnings)
+        return d
+
+    def summary(self) -> str:
+        """A few lines with units for the terminal."""
+        def fmt(v: float | None, scale: float, unit: str, digits: int = 4) -> str:
+            return "-" if v is None else f"{v / scale:.{digits}g} {unit}"
+
+        lines = [f"{self.protocol} test in {self.run_dir}"]
+        if self.peak_stress_pa is not None:
+            lines.append(f"  peak stress      {fmt(self.peak_stress_pa, 1e6, 'MPa')} at plate strain "
+                         f"{fmt(self.strain_at_peak, 1e-6, 'microstrain', 5)}")
+        if self.modulus_pa is not None:
+            lines.append(f"  modulus (gauge)  {fmt(self.modulus_pa, 1e6, 'MPa')}   (plate strain: "
+                         f"{fmt(self.modulus_plate_pa, 1e6, 'MPa')})")
+        if self.poisson_ratio is not None:
+            lines.append(f"  Poisson ratio    {self.poisson_ratio:.4g}")
+        if self.its_pa is not None:
+            lines.append(f"  ITS              {fmt(self.its_pa, 1e3, 'kPa')}   ICS "
+                         f"{fmt(self.ics_pa, 1e3, 'kPa')}   E (Eq. 1) "
+                         f"{fmt(self.idt_modulus_pa, 1e6, 'MPa')}")
+        if self.imbalance_at_peak is not None:
+            qs = "ok" if self.quasi_static else "NOT quasi-static"
+            lines.append(f"  imbalance        {100 * self.imbalance_at_peak:.3g} % at peak, "
+                         f"max {100 * (self.imbalance_max or 0):.3g} % ({qs}); KE / stored "
+                         f"{self.ke_ratio_at_peak:.3g} at peak")
+        lines.append(f"  {self.steps} steps of {fmt(self.dt_s, 1e-9, 'ns')}, stopped by "
+                     f"{self.stopped_by}, {self.run_time_s:.1f} s wall, "
+                     f"{(self.particle_steps_per_s or 0) / 1e6:.3g} M particle-steps/s on "
+                     f"{self.nprocs} rank(s)")
+        for w in self.warnings:
+            lines.append(f"  WARNING: {w}")
+        return "\n".join(lines)
+
+
+def linear_fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float] | None:
+    """(slope, intercept) of a least-squares line, None with fewer than 3 points."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < 3 or np.ptp(x[ok]) == 0:
+        return None
+    a, b = np.polyfit(x[ok], y[ok], 1)
+    return float(a), float(b)
+
+
+def peak_row(df, column: str = "stress_pa") -> int:
+    """Index (position) of the largest value of ``column``."""
+    if len(df) == 0:
+        raise InputError("the time series is empty: the run did not complete a single row")
+    return int(np.nanargmax(df[column].to_numpy()))
+
+
+def quasi_static_metrics(df, *, peak: int | None = None, column: str = "stress_pa",
+                         loaded_fraction: float = LOADED_FRACTION,
+                         max_imbalance: float = MAX_IMBALANCE) -> dict[str, Any]:
+    """Imbalance and kinetic/stored energy at the peak and over the loaded rows."""
+    i = peak_row(df, column) if peak is None else peak
+    s = df[column].to_numpy()
+    rows = np.arange(len(df)) <= i
+    loaded = rows & (s >= loaded_fraction * s[i])
+    imb = df["imbalance"].to_numpy()
+    ke = df["ke_ratio"].to_numpy()
+
+    def stat(a, fn):
+        v = a[loaded & np.isfinite(a)]
+        return float(fn(v)) if len(v) else None
+
+    out = {
+        "imbalance_at_peak": float(imb[i]) if np.isfinite(imb[i]) else None,
+        "imbalance_mean": stat(imb, np.mean),
+        "imbalance_max": stat(imb, np.max),
+        "ke_ratio_at_peak": float(ke[i]) if np.isfinite(ke[i]) else None,
+        "ke_ratio_max": stat(ke, np.max),
+    }
+    out["quasi_static"] = bool(out["imbalance_at_peak"] is not None
+                               and out["imbalance_at_peak"] <= max_imbalance)
+    return out
+
+
+def broken_counts(df, row: int) -> dict[str, int]:
+    """Broken bonds per bond type at ``row`` (names of hmadem.assembly.model)."""
+    names = {1: "aggregate", 2: "matrix", 3: "interface"}
+    if "broken_1" not in df:
+        return {}
+    out = {names[k]: int(df[f"broken_{k}"].iloc[row]) for k in (1, 2, 3)}
+    out["total"] = int(sum(out.values()))
+    return out
+
+
+def window(df, column: str, lo: float, hi: float, upto: int | None = None,
+           after: int | None = None):
+    """Rows with lo <= column <= hi, optionally only rows <= upto / >= after (positions)."""
+    v = df[column].to_numpy()
+    keep = (v >= lo) & (v <= hi)
+    pos = np.arange(len(df))
+    if upto is not None:
+        keep &= pos <= upto
+    if after is not None:
+        keep &= pos >= after
+    return df[keep]
+
+
+def run_facts(info: Mapping[str, Any]) -> dict[str, Any]:
+    """The run facts every result carries, from a driver RunRecord's info."""
+    return {
+        "stopped_by": info.get("stopped_by"),
+        "steps": info.get("steps"),
+        "dt_s": info.get("dt_s"),
+        "run_time_s": info.get("run_time_s"),
+        "particle_steps_per_s": info.get("particle_steps_per_s"),
+        "n_particles": info.get("natoms"),
+        "nprocs": info.get("nprocs"),
+        "rate_m_s": info.get("rate_m_s"),
+    }
+
+
+def finite_or_none(v: Any) -> float | None:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
