@@ -290,3 +290,42 @@ def table3(mixtures: Iterable[Mixture], options: MicroOptions = MicroOptions()):
                                          if hasattr(part, key)})
     columns = {name: col for group in groups for name, col in group.items()}
     return pd.DataFrame(columns, index=[label for _, label, _ in TABLE3_ROWS])
+
+
+def scaled_phase(phase: PhaseMicro, *, stiffness: float = 1.0, strength: float = 1.0) -> PhaseMicro:
+    """``phase`` with kn, ks multiplied by ``stiffness`` and Sn, Ss by ``strength``."""
+    from dataclasses import replace
+
+    _check_scale(stiffness, "stiffness")
+    _check_scale(strength, "strength")
+    return replace(phase, kn=phase.kn * stiffness, ks=phase.ks * stiffness,
+                   sn=phase.sn * strength, ss=phase.ss * strength)
+
+
+def scaled(micro: MixtureMicro, *, stiffness: float = 1.0, strength: float = 1.0,
+           aggregate: tuple[float, float] | None = None,
+           matrix: tuple[float, float] | None = None) -> MixtureMicro:
+    """Micro parameters with stiffness and strength multipliers applied.
+
+    ``stiffness`` / ``strength`` scale every phase and the interface; ``aggregate`` and
+    ``matrix`` give per-phase (stiffness, strength) factors on top (a calibration's
+    result). The interface follows the matrix: its parallel-bond stiffness comes from
+    the matrix kn, ks (Eq. 14) and its contact is in series with both phases.
+    """
+    from dataclasses import replace
+
+    ak, as_ = aggregate or (1.0, 1.0)
+    mk, ms = matrix or (1.0, 1.0)
+    agg = scaled_phase(micro.aggregate, stiffness=stiffness * ak, strength=strength * as_)
+    mat = scaled_phase(micro.matrix, stiffness=stiffness * mk, strength=strength * ms)
+    itf = micro.interface
+    k, s = stiffness * mk, strength * ms
+    itf = replace(itf, kpn=itf.kpn * k, kps=itf.kps * k,
+                  kn_contact=series(agg.kn, mat.kn), ks_contact=series(agg.ks, mat.ks),
+                  sigma_pt=itf.sigma_pt * s, tau_po=itf.tau_po * s)
+    return replace(micro, aggregate=agg, matrix=mat, interface=itf)
+
+
+def _check_scale(value: float, name: str) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise InputError(f"scaled(): {name} multiplier must be a positive number, got {value!r}")

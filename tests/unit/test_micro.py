@@ -124,3 +124,22 @@ def test_table3_frame_layout():
                                "limestone_ac5_cnf6_5"]
     assert t.loc["k_n (MPa-m)", "ac5_neat"] == pytest.approx(782)
     assert math.isnan(t.loc["k_pn (GPa/m; paper: GPa-m)", "limestone"])
+
+
+def test_scaled_multiplies_and_keeps_series_consistent():
+    from hmadem.micro import scaled
+
+    m = mixture_micro(MIXES[0])
+    s = scaled(m, stiffness=2.0, strength=0.5)
+    assert s.aggregate.kn == 2 * m.aggregate.kn and s.matrix.ks == 2 * m.matrix.ks
+    assert s.matrix.sn == 0.5 * m.matrix.sn and s.aggregate.ss == 0.5 * m.aggregate.ss
+    assert s.interface.kpn == 2 * m.interface.kpn
+    assert s.interface.sigma_pt == 0.5 * m.interface.sigma_pt
+    assert s.interface.kn_contact == pytest.approx(2 * m.interface.kn_contact)
+    per = scaled(m, aggregate=(3.0, 1.0), matrix=(1.0, 2.0))
+    assert per.aggregate.kn == 3 * m.aggregate.kn and per.matrix.kn == m.matrix.kn
+    assert per.interface.kn_contact == pytest.approx(series(3 * m.aggregate.kn, m.matrix.kn))
+    assert per.interface.tau_po == 2 * m.interface.tau_po
+    assert m.aggregate.kn == mixture_micro(MIXES[0]).aggregate.kn  # input untouched
+    with pytest.raises(InputError, match="stiffness multiplier"):
+        scaled(m, stiffness=0.0)

@@ -542,6 +542,11 @@ def run_protocol(
                 stopped_by = verdict
                 break
         bar.close()
+        # exact intact-bond counts at the end (the series rows are window averages)
+        bonds_end = [float(engine.lmp.extract_compute("nbonds", 0, 1)[k]) for k in range(3)]
+        info["broken_bonds_end"] = {name: int(round(b0 - b)) for name, b0, b in
+                                    zip(("aggregate", "matrix", "interface"), bonds0, bonds_end)}
+        info["broken_bonds_end"]["total"] = int(sum(info["broken_bonds_end"].values()))
         info.update({"stopped_by": stopped_by, "steps": int(engine.thermo("step")),
                      "steps_this_session": steps_done, "peak_stress_pa_live": state.peak})
     finally:

@@ -38,7 +38,7 @@ def analyse_idt(df, info: Mapping[str, Any], *, diameter_m: float, strip_width_m
         "strain_at_peak": float(df["strain_plate"].iloc[i]),
         "its_pa": float(indirect_tensile_strength(p, diameter_m, thickness_m)) if p > 0 else None,
         "ics_pa": float(indirect_compressive_strength(p, diameter_m, thickness_m)) if p > 0 else None,
-        "broken_bonds": R.broken_counts(df, len(df) - 1),
+        "broken_bonds": dict(info.get("broken_bonds_end") or R.broken_counts(df, len(df) - 1)),
         "broken_bonds_at_peak": R.broken_counts(df, i),
     }
     rows = R.window(df, "load_n", window[0] * p, window[1] * p, upto=i)

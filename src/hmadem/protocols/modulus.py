@@ -48,7 +48,7 @@ def analyse_modulus(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX
         "peak_force_n": float(0.5 * (df["force_top_n"].iloc[ip] + df["force_bottom_n"].iloc[ip])),
         "strain_at_peak": e_max,
         "strain_axial_at_peak": float(df["strain_axial"].iloc[i]),
-        "broken_bonds": R.broken_counts(df, len(df) - 1),
+        "broken_bonds": dict(info.get("broken_bonds_end") or R.broken_counts(df, len(df) - 1)),
         "broken_bonds_at_peak": R.broken_counts(df, ip),
     }
     # quasi-static checks over the loading branch, at the top of the cycle

@@ -161,7 +161,8 @@ def quasi_static_metrics(df, *, peak: int | None = None, column: str = "stress_p
 
 
 def broken_counts(df, row: int) -> dict[str, int]:
-    """Broken bonds per bond type at ``row`` (names of hmadem.assembly.model)."""
+    """Broken bonds per bond type at ``row`` (names of hmadem.assembly.model); the
+    series holds window averages, so this is the mean over the row's window."""
     names = {1: "aggregate", 2: "matrix", 3: "interface"}
     if "broken_1" not in df:
         return {}

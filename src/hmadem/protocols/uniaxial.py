@@ -25,7 +25,7 @@ def analyse_uniaxial(df, info: Mapping[str, Any], *, max_imbalance: float = R.MA
         "strain_at_peak": float(df["strain_plate"].iloc[i]),
         "strain_axial_at_peak": float(df["strain_axial"].iloc[i]),
         "broken_bonds_at_peak": R.broken_counts(df, i),
-        "broken_bonds": R.broken_counts(df, len(df) - 1),
+        "broken_bonds": dict(info.get("broken_bonds_end") or R.broken_counts(df, len(df) - 1)),
     }
     rows = R.window(df, "stress_pa", window[0] * peak, window[1] * peak, upto=i)
     fit = R.linear_fit(rows["strain_axial"], rows["stress_pa"])

@@ -1,0 +1,284 @@
+"""Calibration of the single phases: micro scales that make the virtual tests hit the lab.
+
+A regular lattice of disks built by Eq. 11 (kn = 2 E t) is not a continuum of modulus E:
+a hexagonal lattice of such springs is about 1.4 times stiffer, and its strength is set by
+the bond strengths through the lattice geometry, not by Eq. 13 alone. The paper reports
+that its single-phase models (5,000 disks, R = 0.25 mm) reproduced the input moduli
+within 2 %; here that is made explicit: for each phase, a stiffness scale (on kn, ks) and
+a strength scale (on Sn, Ss) are adjusted until
+
+- the 150 microstrain load-unload test gives the target E within ``modulus_tol`` (2 %),
+- the uniaxial compression gives the target sigma_c within ``strength_tol`` (5 %).
+
+E is linear in the stiffness scale and sigma_c close to linear in the strength scale, so a
+secant update converges in two or three runs. The kn/ks ratio is kept (Eq. 11 with
+Eq. 12): it sets the lattice's Poisson's ratio, (kn - ks) / (3 kn + ks) for the hexagonal
+lattice, which can never exceed 1/3 — reported against the target nu, not matched. The
+tensile strength is not calibrated (no direct-tension protocol); what the lattice's
+compressive/tensile ratio is cannot be matched by one strength scale either: both are
+reported.
+
+Results are cached by the hash of their inputs (material, options, hmadem version) in
+``cache_dir/<material>-<hash>/calibration.json``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from . import __version__
+from .errors import InputError
+from .materials import Interface, Library, Material, Mixture
+from .safety import check_path, check_token
+
+
+@dataclass(frozen=True)
+class CalibrationOptions:
+    """What the calibration specimen and its tests are.
+
+    n_particles, radius (m), aspect (height / width): the specimen (paper: 5,000 disks
+    of R = 0.25 mm). modulus_tol, strength_tol: relative tolerances. max_iterations: runs
+    per target at most. modulus_settings / strength_settings: RunSettings overrides of the
+    two protocols (e.g. rate_m_s). calibrate_strength: False stops after the modulus.
+    """
+
+    n_particles: int = 5000
+    radius: float = 0.25e-3
+    aspect: float = 2.0
+    modulus_tol: float = 0.02
+    strength_tol: float = 0.05
+    max_iterations: int = 5
+    calibrate_strength: bool = True
+    modulus_settings: Mapping[str, Any] = field(default_factory=dict)
+    strength_settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.n_particles, int) and self.n_particles >= 50):
+            raise InputError(f"CalibrationOptions(): n_particles must be an integer >= 50, got {self.n_particles!r}")
+        for name in ("radius", "aspect", "modulus_tol", "strength_tol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"CalibrationOptions(): {name} must be a positive number, got {v!r}")
+        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
+            raise InputError(f"CalibrationOptions(): max_iterations must be an integer >= 1, got {self.max_iterations!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["radius_m"] = d.pop("radius")
+        d["modulus_settings"] = dict(self.modulus_settings)
+        d["strength_settings"] = dict(self.strength_settings)
+        return d
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A phase's calibrated scales and how well its virtual tests hit the targets."""
+
+    material: str
+    kind: str
+    stiffness_scale: float
+    strength_scale: float
+    target_modulus_pa: float
+    modulus_pa: float
+    modulus_error: float
+    target_strength_pa: float
+    strength_pa: float | None
+    strength_error: float | None
+    target_poisson_ratio: float
+    poisson_ratio: float | None
+    modulus_converged: bool
+    strength_converged: bool | None
+    iterations: tuple[Mapping[str, Any], ...]
+    notes: tuple[str, ...]
+    options: Mapping[str, Any]
+    key: str
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["iterations"] = [dict(i) for i in self.iterations]
+        d["notes"] = list(self.notes)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "Calibration":
+        d = dict(d)
+        d["iterations"] = tuple(d["iterations"])
+        d["notes"] = tuple(d["notes"])
+        return cls(**d)
+
+    @property
+    def scales(self) -> tuple[float, float]:
+        """(stiffness, strength): what :func:`hmadem.micro.scaled` takes per phase."""
+        return (self.stiffness_scale, self.strength_scale)
+
+
+def single_phase_mixture(material: Material) -> Mixture:
+    """A mixture made of one material only (the other slots hold the same material),
+    so the coefficient writers can write a single-phase model."""
+    itf = Interface(f"{material.name}_self", material.name, material.name,
+                    material.tensile_strength, "single-phase calibration")
+    return Mixture(f"{material.name}_only", material, material, itf)
+
+
+def calibration_key(material: Material, options: CalibrationOptions) -> str:
+    """Hash of everything a calibration depends on."""
+    blob = json.dumps({"material": material.to_dict(), "options": options.to_dict(),
+                       "hmadem": __version__}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def calibrate(material: str | Material, cache_dir: str | os.PathLike, *,
+              library: Library | None = None, options: CalibrationOptions = CalibrationOptions(),
+              progress: bool | None = None, log=None) -> Calibration:
+    """Calibrate one phase (a material name of ``library`` or a Material).
+
+    Runs go to ``cache_dir/<material>-<key>/``; a finished calibration there is read
+    back instead of run again. ``log`` is a callable taking one line per iteration.
+    """
+    from .materials import load_library
+
+    if isinstance(material, str):
+        material = (library or load_library()).material(material)
+    check_token(material.name, "material name")
+    key = calibration_key(material, options)
+    root = Path(check_path(str(Path(cache_dir).resolve()), "calibration cache folder"))
+    folder = root / f"{material.name}-{key}"
+    done = folder / "calibration.json"
+    if done.is_file():
+        return Calibration.from_dict(json.loads(done.read_text()))
+    folder.mkdir(parents=True, exist_ok=True)
+    say = log or (lambda line: None)
+    cal = _calibrate(material, folder, options, key, progress, say)
+    from .io import write_json
+
+    write_json(done, cal.to_dict())
+    return cal
+
+
+def _calibrate(material: Material, folder: Path, options: CalibrationOptions, key: str,
+               progress: bool | None, say) -> Calibration:
+    from . import protocols
+    from .assembly.build import single_phase_by_count
+    from .micro import MicroOptions, mixture_micro, scaled
+
+    mixture = single_phase_mixture(material)
+    micro0 = mixture_micro(mixture, MicroOptions(radius=options.radius))
+    assembly = single_phase_by_count(options.n_particles, radius=options.radius,
+                                     aspect=options.aspect, kind=material.kind)
+    iterations: list[dict[str, Any]] = []
+
+    def run(protocol: str, k: float, s: float, n: int):
+        tag = f"{protocol}-{n}"
+        model_dir = folder / f"model-{tag}"
+        run_dir = folder / f"run-{tag}"
+        shutil.rmtree(model_dir, ignore_errors=True)
+        shutil.rmtree(run_dir, ignore_errors=True)
+        _write(model_dir, assembly, scaled(micro0, stiffness=k, strength=s), mixture)
+        fn = protocols.modulus if protocol == "modulus" else protocols.uniaxial
+        overrides = dict(options.modulus_settings if protocol == "modulus" else options.strength_settings)
+        if progress is not None:
+            overrides.setdefault("progress", progress)
+        return fn(model_dir, run_dir, **overrides)
+
+    # 1. stiffness scale: E is linear in it
+    target_e = material.elastic_modulus
+    k, e, nu = 1.0, math.nan, None
+    modulus_ok = False
+    for n in range(options.max_iterations):
+        res = run("modulus", k, 1.0, n)
+        e, nu = float(res.modulus_pa), res.poisson_ratio
+        err = e / target_e - 1.0
+        iterations.append({"target": "modulus", "stiffness_scale": k, "strength_scale": 1.0,
+                           "modulus_pa": e, "error": err, "poisson_ratio": nu,
+                           "quasi_static": res.quasi_static, "run_dir": res.run_dir})
+        say(f"{material.name}: modulus run {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
+            f"({100 * err:+.2f} %)")
+        if abs(err) <= options.modulus_tol:
+            modulus_ok = True
+            break
+        k *= target_e / e
+    modulus_err = e / target_e - 1.0
+
+    # 2. strength scale: sigma_c nearly linear in it
+    target_s = material.compressive_strength
+    s, sc, strength_ok = 1.0, None, None
+    if options.calibrate_strength:
+        strength_ok = False
+        history: list[tuple[float, float]] = []
+        for n in range(options.max_iterations):
+            res = run("uniaxial", k, s, n)
+            sc = float(res.peak_stress_pa)
+            err = sc / target_s - 1.0
+            iterations.append({"target": "compressive_strength", "stiffness_scale": k,
+                               "strength_scale": s, "strength_pa": sc, "error": err,
+                               "strain_at_peak": res.strain_at_peak,
+                               "quasi_static": res.quasi_static,
+                               "imbalance_at_peak": res.imbalance_at_peak,
+                               "run_dir": res.run_dir})
+            say(f"{material.name}: strength run {n + 1}: S x {s:.5g} -> sigma_c = "
+                f"{sc / 1e6:.5g} MPa ({100 * err:+.2f} %)")
+            if abs(err) <= options.strength_tol:
+                strength_ok = True
+                break
+            history.append((s, sc))
+            s = _next_scale(history, target_s)
+    notes = _notes(material, nu, sc)
+    return Calibration(
+        material=material.name, kind=material.kind, stiffness_scale=k, strength_scale=s,
+        target_modulus_pa=target_e, modulus_pa=e, modulus_error=modulus_err,
+        target_strength_pa=target_s, strength_pa=sc,
+        strength_error=None if sc is None else sc / target_s - 1.0,
+        target_poisson_ratio=material.poisson_ratio, poisson_ratio=nu,
+        modulus_converged=modulus_ok, strength_converged=strength_ok,
+        iterations=tuple(iterations), notes=tuple(notes), options=options.to_dict(), key=key,
+    )
+
+
+def _next_scale(history: list[tuple[float, float]], target: float) -> float:
+    """Next strength scale: proportional for the first step, then a secant in log-log."""
+    s, v = history[-1]
+    if len(history) < 2 or history[-2][1] == v or history[-2][0] == s:
+        return s * target / v
+    (s0, v0), (s1, v1) = history[-2], history[-1]
+    slope = math.log(v1 / v0) / math.log(s1 / s0)
+    if not (0.2 < slope < 5):  # noisy or non-monotone: fall back to proportional
+        return s1 * target / v1
+    return s1 * (target / v1) ** (1.0 / slope)
+
+
+def _notes(material: Material, nu: float | None, sc: float | None) -> list[str]:
+    notes = []
+    if nu is not None and material.poisson_ratio > nu + 0.02:
+        notes.append(
+            f"Poisson's ratio: the lattice gives {nu:.3f}, the material {material.poisson_ratio:g}; "
+            "a hexagonal disk lattice cannot exceed 1/3 (kn/ks fixed by Eq. 12), not matched")
+    if sc is not None:
+        notes.append(
+            f"compressive/tensile strength ratio: lab {material.compressive_strength / material.tensile_strength:.3g}; "
+            "the tensile strength is not calibrated (no direct-tension protocol)")
+    return notes
+
+
+def _write(model_dir: Path, assembly, micro, mixture: Mixture) -> None:
+    from .assembly.writer import write_model
+
+    write_model(model_dir, assembly, micro, {"calibration": True}, mixture=mixture,
+                figure=False)
+
+
+def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture) -> dict[str, tuple[float, float]]:
+    """Per-phase (stiffness, strength) scales of ``mixture`` for :func:`hmadem.micro.scaled`."""
+    out = {}
+    for role in ("aggregate", "matrix"):
+        name = getattr(mixture, role).name
+        if name not in calibrations:
+            raise InputError(f"calibrated_scales(): no calibration for {role} {name!r}")
+        out[role] = calibrations[name].scales
+    return out
