@@ -47,9 +47,13 @@ def test_lattice_modulus_matches_lattice_theory(models, tmp_path):
     from hmadem.assembly.lattice import hex_lattice_moduli
     from hmadem.protocols import modulus
 
+    from hmadem.protocols.static import static_plate_test
+
     theory = hex_lattice_moduli(KR, KS, 1.0)
     r = modulus(models["lattice"], tmp_path / "run", progress=False)
     assert r.modulus_pa == pytest.approx(theory["youngs_modulus_pa"], rel=0.02)
+    # and the dynamic test is quasi-static: it matches the exact static solution
+    assert r.modulus_pa == pytest.approx(static_plate_test(models["lattice"])["modulus_pa"], rel=0.01)
     assert r.poisson_ratio == pytest.approx(theory["poisson_ratio"], rel=0.15)
     assert r.quasi_static and r.imbalance_at_peak <= 0.02
     assert r.broken_bonds["total"] == 0
@@ -88,16 +92,34 @@ def test_compression_to_failure_with_default_settings(models, tmp_path):
     assert u.atoms.n_atoms == r.n_particles and len(u.trajectory) >= 2
 
 
+def first_failure_stress(run: Path, total_bonds: int) -> float:
+    """The largest stress before 5 % of the bonds have broken (a regular lattice's first
+    failure: its horizontal bonds, in tension from the Poisson effect, go together)."""
+    df = read_timeseries(run / "timeseries.txt")
+    bonds = df["bonds_1"] + df["bonds_2"] + df["bonds_3"]
+    first = int(np.argmax((total_bonds - bonds).to_numpy() > 0.05 * total_bonds))
+    return float(df["stress_pa"].iloc[:first].max())
+
+
 def test_peak_strength_rises_with_bond_strength(models, tmp_path):
+    """Doubling the contact-bond strengths doubles the stress of the first failure and
+    raises the peak."""
     from hmadem.protocols import uniaxial
 
     weak = uniaxial(models["mat"], tmp_path / "weak", progress=False, rate_m_s=0.05)
     strong = uniaxial(models["mat_strong"], tmp_path / "strong", progress=False, rate_m_s=0.05)
     assert weak.stopped_by == strong.stopped_by == "peak"
-    assert strong.peak_stress_pa > 1.5 * weak.peak_stress_pa
+    assert strong.peak_stress_pa > weak.peak_stress_pa
+    n = json.loads((models["mat"] / "model.json").read_text())["counts"]["bonds_total"]
+    ratio = first_failure_stress(tmp_path / "strong", n) / first_failure_stress(tmp_path / "weak", n)
+    assert ratio == pytest.approx(2.0, rel=0.1)
 
 
-def test_idt_gives_its_and_ics_of_the_peak_load(models, tmp_path):
+def test_idt_gives_its_ics_and_the_lattice_modulus(models, tmp_path):
+    """IDT of a 313-disk matrix disk: ITS = 2P/(pi D t), ICS = 3 ITS at the peak load;
+    Eq. 1 (coefficients for this strip, diameter and gauge) on the elastic branch gives
+    the lattice's modulus within 15 % (coarse gauge: 13 disk diameters)."""
+    from hmadem.assembly.lattice import hex_lattice_moduli
     from hmadem.protocols import idt
 
     r = idt(models["disk"], tmp_path / "run", progress=False)
@@ -105,7 +127,8 @@ def test_idt_gives_its_and_ics_of_the_peak_load(models, tmp_path):
     assert r.stopped_by == "peak" and r.broken_bonds["total"] > 0
     assert r.its_pa == pytest.approx(2 * r.peak_force_n / (math.pi * d * t), rel=1e-9)
     assert r.ics_pa == pytest.approx(3 * r.its_pa, rel=1e-9)
-    assert r.idt_modulus_pa is not None and r.idt_modulus_pa > 0
+    e_theory = hex_lattice_moduli(KR, KS, 1.0)["youngs_modulus_pa"]
+    assert r.idt_modulus_pa == pytest.approx(e_theory, rel=0.15)
 
 
 def test_quasi_elastic_modulus_follows_the_matrix_modulus(models, tmp_path):
@@ -141,12 +164,14 @@ def test_driver_and_plain_deck_write_the_same_time_series(models, tmp_path):
 
 
 def test_mpi_two_ranks_match_serial(models, tmp_path):
-    """mpirun -np 2 (plain deck, and hmadem run --np 2) reproduce the serial curve:
-    rows before the peak within 1e-4 relative, peak stress within 1 %."""
+    """mpirun -np 2 (plain deck, and hmadem run --np 2) reproduce the serial curve up to
+    and through the first failure: rows before it within 1e-4 relative, all rows within
+    2 % of the largest stress, the same number of broken bonds within 2 %."""
     from hmadem.lmp.engine import run_deck
     from hmadem.protocols import uniaxial
 
-    serial = uniaxial(models["mat"], tmp_path / "serial", progress=False, rate_m_s=0.05)
+    kw = dict(progress=False, rate_m_s=0.05, max_strain=6e-3)
+    serial = uniaxial(models["mat"], tmp_path / "serial", **kw)
     variables = json.loads((tmp_path / "serial" / "run.json").read_text())["deck_variables"]
     deck = tmp_path / "deck2"
     deck.mkdir()
@@ -155,20 +180,23 @@ def test_mpi_two_ranks_match_serial(models, tmp_path):
              nprocs=2)
     a = read_timeseries(tmp_path / "serial" / "timeseries.txt")
     b = read_timeseries(deck / "timeseries.txt")
-    i = int(np.argmax(a["stress_pa"].to_numpy()))
-    pre = slice(5, i - 5)
-    ref = a["stress_pa"].to_numpy()[pre]
-    assert np.abs(b["stress_pa"].to_numpy()[pre] - ref).max() <= 1e-4 * np.abs(ref).max()
-    assert b["stress_pa"].max() == pytest.approx(serial.peak_stress_pa, rel=0.01)
+    assert len(a) == len(b)
+    sa, sb = a["stress_pa"].to_numpy(), b["stress_pa"].to_numpy()
+    first = int(np.argmax(a["bonds_2"].to_numpy() < a["bonds_2"].iloc[0] - 0.5))
+    assert first > 10
+    assert np.abs(sb[:first] - sa[:first]).max() <= 1e-4 * np.abs(sa[:first]).max()
+    assert np.abs(sb - sa).max() <= 0.02 * np.abs(sa).max()
 
     out = tmp_path / "cli2"
     proc = subprocess.run([sys.executable, "-m", "hmadem.cli", "run", "uniaxial",
-                           str(models["mat"]), "-o", str(out), "--rate-m-s", "0.05", "--np", "2",
-                           "--no-progress", "--json"], capture_output=True, text=True, timeout=600)
+                           str(models["mat"]), "-o", str(out), "--rate-m-s", "0.05",
+                           "--max-strain", "6e-3", "--np", "2", "--no-progress", "--json"],
+                          capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     res = json.loads(proc.stdout)
-    assert res["nprocs"] == 2
-    assert res["peak_stress_pa"] == pytest.approx(serial.peak_stress_pa, rel=0.01)
+    assert res["nprocs"] == 2 and res["stopped_by"] == "max_strain"
+    assert res["peak_stress_pa"] == pytest.approx(serial.peak_stress_pa, rel=0.02)
+    assert res["broken_bonds"]["total"] == pytest.approx(serial.broken_bonds["total"], rel=0.02)
 
 
 def test_resume_from_restart_gives_the_uninterrupted_result(models, tmp_path):

@@ -60,6 +60,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("dir", metavar="DIR", help="the sweep folder (or a results .parquet/.csv)")
     f.add_argument("--strength-column", default="peak_stress_pa",
                    help="the results column taken as the compressive strength S_i")
+    f.add_argument("--quasi-static-only", action="store_true",
+                   help="leave out runs whose results say quasi_static = false")
     f.add_argument("--no-figure", action="store_true", help="do not draw Fig. 9")
     f.add_argument("--json", action="store_true", help="print the report as JSON")
     f.set_defaults(func=refit_cmd)
@@ -134,6 +136,7 @@ def refit_cmd(args: argparse.Namespace) -> int:
     from ._common import emit_json
 
     rep = refit(args.dir, strength_column=args.strength_column,
+                quasi_static_only=args.quasi_static_only,
                 figure=None if args.no_figure else True)
     if args.json:
         emit_json(rep.to_dict())

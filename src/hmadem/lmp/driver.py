@@ -84,22 +84,25 @@ def mpi_rank() -> int:
 class RunSettings:
     """How a virtual test is run (SI; None = chosen automatically).
 
-    rate_m_s: top plate speed (peak speed of the modulus cycle), m/s.
+    rate_m_s: top plate speed, m/s (None: 0.02 uniaxial/IDT, 0.005 modulus).
     max_strain: plate strain that ends a test. stop_fraction: a test to failure stops
     once a bond has broken and the stress has fallen below this fraction of its peak.
-    ramp_strain: plate strain covered by the smooth start. target_strain: peak plate
-    strain of the modulus cycle (the paper: 150 microstrain). gauge_m: IDT gauge
-    length, m (None: 50.8/150 of the diameter). dt_s: time step, s (None: safety x
-    2/omega_max). safety: fraction of the critical step. density_scaling: scale the
-    masses of the fast (stiff) disks up to the matrix's sqrt(m/k) (see
-    :mod:`hmadem.lmp.timestep`). row_strain: plate strain between time-series rows
-    (sets nout); nout / nevery / chunk_rows: steps per row, sampling interval inside a
-    row's average, rows per run chunk. dump_every / bond_dump_every: particle / bond
-    dump interval in steps (0: none). restart_every_chunks: binary restart interval
-    (0: none). max_chunks: chunks at most (None: enough for max_strain).
-    allow_unstable: accept dt above the stable step (to provoke a blow-up on purpose).
-    progress: tqdm bar (None: when stderr is a terminal). width_m, height_m: override
-    the load-bearing width and the specimen height of the stress and plate strain.
+    ramp_strain: plate strain covered by the smooth start (uniaxial, IDT).
+    target_strain: peak plate strain of the modulus cycle (the paper: 150 microstrain).
+    gauge_m: IDT gauge length, m (None: 50.8/150 of the diameter). dt_s: time step, s
+    (None: safety x the critical step of :mod:`hmadem.lmp.timestep`). safety: that
+    fraction. density_scaling: scale the masses of the fast (stiff) disks up to the
+    matrix's sqrt(m/k) (off by default; docs/virtual-tests.md says why);
+    mass_factor_max: cap on those factors (None: no cap). row_strain: plate strain
+    between time-series rows (sets nout); nout / nevery / chunk_rows: steps per row,
+    sampling interval inside a row's average, rows per run chunk (None: enough rows
+    for min_chunk_steps steps; the stop rule and the progress bar act between chunks).
+    dump_every / bond_dump_every: particle / bond dump interval in steps (0: none).
+    restart_every_chunks: binary restart interval (0: none). max_chunks: chunks at
+    most (None: enough for max_strain). allow_unstable: accept dt above the stable
+    step (to provoke a blow-up on purpose). progress: tqdm bar (None: when stderr is a
+    terminal). width_m, height_m: override the load-bearing width and the specimen
+    height of the stress and plate strain.
     """
 
     rate_m_s: float | None = None
@@ -111,7 +114,7 @@ class RunSettings:
     dt_s: float | None = None
     safety: float = ts.DEFAULT_SAFETY
     density_scaling: bool = False
-    mass_factor_max: float = math.inf
+    mass_factor_max: float | None = None
     row_strain: float = 2e-5
     nout: int | None = None
     nevery: int | None = None
@@ -385,6 +388,7 @@ def run_protocol(
         settings = replace(settings, progress=keep_progress)
         model_dir = prior["model_dir"]
         coeffs = prior.get("coeffs_override")
+        extra_vars = prior.get("extra_vars") or extra_vars
     elif run_dir.exists() and any(run_dir.iterdir()) and not overwrite:
         raise InputError(f"run folder {run_dir} exists and is not empty; choose another, "
                          "pass overwrite, or resume")
@@ -402,7 +406,8 @@ def run_protocol(
     else:
         rep = ts.critical_timestep(arrays, springs, safety=settings.safety,
                                    density_scaling=settings.density_scaling,
-                                   max_factor=settings.mass_factor_max)
+                                   max_factor=(math.inf if settings.mass_factor_max is None
+                                               else settings.mass_factor_max))
         dt = settings.dt_s if settings.dt_s is not None else rep.dt_s
         dt = float(f"{dt:.6g}")
         ts.check_timestep(dt, rep, allow_unstable=settings.allow_unstable)
@@ -465,6 +470,7 @@ def run_protocol(
             write_json(run_dir / "run.json", {
                 "protocol": protocol, "status": "running", "model_dir": str(model.path),
                 "coeffs_override": str(model.coeffs) if coeffs is not None else None,
+                "extra_vars": {k: str(v) for k, v in (extra_vars or {}).items()},
                 "settings": settings.to_dict(), "dt_s": dt,
                 "timestep_report": rep.to_dict(), "deck_variables": {k: str(v) for k, v in variables.items()},
                 "equivalent_deck_command": deck_cmd,
@@ -543,7 +549,7 @@ def run_protocol(
                 break
         bar.close()
         # exact intact-bond counts at the end (the series rows are window averages)
-        bonds_end = [float(engine.lmp.extract_compute("nbonds", 0, 1)[k]) for k in range(3)]
+        bonds_end = [0.5 * float(engine.lmp.extract_compute("nbonds2", 0, 1)[k]) for k in range(3)]
         info["broken_bonds_end"] = {name: int(round(b0 - b)) for name, b0, b in
                                     zip(("aggregate", "matrix", "interface"), bonds0, bonds_end)}
         info["broken_bonds_end"]["total"] = int(sum(info["broken_bonds_end"].values()))

@@ -11,17 +11,19 @@ moments of inertia those of disks (``m r^2 / 2``, what ``fix nve/bpm/sphere disc
 uses). A pair that is bonded counts with the stiffer of its bond and its contact
 spring, so the step stays stable after the bond breaks and the contact takes over.
 
-Two figures are reported:
+Figures reported (:class:`TimestepReport`):
 
-- ``dt_critical_s`` = 2 / omega_max (exact for the linear model; Gershgorin's bound,
-  which is never larger, is used when Lanczos does not converge);
+- ``dt_critical_s``: the stable step with the bond and contact dashpots, from
+  omega_max and the largest damping rate beta_max (largest eigenvalue of
+  M^-1/2 C M^-1/2): (-beta + sqrt(beta^2 + 4 omega^2)) / omega^2, the limit of
+  velocity Verlet with damping forces taken from the half-step velocities (what
+  LAMMPS does); conservative, since it pairs the largest omega with the largest beta;
+- ``dt_undamped_s`` = 2 / omega_max; ``dt_gershgorin_s``: the same bound with
+  Gershgorin's estimates of both eigenvalues (rigorous, ~25 % lower; used when
+  Lanczos does not converge);
 - ``dt_local_s`` = min over disks of sqrt(m_i / k_i) and sqrt(I_i / k_rot,i), with
   k_i the sum of Kr + Ks over the disk's springs (the PFC-style estimate; it is
   1.3-2 times below 2 / omega_max on hexagonal lattices).
-
-The step used is ``safety * dt_critical_s`` (default safety 0.7; the bound with
-dashpots is itself conservative: on hmadem's lattices LAMMPS stayed stable up to
-1.2-1.4 times it).
 
 Density scaling (``density_scaling=True``): a stiff aggregate disk has sqrt(m/k) ten
 times below a matrix disk, so without scaling the aggregate sets the step for
@@ -32,9 +34,11 @@ time of that type (the matrix's, in an asphalt mixture). Static equilibrium does
 depend on the masses, so a quasi-static test is unchanged as long as it stays
 quasi-static: the heavier disks carry larger inertial forces for the same
 accelerations, which the run's quasi-static checks (plate force imbalance, kinetic to
-stored energy) measure. It also slows waves in the scaled phase to the matrix's
-speed, so the number of steps per wave transit, not the wall time per step, is what
-it saves (about 4x for the paper's mixtures).
+stored energy) measure. Scaling a whole phase also lowers the specimen's fundamental
+frequency with sqrt(total mass), so the loading must slow down nearly as much as dt
+grows: the net gain is bounded by 1 / sqrt(mass fraction of the scaled phase), ~1.4
+for the paper's mixtures, and hmadem's runs showed it costs accuracy in tests to
+failure (docs/virtual-tests.md). It is off by default.
 
 All quantities SI: m, kg, N/m, s.
 """
@@ -250,23 +254,28 @@ def parse_coefficients(text: str) -> Springs:
             words = line[3:]
             kn = kt = damp0 = 0.0
             x_gamma_t = 0.0
+            mu = None
             if words and words[0] in ("hooke", "hertz"):
                 kn = float(words[1])
                 damp0 = float(words[2])
             if "tangential" in words:
                 k = words.index("tangential")
                 model = words[k + 1]
+                mu = None
                 if model in ("linear_history", "mindlin", "mindlin_rescale"):
                     if words[k + 2] != "NULL":
                         kt = float(words[k + 2])
                     x_gamma_t = float(words[k + 3])
+                    mu = float(words[k + 4])
                 elif model == "linear_nohistory":
                     x_gamma_t = float(words[k + 2])
+                    mu = float(words[k + 3])
             dmodel = words[words.index("damping") + 1] if "damping" in words else "viscoelastic"
             for i in _types(line[1]):
                 for j in _types(line[2]):
                     pair[(min(i, j), max(i, j))] = {"kn": kn, "kt": kt, "damping_model": dmodel,
-                                                    "damping": damp0, "x_gamma_t": x_gamma_t}
+                                                    "damping": damp0, "x_gamma_t": x_gamma_t,
+                                                    "mu": mu}
     return Springs(bond, pair)
 
 
@@ -293,11 +302,16 @@ def _touching_pairs(model: ModelArrays, tol: float = 1e-6) -> np.ndarray:
     return pairs
 
 
-def spring_list(model: ModelArrays, springs: Springs) -> dict[str, np.ndarray]:
+def spring_list(model: ModelArrays, springs: Springs, *,
+                static: bool = False) -> dict[str, np.ndarray]:
     """Every spring and dashpot of the linearised model: pair indices (i, j); stiffness
     kn, ks (N/m), kb (N m/rad); damping cn, cs (N s/m), cb (N m s). Bonded pairs take
     the larger of bond and contact value per component (after a break the contact
-    takes over)."""
+    takes over: the right choice for the stability limit).
+
+    ``static=True`` gives the springs of the intact model instead: bonded pairs use the
+    bond only (LAMMPS switches the contact off between bonded disks), and contacts
+    with mu = 0 have no tangential spring (their tangential force is capped at 0)."""
     springs.check()
     bonds = np.sort(np.asarray(model.bonds, dtype=np.int64).reshape(-1, 2), axis=1)
     nb = len(bonds)
@@ -322,6 +336,8 @@ def spring_list(model: ModelArrays, springs: Springs) -> dict[str, np.ndarray]:
         sel = (np.minimum(ti, tj) == a) & (np.maximum(ti, tj) == b)
         ck["kn"][sel], ck["ks"][sel] = springs.pair_springs(a, b)
         ck["cn"][sel], ck["cs"][sel] = springs.pair_damping(a, b, m_eff[sel])
+        if static and springs.pair.get((a, b), {}).get("mu") == 0.0:
+            ck["ks"][sel] = 0.0
     n = model.n_atoms
     pos = {int(k): m for m, k in enumerate(bonds[:, 0] * n + bonds[:, 1])}
     extra = []
@@ -329,7 +345,7 @@ def spring_list(model: ModelArrays, springs: Springs) -> dict[str, np.ndarray]:
         idx = pos.get(int(k))
         if idx is None:
             extra.append(m)
-        else:
+        elif not static:
             for key in ("kn", "ks", "cn", "cs"):
                 vals[key][idx] = max(vals[key][idx], ck[key][m])
     extra = np.asarray(extra, dtype=np.int64)
@@ -438,7 +454,8 @@ def _local_times(model: ModelArrays, s: dict[str, np.ndarray], masses: np.ndarra
     return tau, tau_r
 
 
-def _lam_max(model: ModelArrays, X, masses: np.ndarray) -> tuple[float, float, str]:
+def _lam_max(model: ModelArrays, X, masses: np.ndarray,
+             tol: float = 1e-4) -> tuple[float, float, str]:
     """Largest eigenvalue of M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed),
     its Gershgorin bound, and the method ("lanczos", "dense" or "gershgorin")."""
     import scipy.sparse as sp
@@ -462,7 +479,7 @@ def _lam_max(model: ModelArrays, X, masses: np.ndarray) -> tuple[float, float, s
     try:
         # a fixed start vector keeps the result identical on every MPI rank
         v0 = np.cos(np.arange(A.shape[0]) * 0.7) + 1.5
-        lam = float(spl.eigsh(A, k=1, which="LA", tol=1e-6, maxiter=5000, v0=v0,
+        lam = float(spl.eigsh(A, k=1, which="LA", tol=tol, maxiter=5000, v0=v0,
                               return_eigenvectors=False)[0])
         if not (math.isfinite(lam) and lam >= 0):
             raise ValueError(lam)
@@ -531,16 +548,18 @@ def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = D
     dt_unscaled = None
     if density_scaling:
         lam0, _, _ = _lam_max(model, K, model.masses)
-        beta0, _, _ = _lam_max(model, damping_matrix(model, s), model.masses)
+        beta0, _, _ = _lam_max(model, damping_matrix(model, s), model.masses, tol=1e-2)
         dt_unscaled = _damped_limit(math.sqrt(lam0), beta0)
         if not (max_factor >= 1):
             raise InputError(f"critical_timestep(): max_factor must be >= 1, got {max_factor!r}")
         factors, target = mass_scaling_factors(model, s, tau_target, max_factor)
     masses = model.masses * factors
     scaled = _replace(model, masses=masses)
-    s_scaled = spring_list(scaled, springs)  # contact damping depends on the masses
+    # contact damping depends on the masses: rebuild the dashpots if any mass changed
+    s_scaled = spring_list(scaled, springs) if np.any(factors != 1.0) else s
     lam, lam_g, method = _lam_max(scaled, K, masses)
-    beta, beta_g, _ = _lam_max(scaled, damping_matrix(scaled, s_scaled), masses)
+    # beta enters dt_crit weakly: 1 % is plenty (and saves half the Lanczos time)
+    beta, beta_g, _ = _lam_max(scaled, damping_matrix(scaled, s_scaled), masses, tol=1e-2)
     w = math.sqrt(lam)
     tau, tau_r = _local_times(model, s, masses)
     dt_local = float(min(np.min(tau[mob0]), np.min(tau_r[mob0])))

@@ -17,13 +17,16 @@ from . import results as R
 from ._run import model_geometry, run_and_record
 
 #: loading-branch window of the Eq. 1 fit, fractions of the peak load
-FIT_WINDOW = (0.1, 0.5)
+FIT_WINDOW = (0.05, 0.5)
 
 
 def analyse_idt(df, info: Mapping[str, Any], *, diameter_m: float, strip_width_m: float,
                 thickness_m: float, gauge_m: float, max_imbalance: float = R.MAX_IMBALANCE,
                 window: tuple[float, float] = FIT_WINDOW) -> dict[str, Any]:
-    """ITS, ICS, E (Eq. 1) and nu of an IDT series (load = mean of the strip forces)."""
+    """ITS, ICS, E (Eq. 1) and nu of an IDT series (load = mean of the strip forces).
+
+    E and nu come from the slopes of D_V and D_H against the load on the loading
+    branch: load in ``window`` x peak, fewer than 1 % of the bonds broken."""
     from ..errors import InputError
     from ..lab import (idt_coefficients, idt_dynamic_modulus, idt_poisson_ratio,
                        indirect_compressive_strength, indirect_tensile_strength)
@@ -41,10 +44,11 @@ def analyse_idt(df, info: Mapping[str, Any], *, diameter_m: float, strip_width_m
         "broken_bonds": dict(info.get("broken_bonds_end") or R.broken_counts(df, len(df) - 1)),
         "broken_bonds_at_peak": R.broken_counts(df, i),
     }
-    rows = R.window(df, "load_n", window[0] * p, window[1] * p, upto=i)
+    rows, filtered = R.elastic_rows(df, "load_n", window[0] * p, window[1] * p, upto=i)
     fv = R.linear_fit(rows["load_n"], rows["gauge_v_m"])
     fh = R.linear_fit(rows["load_n"], rows["gauge_h_m"])
-    warnings = []
+    warnings = [] if filtered else ["more than 1 % of the bonds broke inside the Eq. 1 window: "
+                                    "E includes damage"]
     e = nu = None
     coeffs = None
     try:

@@ -184,6 +184,21 @@ def window(df, column: str, lo: float, hi: float, upto: int | None = None,
     return df[keep]
 
 
+def elastic_rows(df, column: str, lo: float, hi: float, upto: int,
+                 broken_fraction: float = 0.01):
+    """Rows of the loading branch (positions <= ``upto``) with ``column`` in [lo, hi] and
+    fewer than ``broken_fraction`` of the bonds broken (a regular lattice breaks whole
+    rows of bonds at once, after which the branch is no longer elastic). Falls back to
+    the plain window when that leaves fewer than 3 rows. Returns (rows, damage_filtered)."""
+    rows = window(df, column, lo, hi, upto=upto)
+    if "broken_total" in df and len(rows):
+        total = float((df["bonds_1"] + df["bonds_2"] + df["bonds_3"]).iloc[0] + df["broken_total"].iloc[0])
+        intact = rows[rows["broken_total"] <= broken_fraction * max(total, 1.0)]
+        if len(intact) >= 3:
+            return intact, True
+    return rows, False
+
+
 def run_facts(info: Mapping[str, Any]) -> dict[str, Any]:
     """The run facts every result carries, from a driver RunRecord's info."""
     return {

@@ -15,8 +15,8 @@ MODULUS_WINDOW = (0.1, 0.5)
 def analyse_uniaxial(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX_IMBALANCE,
                      window: tuple[float, float] = MODULUS_WINDOW) -> dict[str, Any]:
     """Peak stress, strain at peak, tangent modulus and Poisson's ratio of the
-    loading branch (rows before the peak with stress in ``window`` x peak), and the
-    quasi-static checks, from a uniaxial time series."""
+    loading branch (rows before the peak with stress in ``window`` x peak and fewer than
+    1 % of the bonds broken), and the quasi-static checks, from a uniaxial time series."""
     i = R.peak_row(df)
     peak = float(df["stress_pa"].iloc[i])
     out: dict[str, Any] = {
@@ -27,7 +27,7 @@ def analyse_uniaxial(df, info: Mapping[str, Any], *, max_imbalance: float = R.MA
         "broken_bonds_at_peak": R.broken_counts(df, i),
         "broken_bonds": dict(info.get("broken_bonds_end") or R.broken_counts(df, len(df) - 1)),
     }
-    rows = R.window(df, "stress_pa", window[0] * peak, window[1] * peak, upto=i)
+    rows, filtered = R.elastic_rows(df, "stress_pa", window[0] * peak, window[1] * peak, upto=i)
     fit = R.linear_fit(rows["strain_axial"], rows["stress_pa"])
     fit_p = R.linear_fit(rows["strain_plate"], rows["stress_pa"])
     nu = R.linear_fit(rows["strain_axial"], rows["strain_lateral"])
@@ -45,6 +45,9 @@ def analyse_uniaxial(df, info: Mapping[str, Any], *, max_imbalance: float = R.MA
     if out["broken_bonds"].get("total", 0) == 0:
         warnings.append("no bond broke: the specimen did not fail (raise max_strain)")
     out["warnings"] = tuple(warnings)
+    if not filtered:
+        warnings.append("more than 1 % of the bonds broke inside the modulus window: the "
+                        "modulus includes damage")
     out["extra"] = {"modulus_window_fraction_of_peak": list(window), "modulus_rows": int(len(rows))}
     return out
 

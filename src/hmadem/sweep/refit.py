@@ -104,13 +104,16 @@ def _load(table_or_dir: Any):
     return table_or_dir, None
 
 
-def _done(df):
-    return df[df["state"] == "done"] if "state" in df.columns else df
+def _done(df, quasi_static_only: bool = False):
+    d = df[df["state"] == "done"] if "state" in df.columns else df
+    if quasi_static_only and "quasi_static" in d.columns:
+        d = d[d["quasi_static"].fillna(False).astype(bool)]
+    return d
 
 
-def modulus_rows(df, *, column: str = "modulus_pa"):
+def modulus_rows(df, *, column: str = "modulus_pa", quasi_static_only: bool = False):
     """The done modulus tests: columns e_am_pa, v_i, modulus_pa (finite, positive)."""
-    d = _done(df)
+    d = _done(df, quasi_static_only)
     if "protocol" in d.columns:
         d = d[d["protocol"] == "modulus"]
     if column not in d.columns:
@@ -121,9 +124,10 @@ def modulus_rows(df, *, column: str = "modulus_pa"):
     return out[ok]
 
 
-def strength_rows(df, *, column: str = "peak_stress_pa", protocols: tuple[str, ...] = ("uniaxial",)):
+def strength_rows(df, *, column: str = "peak_stress_pa", protocols: tuple[str, ...] = ("uniaxial",),
+                  quasi_static_only: bool = False):
     """The done strength tests: columns e_am_pa, v_i, cnf_percent, strength_pa."""
-    d = _done(df)
+    d = _done(df, quasi_static_only)
     if "protocol" in d.columns:
         d = d[d["protocol"].isin(protocols)]
     if column not in d.columns:
@@ -138,19 +142,21 @@ def strength_rows(df, *, column: str = "peak_stress_pa", protocols: tuple[str, .
 def refit(table_or_dir: Any, *, modulus_column: str = "modulus_pa",
           strength_column: str = "peak_stress_pa",
           strength_protocols: tuple[str, ...] = ("uniaxial",),
+          quasi_static_only: bool = False,
           figure: str | os.PathLike | bool | None = None) -> RefitReport:
     """Refit Eqs. 18 and 21 from a collected table (or a sweep folder, which is
     collected first, or a results .parquet/.csv).
 
     figure: a path for Fig. 9 (PNG), True for ``fig9_modulus_vs_vi.png`` in the sweep
     folder, None/False for none. A relation the data cannot support (too few rows, one
-    E*_AM only) is reported in ``notes`` instead of raising.
+    E*_AM only) is reported in ``notes`` instead of raising. ``quasi_static_only``
+    leaves out the runs whose results say ``quasi_static = false``.
     """
     from ..correction import fit_modulus_relation, fit_strength_relation
 
     df, root = _load(table_or_dir)
     report = RefitReport()
-    mod = modulus_rows(df, column=modulus_column)
+    mod = modulus_rows(df, column=modulus_column, quasi_static_only=quasi_static_only)
     if len(mod):
         try:
             report.modulus = fit_modulus_relation(mod)
@@ -158,7 +164,8 @@ def refit(table_or_dir: Any, *, modulus_column: str = "modulus_pa",
             report.notes["eq18"] = str(exc)
     else:
         report.notes["eq18"] = f"no done modulus test with a {modulus_column} value"
-    st = strength_rows(df, column=strength_column, protocols=strength_protocols)
+    st = strength_rows(df, column=strength_column, protocols=strength_protocols,
+                       quasi_static_only=quasi_static_only)
     if len(st):
         try:
             report.strength = fit_strength_relation(st)

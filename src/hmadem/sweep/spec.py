@@ -30,7 +30,7 @@ here, when the spec is loaded, with :mod:`hmadem.safety`. The format::
     friction_method = "angle"
     [base.coeffs]                  # hmadem.lmp.coeffs.CoeffOptions (damping, ...)
     damping_ratio = 0.1
-    [base.run]                     # options of the protocol run (see hmadem.protocols)
+    [base.run]                     # hmadem.lmp.driver.RunSettings fields (max_strain, ...)
 
     [axes]                         # grid: the cartesian product of these lists
     "section.fraction" = [0.4, 0.5, 0.6]     # dotted keys reach nested tables

@@ -61,3 +61,11 @@ def test_fig9_alone(tmp_path):
     t = table()
     p = fig9(t[t["protocol"] == "modulus"], tmp_path / "f.png")
     assert p.exists()
+
+
+def test_quasi_static_only_leaves_out_flagged_runs():
+    t = table()
+    t["quasi_static"] = True
+    t.loc[t.index[:4], "quasi_static"] = False
+    rep = refit(t, quasi_static_only=True)
+    assert rep.modulus.n + rep.strength.n == 24 - 4

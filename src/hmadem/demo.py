@@ -1,0 +1,136 @@
+"""The main job: the whole chain on the embedded default data.
+
+A seeded synthetic section (the paper's 25 x 50 mm window, Table 1 gradation) becomes a
+bonded-disk model of an HMA, which is loaded to 150 microstrain and back (modulus) and
+compressed to failure (strength); Eqs. 19-22 correct both for the section's aggregate
+fraction, and one HTML report shows it all. Every step goes through the public API, so
+this module doubles as an example.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from .errors import InputError
+from .units import MM
+
+
+@dataclass(frozen=True)
+class DemoOptions:
+    """The demo's choices (lengths in m unless the name says otherwise).
+
+    mixture: a mixture of the library; fraction, seed: the synthetic section's target
+    aggregate fraction and seed; width_mm, height_mm: the window; radius: disk radius
+    (0.25 mm for speed, the paper's calibration disks; 0.127 mm is the paper's HMA
+    resolution, about 4x the disks); calibration_dir: a folder of cached single-phase
+    calibrations (hmadem calibrate) whose scales are applied, or None for Eqs. 9-17 as
+    they are.
+    """
+
+    mixture: str = "ac5_neat"
+    fraction: float = 0.5
+    seed: int = 1
+    width_mm: float = 25.0
+    height_mm: float = 50.0
+    radius: float = 0.25 * MM
+    calibration_dir: str | None = None
+    progress: bool | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["radius_m"] = d.pop("radius")
+        return d
+
+
+def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
+             overwrite: bool = False, say: Callable[[str], None] = print) -> dict[str, Any]:
+    """Run the demo into ``outdir`` (section/, model/, modulus/, uniaxial/, report.html)
+    and return its headline numbers (SI, unit-carrying keys)."""
+    from . import protocols
+    from .assembly.build import assemble
+    from .assembly.writer import write_model
+    from .correction import corrected_modulus, corrected_strength
+    from .image.synth import SynthParams, synthesize
+    from .io import write_json
+    from .materials import load_library
+    from .micro import MicroOptions, mixture_micro, scaled
+    from .post.report import write_report
+    from .safety import check_path
+
+    t0 = time.perf_counter()
+    out = Path(check_path(str(Path(outdir).resolve()), "demo output folder"))
+    if out.exists() and any(out.iterdir()) and not overwrite:
+        raise InputError(f"run_demo(): {out} exists and is not empty; choose another folder or overwrite")
+    out.mkdir(parents=True, exist_ok=True)
+    lib = load_library()
+    mixture = lib.mixture(options.mixture)
+
+    say(f"1/5 synthetic section {options.width_mm:g} x {options.height_mm:g} mm, "
+        f"target aggregate fraction {options.fraction:g}, seed {options.seed}")
+    section = synthesize(SynthParams(width_mm=options.width_mm, height_mm=options.height_mm,
+                                     target_fraction=options.fraction, seed=options.seed))
+
+    say(f"2/5 bonded-disk model, R = {options.radius / MM:g} mm")
+    micro = mixture_micro(mixture, MicroOptions(radius=options.radius))
+    calibration = None
+    if options.calibration_dir:
+        calibration = _calibrated(options.calibration_dir, mixture, lib)
+        micro = scaled(micro, aggregate=calibration["aggregate"], matrix=calibration["matrix"])
+    asm = assemble(section.labels, section.m_per_px, radius=options.radius, shape="rect")
+    model_dir = out / "model"
+    sidecar = write_model(model_dir, asm, micro,
+                          {"source": "hmadem demo: seeded synthetic section",
+                           "synthetic": {"seed": options.seed,
+                                         "target_fraction": options.fraction,
+                                         "true_pixel_fraction": section.true_fraction},
+                           "calibration": calibration},
+                          mixture=mixture, overwrite=overwrite)
+    v_i = float(sidecar.get("aggregate_fraction", section.true_fraction))
+    say(f"    {asm.n_atoms:,} disks, {asm.n_bonds:,} bonds, V_i = {v_i:.3f}")
+
+    say("3/5 modulus test: load to 150 microstrain and unload")
+    mod = protocols.modulus(model_dir, out / "modulus", overwrite=overwrite,
+                            progress=options.progress)
+    say("4/5 uniaxial compression to failure")
+    uni = protocols.uniaxial(model_dir, out / "uniaxial", overwrite=overwrite,
+                             progress=options.progress)
+
+    say("5/5 corrections (Eqs. 19-22) and report")
+    e_i, s_i = float(mod.modulus_pa), float(uni.peak_stress_pa)
+    results = {
+        "mixture": options.mixture,
+        "aggregate_fraction": v_i,
+        "modulus_pa": e_i,
+        "corrected_modulus_pa": float(corrected_modulus(e_i, v_i)),
+        "compressive_strength_pa": s_i,
+        "corrected_compressive_strength_pa": float(corrected_strength(s_i, v_i)),
+        "strain_at_peak": uni.strain_at_peak,
+        "quasi_static_modulus": mod.quasi_static,
+        "quasi_static_uniaxial": uni.quasi_static,
+        "imbalance_at_peak_uniaxial": uni.imbalance_at_peak,
+        "n_disks": asm.n_atoms,
+        "calibrated": calibration is not None,
+        "options": options.to_dict(),
+    }
+    report = write_report([out / "modulus", out / "uniaxial"], out / "report.html")
+    results["report"] = str(report)
+    results["wall_time_s"] = time.perf_counter() - t0
+    write_json(out / "demo.json", results)
+    return results
+
+
+def _calibrated(cache_dir: str, mixture, lib) -> dict[str, tuple[float, float]]:
+    """The scales of the finished calibrations in ``cache_dir`` for this mixture."""
+    import json
+
+    from .calibrate import calibrated_scales, Calibration
+
+    cals = {}
+    for f in Path(cache_dir).glob("*/calibration.json"):
+        c = Calibration.from_dict(json.loads(f.read_text()))
+        cals[c.material] = c
+    return calibrated_scales(cals, mixture)

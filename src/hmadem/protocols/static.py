@@ -1,0 +1,115 @@
+"""The exact quasi-static, linear-elastic plate test of a model (no LAMMPS).
+
+Solves K u = f for the intact model (bonds with their Kr, Ks, Kb; plate contacts
+with their kn, and kt only where the plates have friction) with the bottom plate
+fixed, the top plate displaced by ``strain`` x H0, and the same lateral pins as the
+decks (the specimen disks within R of the vertical centre line in the lowest and
+highest rows are held in x). The stress and strains are measured exactly as the
+decks do (stress = mean plate force / (W t) with the area-equivalent width, axial
+and lateral gauges on bands 1.5 R wide at 1/4 and 3/4 of the height and width).
+
+This is the limit a dynamic modulus test must reach when it is quasi-static: the
+lattice check compares both with lattice theory (docs/virtual-tests.md). It takes a
+second for ~20k disks (one sparse factorisation).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+
+
+def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
+                      coeffs: str | os.PathLike | None = None) -> dict[str, Any]:
+    """Modulus (gauge and plate strain) and Poisson's ratio of the linear plate test.
+
+    Returns SI values: modulus_pa, modulus_plate_pa, poisson_ratio, stress_pa,
+    force_top_n, force_bottom_n, width_m, height_m, strain_axial, strain_lateral.
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spl
+
+    from ..lmp import timestep as ts
+    from ..lmp.driver import ModelDir
+
+    if not (isinstance(strain, (int, float)) and math.isfinite(strain) and strain > 0):
+        raise InputError(f"static_plate_test(): strain must be positive, got {strain!r}")
+    md = ModelDir.open(model_dir, coeffs=coeffs)
+    m = ts.read_data_file(md.data)
+    springs = ts.read_coefficients(md.coeffs)
+    s = ts.spring_list(m, springs, static=True)
+    K = ts.stiffness_matrix(m, s).tocsr()
+    n = m.n_atoms
+    spec = np.flatnonzero(m.mobile)
+    bot = np.flatnonzero(m.types == ts.PLATE_TYPES[0])
+    top = np.flatnonzero(m.types == ts.PLATE_TYPES[1])
+    if len(bot) == 0 or len(top) == 0:
+        raise InputError(f"static_plate_test(): {model_dir} has no plates (types 4 and 5)")
+    p = m.positions
+    r = float(m.radii[spec].max())
+    y0, y1 = p[spec, 1].min(), p[spec, 1].max()
+    x0, x1 = p[spec, 0].min(), p[spec, 0].max()
+    h0 = y1 - y0 + 2 * r
+    width = len(spec) * 2 * math.sqrt(3) * r * r / (y1 - y0 + math.sqrt(3) * r)
+    xc = 0.5 * (x0 + x1)
+    disp = strain * h0
+
+    # prescribed DOFs: every plate DOF (top plate y moved by -disp), pinned disks' x
+    u = np.zeros(3 * n)
+    fixed = np.zeros(3 * n, dtype=bool)
+    for i in np.concatenate([bot, top]):
+        fixed[3 * i:3 * i + 3] = True
+    u[3 * top + 1] = -disp
+    pins = spec[(np.abs(p[spec, 0] - xc) <= 1.01 * r)
+                & ((np.abs(p[spec, 1] - y0) <= 0.5 * r) | (np.abs(p[spec, 1] - y1) <= 0.5 * r))]
+    fixed[3 * pins] = True
+    free = np.flatnonzero(~fixed)
+    fx = np.flatnonzero(fixed)
+    rhs = -K[free][:, fx] @ u[fx]
+    Kff = K[free][:, free].tocsc()
+    try:
+        u[free] = spl.spsolve(Kff, rhs)
+    except Exception as exc:  # singular: a floating piece
+        raise InputError(f"static_plate_test(): the stiffness matrix is singular ({exc})") from exc
+    if not np.all(np.isfinite(u)):
+        raise InputError("static_plate_test(): the model is not held (a floating part?)")
+    f = K @ u  # reactions at the prescribed DOFs
+    f_top = -float(f[3 * top + 1].sum())  # force the specimen exerts on the top plate, +up
+    f_bot = float(f[3 * bot + 1].sum())
+    f_top, f_bot = -f_top, -f_bot
+    # gauges as in gauges_rect.in
+    band = 1.5 * r
+    yq1, yq3 = y0 + 0.25 * (y1 - y0), y0 + 0.75 * (y1 - y0)
+    xq1, xq3 = x0 + 0.25 * (x1 - x0), x0 + 0.75 * (x1 - x0)
+    ps, ux, uy = p[spec], u[3 * spec], u[3 * spec + 1]
+    lo = np.abs(ps[:, 1] - yq1) <= band
+    hi = np.abs(ps[:, 1] - yq3) <= band
+    mid = (ps[:, 1] >= yq1) & (ps[:, 1] <= yq3)
+    left = mid & (np.abs(ps[:, 0] - xq1) <= band)
+    right = mid & (np.abs(ps[:, 0] - xq3) <= band)
+    lv0 = ps[hi, 1].mean() - ps[lo, 1].mean()
+    lh0 = ps[right, 0].mean() - ps[left, 0].mean()
+    e_ax = -(uy[hi].mean() - uy[lo].mean()) / lv0
+    e_lat = (ux[right].mean() - ux[left].mean()) / lh0
+    stress = 0.5 * (abs(f_top) + abs(f_bot)) / (width * md.thickness_m)
+    return {
+        "modulus_pa": stress / e_ax,
+        "modulus_plate_pa": stress / strain,
+        "poisson_ratio": e_lat / e_ax,
+        "stress_pa": stress,
+        "force_top_n": abs(f_top),
+        "force_bottom_n": abs(f_bot),
+        "width_m": width,
+        "height_m": h0,
+        "strain_plate": strain,
+        "strain_axial": e_ax,
+        "strain_lateral": e_lat,
+        "n_pins": int(len(pins)),
+        "model_dir": str(Path(model_dir).resolve()),
+    }
