@@ -526,9 +526,10 @@ class Check:
 
 
 #: default quasi-static limits (value <= limit passes)
+#: the imbalance limit is the protocols' own (hmadem.protocols.results.MAX_IMBALANCE)
 QUASI_STATIC_LIMITS = {
-    "imbalance_at_peak": (0.05, "top vs bottom plate stress mismatch at peak, |dS|/S"),
-    "ke_ratio_max": (0.01, "largest kinetic / strain energy ratio of the loading"),
+    "imbalance_at_peak": (0.02, "top vs bottom plate stress mismatch at peak, |dS|/S"),
+    "ke_ratio_at_peak": (0.01, "kinetic / strain energy ratio at the peak"),
 }
 
 

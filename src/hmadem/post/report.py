@@ -277,9 +277,14 @@ _BATCH_COLUMNS = [
 
 
 def batch_report(runs: Sequence[RunDir | str], *, summaries: Sequence[Mapping[str, Any]] | None = None,
-                 quantity: str = "modulus", lab: tuple | None = None, dpi: int = 100) -> str:
-    """The HTML report of several runs: a table, the figures over all runs, checks."""
-    from .summary import batch_figures, summarize_run
+                 quantity: str = "modulus", lab: tuple | None = None, dpi: int = 100,
+                 per_run_figures: bool | None = None) -> str:
+    """The HTML report of several runs: a table, the figures over all runs, checks.
+
+    per_run_figures: also each run's own figures (specimen, curve, cracks, force
+    chains); default for batches of up to 4 runs.
+    """
+    from .summary import batch_figures, run_figures, summarize_run
 
     rs = [r if isinstance(r, RunDir) else open_run(r) for r in runs]
     if not rs:
@@ -312,6 +317,13 @@ def batch_report(runs: Sequence[RunDir | str], *, summaries: Sequence[Mapping[st
         if s.get("notes"):
             checks.append("<ul class='notes'>" + "".join(f"<li>{_e(n)}</li>" for n in s["notes"]) + "</ul>")
     n_ok = sum(1 for s in ss if s.get("quasi_static_ok"))
+    detail = []
+    if per_run_figures if per_run_figures is not None else len(rs) <= 4:
+        for r, s in zip(rs, ss):
+            rfigs = run_figures(r, lab=lab, summary=s)
+            detail.append(f"<h3>{_e(r.name)} ({_e(s.get('protocol') or '')})</h3>"
+                          + _figures_html(rfigs, dpi))
+            _close(rfigs)
     body = f"""
 <h1>Virtual test batch report: {len(rs)} runs</h1>
 <p class="sub">{n_ok} of {len(rs)} runs pass their quasi-static checks</p>
@@ -319,6 +331,7 @@ def batch_report(runs: Sequence[RunDir | str], *, summaries: Sequence[Mapping[st
 <div class="wide"><table><tr>{head}</tr>{''.join(rows)}</table></div>
 <h2>Figures</h2>
 {_figures_html(figs, dpi)}
+{('<h2>Runs in detail</h2>' + ''.join(detail)) if detail else ''}
 <h2>Quasi-static checks per run</h2>
 {''.join(checks)}
 <h2>Provenance</h2>

@@ -384,8 +384,11 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
             notes.append(f"IDT: {exc}")
 
     # the modulus that goes into Eqs. 19-20 and the batch plots (Eq. 1's for an IDT)
-    e_i = (out.get("idt_modulus_pa") if idt else out.get("modulus_secant_pa")) or \
-        _num(run.results, "modulus_pa", "modulus_secant_pa")
+    # the protocol's own analysis (results.json; gauge strains, loading-branch fit) comes
+    # first, so the report, the CLI and the sweep tables quote one number
+    e_i = _num(run.results, "idt_modulus_pa" if idt else "modulus_pa")
+    if e_i is None:
+        e_i = out.get("idt_modulus_pa") if idt else out.get("modulus_secant_pa")
     if e_i is not None:
         out["modulus_pa"] = e_i
     if v_i is not None and 0 < v_i <= 1:

@@ -45,6 +45,8 @@ class TestResult:
     Quasi-static checks: see :func:`quasi_static_metrics`.
     """
 
+    __test__ = False  # not a pytest test class despite its name
+
     protocol: str
     run_dir: str
     peak_stress_pa: float | None = None

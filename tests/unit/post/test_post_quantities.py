@@ -185,9 +185,14 @@ def test_force_statistics():
 def test_stress_imbalance_and_checks():
     imb = q.stress_imbalance([1.0, -2.0, 0.0], [-1.1, 1.0, 0.0])  # signs do not matter
     assert imb.tolist() == pytest.approx([0.1 / 1.05, 1.0 / 1.5, 0.0])
-    checks = q.quasi_static_checks({"imbalance_at_peak": 0.02, "ke_ratio_max": 0.5})
+    checks = q.quasi_static_checks({"imbalance_at_peak": 0.02, "ke_ratio_at_peak": 0.5,
+                                    "ke_ratio_max": 0.5})
     assert [(c.name, c.passed) for c in checks] == [("imbalance_at_peak", True),
-                                                     ("ke_ratio_max", False)]
+                                                     ("ke_ratio_at_peak", False)]
+    assert not q.quasi_static_checks({"imbalance_at_peak": 0.021})[0].passed
+    from hmadem.protocols.results import MAX_IMBALANCE
+
+    assert q.QUASI_STATIC_LIMITS["imbalance_at_peak"][0] == MAX_IMBALANCE
     assert q.quasi_static_checks({}) == []
     custom = q.quasi_static_checks({"x": 3.0}, {"x": (2.0, "custom")})
     assert custom[0].passed is False and custom[0].limit == 2.0
