@@ -24,11 +24,14 @@ class DemoOptions:
     """The demo's choices (lengths in m unless the name says otherwise).
 
     mixture: a mixture of the library; fraction, seed: the synthetic section's target
-    aggregate fraction and seed; width_mm, height_mm: the window; radius: disk radius
-    (0.25 mm for speed, the paper's calibration disks; 0.127 mm is the paper's HMA
-    resolution, about 4x the disks); calibration_dir: a folder of cached single-phase
-    calibrations (hmadem calibrate) whose scales are applied, or None for Eqs. 9-17 as
-    they are.
+    aggregate fraction and seed; width_mm, height_mm: the window (the paper's 25 x 50
+    mm); radius: disk radius. The default 0.5 mm (about 1,500 disks) keeps the demo
+    within 3 minutes on 2 cores; the paper's resolution is 0.127 mm (about 22,000
+    disks, 16x the disks and 4x the steps: see docs/benchmarks.md).
+    calibration_dir: a folder of cached single-phase calibrations (hmadem calibrate)
+    whose scales are applied, or None for Eqs. 9-17 as they are. dump_every: particle
+    and bond dump interval of the compression, steps (frames for the force chains and
+    the crack map).
     """
 
     mixture: str = "ac5_neat"
@@ -36,8 +39,9 @@ class DemoOptions:
     seed: int = 1
     width_mm: float = 25.0
     height_mm: float = 50.0
-    radius: float = 0.25 * MM
+    radius: float = 0.5 * MM
     calibration_dir: str | None = None
+    dump_every: int = 6000
     progress: bool | None = None
 
     def to_dict(self) -> dict[str, Any]:
@@ -97,7 +101,8 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
                             progress=options.progress)
     say("4/5 uniaxial compression to failure")
     uni = protocols.uniaxial(model_dir, out / "uniaxial", overwrite=overwrite,
-                             progress=options.progress)
+                             progress=options.progress, dump_every=options.dump_every,
+                             bond_dump_every=options.dump_every)
 
     say("5/5 corrections (Eqs. 19-22) and report")
     e_i, s_i = float(mod.modulus_pa), float(uni.peak_stress_pa)

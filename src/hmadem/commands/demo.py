@@ -17,7 +17,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mixture", default="ac5_neat", help="mixture of the library [ac5_neat]")
     p.add_argument("--fraction", type=float, default=0.5, help="target aggregate fraction [0.5]")
     p.add_argument("--seed", type=int, default=1, help="seed of the synthetic section [1]")
-    p.add_argument("--radius-mm", type=float, default=0.25, help="disk radius, mm [0.25]")
+    p.add_argument("--radius-mm", type=float, default=0.5,
+                   help="disk radius, mm [0.5; the paper's resolution is 0.127]")
     p.add_argument("--calibration", metavar="DIR",
                    help="apply the single-phase calibrations cached in DIR (hmadem calibrate)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output folder")

@@ -223,7 +223,8 @@ def _flatten(d: Mapping[str, Any], out: dict[str, Any] | None = None) -> dict[st
 # ----------------------------------------------------------------------------- records
 @dataclass(frozen=True)
 class RunRecord:
-    """What a driver run produced: the time series (pandas DataFrame) and its facts."""
+    """What a driver run produced: the time series (pandas DataFrame) and its facts.
+    Under MPI only rank 0's record holds the series (the others get an empty one)."""
 
     protocol: str
     run_dir: Path
@@ -559,7 +560,14 @@ def run_protocol(
         engine.close()
 
     wall = time.perf_counter() - t_start
-    df = read_timeseries(run_dir / "timeseries.txt", initial_bonds=bonds0)
+    # rank 0 wrote the file and reads it back; the other ranks must not read a file
+    # that rank 0 may not have flushed yet: they return an empty series
+    if rank0:
+        df = read_timeseries(run_dir / "timeseries.txt", initial_bonds=bonds0)
+    else:
+        import pandas as pd
+
+        df = pd.DataFrame(columns=["step", *SERIES_COLUMNS])
     info.update({
         "run_time_s": wall, "lammps_loop_time_s": loop_time,
         "particle_steps_per_s": (natoms0 * steps_done / loop_time) if loop_time > 0 else None,

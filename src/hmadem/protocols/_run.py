@@ -1,4 +1,6 @@
-"""Run a protocol with the driver, analyse its series, write results.json (rank 0)."""
+"""Run a protocol with the driver, analyse its series, write results.json (rank 0).
+
+Under MPI the other ranks return a TestResult with the run facts only."""
 
 from __future__ import annotations
 
@@ -34,6 +36,9 @@ def run_and_record(protocol: str, analyse: Callable[..., dict[str, Any]], model_
     s = _settings(settings, overrides)
     rec = run_protocol(protocol, model_dir, run_dir, s, resume=resume, overwrite=overwrite,
                        coeffs=coeffs, extra_vars=extra_vars)
+    if mpi_rank() != 0:  # rank 0 reads the series and analyses it (see RunRecord)
+        return R.TestResult(protocol=protocol, run_dir=str(Path(run_dir).resolve()),
+                            **R.run_facts(rec.info))
     values = analyse(rec.timeseries, rec.info, **(analyse_kw or {}))
     extra = dict(values.pop("extra", {}))
     extra["timestep"] = rec.info.get("timestep")

@@ -74,8 +74,29 @@ def write_frequency_coefficients(model_dir: str | os.PathLike, path: str | os.Pa
                            if k in CoeffOptions.__dataclass_fields__})
     names = {"aggregate": 1, "matrix": 2, "interface": 3, "plate_bottom": 4, "plate_top": 5}
     density = {names[k]: float(v) for k, v in (side.get("density_kg_m3") or {}).items() if k in names}
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    return write_coefficients(path, mixture_micro(mix, mopt), density=density or None, options=copt)
+    micro = mixture_micro(mix, mopt)
+    from ..lmp.driver import mpi_rank
+
+    if mpi_rank() == 0:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        return write_coefficients(path, micro, density=density or None, options=copt)
+    # other MPI ranks: wait until rank 0's file holds exactly what it must hold
+    import time
+
+    from ..lmp.coeffs import coefficients, format_coefficients
+
+    data = coefficients(micro, density=density or None, options=copt)
+    expected = format_coefficients(data)
+    deadline = time.monotonic() + 120.0
+    while True:
+        try:
+            if Path(path).read_text() == expected:
+                return data
+        except OSError:
+            pass
+        if time.monotonic() > deadline:
+            raise InputError(f"quasi_elastic(): rank 0 did not write {path} within 120 s")
+        time.sleep(0.05)
 
 
 def quasi_elastic(model_dir: str | os.PathLike, run_root: str | os.PathLike,
@@ -99,8 +120,7 @@ def quasi_elastic(model_dir: str | os.PathLike, run_root: str | os.PathLike,
             raise InputError(f"quasi_elastic(): frequencies must be positive (Hz), got {f!r}")
         run = root / f"f_{f:g}Hz"
         coeffs = root / f"coeffs_f_{f:g}Hz.in"
-        if mpi_rank() == 0:
-            write_frequency_coefficients(model_dir, coeffs, e_am, mixture=mixture)
+        write_frequency_coefficients(model_dir, coeffs, e_am, mixture=mixture)
         res = modulus(model_dir, run, settings, coeffs=coeffs, overwrite=overwrite, **overrides)
         results.append(res)
         rows.append({"frequency_hz": float(f), "matrix_modulus_pa": float(e_am),
