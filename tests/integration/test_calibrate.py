@@ -1,0 +1,41 @@
+"""Single-phase calibration on a tiny specimen: real LAMMPS runs, a few seconds each."""
+
+import json
+
+import pytest
+
+from hmadem.calibrate import CalibrationOptions, calibrate
+from hmadem.errors import InputError
+
+pytestmark = pytest.mark.lammps
+
+
+def test_modulus_calibration_hits_target_and_is_cached(tmp_path):
+    opts = CalibrationOptions(n_particles=150, calibrate_strength=False, max_iterations=3)
+    lines = []
+    cal = calibrate("ac5_neat", tmp_path, options=opts, log=lines.append, progress=False)
+    assert cal.modulus_converged
+    assert abs(cal.modulus_pa / 391e6 - 1) <= 0.02 and abs(cal.modulus_error) <= 0.02
+    # Eq. 11 alone makes the hexagonal lattice stiffer than E: the scale is below 1
+    first = cal.iterations[0]
+    assert first["modulus_pa"] > 1.2 * 391e6 and 0.6 < cal.stiffness_scale < 0.85
+    # E is linear in the stiffness scale: the proportional update lands in one step
+    assert len(cal.iterations) == 2
+    # the lattice's Poisson's ratio: (kn - ks) / (3 kn + ks) = 0.2 for ks = kn / 3
+    assert cal.poisson_ratio == pytest.approx(0.2, abs=0.02)
+    assert any("Poisson" in n for n in cal.notes)
+    assert len(lines) == 2
+    # cached: the same inputs read back without running (no new run folders)
+    folders = sorted(p.name for p in tmp_path.rglob("run-*"))
+    again = calibrate("ac5_neat", tmp_path, options=opts, progress=False)
+    assert again == cal
+    assert sorted(p.name for p in tmp_path.rglob("run-*")) == folders
+    saved = json.loads(next(tmp_path.glob("ac5_neat-*/calibration.json")).read_text())
+    assert saved["stiffness_scale"] == cal.stiffness_scale
+
+
+def test_bad_options():
+    with pytest.raises(InputError, match="n_particles"):
+        CalibrationOptions(n_particles=3)
+    with pytest.raises(InputError, match="modulus_tol"):
+        CalibrationOptions(modulus_tol=-0.1)
