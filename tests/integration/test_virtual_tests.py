@@ -192,7 +192,7 @@ def test_mpi_two_ranks_match_serial(models, tmp_path):
                            str(models["mat"]), "-o", str(out), "--rate-m-s", "0.05",
                            "--max-strain", "6e-3", "--np", "2", "--no-progress", "--json"],
                           capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     res = json.loads(proc.stdout)
     assert res["nprocs"] == 2 and res["stopped_by"] == "max_strain"
     assert res["peak_stress_pa"] == pytest.approx(serial.peak_stress_pa, rel=0.02)

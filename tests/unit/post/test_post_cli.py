@@ -38,7 +38,12 @@ def test_report_writes_html(tiny, driver, tmp_path, capsys):
     out = tmp_path / "batch.html"
     assert main(["report", tiny, driver, "-o", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
-    assert out.read_text().count("<img") == 3  # curves, modulus vs V_i, bounds
+    html = out.read_text()
+    batch, detail = html.split("<h2>Runs in detail</h2>")
+    assert batch.count("<img") == 3  # curves, modulus vs V_i, bounds
+    # two runs: each gets its own figures (at least specimen and curve)
+    assert "<h3>tiny_run" in detail and "<h3>driver_run" in detail
+    assert detail.count("<img") >= 4
 
 
 def test_measured_csv_drives_measured_vs_predicted(tiny, driver, tmp_path, capsys):

@@ -64,12 +64,16 @@ def test_batch_report(runs):
     ss = [summarize_run(r) for r in runs]
     ss[0]["measured_modulus_pa"] = 2.0e8
     ss[1]["measured_modulus_pa"] = 1.5e9
-    text = batch_report(runs, summaries=ss)
+    text = batch_report(runs, summaries=ss, per_run_figures=False)
     assert "Virtual test batch report: 2 runs" in text
     assert text.count("<tr>") >= 3  # header + 2 runs (+ checks tables)
     for fig in ("curves", "modulus_vs_fraction", "measured_vs_predicted", "bounds"):
         assert f'id="fig-{fig}"' in text
     assert len(_pngs(text)) == 4
+    assert "Runs in detail" not in text
+    # by default a batch of <= 4 runs also shows each run's own figures
+    detailed = batch_report(runs, summaries=ss)
+    assert "Runs in detail" in detailed and len(_pngs(detailed)) > 4
 
 
 def _chromium(*args, timeout=60):
