@@ -60,7 +60,7 @@ COLUMN_ALIASES: dict[str, tuple[str, ...]] = {
     "id2": ("id2", "batom2", "patom2", "atom2", "j", "c_bprop[2]"),
     "type": ("type", "btype", "bond_type"),
     "dist_m": ("dist_m", "dist", "distance_m", "r_m"),
-    "force_n": ("force_n", "force_normal_n", "force", "f_n", "fmag_n"),
+    "force_n": ("force_n", "force_x_dist_n_m", "force_normal_n", "force", "f_n", "fmag_n"),
     "fx_n": ("fx_n", "fx"),
     "fy_n": ("fy_n", "fy"),
     "x_m": ("x_m", "x", "xc_m"),
@@ -727,8 +727,8 @@ class RunDir:
         (F = 100 N at r = 2.001 mm is dumped as 0.2001; ``bpm/spring`` reports 100).
         The style's extra values ``b5 b6 b7`` are the total bond force vector on the
         first atom, in N, unscaled; ``b1`` is the reference length. Unless ``raw``,
-        ``force_n`` (from the ``force`` keyword: the runner's ``force_normal_n``) is
-        divided by ``dist_m`` for that style (see :meth:`bond_force_factor_is_distance`);
+        ``force_n`` (from the ``force`` keyword: the runner's ``force_x_dist_n_m``,
+        ``force_normal_n`` in older runs) is divided by ``dist_m`` for that style (see :meth:`bond_force_factor_is_distance`);
         ``fx_n``/``fy_n`` are left as dumped (the runner's are b5/b6). Without a dist
         column the force cannot be recovered and an InputError says so.
         """
