@@ -10,8 +10,15 @@ a strength scale (on Sn, Ss) are adjusted until
 - the 150 microstrain load-unload test gives the target E within ``modulus_tol`` (2 %),
 - the uniaxial compression gives the target sigma_c within ``strength_tol`` (5 %).
 
-E is linear in the stiffness scale and sigma_c close to linear in the strength scale, so a
-secant update converges in two or three runs. The kn/ks ratio is kept (Eq. 11 with
+E is linear in the stiffness scale, so the modulus converges in two runs. sigma_c is
+meant to follow the strength scale (a log-log secant update), but on the regular lattice
+with LAMMPS's bpm/rotational it hardly does: the bond breaks when a linear sum of its
+normal and shear forces reaches 1, compression lowers that sum, and broken bonds go on
+carrying compression as frictional contacts, so the peak stress is set by friction and
+lattice geometry more than by Sn, Ss (on a 400-disk AC5-neat specimen, strength scales
+1 -> 0.03 moved sigma_c from 7.7 to 7.0 MPa). A strength calibration that does not
+converge is reported as such (``strength_converged`` False, with the measured
+sensitivity in the notes), never forced. The kn/ks ratio is kept (Eq. 11 with
 Eq. 12): it sets the lattice's Poisson's ratio, (kn - ks) / (3 kn + ks) for the hexagonal
 lattice, which can never exceed 1/3 — reported against the target nu, not matched. The
 tensile strength is not calibrated (no direct-tension protocol); what the lattice's
@@ -230,6 +237,8 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
             history.append((s, sc))
             s = _next_scale(history, target_s)
     notes = _notes(material, nu, sc)
+    if strength_ok is False:
+        notes.append(_strength_note(iterations))
     return Calibration(
         material=material.name, kind=material.kind, stiffness_scale=k, strength_scale=s,
         target_modulus_pa=target_e, modulus_pa=e, modulus_error=modulus_err,
@@ -264,6 +273,20 @@ def _notes(material: Material, nu: float | None, sc: float | None) -> list[str]:
             f"compressive/tensile strength ratio: lab {material.compressive_strength / material.tensile_strength:.3g}; "
             "the tensile strength is not calibrated (no direct-tension protocol)")
     return notes
+
+
+def _strength_note(iterations: list[dict[str, Any]]) -> str:
+    runs = [(it["strength_scale"], it["strength_pa"]) for it in iterations
+            if it["target"] == "compressive_strength"]
+    (s0, v0), (s1, v1) = min(runs), max(runs)
+    text = (f"compressive strength not matched in {len(runs)} runs: strength scales "
+            f"{s0:.3g}..{s1:.3g} gave sigma_c {min(v for _, v in runs) / 1e6:.4g}.."
+            f"{max(v for _, v in runs) / 1e6:.4g} MPa")
+    if s1 > s0 and v0 > 0 and v1 > 0:
+        slope = math.log(v1 / v0) / math.log(s1 / s0)
+        text += (f" (d ln sigma_c / d ln S = {slope:.2g}: the peak is set by friction and "
+                 "lattice geometry more than by the bond strengths)")
+    return text
 
 
 def _write(model_dir: Path, assembly, micro, mixture: Mixture) -> None:

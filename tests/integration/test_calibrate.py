@@ -39,3 +39,17 @@ def test_bad_options():
         CalibrationOptions(n_particles=3)
     with pytest.raises(InputError, match="modulus_tol"):
         CalibrationOptions(modulus_tol=-0.1)
+
+
+def test_strength_calibration_reports_what_it_reached(tmp_path):
+    opts = CalibrationOptions(n_particles=150, max_iterations=2)
+    cal = calibrate("ac5_neat", tmp_path, options=opts, progress=False)
+    runs = [it for it in cal.iterations if it["target"] == "compressive_strength"]
+    assert 1 <= len(runs) <= 2
+    # the reported error is the last run's, against the material's sigma_c
+    assert cal.target_strength_pa == pytest.approx(3.1e6, rel=1e-9)  # Table 2, AC5 neat
+    assert cal.strength_pa == runs[-1]["strength_pa"] > 0
+    assert cal.strength_error == pytest.approx(cal.strength_pa / cal.target_strength_pa - 1)
+    assert cal.strength_converged == (abs(cal.strength_error) <= opts.strength_tol)
+    if not cal.strength_converged:
+        assert any(n.startswith("compressive strength not matched in") for n in cal.notes)

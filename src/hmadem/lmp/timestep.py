@@ -105,7 +105,10 @@ def read_data_file(path: str | os.PathLike) -> ModelArrays:
 
     Atoms columns: ``id mol type diameter density x y z``; the mass is LAMMPS's,
     ``density * 4/3 pi r^3`` (hmadem's data files store the equivalent sphere density
-    so that this is the disk's mass). Independent of LAMMPS (pure text parsing).
+    so that this is the disk's mass). Independent of LAMMPS (pure text parsing): a
+    second reading of the file besides LAMMPS's own, and not MDAnalysis's DATAParser
+    because that drops the diameter and density columns the time step needs
+    (hmadem.post reads the same file through MDAnalysis for ids, types and bonds).
     """
     p = Path(path)
     try:
