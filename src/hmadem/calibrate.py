@@ -10,20 +10,21 @@ a strength scale (on Sn, Ss) are adjusted until
 - the 150 microstrain load-unload test gives the target E within ``modulus_tol`` (2 %),
 - the uniaxial compression gives the target sigma_c within ``strength_tol`` (5 %).
 
-E is linear in the stiffness scale, so the modulus converges in two runs. sigma_c is
-meant to follow the strength scale (a log-log secant update), but on the regular lattice
-with LAMMPS's bpm/rotational it hardly does: the bond breaks when a linear sum of its
-normal and shear forces reaches 1, compression lowers that sum, and broken bonds go on
-carrying compression as frictional contacts, so the peak stress is set by friction and
-lattice geometry more than by Sn, Ss (on a 400-disk AC5-neat specimen, strength scales
-1 -> 0.03 moved sigma_c from 7.7 to 7.0 MPa). A strength calibration that does not
-converge is reported as such (``strength_converged`` False, with the measured
-sensitivity in the notes), never forced. The kn/ks ratio is kept (Eq. 11 with
+E is linear in the stiffness scale, so the modulus converges in two runs. The
+compressive strength is matched with the scale of the bonds' SHEAR strength Ss alone
+(Sn stays Eq. 13's, set by the tensile strength). Why the shear strength: LAMMPS's
+bpm/rotational breaks a bond when a linear sum of its normal and shear forces, each over
+its strength, reaches 1, with the normal force signed, so compression raises the shear
+force a bond survives roughly as |Fr| Fcs / Fcr. The peak stress of a compressed lattice
+is then set by the ratio Ss/Sn, not by the scale of both: on a 400-disk AC5-neat
+specimen (R = 0.25 mm), both strengths x 1 -> x 0.25 moved sigma_c only from 7.7 to 7.3
+MPa (friction x 0 changed nothing), while Ss x 1, 0.5, 0.2, 0.05 gave 7.7, 5.8, 1.6, 0.65
+MPa. The update is a secant in log-log. A calibration that does not converge is
+reported as such (``strength_converged`` False, with the measured sensitivity in the
+notes), never forced. The kn/ks ratio is kept (Eq. 11 with
 Eq. 12): it sets the lattice's Poisson's ratio, (kn - ks) / (3 kn + ks) for the hexagonal
 lattice, which can never exceed 1/3 — reported against the target nu, not matched. The
-tensile strength is not calibrated (no direct-tension protocol); what the lattice's
-compressive/tensile ratio is cannot be matched by one strength scale either: both are
-reported.
+tensile strength is not calibrated (no direct-tension protocol); Sn is left at Eq. 13.
 
 Results are cached by the hash of their inputs (material, options, hmadem version) in
 ``cache_dir/<material>-<hash>/calibration.json``.
@@ -91,7 +92,8 @@ class Calibration:
     material: str
     kind: str
     stiffness_scale: float
-    strength_scale: float
+    strength_scale: float  #: on Sn and Ss (1: the calibration leaves Eq. 13's Sn)
+    shear_strength_scale: float  #: on Ss alone: the compressive-strength lever
     target_modulus_pa: float
     modulus_pa: float
     modulus_error: float
@@ -116,14 +118,16 @@ class Calibration:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Calibration":
         d = dict(d)
+        d.setdefault("shear_strength_scale", 1.0)  # calibrations before 0.x
         d["iterations"] = tuple(d["iterations"])
         d["notes"] = tuple(d["notes"])
         return cls(**d)
 
     @property
-    def scales(self) -> tuple[float, float]:
-        """(stiffness, strength): what :func:`hmadem.micro.scaled` takes per phase."""
-        return (self.stiffness_scale, self.strength_scale)
+    def scales(self) -> tuple[float, float, float]:
+        """(stiffness, strength, shear_strength): what :func:`hmadem.micro.scaled` takes
+        per phase."""
+        return (self.stiffness_scale, self.strength_scale, self.shear_strength_scale)
 
 
 def single_phase_mixture(material: Material) -> Mixture:
@@ -137,7 +141,7 @@ def single_phase_mixture(material: Material) -> Mixture:
 def calibration_key(material: Material, options: CalibrationOptions) -> str:
     """Hash of everything a calibration depends on."""
     blob = json.dumps({"material": material.to_dict(), "options": options.to_dict(),
-                       "hmadem": __version__}, sort_keys=True, default=str)
+                       "hmadem": __version__, "strength_lever": "shear_strength"}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -181,13 +185,14 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
                                      aspect=options.aspect, kind=material.kind)
     iterations: list[dict[str, Any]] = []
 
-    def run(protocol: str, k: float, s: float, n: int):
+    def run(protocol: str, k: float, s: float, n: int):  # s: the shear-strength scale
         tag = f"{protocol}-{n}"
         model_dir = folder / f"model-{tag}"
         run_dir = folder / f"run-{tag}"
         shutil.rmtree(model_dir, ignore_errors=True)
         shutil.rmtree(run_dir, ignore_errors=True)
-        _write(model_dir, assembly, scaled(micro0, stiffness=k, strength=s), mixture)
+        _write(model_dir, assembly, scaled(micro0, stiffness=k, matrix=(1.0, 1.0, s),
+                                               aggregate=(1.0, 1.0, s)), mixture)
         fn = protocols.modulus if protocol == "modulus" else protocols.uniaxial
         overrides = dict(options.modulus_settings if protocol == "modulus" else options.strength_settings)
         if progress is not None:
@@ -202,7 +207,7 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         res = run("modulus", k, 1.0, n)
         e, nu = float(res.modulus_pa), res.poisson_ratio
         err = e / target_e - 1.0
-        iterations.append({"target": "modulus", "stiffness_scale": k, "strength_scale": 1.0,
+        iterations.append({"target": "modulus", "stiffness_scale": k, "shear_strength_scale": 1.0,
                            "modulus_pa": e, "error": err, "poisson_ratio": nu,
                            "quasi_static": res.quasi_static, "run_dir": res.run_dir})
         say(f"{material.name}: modulus run {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
@@ -213,7 +218,7 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         k *= target_e / e
     modulus_err = e / target_e - 1.0
 
-    # 2. strength scale: sigma_c nearly linear in it
+    # 2. shear-strength scale: sigma_c rises with it (see the module's docstring)
     target_s = material.compressive_strength
     s, sc, strength_ok = 1.0, None, None
     if options.calibrate_strength:
@@ -224,12 +229,12 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
             sc = float(res.peak_stress_pa)
             err = sc / target_s - 1.0
             iterations.append({"target": "compressive_strength", "stiffness_scale": k,
-                               "strength_scale": s, "strength_pa": sc, "error": err,
+                               "shear_strength_scale": s, "strength_pa": sc, "error": err,
                                "strain_at_peak": res.strain_at_peak,
                                "quasi_static": res.quasi_static,
                                "imbalance_at_peak": res.imbalance_at_peak,
                                "run_dir": res.run_dir})
-            say(f"{material.name}: strength run {n + 1}: S x {s:.5g} -> sigma_c = "
+            say(f"{material.name}: strength run {n + 1}: Ss x {s:.5g} -> sigma_c = "
                 f"{sc / 1e6:.5g} MPa ({100 * err:+.2f} %)")
             if abs(err) <= options.strength_tol:
                 strength_ok = True
@@ -240,7 +245,8 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
     if strength_ok is False:
         notes.append(_strength_note(iterations))
     return Calibration(
-        material=material.name, kind=material.kind, stiffness_scale=k, strength_scale=s,
+        material=material.name, kind=material.kind, stiffness_scale=k, strength_scale=1.0,
+        shear_strength_scale=s,
         target_modulus_pa=target_e, modulus_pa=e, modulus_error=modulus_err,
         target_strength_pa=target_s, strength_pa=sc,
         strength_error=None if sc is None else sc / target_s - 1.0,
@@ -251,7 +257,8 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
 
 
 def _next_scale(history: list[tuple[float, float]], target: float) -> float:
-    """Next strength scale: proportional for the first step, then a secant in log-log."""
+    """Next shear-strength scale: proportional for the first step, then a secant in
+    log-log (falling back on proportional when the slope is noisy)."""
     s, v = history[-1]
     if len(history) < 2 or history[-2][1] == v or history[-2][0] == s:
         return s * target / v
@@ -276,16 +283,15 @@ def _notes(material: Material, nu: float | None, sc: float | None) -> list[str]:
 
 
 def _strength_note(iterations: list[dict[str, Any]]) -> str:
-    runs = [(it["strength_scale"], it["strength_pa"]) for it in iterations
+    runs = [(it["shear_strength_scale"], it["strength_pa"]) for it in iterations
             if it["target"] == "compressive_strength"]
     (s0, v0), (s1, v1) = min(runs), max(runs)
-    text = (f"compressive strength not matched in {len(runs)} runs: strength scales "
+    text = (f"compressive strength not matched in {len(runs)} runs: shear-strength scales "
             f"{s0:.3g}..{s1:.3g} gave sigma_c {min(v for _, v in runs) / 1e6:.4g}.."
             f"{max(v for _, v in runs) / 1e6:.4g} MPa")
     if s1 > s0 and v0 > 0 and v1 > 0:
         slope = math.log(v1 / v0) / math.log(s1 / s0)
-        text += (f" (d ln sigma_c / d ln S = {slope:.2g}: the peak is set by friction and "
-                 "lattice geometry more than by the bond strengths)")
+        text += f" (d ln sigma_c / d ln Ss = {slope:.2g})"
     return text
 
 
@@ -296,8 +302,8 @@ def _write(model_dir: Path, assembly, micro, mixture: Mixture) -> None:
                 figure=False)
 
 
-def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture) -> dict[str, tuple[float, float]]:
-    """Per-phase (stiffness, strength) scales of ``mixture`` for :func:`hmadem.micro.scaled`."""
+def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture) -> dict[str, tuple[float, ...]]:
+    """Per-phase (stiffness, strength, shear_strength) scales of ``mixture`` for :func:`hmadem.micro.scaled`."""
     out = {}
     for role in ("aggregate", "matrix"):
         name = getattr(mixture, role).name

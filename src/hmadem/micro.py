@@ -292,32 +292,47 @@ def table3(mixtures: Iterable[Mixture], options: MicroOptions = MicroOptions()):
     return pd.DataFrame(columns, index=[label for _, label, _ in TABLE3_ROWS])
 
 
-def scaled_phase(phase: PhaseMicro, *, stiffness: float = 1.0, strength: float = 1.0) -> PhaseMicro:
-    """``phase`` with kn, ks multiplied by ``stiffness`` and Sn, Ss by ``strength``."""
+def scaled_phase(phase: PhaseMicro, *, stiffness: float = 1.0, strength: float = 1.0,
+                 shear_strength: float = 1.0) -> PhaseMicro:
+    """``phase`` with kn, ks multiplied by ``stiffness``, Sn, Ss by ``strength`` and Ss
+    once more by ``shear_strength``."""
     from dataclasses import replace
 
     _check_scale(stiffness, "stiffness")
     _check_scale(strength, "strength")
+    _check_scale(shear_strength, "shear_strength")
     return replace(phase, kn=phase.kn * stiffness, ks=phase.ks * stiffness,
-                   sn=phase.sn * strength, ss=phase.ss * strength)
+                   sn=phase.sn * strength, ss=phase.ss * strength * shear_strength)
 
 
 def scaled(micro: MixtureMicro, *, stiffness: float = 1.0, strength: float = 1.0,
-           aggregate: tuple[float, float] | None = None,
-           matrix: tuple[float, float] | None = None) -> MixtureMicro:
+           aggregate: tuple[float, ...] | None = None,
+           matrix: tuple[float, ...] | None = None) -> MixtureMicro:
     """Micro parameters with stiffness and strength multipliers applied.
 
     ``stiffness`` / ``strength`` scale every phase and the interface; ``aggregate`` and
-    ``matrix`` give per-phase (stiffness, strength) factors on top (a calibration's
-    result). The interface follows the matrix: its parallel-bond stiffness comes from
-    the matrix kn, ks (Eq. 14) and its contact is in series with both phases.
+    ``matrix`` give per-phase factors on top (a calibration's result): (stiffness,
+    strength) or (stiffness, strength, shear_strength), the last on Ss alone. The
+    interface follows the matrix's stiffness and strength factors: its parallel-bond
+    stiffness comes from the matrix kn, ks (Eq. 14) and its contact is in series with
+    both phases; its strengths are the lab's bond test's, so the matrix's shear factor
+    (calibrated on the matrix's own compressive strength) is not applied to them.
     """
     from dataclasses import replace
 
-    ak, as_ = aggregate or (1.0, 1.0)
-    mk, ms = matrix or (1.0, 1.0)
-    agg = scaled_phase(micro.aggregate, stiffness=stiffness * ak, strength=strength * as_)
-    mat = scaled_phase(micro.matrix, stiffness=stiffness * mk, strength=strength * ms)
+    def factors(t, role):
+        t = tuple(t or (1.0, 1.0))
+        if len(t) not in (2, 3):
+            raise InputError(f"scaled(): {role} factors are (stiffness, strength[, shear_strength]), "
+                             f"got {t!r}")
+        return t if len(t) == 3 else (*t, 1.0)
+
+    ak, as_, ash = factors(aggregate, "aggregate")
+    mk, ms, msh = factors(matrix, "matrix")
+    agg = scaled_phase(micro.aggregate, stiffness=stiffness * ak, strength=strength * as_,
+                       shear_strength=ash)
+    mat = scaled_phase(micro.matrix, stiffness=stiffness * mk, strength=strength * ms,
+                       shear_strength=msh)
     itf = micro.interface
     k, s = stiffness * mk, strength * ms
     itf = replace(itf, kpn=itf.kpn * k, kps=itf.kps * k,

@@ -42,10 +42,18 @@ def test_bad_options():
 
 
 def test_strength_calibration_reports_what_it_reached(tmp_path):
-    opts = CalibrationOptions(n_particles=150, max_iterations=2)
+    opts = CalibrationOptions(n_particles=150, max_iterations=3)
     cal = calibrate("ac5_neat", tmp_path, options=opts, progress=False)
     runs = [it for it in cal.iterations if it["target"] == "compressive_strength"]
-    assert 1 <= len(runs) <= 2
+    assert 1 <= len(runs) <= 3
+    # the lever is the bonds' shear strength; Sn stays Eq. 13's
+    assert cal.strength_scale == 1.0 and cal.scales == (cal.stiffness_scale, 1.0,
+                                                         cal.shear_strength_scale)
+    # Eq. 13's bonds make the lattice far too strong in compression (~12 MPa vs 3.1)
+    assert runs[0]["shear_strength_scale"] == 1.0 and runs[0]["strength_pa"] > 2 * 3.1e6
+    # the shear-strength scale moves sigma_c: the second run is much closer
+    if len(runs) > 1:
+        assert abs(runs[1]["error"]) < 0.5 * abs(runs[0]["error"])
     # the reported error is the last run's, against the material's sigma_c
     assert cal.target_strength_pa == pytest.approx(3.1e6, rel=1e-9)  # Table 2, AC5 neat
     assert cal.strength_pa == runs[-1]["strength_pa"] > 0

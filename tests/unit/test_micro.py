@@ -143,3 +143,12 @@ def test_scaled_multiplies_and_keeps_series_consistent():
     assert m.aggregate.kn == mixture_micro(MIXES[0]).aggregate.kn  # input untouched
     with pytest.raises(InputError, match="stiffness multiplier"):
         scaled(m, stiffness=0.0)
+    # a calibration's shear-strength factor acts on Ss alone, not on Sn or the interface
+    sh = scaled(m, matrix=(1.0, 2.0, 0.25))
+    assert sh.matrix.sn == 2 * m.matrix.sn and sh.matrix.ss == pytest.approx(0.5 * m.matrix.ss)
+    assert sh.interface.tau_po == 2 * m.interface.tau_po
+    assert sh.aggregate.ss == m.aggregate.ss
+    with pytest.raises(InputError, match="stiffness, strength"):
+        scaled(m, matrix=(1.0,))
+    with pytest.raises(InputError, match="shear_strength multiplier"):
+        scaled(m, aggregate=(1.0, 1.0, -1.0))

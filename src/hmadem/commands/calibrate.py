@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{name}: stiffness x {c.stiffness_scale:.4g} -> E = {c.modulus_pa / 1e6:.5g} MPa "
                   f"(target {c.target_modulus_pa / 1e6:.5g}, {100 * c.modulus_error:+.2f} %)")
             if c.strength_pa is not None:
-                print(f"{name}: strength x {c.strength_scale:.4g} -> sigma_c = "
+                print(f"{name}: shear strength x {c.shear_strength_scale:.4g} -> sigma_c = "
                       f"{c.strength_pa / 1e6:.4g} MPa (target {c.target_strength_pa / 1e6:.4g}, "
                       f"{100 * c.strength_error:+.1f} %, "
                       f"{'converged' if c.strength_converged else 'NOT converged'})")
