@@ -87,8 +87,9 @@ class ReproduceOptions:
     aggregate ``fraction`` and ``seed`` (the same section for every mixture, so that
     the mixtures differ by their materials only), stones from ``min_stone_m``; or
     ``scans``: {mixture: image path}, segmented with scan_polarity,
-    scan_specimen_mask, at scan_m_per_px or scan_dpi, cut to scan_window_m (x, y,
-    width, height from the top-left corner; None: the whole image).
+    scan_specimen_mask and scan_min_aggregate_m (smaller stones are matrix), at
+    scan_m_per_px or scan_dpi, cut to scan_window_m (x, y, width, height from the
+    top-left corner; None: the whole image).
 
     radius_m: disk radius (paper 0.127 mm; 0.5 mm keeps the whole run near 20 minutes
     on 2 cores). calibrate: apply single-phase calibrations (cached in
@@ -120,6 +121,7 @@ class ReproduceOptions:
     scan_window_m: tuple[float, float, float, float] | None = None
     scan_polarity: str = "lighter"
     scan_specimen_mask: str = "auto"
+    scan_min_aggregate_m: float = 2.0 * MM
     radius_m: float = 0.5 * MM
     calibrate: bool = True
     calibration_dir: str | None = None
@@ -156,7 +158,7 @@ class ReproduceOptions:
         set_("frequencies_hz", tuple(_frequency(f, "frequencies_hz") for f in self.frequencies_hz))
         set_("fraction_sweep_frequencies_hz", tuple(
             _frequency(f, "fraction_sweep_frequencies_hz") for f in self.fraction_sweep_frequencies_hz))
-        for name in ("width_m", "height_m", "radius_m", "min_stone_m"):
+        for name in ("width_m", "height_m", "radius_m", "min_stone_m", "scan_min_aggregate_m"):
             _positive(getattr(self, name), f"ReproduceOptions(): {name}")
         if self.radius_m > 5 * MM:
             raise InputError(f"ReproduceOptions(): radius_m is in metres; {self.radius_m!r} m "
@@ -496,9 +498,12 @@ def applied_calibration(cal) -> dict[str, Any]:
     """The scales to apply from a :class:`~hmadem.calibrate.Calibration`: those of its
     best *tested* iterations (least |error|), with the errors they gave.
 
-    ``Calibration.stiffness_scale`` / ``strength_scale`` are the next update after the
-    last run when a target did not converge, so they were never tested; the errors it
-    reports belong to the run before. Here scale and error always belong together."""
+    ``Calibration.stiffness_scale`` / ``shear_strength_scale`` are the next update after
+    the last run when a target did not converge, so they were never tested; the errors
+    it reports belong to the run before. Here scale and error always belong together.
+    The phase's factors for :func:`hmadem.micro.scaled` are (stiffness, strength,
+    shear_strength): the calibration's lever of sigma_c is the bonds' shear strength Ss
+    (hmadem.calibrate says why), Sn keeps Eq. 13's value (strength = 1)."""
     its = list(cal.iterations)
     mod = [i for i in its if i.get("target") == "modulus"]
     strg = [i for i in its if i.get("target") == "compressive_strength"]
@@ -508,7 +513,8 @@ def applied_calibration(cal) -> dict[str, Any]:
     return {
         "material": cal.material, "kind": cal.kind,
         "stiffness_scale": bm["stiffness_scale"] if bm else 1.0,
-        "strength_scale": bs["strength_scale"] if bs else 1.0,
+        "strength_scale": float(getattr(cal, "strength_scale", 1.0)) if bs else 1.0,
+        "shear_strength_scale": _ss(bs) if bs else 1.0,
         "target_modulus_mpa": cal.target_modulus_pa / MPA,
         "modulus_mpa": bm["modulus_pa"] / MPA if bm else None,
         "modulus_error_percent": 100 * bm["error"] if bm else None,
@@ -519,14 +525,20 @@ def applied_calibration(cal) -> dict[str, Any]:
         "strength_mpa": bs["strength_pa"] / MPA if bs else None,
         "strength_error_percent": 100 * bs["error"] if bs else None,
         "strength_runs": len(strg),
-        "strength_history": [(i["strength_scale"], i["strength_pa"] / MPA) for i in strg],
+        "strength_history": [(_ss(i), i["strength_pa"] / MPA) for i in strg],
         "target_poisson_ratio": cal.target_poisson_ratio,
         "poisson_ratio": cal.poisson_ratio,
         "modulus_within_2_percent": bool(bm and abs(bm["error"]) <= TARGET_CAL_MODULUS),
         "strength_within_5_percent": (bool(abs(bs["error"]) <= TARGET_CAL_STRENGTH) if bs else None),
-        "scales_reported_by_calibrate": [cal.stiffness_scale, cal.strength_scale],
+        "scales_reported_by_calibrate": list(cal.scales),
         "notes": list(cal.notes),
     }
+
+
+def _ss(iteration: Mapping[str, Any]) -> float:
+    """The bond shear-strength scale of a strength iteration (older calibrations scaled
+    Sn and Ss together under ``strength_scale``)."""
+    return float(iteration.get("shear_strength_scale", iteration.get("strength_scale", 1.0)))
 
 
 def targets(cal_rows: Sequence[Mapping[str, Any]], t4: Sequence[Mapping[str, Any]],
@@ -794,12 +806,15 @@ def _calibrations(mixes, cal_dir: Path, options: ReproduceOptions, say) -> tuple
         rows[name] = row
         msg = (f"    applied: stiffness x {row['stiffness_scale']:.4g} (E {row['modulus_error_percent']:+.2f} %)")
         if row["strength_runs"]:
-            msg += f", strength x {row['strength_scale']:.4g} (sigma_c {row['strength_error_percent']:+.1f} %)"
+            msg += (f", bond shear strength Ss x {row['shear_strength_scale']:.4g} "
+                    f"(sigma_c {row['strength_error_percent']:+.1f} %)")
         say(msg)
-    scales = {mix.name: {"aggregate": (rows[mix.aggregate.name]["stiffness_scale"],
-                                       rows[mix.aggregate.name]["strength_scale"]),
-                         "matrix": (rows[mix.matrix.name]["stiffness_scale"],
-                                    rows[mix.matrix.name]["strength_scale"])} for mix in mixes}
+    def factors(name: str) -> tuple[float, float, float]:
+        r = rows[name]
+        return (r["stiffness_scale"], r["strength_scale"], r["shear_strength_scale"])
+
+    scales = {mix.name: {"aggregate": factors(mix.aggregate.name), "matrix": factors(mix.matrix.name)}
+              for mix in mixes}
     return list(rows.values()), scales
 
 
@@ -823,7 +838,8 @@ def _scan_section(path: str, options: ReproduceOptions) -> _Section:
     image = read_section(path)
     m_per_px = resolve_scale(image.shape, mm_per_px=None if options.scan_m_per_px is None
                              else options.scan_m_per_px / MM, dpi=options.scan_dpi)
-    params = SegmentParams(polarity=options.scan_polarity, specimen_mask=options.scan_specimen_mask)
+    params = SegmentParams(polarity=options.scan_polarity, specimen_mask=options.scan_specimen_mask,
+                           min_aggregate_size_mm=options.scan_min_aggregate_m / MM)
     pm = segment(image, m_per_px, params)
     return _Section(pm.labels, m_per_px, options.scan_window_m,
                     {"kind": "scan", "path": str(Path(path).resolve()), "sha256": file_sha256(path),
@@ -940,13 +956,17 @@ def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[s
                 f"off the target {r['target_modulus_mpa']:.4g} MPa); the calibration scales kn, ks by "
                 f"{r['stiffness_scale']:.4g} ({r['modulus_error_percent']:+.2f} % left).")
         if r["strength_runs"]:
-            hist = ", ".join(f"x{s:.3g} -> {v:.3g} MPa" for s, v in r["strength_history"])
+            hist = ", ".join(f"Ss x {s:.3g} -> {v:.3g} MPa" for s, v in r["strength_history"])
+            met = r["strength_within_5_percent"]
             notes.append(
-                f"{r['material']}: strength calibration {'met' if r['strength_within_5_percent'] else 'did NOT meet'} "
+                f"{r['material']}: the compressive strength calibration {'met' if met else 'did NOT meet'} "
                 f"5 % in {r['strength_runs']} run(s) (target sigma_c = {r['target_strength_mpa']:.3g} MPa; "
-                f"{hist}); the peak stress of the brittle lattice is not a smooth function of the bond "
-                f"strength scale, so a secant update does not converge reliably; the best tested scale "
-                f"{r['strength_scale']:.4g} ({r['strength_error_percent']:+.1f} %) is applied.")
+                f"{hist}). Its lever is the bonds' shear strength Ss (LAMMPS's bpm/rotational "
+                "breaks a bond on a linear sum of signed normal and shear forces over their "
+                "strengths, so scaling Sn and Ss together barely moves sigma_c); the peak of the "
+                "brittle lattice is noisy in Ss, so the secant update need not converge. The best "
+                f"tested Ss scale, {r['shear_strength_scale']:.4g} "
+                f"({r['strength_error_percent']:+.1f} %), is applied.")
         if r["target_poisson_ratio"] and r["poisson_ratio"] is not None \
                 and r["target_poisson_ratio"] > r["poisson_ratio"] + 0.02:
             notes.append(f"{r['material']}: Poisson's ratio {r['poisson_ratio']:.3f} on the lattice "
@@ -962,9 +982,13 @@ def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[s
     notes.append("test type: the measured E* is a dynamic (IDT) modulus and the ICS an indirect "
                  "compressive strength; the DEM runs (ours and the paper's) are uniaxial "
                  "compressions of a 2D section (the paper names both as causes of its differences).")
+    one = [percent_difference(r["back_calculated_mpa"], r["table2_1hz_mpa"])
+           for r in result["matrix_moduli"] if r["table2_1hz_mpa"] and r["back_calculated_mpa"]]
     notes.append("E*_AM at 5 and 25 Hz are not in the paper: back-calculated from Eq. 18 and "
-                 "Table 4's DEM E_c* (see the matrix-moduli table); at 1 Hz the same "
-                 "back-calculation gives values 1-6 % off Table 2, the paper's own scatter.")
+                 "Table 4's DEM E_c* (see the matrix-moduli table)"
+                 + (f"; at 1 Hz the same back-calculation gives "
+                    f"{', '.join(f'{d:+.1f} %' for d in one)} against Table 2, the scatter of "
+                    "the paper's own regression" if one else "") + ".")
     fit = result.get("eq18_fit") or {}
     if fit.get("exponent_c_per_frequency"):
         cs = ", ".join(f"{f} Hz: c = {v['c']:.3g}" for f, v in fit["exponent_c_per_frequency"].items())
@@ -1272,7 +1296,7 @@ the calibration scales.</p>
         ("uncalibrated_modulus_mpa", "E, Eqs. 9-17 (MPa)", ".5g"),
         ("stiffness_scale", "stiffness scale", ".4g"), ("modulus_mpa", "E, calibrated (MPa)", ".5g"),
         ("modulus_error_percent", "E error (%)", "pct"), ("target_strength_mpa", "target sigma_c (MPa)", ".4g"),
-        ("strength_scale", "strength scale", ".4g"), ("strength_mpa", "sigma_c (MPa)", ".4g"),
+        ("shear_strength_scale", "Ss scale", ".4g"), ("strength_mpa", "sigma_c (MPa)", ".4g"),
         ("strength_error_percent", "sigma_c error (%)", "pct"), ("strength_runs", "strength runs", "d"),
         ("poisson_ratio", "nu lattice", ".3f"), ("target_poisson_ratio", "nu target", ".3g")])
  if result['calibration'] else "<p class='na'>calibration off</p>"}

@@ -58,6 +58,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="aggregate lighter or darker than the matrix [lighter]")
     p.add_argument("--scan-specimen-mask", choices=("auto", "circle", "hull", "none"),
                    help="how the specimen is found in the scans [auto]")
+    p.add_argument("--scan-min-aggregate-mm", type=float,
+                   help="smallest aggregate kept in the scans, equivalent diameter mm [2.0]")
     p.add_argument("--calibration-dir", metavar="DIR",
                    help="cache of the single-phase calibrations [OUTDIR/calibration]")
     p.add_argument("--no-calibration", action="store_true", help="Eqs. 9-17 as they are")
@@ -128,6 +130,8 @@ def options_from_args(args: argparse.Namespace):
         ch["scans"] = dict(_pairs(args.scan, "--scan", "="))
     if args.scan_mm_per_px is not None:
         ch["scan_m_per_px"] = args.scan_mm_per_px * MM
+    if args.scan_min_aggregate_mm is not None:
+        ch["scan_min_aggregate_m"] = args.scan_min_aggregate_mm * MM
     if args.scan_window_mm is not None:
         ch["scan_window_m"] = tuple(v * MM for v in args.scan_window_mm)
     if args.no_calibration:
