@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from . import __version__
-from .errors import InputError
+from .errors import InputError, RunError
 from .materials import Interface, Library, Material, Mixture
 from .safety import check_path, check_token
 
@@ -225,7 +225,13 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         strength_ok = False
         history: list[tuple[float, float]] = []
         for n in range(options.max_iterations):
-            res = run("uniaxial", k, s, n)
+            try:
+                res = run("uniaxial", k, s, n)
+            except RunError as exc:  # e.g. a blow-up: recorded, the calibration ends there
+                iterations.append({"target": "compressive_strength", "stiffness_scale": k,
+                                   "shear_strength_scale": s, "failed": str(exc)})
+                say(f"{material.name}: strength run {n + 1}: Ss x {s:.5g} failed: {exc}")
+                break
             sc = float(res.peak_stress_pa)
             err = sc / target_s - 1.0
             iterations.append({"target": "compressive_strength", "stiffness_scale": k,
@@ -241,6 +247,9 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
                 break
             history.append((s, sc))
             s = _next_scale(history, target_s)
+        if not strength_ok:
+            # not matched: keep the run that came closest, not an untried scale
+            s, sc = min(history, key=lambda h: abs(h[1] / target_s - 1.0)) if history else (1.0, None)
     notes = _notes(material, nu, sc)
     if strength_ok is False:
         notes.append(_strength_note(iterations))
@@ -257,8 +266,23 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
 
 
 def _next_scale(history: list[tuple[float, float]], target: float) -> float:
-    """Next shear-strength scale: proportional for the first step, then a secant in
-    log-log (falling back on proportional when the slope is noisy)."""
+    """Next shear-strength scale from the (scale, sigma_c) runs so far.
+
+    sigma_c rises with the scale but in steps (a lattice fails row by row), so: once
+    runs lie on both sides of the target, interpolate in log-log between the closest
+    pair that brackets it, kept inside the middle of the bracket (a safeguarded
+    regula falsi); before that, a proportional step, or a log-log secant through the
+    last two runs.
+    """
+    below = [(s, v) for s, v in history if v < target]
+    above = [(s, v) for s, v in history if v > target]
+    if below and above:
+        (s0, v0), (s1, v1) = max(below), min(above)
+        if s0 < s1 and v0 > 0:
+            t = math.log(target / v0) / math.log(v1 / v0)
+            t = min(max(t, 0.2), 0.8)
+            return math.exp(math.log(s0) + t * (math.log(s1) - math.log(s0)))
+        return math.sqrt(s0 * s1)  # non-monotone: bisect the scales
     s, v = history[-1]
     if len(history) < 2 or history[-2][1] == v or history[-2][0] == s:
         return s * target / v
@@ -284,7 +308,9 @@ def _notes(material: Material, nu: float | None, sc: float | None) -> list[str]:
 
 def _strength_note(iterations: list[dict[str, Any]]) -> str:
     runs = [(it["shear_strength_scale"], it["strength_pa"]) for it in iterations
-            if it["target"] == "compressive_strength"]
+            if it["target"] == "compressive_strength" and "strength_pa" in it]
+    if not runs:
+        return "compressive strength not matched: no strength run finished"
     (s0, v0), (s1, v1) = min(runs), max(runs)
     text = (f"compressive strength not matched in {len(runs)} runs: shear-strength scales "
             f"{s0:.3g}..{s1:.3g} gave sigma_c {min(v for _, v in runs) / 1e6:.4g}.."

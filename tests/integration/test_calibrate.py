@@ -54,10 +54,25 @@ def test_strength_calibration_reports_what_it_reached(tmp_path):
     # the shear-strength scale moves sigma_c: the second run is much closer
     if len(runs) > 1:
         assert abs(runs[1]["error"]) < 0.5 * abs(runs[0]["error"])
-    # the reported error is the last run's, against the material's sigma_c
+    # the result is the run closest to the material's sigma_c (the last when converged)
     assert cal.target_strength_pa == pytest.approx(3.1e6, rel=1e-9)  # Table 2, AC5 neat
-    assert cal.strength_pa == runs[-1]["strength_pa"] > 0
+    best = min(runs, key=lambda r: abs(r["error"]))
+    assert cal.strength_pa == best["strength_pa"] > 0
+    assert cal.shear_strength_scale == best["shear_strength_scale"]
     assert cal.strength_error == pytest.approx(cal.strength_pa / cal.target_strength_pa - 1)
     assert cal.strength_converged == (abs(cal.strength_error) <= opts.strength_tol)
     if not cal.strength_converged:
         assert any(n.startswith("compressive strength not matched in") for n in cal.notes)
+
+
+def test_next_scale_brackets_the_target():
+    from hmadem.calibrate import _next_scale
+
+    # first step: proportional
+    assert _next_scale([(1.0, 6.2e6)], 3.1e6) == pytest.approx(0.5)
+    # bracketed (the CNF 1.5 % history): stays strictly inside the bracket
+    h = [(1.0, 5.154e6), (0.8731, 5.1788e6), (0.75866, 5.0679e6), (0.67364, 3.9532e6)]
+    nxt = _next_scale(h, 4.5e6)
+    assert 0.67364 < nxt < 0.75866
+    # a non-monotone bracket bisects the scales
+    assert _next_scale([(0.5, 5e6), (0.6, 2e6)], 3e6) == pytest.approx((0.5 * 0.6) ** 0.5)

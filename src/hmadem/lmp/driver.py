@@ -51,6 +51,9 @@ _COL = {name: i for i, name in enumerate(SERIES_COLUMNS)}
 
 #: default top-plate speeds, m/s (see docs/virtual-tests.md for why)
 DEFAULT_RATE_M_S = {"uniaxial": 0.02, "modulus": 0.005, "idt": 0.02}
+#: fraction of the disks a failing specimen may shed (spalling) before the peak
+#: without the run being called a blow-up
+SPALL_LIMIT = 0.005
 #: deck variables read back after setup, per protocol (absent ones are skipped)
 INFO_VARIABLES = ("H0", "W", "R", "M_spec", "L_v0", "L_h0", "tau_s", "t_reverse_s", "cycle_s",
                   "D", "GL", "D_m", "x_c0", "y_c0")
@@ -554,6 +557,7 @@ def run_protocol(
         info["broken_bonds_end"] = {name: int(round(b0 - b)) for name, b0, b in
                                     zip(("aggregate", "matrix", "interface"), bonds0, bonds_end)}
         info["broken_bonds_end"]["total"] = int(sum(info["broken_bonds_end"].values()))
+        info["atoms_lost"] = int(natoms0 - engine.natoms())
         info.update({"stopped_by": stopped_by, "steps": int(engine.thermo("step")),
                      "steps_this_session": steps_done, "peak_stress_pa_live": state.peak})
     finally:
@@ -616,6 +620,7 @@ class _StopState:
     def __init__(self, ke_floor: float = 0.0) -> None:
         self.peak = 0.0
         self.broken = 0.0
+        self.spalled = 0  #: disks lost from a failing specimen (see update)
         self.ke_floor = ke_floor  #: M v^2 / 2, J
 
     def restore(self, series: Path, step: int, nchunk: int, ramp_strain: float) -> None:
@@ -653,10 +658,15 @@ class _StopState:
             lost = natoms0 - natoms
             if self.broken > 0 and s < 0.95 * self.peak:
                 return "atoms_lost_after_peak"
-            raise RunError(
-                f"blow-up at step {row['step']}: {lost} atom(s) left the box before the peak "
-                "(particles flying off: unstable time step or far too fast loading)"
-            )
+            # a failing specimen spalls: a few disks whose bonds broke fly off its free
+            # sides near the peak. That is not a blow-up; many lost disks, or lost disks
+            # with no bond broken, are.
+            if not (self.broken > 0 and lost <= max(SPALL_LIMIT * natoms0, 2)):
+                raise RunError(
+                    f"blow-up at step {row['step']}: {lost} atom(s) left the box before the "
+                    "peak (particles flying off: unstable time step or far too fast loading)"
+                )
+            self.spalled = lost
         if row["strain_plate"] >= settings.max_strain:
             return "max_strain"
         if (protocol != "modulus" and self.broken > 0
