@@ -5,26 +5,30 @@ a hexagonal lattice of such springs is about 1.4 times stiffer, and its strength
 the bond strengths through the lattice geometry, not by Eq. 13 alone. The paper reports
 that its single-phase models (5,000 disks, R = 0.25 mm) reproduced the input moduli
 within 2 %; here that is made explicit: for each phase, a stiffness scale (on kn, ks) and
-a strength scale (on Sn, Ss) are adjusted until
+strength scales (on Sn and Ss, or on Ss alone) are adjusted until
 
 - the 150 microstrain load-unload test gives the target E within ``modulus_tol`` (2 %),
 - the uniaxial compression gives the target sigma_c within ``strength_tol`` (5 %).
 
 E is linear in the stiffness scale, so the modulus converges in two runs. The
-compressive strength is matched with the scale of the bonds' SHEAR strength Ss alone
-(Sn stays Eq. 13's, set by the tensile strength). Why the shear strength: LAMMPS's
-bpm/rotational breaks a bond when a linear sum of its normal and shear forces, each over
-its strength, reaches 1, with the normal force signed, so compression raises the shear
-force a bond survives roughly as |Fr| Fcs / Fcr. The peak stress of a compressed lattice
-is then set by the ratio Ss/Sn, not by the scale of both: on a 400-disk AC5-neat
-specimen (R = 0.25 mm), both strengths x 1 -> x 0.25 moved sigma_c only from 7.7 to 7.3
-MPa (friction x 0 changed nothing), while Ss x 1, 0.5, 0.2, 0.05 gave 7.7, 5.8, 1.6, 0.65
-MPa. The update is a secant in log-log. A calibration that does not converge is
-reported as such (``strength_converged`` False, with the measured sensitivity in the
-notes), never forced. The kn/ks ratio is kept (Eq. 11 with
+compressive strength has two levers, because a regular lattice fails in one of two
+ways. LAMMPS's bpm/rotational breaks a bond when a linear sum of its normal and shear
+forces, each over its strength, reaches 1, with the normal force signed: compression
+raises the shear force a bond survives roughly as |Fr| Fcs / Fcr. Where the lattice
+fails by bonds splitting in tension, sigma_c follows the scale of both strengths (5,000
+AC5-neat disks of R = 0.25 mm: Sn, Ss x 1 -> 2.12 MPa, x 1.5 -> 2.99 MPa, while Ss
+alone x 1.46 and x 2.1 gave 2.15 and 2.17 MPa); where it fails in compression-shear, the
+ratio Ss/Sn sets the peak and the common scale hardly matters (400 disks: Sn, Ss x 1 ->
+x 0.25 moved sigma_c from 7.7 to 7.3 MPa, friction x 0 changed nothing, while Ss alone
+x 0.5, 0.2, 0.05 gave 5.8, 1.6, 0.65 MPa). So the calibration moves the common strength
+scale first and switches, once, to the shear-strength scale alone (Sn back at Eq. 13's)
+when sigma_c follows the first with d ln sigma_c / d ln S below 0.3; each lever is updated by a safeguarded
+regula falsi in log-log once the target is bracketed. A calibration that does not
+converge is reported as such (``strength_converged`` False, every run in the notes),
+never forced, and keeps the run that came closest. The kn/ks ratio is kept (Eq. 11 with
 Eq. 12): it sets the lattice's Poisson's ratio, (kn - ks) / (3 kn + ks) for the hexagonal
 lattice, which can never exceed 1/3 — reported against the target nu, not matched. The
-tensile strength is not calibrated (no direct-tension protocol); Sn is left at Eq. 13.
+tensile strength is not a target (no direct-tension protocol).
 
 Results are cached by the hash of their inputs (material, options, hmadem version) in
 ``cache_dir/<material>-<hash>/calibration.json``.
@@ -92,8 +96,8 @@ class Calibration:
     material: str
     kind: str
     stiffness_scale: float
-    strength_scale: float  #: on Sn and Ss (1: the calibration leaves Eq. 13's Sn)
-    shear_strength_scale: float  #: on Ss alone: the compressive-strength lever
+    strength_scale: float  #: on Sn and Ss (the first compressive-strength lever)
+    shear_strength_scale: float  #: on Ss alone (the second lever)
     target_modulus_pa: float
     modulus_pa: float
     modulus_error: float
@@ -141,7 +145,7 @@ def single_phase_mixture(material: Material) -> Mixture:
 def calibration_key(material: Material, options: CalibrationOptions) -> str:
     """Hash of everything a calibration depends on."""
     blob = json.dumps({"material": material.to_dict(), "options": options.to_dict(),
-                       "hmadem": __version__, "strength_lever": "shear_strength"}, sort_keys=True, default=str)
+                       "hmadem": __version__, "strength_levers": ["strength", "shear_strength"]}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -185,14 +189,15 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
                                      aspect=options.aspect, kind=material.kind)
     iterations: list[dict[str, Any]] = []
 
-    def run(protocol: str, k: float, s: float, n: int):  # s: the shear-strength scale
+    def run(protocol: str, k: float, s: float, n: int, ss: float = 1.0):
+        """One test with stiffness scale k, strength scale s (Sn, Ss), shear scale ss."""
         tag = f"{protocol}-{n}"
         model_dir = folder / f"model-{tag}"
         run_dir = folder / f"run-{tag}"
         shutil.rmtree(model_dir, ignore_errors=True)
         shutil.rmtree(run_dir, ignore_errors=True)
-        _write(model_dir, assembly, scaled(micro0, stiffness=k, matrix=(1.0, 1.0, s),
-                                               aggregate=(1.0, 1.0, s)), mixture)
+        _write(model_dir, assembly, scaled(micro0, stiffness=k, matrix=(1.0, s, ss),
+                                               aggregate=(1.0, s, ss)), mixture)
         fn = protocols.modulus if protocol == "modulus" else protocols.uniaxial
         overrides = dict(options.modulus_settings if protocol == "modulus" else options.strength_settings)
         if progress is not None:
@@ -207,7 +212,8 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         res = run("modulus", k, 1.0, n)
         e, nu = float(res.modulus_pa), res.poisson_ratio
         err = e / target_e - 1.0
-        iterations.append({"target": "modulus", "stiffness_scale": k, "shear_strength_scale": 1.0,
+        iterations.append({"target": "modulus", "stiffness_scale": k, "strength_scale": 1.0,
+                           "shear_strength_scale": 1.0,
                            "modulus_pa": e, "error": err, "poisson_ratio": nu,
                            "quasi_static": res.quasi_static, "run_dir": res.run_dir})
         say(f"{material.name}: modulus run {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
@@ -218,44 +224,59 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         k *= target_e / e
     modulus_err = e / target_e - 1.0
 
-    # 2. shear-strength scale: sigma_c rises with it (see the module's docstring)
+    # 2. strength: the scale of both bond strengths first; where sigma_c does not
+    # follow it (shear-governed failure, see the module's docstring), Ss alone
     target_s = material.compressive_strength
-    s, sc, strength_ok = 1.0, None, None
+    scales = {"strength": 1.0, "shear_strength": 1.0}
+    lever, sc, strength_ok = "strength", None, None
+    runs: list[tuple[float, float, float]] = []  # (strength, shear_strength, sigma_c)
     if options.calibrate_strength:
         strength_ok = False
-        history: list[tuple[float, float]] = []
         for n in range(options.max_iterations):
+            a, b = scales["strength"], scales["shear_strength"]
             try:
-                res = run("uniaxial", k, s, n)
+                res = run("uniaxial", k, a, n, b)
             except RunError as exc:  # e.g. a blow-up: recorded, the calibration ends there
                 iterations.append({"target": "compressive_strength", "stiffness_scale": k,
-                                   "shear_strength_scale": s, "failed": str(exc)})
-                say(f"{material.name}: strength run {n + 1}: Ss x {s:.5g} failed: {exc}")
+                                   "strength_scale": a, "shear_strength_scale": b,
+                                   "failed": str(exc)})
+                say(f"{material.name}: strength run {n + 1}: S x {a:.5g}, Ss x {b:.5g} failed: {exc}")
                 break
             sc = float(res.peak_stress_pa)
             err = sc / target_s - 1.0
             iterations.append({"target": "compressive_strength", "stiffness_scale": k,
-                               "shear_strength_scale": s, "strength_pa": sc, "error": err,
+                               "strength_scale": a, "shear_strength_scale": b, "lever": lever,
+                               "strength_pa": sc, "error": err,
                                "strain_at_peak": res.strain_at_peak,
                                "quasi_static": res.quasi_static,
                                "imbalance_at_peak": res.imbalance_at_peak,
                                "run_dir": res.run_dir})
-            say(f"{material.name}: strength run {n + 1}: Ss x {s:.5g} -> sigma_c = "
+            say(f"{material.name}: strength run {n + 1}: S x {a:.5g}, Ss x {b:.5g} -> sigma_c = "
                 f"{sc / 1e6:.5g} MPa ({100 * err:+.2f} %)")
+            runs.append((a, b, sc))
             if abs(err) <= options.strength_tol:
                 strength_ok = True
                 break
-            history.append((s, sc))
-            s = _next_scale(history, target_s)
-        if not strength_ok:
-            # not matched: keep the run that came closest, not an untried scale
-            s, sc = min(history, key=lambda h: abs(h[1] / target_s - 1.0)) if history else (1.0, None)
+            new_lever = _choose_lever(runs, lever)
+            if new_lever != lever:
+                # the common scale hardly mattered: back to Eq. 13's Sn (the lab's tensile
+                # strength), and move Ss from there
+                scales["strength"], lever = 1.0, new_lever
+            if lever == "strength":
+                history = [(r[0], r[2]) for r in runs if r[1] == scales["shear_strength"]]
+            else:
+                history = [(r[1], r[2]) for r in runs if r[0] == scales["strength"]]
+            scales[lever] = _next_scale(history, target_s)
+        if not strength_ok and runs:
+            # not matched: keep the run that came closest, not an untried pair of scales
+            a, b, sc = min(runs, key=lambda r: abs(r[2] / target_s - 1.0))
+            scales = {"strength": a, "shear_strength": b}
     notes = _notes(material, nu, sc)
     if strength_ok is False:
         notes.append(_strength_note(iterations))
     return Calibration(
-        material=material.name, kind=material.kind, stiffness_scale=k, strength_scale=1.0,
-        shear_strength_scale=s,
+        material=material.name, kind=material.kind, stiffness_scale=k,
+        strength_scale=scales["strength"], shear_strength_scale=scales["shear_strength"],
         target_modulus_pa=target_e, modulus_pa=e, modulus_error=modulus_err,
         target_strength_pa=target_s, strength_pa=sc,
         strength_error=None if sc is None else sc / target_s - 1.0,
@@ -306,19 +327,30 @@ def _notes(material: Material, nu: float | None, sc: float | None) -> list[str]:
     return notes
 
 
+#: below this |d ln sigma_c / d ln scale| a strength lever is taken as ineffective
+MIN_SENSITIVITY = 0.3
+
+
+def _choose_lever(runs: list[tuple[float, float, float]], lever: str) -> str:
+    """Switch from both strengths to Ss alone (once) when the last two runs, which moved
+    the strength scale only, show sigma_c hardly following it."""
+    if lever != "strength" or len(runs) < 2:
+        return lever
+    (a0, b0, v0), (a1, b1, v1) = runs[-2], runs[-1]
+    if b0 == b1 and a0 != a1 and v0 > 0 and v1 > 0:
+        if abs(math.log(v1 / v0) / math.log(a1 / a0)) < MIN_SENSITIVITY:
+            return "shear_strength"
+    return lever
+
+
 def _strength_note(iterations: list[dict[str, Any]]) -> str:
-    runs = [(it["shear_strength_scale"], it["strength_pa"]) for it in iterations
+    runs = [it for it in iterations
             if it["target"] == "compressive_strength" and "strength_pa" in it]
     if not runs:
         return "compressive strength not matched: no strength run finished"
-    (s0, v0), (s1, v1) = min(runs), max(runs)
-    text = (f"compressive strength not matched in {len(runs)} runs: shear-strength scales "
-            f"{s0:.3g}..{s1:.3g} gave sigma_c {min(v for _, v in runs) / 1e6:.4g}.."
-            f"{max(v for _, v in runs) / 1e6:.4g} MPa")
-    if s1 > s0 and v0 > 0 and v1 > 0:
-        slope = math.log(v1 / v0) / math.log(s1 / s0)
-        text += f" (d ln sigma_c / d ln Ss = {slope:.2g})"
-    return text
+    tried = ", ".join(f"S x {it['strength_scale']:.3g} / Ss x {it['shear_strength_scale']:.3g}"
+                      f" -> {it['strength_pa'] / 1e6:.3g} MPa" for it in runs)
+    return f"compressive strength not matched in {len(runs)} runs: {tried}"
 
 
 def _write(model_dir: Path, assembly, micro, mixture: Mixture) -> None:
@@ -336,4 +368,31 @@ def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture)
         if name not in calibrations:
             raise InputError(f"calibrated_scales(): no calibration for {role} {name!r}")
         out[role] = calibrations[name].scales
+    return out
+
+
+#: the calibrations shipped with hmadem (src/hmadem/data/calibrations.json), made by
+#: ``python workflows/calibrate_presets.py`` at the paper's specimen (5,000 disks,
+#: R = 0.25 mm)
+BUNDLED = "bundled"
+
+
+def load_calibrations(source: str | os.PathLike = BUNDLED) -> dict[str, Calibration]:
+    """Finished calibrations by material name: ``"bundled"`` for hmadem's own, or a
+    cache folder of :func:`calibrate` (every ``*/calibration.json`` in it)."""
+    if str(source) == BUNDLED:
+        from importlib.resources import files
+
+        data = json.loads(files("hmadem").joinpath("data/calibrations.json").read_text())
+        return {name: Calibration.from_dict(d) for name, d in data["calibrations"].items()}
+    root = Path(source)
+    if not root.is_dir():
+        raise InputError(f"load_calibrations(): {root} is not a folder of calibrations "
+                         "(hmadem calibrate --cache DIR), nor 'bundled'")
+    out = {}
+    for f in sorted(root.glob("*/calibration.json")):
+        c = Calibration.from_dict(json.loads(f.read_text()))
+        out[c.material] = c
+    if not out:
+        raise InputError(f"load_calibrations(): no calibration.json under {root}")
     return out

@@ -28,10 +28,11 @@ class DemoOptions:
     mm); radius: disk radius. The default 0.5 mm (about 1,500 disks) keeps the demo
     within 3 minutes on 2 cores; the paper's resolution is 0.127 mm (about 22,000
     disks, 16x the disks and 4x the steps: see docs/benchmarks.md).
-    calibration_dir: a folder of cached single-phase calibrations (hmadem calibrate)
-    whose scales are applied, or None for Eqs. 9-17 as they are. dump_every: particle
-    and bond dump interval of the compression, steps (frames for the force chains and
-    the crack map).
+    calibration: whose single-phase calibration scales to apply: "bundled" (hmadem's
+    own, made at the paper's 5,000-disk specimens: src/hmadem/data/calibrations.json),
+    a folder of cached calibrations (hmadem calibrate --cache DIR), or None for
+    Eqs. 9-17 as they are. dump_every: particle and bond dump interval of the
+    compression, steps (frames for the force chains and the crack map).
     """
 
     mixture: str = "ac5_neat"
@@ -40,7 +41,7 @@ class DemoOptions:
     width_mm: float = 25.0
     height_mm: float = 50.0
     radius: float = 0.5 * MM
-    calibration_dir: str | None = None
+    calibration: str | None = "bundled"
     dump_every: int = 6000
     progress: bool | None = None
 
@@ -78,11 +79,12 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
     section = synthesize(SynthParams(width_mm=options.width_mm, height_mm=options.height_mm,
                                      target_fraction=options.fraction, seed=options.seed))
 
-    say(f"2/5 bonded-disk model, R = {options.radius / MM:g} mm")
+    say(f"2/5 bonded-disk model, R = {options.radius / MM:g} mm, calibration: "
+        f"{options.calibration or 'none (Eqs. 9-17 as they are)'}")
     micro = mixture_micro(mixture, MicroOptions(radius=options.radius))
     calibration = None
-    if options.calibration_dir:
-        calibration = _calibrated(options.calibration_dir, mixture, lib)
+    if options.calibration:
+        calibration = _calibrated(options.calibration, mixture, lib)
         micro = scaled(micro, aggregate=calibration["aggregate"], matrix=calibration["matrix"])
     asm = assemble(section.labels, section.m_per_px, radius=options.radius, shape="rect")
     model_dir = out / "model"
@@ -119,6 +121,9 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
         "imbalance_at_peak_uniaxial": uni.imbalance_at_peak,
         "n_disks": asm.n_atoms,
         "calibrated": calibration is not None,
+        "calibration_scales": None if calibration is None else
+        {role: dict(zip(("stiffness", "strength", "shear_strength"), f))
+         for role, f in calibration.items()},
         "options": options.to_dict(),
     }
     report = write_report([out / "modulus", out / "uniaxial"], out / "report.html")
@@ -128,14 +133,9 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
     return results
 
 
-def _calibrated(cache_dir: str, mixture, lib) -> dict[str, tuple[float, float]]:
-    """The scales of the finished calibrations in ``cache_dir`` for this mixture."""
-    import json
+def _calibrated(source: str, mixture, lib) -> dict[str, tuple[float, ...]]:
+    """The calibrated scales of this mixture's phases (``source``: "bundled" or a
+    calibration cache folder)."""
+    from .calibrate import calibrated_scales, load_calibrations
 
-    from .calibrate import calibrated_scales, Calibration
-
-    cals = {}
-    for f in Path(cache_dir).glob("*/calibration.json"):
-        c = Calibration.from_dict(json.loads(f.read_text()))
-        cals[c.material] = c
-    return calibrated_scales(cals, mixture)
+    return calibrated_scales(load_calibrations(source), mixture)

@@ -46,14 +46,18 @@ def test_strength_calibration_reports_what_it_reached(tmp_path):
     cal = calibrate("ac5_neat", tmp_path, options=opts, progress=False)
     runs = [it for it in cal.iterations if it["target"] == "compressive_strength"]
     assert 1 <= len(runs) <= 3
-    # the lever is the bonds' shear strength; Sn stays Eq. 13's
-    assert cal.strength_scale == 1.0 and cal.scales == (cal.stiffness_scale, 1.0,
-                                                         cal.shear_strength_scale)
-    # Eq. 13's bonds make the lattice far too strong in compression (~12 MPa vs 3.1)
-    assert runs[0]["shear_strength_scale"] == 1.0 and runs[0]["strength_pa"] > 2 * 3.1e6
-    # the shear-strength scale moves sigma_c: the second run is much closer
-    if len(runs) > 1:
-        assert abs(runs[1]["error"]) < 0.5 * abs(runs[0]["error"])
+    assert cal.scales == (cal.stiffness_scale, cal.strength_scale, cal.shear_strength_scale)
+    # Eq. 13's bonds make this small lattice far too strong in compression (~12 MPa vs
+    # 3.1), and the common strength scale hardly moves it (compression-shear failure):
+    # the calibration switches to the shear strength alone, which does
+    assert runs[0]["strength_pa"] > 2 * 3.1e6
+    assert runs[0]["strength_scale"] == runs[0]["shear_strength_scale"] == 1.0
+    assert len(runs) == 3
+    assert runs[1]["shear_strength_scale"] == 1.0 and runs[1]["strength_scale"] < 1.0
+    assert runs[1]["strength_pa"] > 0.8 * runs[0]["strength_pa"]  # x 0.26 -> barely lower
+    assert runs[2]["lever"] == "shear_strength" and runs[2]["strength_scale"] == 1.0
+    assert runs[2]["shear_strength_scale"] < 1.0
+    assert abs(runs[2]["error"]) < 0.5 * abs(runs[1]["error"])
     # the result is the run closest to the material's sigma_c (the last when converged)
     assert cal.target_strength_pa == pytest.approx(3.1e6, rel=1e-9)  # Table 2, AC5 neat
     best = min(runs, key=lambda r: abs(r["error"]))
@@ -76,3 +80,27 @@ def test_next_scale_brackets_the_target():
     assert 0.67364 < nxt < 0.75866
     # a non-monotone bracket bisects the scales
     assert _next_scale([(0.5, 5e6), (0.6, 2e6)], 3e6) == pytest.approx((0.5 * 0.6) ** 0.5)
+
+
+def test_load_calibrations_from_a_cache_and_bundled(tmp_path):
+    from hmadem.calibrate import calibrated_scales, load_calibrations
+    from hmadem.materials import load_library
+
+    opts = CalibrationOptions(n_particles=150, calibrate_strength=False, max_iterations=3)
+    cal = calibrate("ac5_neat", tmp_path, options=opts, progress=False)
+    got = load_calibrations(tmp_path)
+    assert got == {"ac5_neat": cal}
+    with pytest.raises(InputError, match="no calibration for aggregate 'limestone'"):
+        calibrated_scales(got, load_library().mixture("ac5_neat"))
+    with pytest.raises(InputError, match="not a folder"):
+        load_calibrations(tmp_path / "nowhere")
+    # the bundled ones: every phase of the bundled mixtures, at the paper's specimen,
+    # modulus within the paper's 2 %
+    bundled = load_calibrations("bundled")
+    assert set(bundled) == {"limestone", "ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5"}
+    for c in bundled.values():
+        assert c.options["n_particles"] == 5000 and c.options["radius_m"] == 0.25e-3
+        assert c.modulus_converged and abs(c.modulus_error) <= 0.02
+        assert all("run_dir" not in it for it in c.iterations)
+    scales = calibrated_scales(bundled, load_library().mixture("ac5_cnf1_5"))
+    assert scales["matrix"] == bundled["ac5_cnf1_5"].scales

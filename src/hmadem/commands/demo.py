@@ -19,8 +19,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=1, help="seed of the synthetic section [1]")
     p.add_argument("--radius-mm", type=float, default=0.5,
                    help="disk radius, mm [0.5; the paper's resolution is 0.127]")
-    p.add_argument("--calibration", metavar="DIR",
-                   help="apply the single-phase calibrations cached in DIR (hmadem calibrate)")
+    p.add_argument("--calibration", metavar="SOURCE", default="bundled",
+                   help="single-phase calibration scales: 'bundled' (hmadem's own, at the "
+                        "paper's 5,000-disk specimens), a cache DIR of hmadem calibrate, or "
+                        "'none' for Eqs. 9-17 as they are [bundled]")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -33,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     from ._common import emit_json
 
     opts = DemoOptions(mixture=args.mixture, fraction=args.fraction, seed=args.seed,
-                       radius=args.radius_mm * MM, calibration_dir=args.calibration,
+                       radius=args.radius_mm * MM,
+                       calibration=None if args.calibration == "none" else args.calibration,
                        progress=False if args.no_progress else None)
     say = (lambda s: None) if args.json else print
     r = run_demo(args.out, opts, overwrite=args.overwrite, say=say)

@@ -1,0 +1,46 @@
+"""The main job on a tiny window: every stage runs, the numbers hang together."""
+
+import json
+
+import pytest
+
+from hmadem.correction import corrected_modulus, corrected_strength
+from hmadem.demo import DemoOptions, run_demo
+from hmadem.errors import InputError
+from hmadem.units import MM
+
+pytestmark = pytest.mark.lammps
+
+
+def test_tiny_demo_end_to_end(tmp_path):
+    opts = DemoOptions(width_mm=8, height_mm=16, radius=0.5 * MM, progress=False)
+    lines = []
+    r = run_demo(tmp_path / "d", opts, say=lines.append)
+    assert [ln[:4] for ln in lines if ln[:1].isdigit()] == ["1/5 ", "2/5 ", "3/5 ", "4/5 ", "5/5 "]
+    assert r["calibrated"] and "bundled" in lines[1]
+    assert 0.2 < r["aggregate_fraction"] < 0.8
+    # the corrections are Eqs. 19-22 of the measured values at the section's V_i
+    assert r["corrected_modulus_pa"] == pytest.approx(
+        corrected_modulus(r["modulus_pa"], r["aggregate_fraction"]))
+    assert r["corrected_compressive_strength_pa"] == pytest.approx(
+        corrected_strength(r["compressive_strength_pa"], r["aggregate_fraction"]))
+    # an HMA between its matrix (391 MPa) and aggregate (50 GPa), and a strength > 0
+    assert 391e6 < r["modulus_pa"] < 50e9 and r["compressive_strength_pa"] > 0
+    saved = json.loads((tmp_path / "d" / "demo.json").read_text())
+    assert saved["modulus_pa"] == r["modulus_pa"]
+    html = (tmp_path / "d" / "report.html").read_text()
+    assert html.count("<img") >= 4
+    # the calibration went into the model's provenance
+    model = json.loads((tmp_path / "d" / "model" / "model.json").read_text())
+    scales = r["calibration_scales"]
+    assert model["provenance"]["calibration"]["matrix"] == pytest.approx(
+        [scales["matrix"][k] for k in ("stiffness", "strength", "shear_strength")])
+    assert 0.6 < scales["matrix"]["stiffness"] < 0.85  # the lattice's 1.4x, taken back
+
+
+def test_demo_refuses_a_used_folder(tmp_path):
+    (tmp_path / "x").mkdir()
+    (tmp_path / "x" / "keep.txt").write_text("mine")
+    with pytest.raises(InputError, match="not empty"):
+        run_demo(tmp_path / "x", DemoOptions(width_mm=8, height_mm=16))
+    assert (tmp_path / "x" / "keep.txt").read_text() == "mine"
