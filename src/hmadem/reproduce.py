@@ -571,6 +571,7 @@ def targets(cal_rows: Sequence[Mapping[str, Any]], t4: Sequence[Mapping[str, Any
             "met": all(abs(d) <= 100 * TARGET_STRENGTH for d in d5) if d5 else None},
         "wall_time": {"target": "the whole reproduction <= 30 minutes on 2 cores",
                       "value_s": wall_time_s,
+                      "calibrations_from_cache": sum(bool(r.get("from_cache")) for r in cal_rows),
                       "met": (wall_time_s <= TARGET_WALL_TIME_S) if wall_time_s is not None else None},
     }
 
@@ -783,7 +784,7 @@ def _calibrations(mixes, cal_dir: Path, options: ReproduceOptions, say) -> tuple
     if not options.calibrate:
         say("calibration: off (Eqs. 9-17 as they are)")
         return [], {}
-    from .calibrate import CalibrationOptions, calibrate
+    from .calibrate import CalibrationOptions, calibrate, calibration_key
 
     materials: dict[str, Any] = {}
     for mix in mixes:
@@ -795,14 +796,16 @@ def _calibrations(mixes, cal_dir: Path, options: ReproduceOptions, say) -> tuple
         opts = CalibrationOptions(n_particles=options.calibration_particles, radius=options.radius_m,
                                   max_iterations=options.calibration_max_iterations,
                                   calibrate_strength=material.kind in options.calibrate_strength_kinds)
+        cached = (cal_dir / f"{name}-{calibration_key(material, opts)}" / "calibration.json").is_file()
         say(f"calibration of {name} ({material.kind}): {options.calibration_particles} disks of "
             f"R = {options.radius_m / MM:g} mm, modulus{' and strength' if opts.calibrate_strength else ''}"
-            f" (cached in {cal_dir})")
+            + (f" (read from the cache {cal_dir})" if cached else f" (cache: {cal_dir})"))
         cal = calibrate(material, cal_dir, options=opts, progress=options.progress,
                         log=lambda s: say("    " + s))
         row = applied_calibration(cal)
         row["calibration_options"] = opts.to_dict()
         row["key"] = cal.key
+        row["from_cache"] = cached
         rows[name] = row
         msg = (f"    applied: stiffness x {row['stiffness_scale']:.4g} (E {row['modulus_error_percent']:+.2f} %)")
         if row["strength_runs"]:
@@ -945,6 +948,15 @@ def _eq18_fits(modulus_rows, sweep_rows, options: ReproduceOptions) -> dict[str,
     return out
 
 
+def _sensitivity(history: Sequence[tuple[float, float]]) -> float | None:
+    """d ln sigma_c / d ln Ss between the smallest and the largest tested Ss scale."""
+    pts = sorted(history)
+    if len(pts) < 2 or pts[0][0] == pts[-1][0] or min(v for _, v in pts) <= 0:
+        return None
+    (s0, v0), (s1, v1) = pts[0], pts[-1]
+    return math.log(v1 / v0) / math.log(s1 / s0)
+
+
 def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[str]:
     """What differs from the paper and why, with this run's numbers."""
     notes = []
@@ -958,15 +970,19 @@ def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[s
         if r["strength_runs"]:
             hist = ", ".join(f"Ss x {s:.3g} -> {v:.3g} MPa" for s, v in r["strength_history"])
             met = r["strength_within_5_percent"]
+            sens = _sensitivity(r["strength_history"])
             notes.append(
                 f"{r['material']}: the compressive strength calibration {'met' if met else 'did NOT meet'} "
                 f"5 % in {r['strength_runs']} run(s) (target sigma_c = {r['target_strength_mpa']:.3g} MPa; "
-                f"{hist}). Its lever is the bonds' shear strength Ss (LAMMPS's bpm/rotational "
-                "breaks a bond on a linear sum of signed normal and shear forces over their "
-                "strengths, so scaling Sn and Ss together barely moves sigma_c); the peak of the "
-                "brittle lattice is noisy in Ss, so the secant update need not converge. The best "
-                f"tested Ss scale, {r['shear_strength_scale']:.4g} "
-                f"({r['strength_error_percent']:+.1f} %), is applied.")
+                f"{hist}"
+                + (f"; d ln sigma_c / d ln Ss = {sens:.2g}" if sens is not None else "")
+                + "). Its lever is the bonds' shear strength Ss (LAMMPS's bpm/rotational breaks "
+                "a bond on a linear sum of signed normal and shear forces over their strengths, "
+                "so scaling Sn and Ss together barely moves sigma_c); where sigma_c hardly "
+                "responds to Ss either, the peak is set by the tensile strength Sn and the "
+                "lattice geometry, which this calibration does not change. The best tested Ss "
+                f"scale, {r['shear_strength_scale']:.4g} ({r['strength_error_percent']:+.1f} %), "
+                "is applied.")
         if r["target_poisson_ratio"] and r["poisson_ratio"] is not None \
                 and r["target_poisson_ratio"] > r["poisson_ratio"] + 0.02:
             notes.append(f"{r['material']}: Poisson's ratio {r['poisson_ratio']:.3f} on the lattice "
@@ -1223,6 +1239,9 @@ def _write_report(path: Path, result: Mapping[str, Any], figs: Mapping[str, tupl
             val = ", ".join(f"{k}: {v:+.1f} %" for k, v in t["values_percent"].items()) or "-"
         elif key == "wall_time":
             val = f"{t['value_s']:.0f} s ({t['value_s'] / 60:.1f} min)" if t["value_s"] else "-"
+            if t.get("calibrations_from_cache"):
+                val += (f"; {t['calibrations_from_cache']} of {len(result['calibration'])} "
+                        "calibrations read from the cache (not timed)")
         else:
             val = (f"{t['value_percent']:.1f} % over {t['n']} rows (the paper's DEM: "
                    f"{t['paper_dem_value_percent']:.1f} %)" if t["value_percent"] is not None else "-")

@@ -192,6 +192,7 @@ def test_wall_time_and_outputs_recorded(quick):
     assert saved["wall_time_s"] == pytest.approx(r["wall_time_s"]) and 0 < r["wall_time_s"] < 120
     assert set(saved["stage_times_s"]) >= {"calibration_s", "modulus_tests_s", "strength_tests_s"}
     assert saved["targets"]["wall_time"]["met"] is True
+    assert saved["targets"]["wall_time"]["calibrations_from_cache"] == 0
     assert saved["options"]["radius_m"] == 0.5e-3 and saved["options"]["mixtures"] == ["ac5_neat"]
     assert any("done in" in line for line in lines)
     # a second run into the same folder needs overwrite
