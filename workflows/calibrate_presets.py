@@ -6,9 +6,11 @@ For each phase of the bundled library (limestone and the three AC5 matrices) thi
 hmadem.calibrate at the paper's calibration specimen (5,000 disks of R = 0.25 mm,
 aspect 2): the stiffness scale that makes the 150 microstrain load-unload test give
 Table 2's E, then the bonds' shear-strength scale that makes the compression to failure
-give its sigma_c. Limestone is 128 times stiffer than the matrices; its tests run at 10x
-the plates' default speed (its wave speed is 11x higher, so they stay as quasi-static,
-which the runs check). Results are cached in --cache; --write copies them, without the
+give its sigma_c. Limestone is 128 times stiffer than the matrices; its modulus test
+runs at 10x the plates' default speed (its wave speed is 11x higher, so it stays as
+quasi-static, which the run checks), and its strength is not calibrated: in the HMA
+tests the aggregate never breaks (0 aggregate bonds broken in every reproduction run),
+and a 5,000-disk compression of it to 55 MPa costs more than all the rest. Results are cached in --cache; --write copies them, without the
 run folders' paths, into src/hmadem/data/calibrations.json (what `hmadem demo` applies
 by default). Prints one line per iteration and a summary table.
 """
@@ -25,6 +27,8 @@ from pathlib import Path
 MATERIALS = ("ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5", "limestone")
 #: plate speeds (m/s) of the modulus and strength tests per material (None: defaults)
 RATES = {"limestone": (0.05, 0.2)}
+#: phases whose strength is calibrated
+STRENGTH = ("ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5")
 
 
 def options_for(name: str, particles: int):
@@ -32,7 +36,7 @@ def options_for(name: str, particles: int):
 
     rates = RATES.get(name)
     return CalibrationOptions(
-        n_particles=particles, max_iterations=6,
+        n_particles=particles, max_iterations=6, calibrate_strength=name in STRENGTH,
         modulus_settings={"rate_m_s": rates[0]} if rates else {},
         strength_settings={"rate_m_s": rates[1]} if rates else {})
 

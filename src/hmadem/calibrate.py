@@ -22,10 +22,10 @@ ratio Ss/Sn sets the peak and the common scale hardly matters (400 disks: Sn, Ss
 x 0.25 moved sigma_c from 7.7 to 7.3 MPa, friction x 0 changed nothing, while Ss alone
 x 0.5, 0.2, 0.05 gave 5.8, 1.6, 0.65 MPa). So the calibration moves the common strength
 scale first and switches, once, to the shear-strength scale alone (Sn back at Eq. 13's)
-when sigma_c follows the first with d ln sigma_c / d ln S below 0.3; each lever is updated by a safeguarded
-regula falsi in log-log once the target is bracketed. A calibration that does not
-converge is reported as such (``strength_converged`` False, every run in the notes),
-never forced, and keeps the run that came closest. The kn/ks ratio is kept (Eq. 11 with
+when sigma_c follows the first with d ln sigma_c / d ln S below 0.3; each lever is
+updated by a safeguarded regula falsi in log-log once the target is bracketed. A
+calibration that does not converge is reported as such (``strength_converged`` False,
+every run in the notes), never forced, and keeps the run that came closest. The kn/ks ratio is kept (Eq. 11 with
 Eq. 12): it sets the lattice's Poisson's ratio, (kn - ks) / (3 kn + ks) for the hexagonal
 lattice, which can never exceed 1/3 — reported against the target nu, not matched. The
 tensile strength is not a target (no direct-tension protocol).
@@ -122,7 +122,7 @@ class Calibration:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Calibration":
         d = dict(d)
-        d.setdefault("shear_strength_scale", 1.0)  # calibrations before 0.x
+        d.setdefault("shear_strength_scale", 1.0)  # caches written before the second lever
         d["iterations"] = tuple(d["iterations"])
         d["notes"] = tuple(d["notes"])
         return cls(**d)
@@ -145,7 +145,8 @@ def single_phase_mixture(material: Material) -> Mixture:
 def calibration_key(material: Material, options: CalibrationOptions) -> str:
     """Hash of everything a calibration depends on."""
     blob = json.dumps({"material": material.to_dict(), "options": options.to_dict(),
-                       "hmadem": __version__, "strength_levers": ["strength", "shear_strength"]}, sort_keys=True, default=str)
+                       "hmadem": __version__, "strength_levers": ["strength", "shear_strength"]},
+                      sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -287,7 +288,7 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
 
 
 def _next_scale(history: list[tuple[float, float]], target: float) -> float:
-    """Next shear-strength scale from the (scale, sigma_c) runs so far.
+    """Next value of a strength lever from the (scale, sigma_c) runs so far.
 
     sigma_c rises with the scale but in steps (a lattice fails row by row), so: once
     runs lie on both sides of the target, interpolate in log-log between the closest
@@ -361,7 +362,8 @@ def _write(model_dir: Path, assembly, micro, mixture: Mixture) -> None:
 
 
 def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture) -> dict[str, tuple[float, ...]]:
-    """Per-phase (stiffness, strength, shear_strength) scales of ``mixture`` for :func:`hmadem.micro.scaled`."""
+    """Per-phase (stiffness, strength, shear_strength) scales of ``mixture`` for
+    :func:`hmadem.micro.scaled`."""
     out = {}
     for role in ("aggregate", "matrix"):
         name = getattr(mixture, role).name
