@@ -92,9 +92,12 @@ class ReproduceOptions:
     top-left corner; None: the whole image).
 
     radius_m: disk radius (paper 0.127 mm; 0.5 mm keeps the whole run near 20 minutes
-    on 2 cores). calibrate: apply single-phase calibrations (cached in
-    calibration_dir, default OUTDIR/calibration) of calibration_particles disks of
-    radius_m, at most calibration_max_iterations runs per target; the strength is
+    on 2 cores). calibrate: apply single-phase calibrations; calibration_source: None
+    runs them here (cached in calibration_dir, default OUTDIR/calibration) with
+    calibration_particles disks of radius_m, at most calibration_max_iterations runs
+    per target; "bundled" (hmadem's own, src/hmadem/data/calibrations.json) or a folder
+    of finished calibrations (hmadem calibrate --cache DIR) applies those instead, as
+    they are (whatever R they were made at); the strength is
     calibrated for the phases of calibrate_strength_kinds ("matrix", "aggregate") only
     (a limestone compression to failure costs minutes and the aggregate rarely breaks
     in an HMA compression). strength_tests: run the compressions to failure.
@@ -124,6 +127,7 @@ class ReproduceOptions:
     scan_min_aggregate_m: float = 2.0 * MM
     radius_m: float = 0.5 * MM
     calibrate: bool = True
+    calibration_source: str | None = None
     calibration_dir: str | None = None
     calibration_particles: int = 1000
     calibration_max_iterations: int = 3
@@ -496,15 +500,14 @@ def matrix_moduli_rows(moduli: Mapping[str, Mapping[float, tuple[float, str]]], 
 
 def applied_calibration(cal) -> dict[str, Any]:
     """The scales to apply from a :class:`~hmadem.calibrate.Calibration`: those of its
-    best *tested* iterations (least |error|), with the errors they gave.
+    best *tested* runs (least |error|), with the errors they gave.
 
-    ``Calibration.stiffness_scale`` / ``shear_strength_scale`` are the next update after
-    the last run when a target did not converge, so they were never tested; the errors
-    it reports belong to the run before. Here scale and error always belong together.
-    The phase's factors for :func:`hmadem.micro.scaled` are (stiffness, strength,
-    shear_strength): the calibration's lever of sigma_c is the bonds' shear strength Ss
-    (hmadem.calibrate says why), Sn keeps Eq. 13's value (strength = 1)."""
-    its = list(cal.iterations)
+    A calibration whose target did not converge may report the update after its last
+    run (never tested) with the error of the run before; here scales and errors always
+    belong to one run. The phase's factors for :func:`hmadem.micro.scaled` are
+    (stiffness, strength, shear_strength): kn, ks; Sn and Ss; Ss alone (the two levers
+    of sigma_c, hmadem.calibrate says why)."""
+    its = [i for i in cal.iterations if "error" in i]  # a failed run has none
     mod = [i for i in its if i.get("target") == "modulus"]
     strg = [i for i in its if i.get("target") == "compressive_strength"]
     bm = min(mod, key=lambda i: abs(i["error"])) if mod else None
@@ -512,9 +515,9 @@ def applied_calibration(cal) -> dict[str, Any]:
     first = mod[0] if mod else None
     return {
         "material": cal.material, "kind": cal.kind,
-        "stiffness_scale": bm["stiffness_scale"] if bm else 1.0,
-        "strength_scale": float(getattr(cal, "strength_scale", 1.0)) if bs else 1.0,
-        "shear_strength_scale": _ss(bs) if bs else 1.0,
+        "stiffness_scale": float(bm["stiffness_scale"]) if bm else 1.0,
+        "strength_scale": _sc(bs)[0] if bs else 1.0,
+        "shear_strength_scale": _sc(bs)[1] if bs else 1.0,
         "target_modulus_mpa": cal.target_modulus_pa / MPA,
         "modulus_mpa": bm["modulus_pa"] / MPA if bm else None,
         "modulus_error_percent": 100 * bm["error"] if bm else None,
@@ -525,20 +528,25 @@ def applied_calibration(cal) -> dict[str, Any]:
         "strength_mpa": bs["strength_pa"] / MPA if bs else None,
         "strength_error_percent": 100 * bs["error"] if bs else None,
         "strength_runs": len(strg),
-        "strength_history": [(_ss(i), i["strength_pa"] / MPA) for i in strg],
+        "strength_history": [(*_sc(i), i["strength_pa"] / MPA) for i in strg],
+        "strength_converged": cal.strength_converged,
         "target_poisson_ratio": cal.target_poisson_ratio,
         "poisson_ratio": cal.poisson_ratio,
         "modulus_within_2_percent": bool(bm and abs(bm["error"]) <= TARGET_CAL_MODULUS),
         "strength_within_5_percent": (bool(abs(bs["error"]) <= TARGET_CAL_STRENGTH) if bs else None),
         "scales_reported_by_calibrate": list(cal.scales),
+        "calibration_radius_m": (cal.options or {}).get("radius_m"),
+        "calibration_particles": (cal.options or {}).get("n_particles"),
         "notes": list(cal.notes),
     }
 
 
-def _ss(iteration: Mapping[str, Any]) -> float:
-    """The bond shear-strength scale of a strength iteration (older calibrations scaled
-    Sn and Ss together under ``strength_scale``)."""
-    return float(iteration.get("shear_strength_scale", iteration.get("strength_scale", 1.0)))
+def _sc(iteration: Mapping[str, Any]) -> tuple[float, float]:
+    """(strength, shear_strength) scales of a strength run. Calibrations of earlier
+    hmadem versions recorded only one of them: ``strength_scale`` (Sn and Ss) or
+    ``shear_strength_scale`` (Ss alone); the other is 1."""
+    return (float(iteration.get("strength_scale", 1.0)),
+            float(iteration.get("shear_strength_scale", 1.0)))
 
 
 def targets(cal_rows: Sequence[Mapping[str, Any]], t4: Sequence[Mapping[str, Any]],
@@ -619,6 +627,14 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
         sweep_mix = lib.mixture(options.fraction_sweep_mixture) if options.fraction_sweep else None
     except InputError as exc:
         raise InputError(f"run_reproduction(): {exc}") from None
+    finished = _finished_calibrations(options) if options.calibrate else None
+    if finished is not None:
+        need = {getattr(m, role).name for m in list(mixtures.values()) + ([sweep_mix] if sweep_mix else [])
+                for role in ("aggregate", "matrix")}
+        missing = sorted(need - set(finished))
+        if missing:
+            raise InputError(f"run_reproduction(): the calibrations {options.calibration_source!r} "
+                             f"have none for {missing} (they have {sorted(finished)})")
     overrides: dict[str, dict[float, float]] = {}
     if options.matrix_moduli_file:
         for m, per in load_matrix_moduli(options.matrix_moduli_file).items():
@@ -650,7 +666,7 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
     # 1. calibrations ------------------------------------------------------------------
     t = time.perf_counter()
     cal_rows, scales = _calibrations(list(mixtures.values()) + ([sweep_mix] if sweep_mix else []),
-                                     cal_dir, options, say)
+                                     cal_dir, options, say, finished)
     stage("calibration_s", t)
 
     # 2. sections and models -----------------------------------------------------------
@@ -779,8 +795,25 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
 # ------------------------------------------------------------------ stages
 
 
-def _calibrations(mixes, cal_dir: Path, options: ReproduceOptions, say) -> tuple[list[dict], dict]:
-    """Calibrate every phase of ``mixes``; (rows per material, {mixture: scales})."""
+def _finished_calibrations(options: ReproduceOptions):
+    """The finished calibrations of ``options.calibration_source`` (None: none)."""
+    if not options.calibration_source:
+        return None
+    from .calibrate import load_calibrations
+
+    try:
+        return load_calibrations(options.calibration_source)
+    except (OSError, ValueError, KeyError) as exc:
+        if isinstance(exc, InputError):
+            raise InputError(f"run_reproduction(): {exc}") from None
+        raise InputError(f"run_reproduction(): cannot read the calibrations "
+                         f"{options.calibration_source!r}: {exc}") from None
+
+
+def _calibrations(mixes, cal_dir: Path, options: ReproduceOptions, say,
+                  finished=None) -> tuple[list[dict], dict]:
+    """Calibrate every phase of ``mixes`` (or take them from ``finished``, name ->
+    Calibration); (rows per material, {mixture: scales})."""
     if not options.calibrate:
         say("calibration: off (Eqs. 9-17 as they are)")
         return [], {}
@@ -792,6 +825,20 @@ def _calibrations(mixes, cal_dir: Path, options: ReproduceOptions, say) -> tuple
             m = getattr(mix, role)
             materials.setdefault(m.name, m)
     rows: dict[str, dict[str, Any]] = {}
+    if finished is not None:
+        missing = sorted(set(materials) - set(finished))
+        if missing:
+            raise InputError(f"run_reproduction(): the calibrations {options.calibration_source!r} "
+                             f"have none for {missing} (they have {sorted(finished)})")
+        for name in materials:
+            row = applied_calibration(finished[name])
+            row.update(key=finished[name].key, from_cache=True, source=str(options.calibration_source))
+            rows[name] = row
+            say(f"calibration of {name}: from {options.calibration_source} (R = "
+                f"{(row['calibration_radius_m'] or math.nan) / MM:g} mm, {row['calibration_particles']} disks): "
+                f"stiffness x {row['stiffness_scale']:.4g}, S x {row['strength_scale']:.4g}, "
+                f"Ss x {row['shear_strength_scale']:.4g}")
+        materials = {}
     for name, material in materials.items():
         opts = CalibrationOptions(n_particles=options.calibration_particles, radius=options.radius_m,
                                   max_iterations=options.calibration_max_iterations,
@@ -809,8 +856,8 @@ def _calibrations(mixes, cal_dir: Path, options: ReproduceOptions, say) -> tuple
         rows[name] = row
         msg = (f"    applied: stiffness x {row['stiffness_scale']:.4g} (E {row['modulus_error_percent']:+.2f} %)")
         if row["strength_runs"]:
-            msg += (f", bond shear strength Ss x {row['shear_strength_scale']:.4g} "
-                    f"(sigma_c {row['strength_error_percent']:+.1f} %)")
+            msg += (f", bond strengths S x {row['strength_scale']:.4g}, shear Ss x "
+                    f"{row['shear_strength_scale']:.4g} (sigma_c {row['strength_error_percent']:+.1f} %)")
         say(msg)
     def factors(name: str) -> tuple[float, float, float]:
         r = rows[name]
@@ -948,15 +995,6 @@ def _eq18_fits(modulus_rows, sweep_rows, options: ReproduceOptions) -> dict[str,
     return out
 
 
-def _sensitivity(history: Sequence[tuple[float, float]]) -> float | None:
-    """d ln sigma_c / d ln Ss between the smallest and the largest tested Ss scale."""
-    pts = sorted(history)
-    if len(pts) < 2 or pts[0][0] == pts[-1][0] or min(v for _, v in pts) <= 0:
-        return None
-    (s0, v0), (s1, v1) = pts[0], pts[-1]
-    return math.log(v1 / v0) / math.log(s1 / s0)
-
-
 def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[str]:
     """What differs from the paper and why, with this run's numbers."""
     notes = []
@@ -968,21 +1006,19 @@ def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[s
                 f"off the target {r['target_modulus_mpa']:.4g} MPa); the calibration scales kn, ks by "
                 f"{r['stiffness_scale']:.4g} ({r['modulus_error_percent']:+.2f} % left).")
         if r["strength_runs"]:
-            hist = ", ".join(f"Ss x {s:.3g} -> {v:.3g} MPa" for s, v in r["strength_history"])
+            hist = ", ".join(f"S x {a:.3g} / Ss x {b:.3g} -> {v:.3g} MPa"
+                             for a, b, v in r["strength_history"])
             met = r["strength_within_5_percent"]
-            sens = _sensitivity(r["strength_history"])
             notes.append(
                 f"{r['material']}: the compressive strength calibration {'met' if met else 'did NOT meet'} "
                 f"5 % in {r['strength_runs']} run(s) (target sigma_c = {r['target_strength_mpa']:.3g} MPa; "
-                f"{hist}"
-                + (f"; d ln sigma_c / d ln Ss = {sens:.2g}" if sens is not None else "")
-                + "). Its lever is the bonds' shear strength Ss (LAMMPS's bpm/rotational breaks "
-                "a bond on a linear sum of signed normal and shear forces over their strengths, "
-                "so scaling Sn and Ss together barely moves sigma_c); where sigma_c hardly "
-                "responds to Ss either, the peak is set by the tensile strength Sn and the "
-                "lattice geometry, which this calibration does not change. The best tested Ss "
-                f"scale, {r['shear_strength_scale']:.4g} ({r['strength_error_percent']:+.1f} %), "
-                "is applied.")
+                f"{hist}). Its levers are the scale S of both bond strengths Sn, Ss and the "
+                "scale Ss of the shear strength alone (LAMMPS's bpm/rotational breaks a bond on "
+                "a linear sum of signed normal and shear forces over their strengths, so which "
+                "one moves sigma_c depends on how the lattice fails); where neither moves it "
+                "within the runs allowed, sigma_c stays where the lattice geometry puts it. The "
+                f"best tested run (S x {r['strength_scale']:.4g}, Ss x {r['shear_strength_scale']:.4g}: "
+                f"{r['strength_error_percent']:+.1f} %) is applied.")
         if r["target_poisson_ratio"] and r["poisson_ratio"] is not None \
                 and r["target_poisson_ratio"] > r["poisson_ratio"] + 0.02:
             notes.append(f"{r['material']}: Poisson's ratio {r['poisson_ratio']:.3f} on the lattice "
@@ -991,6 +1027,13 @@ def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[s
     if not options.calibrate:
         notes.append("no calibration: Eqs. 9-17 as they are; the lattice is ~1.35-1.4x stiffer "
                      "than its phases' target moduli.")
+    other_r = sorted({r["calibration_radius_m"] for r in result["calibration"]
+                      if r.get("calibration_radius_m") and abs(r["calibration_radius_m"] - options.radius_m)
+                      > 1e-9 * options.radius_m})
+    if other_r:
+        notes.append(f"the calibrations applied were made at R = {', '.join(f'{r / MM:g}' for r in other_r)} "
+                     f"mm and are applied at R = {options.radius_m / MM:g} mm: the stiffness scale is a "
+                     "property of the lattice geometry (R-independent), the strength scales need not be.")
     notes.append(f"resolution: R = {options.radius_m / MM:g} mm disks (the paper's 0.127 mm: "
                  f"{(options.radius_m / (0.127 * MM)) ** 2:.0f}x fewer disks), one section per "
                  "mixture (the paper: 2 images of 3 specimens each); the paper's SDs are not "
@@ -1315,7 +1358,8 @@ the calibration scales.</p>
         ("uncalibrated_modulus_mpa", "E, Eqs. 9-17 (MPa)", ".5g"),
         ("stiffness_scale", "stiffness scale", ".4g"), ("modulus_mpa", "E, calibrated (MPa)", ".5g"),
         ("modulus_error_percent", "E error (%)", "pct"), ("target_strength_mpa", "target sigma_c (MPa)", ".4g"),
-        ("shear_strength_scale", "Ss scale", ".4g"), ("strength_mpa", "sigma_c (MPa)", ".4g"),
+        ("strength_scale", "S scale (Sn, Ss)", ".4g"), ("shear_strength_scale", "Ss scale", ".4g"),
+        ("strength_mpa", "sigma_c (MPa)", ".4g"),
         ("strength_error_percent", "sigma_c error (%)", "pct"), ("strength_runs", "strength runs", "d"),
         ("poisson_ratio", "nu lattice", ".3f"), ("target_poisson_ratio", "nu target", ".3g")])
  if result['calibration'] else "<p class='na'>calibration off</p>"}

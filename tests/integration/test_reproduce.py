@@ -298,27 +298,52 @@ def test_cli_reports_bad_input(tmp_path, capsys):
 
 def test_applied_calibration_takes_the_best_tested_iteration():
     from hmadem.calibrate import Calibration
+    from hmadem.reproduce import applied_calibration
 
     its = ({"target": "modulus", "stiffness_scale": 1.0, "modulus_pa": 527e6, "error": 0.348},
            {"target": "modulus", "stiffness_scale": 0.74, "modulus_pa": 391.4e6, "error": 0.001},
-           {"target": "compressive_strength", "stiffness_scale": 0.74, "shear_strength_scale": 1.0,
-            "strength_pa": 3.56e6, "error": 0.147},
-           {"target": "compressive_strength", "stiffness_scale": 0.74, "shear_strength_scale": 0.87,
-            "strength_pa": 2.78e6, "error": -0.103},
-           {"target": "compressive_strength", "stiffness_scale": 0.74, "shear_strength_scale": 0.93,
-            "strength_pa": 3.55e6, "error": 0.145})
+           {"target": "compressive_strength", "stiffness_scale": 0.74, "strength_scale": 1.0,
+            "shear_strength_scale": 1.0, "strength_pa": 3.56e6, "error": 0.147},
+           {"target": "compressive_strength", "stiffness_scale": 0.74, "strength_scale": 0.87,
+            "shear_strength_scale": 1.0, "strength_pa": 2.78e6, "error": -0.103},
+           {"target": "compressive_strength", "stiffness_scale": 0.74, "strength_scale": 1.0,
+            "shear_strength_scale": 0.93, "strength_pa": 3.55e6, "error": 0.145},
+           {"target": "compressive_strength", "stiffness_scale": 0.74, "strength_scale": 1.0,
+            "shear_strength_scale": 0.8, "failed": "blow-up"})
     cal = Calibration(material="ac5_neat", kind="matrix", stiffness_scale=0.74, strength_scale=1.0,
                       shear_strength_scale=0.9, target_modulus_pa=391e6, modulus_pa=391.4e6,
                       modulus_error=0.001, target_strength_pa=3.1e6, strength_pa=3.55e6,
                       strength_error=0.145, target_poisson_ratio=0.5, poisson_ratio=0.2,
                       modulus_converged=True, strength_converged=False, iterations=its,
-                      notes=(), options={}, key="k")
-    from hmadem.reproduce import applied_calibration
-
+                      notes=(), options={"radius_m": 5e-4, "n_particles": 1000}, key="k")
     a = applied_calibration(cal)
-    # 0.9 (the untested next step) is not applied: the run with the least |error| is
-    assert a["shear_strength_scale"] == 0.87 and a["strength_error_percent"] == pytest.approx(-10.3)
+    # the reported (untested) scales are not applied: the run with the least |error| is,
+    # both of its strength scales together; the failed run is skipped
+    assert (a["strength_scale"], a["shear_strength_scale"]) == (0.87, 1.0)
+    assert a["strength_error_percent"] == pytest.approx(-10.3)
     assert a["stiffness_scale"] == 0.74 and a["modulus_error_percent"] == pytest.approx(0.1)
     assert a["uncalibrated_modulus_error_percent"] == pytest.approx(34.8)
     assert a["strength_within_5_percent"] is False and a["modulus_within_2_percent"] is True
-    assert a["strength_runs"] == 3 and a["strength_history"][1] == (0.87, 2.78)
+    assert a["strength_runs"] == 3 and a["strength_history"][1] == (0.87, 1.0, 2.78)
+    assert a["calibration_radius_m"] == 5e-4
+    # calibrations of earlier versions recorded one strength scale only
+    old = dict(its[3])
+    del old["shear_strength_scale"]
+    from dataclasses import replace
+
+    a = applied_calibration(replace(cal, iterations=(its[1], old)))
+    assert (a["strength_scale"], a["shear_strength_scale"]) == (0.87, 1.0)
+
+
+def test_finished_calibrations_are_applied_as_they_are(quick, tmp_path):
+    out, r, _ = quick
+    with pytest.raises(InputError, match=r"have none for \['ac5_cnf1_5'\]"):
+        run_reproduction(tmp_path / "o", ReproduceOptions.quick(
+            mixtures=("ac5_cnf1_5",), calibration_source=str(out / "calibration")), say=lambda s: None)
+    assert not (tmp_path / "o").exists()
+    r2 = run_reproduction(tmp_path / "o2", ReproduceOptions.quick(
+        calibration_source=str(out / "calibration"), strength_tests=False), say=lambda s: None)
+    assert [c["stiffness_scale"] for c in r2["calibration"]] == [c["stiffness_scale"] for c in r["calibration"]]
+    assert all(c["from_cache"] for c in r2["calibration"]) and not (tmp_path / "o2/calibration").exists()
+    # same model, same coefficients: the same modulus
+    assert r2["modulus_runs"][0]["modulus_pa"] == pytest.approx(r["modulus_runs"][0]["modulus_pa"], rel=1e-6)

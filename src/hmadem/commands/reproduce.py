@@ -61,7 +61,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scan-min-aggregate-mm", type=float,
                    help="smallest aggregate kept in the scans, equivalent diameter mm [2.0]")
     p.add_argument("--calibration-dir", metavar="DIR",
-                   help="cache of the single-phase calibrations [OUTDIR/calibration]")
+                   help="cache of the single-phase calibrations run here [OUTDIR/calibration]")
+    p.add_argument("--calibrations", metavar="SOURCE",
+                   help="apply finished calibrations instead of running them: 'bundled' "
+                   "(hmadem's own) or a folder of hmadem calibrate --cache DIR")
     p.add_argument("--no-calibration", action="store_true", help="Eqs. 9-17 as they are")
     p.add_argument("--calibration-particles", type=int, help="disks of a calibration specimen [1000]")
     p.add_argument("--calibration-iterations", type=int, help="runs per calibration target at most [3]")
@@ -134,6 +137,8 @@ def options_from_args(args: argparse.Namespace):
         ch["scan_min_aggregate_m"] = args.scan_min_aggregate_mm * MM
     if args.scan_window_mm is not None:
         ch["scan_window_m"] = tuple(v * MM for v in args.scan_window_mm)
+    if args.calibrations is not None:
+        ch["calibration_source"] = args.calibrations
     if args.no_calibration:
         ch["calibrate"] = False
     if args.calibration_particles is not None:
