@@ -59,11 +59,12 @@ def main(argv: list[str] | None = None) -> int:
         cals[name] = calibrate(name, args.cache, options=options_for(name, args.particles),
                                log=lambda line: print(line, flush=True), progress=False)
         times[name] = time.perf_counter() - t0
-    print(f"\n{'material':<12} {'k scale':>8} {'Ss scale':>8} {'E err %':>8} {'sc err %':>8}  "
-          "strength converged   s")
+    print(f"\n{'material':<12} {'k scale':>8} {'S scale':>8} {'Ss scale':>8} {'E err %':>8} "
+          f"{'sc err %':>8}  strength converged   s")
     for name, c in cals.items():
         se = "-" if c.strength_error is None else f"{100 * c.strength_error:+.1f}"
-        print(f"{name:<12} {c.stiffness_scale:8.4f} {c.shear_strength_scale:8.4f} "
+        print(f"{name:<12} {c.stiffness_scale:8.4f} {c.strength_scale:8.4f} "
+              f"{c.shear_strength_scale:8.4f} "
               f"{100 * c.modulus_error:+8.2f} {se:>8}  {str(c.strength_converged):<19} "
               f"{times[name]:.0f}")
     if args.write:

@@ -222,7 +222,8 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         if abs(err) <= options.modulus_tol:
             modulus_ok = True
             break
-        k *= target_e / e
+        if n + 1 < options.max_iterations:  # the scale returned is always a tested one
+            k *= target_e / e
     modulus_err = e / target_e - 1.0
 
     # 2. strength: the scale of both bond strengths first; where sigma_c does not
@@ -385,7 +386,11 @@ def load_calibrations(source: str | os.PathLike = BUNDLED) -> dict[str, Calibrat
     if str(source) == BUNDLED:
         from importlib.resources import files
 
-        data = json.loads(files("hmadem").joinpath("data/calibrations.json").read_text())
+        try:
+            data = json.loads(files("hmadem").joinpath("data/calibrations.json").read_text())
+        except (OSError, ValueError) as exc:
+            raise InputError(f"load_calibrations(): hmadem's bundled calibrations cannot be "
+                             f"read ({exc}); reinstall hmadem, or give a cache folder") from exc
         return {name: Calibration.from_dict(d) for name, d in data["calibrations"].items()}
     root = Path(source)
     if not root.is_dir():

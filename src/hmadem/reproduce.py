@@ -907,10 +907,6 @@ def _micro(mixture, scales: Mapping[str, tuple[float, float]] | None, radius: fl
     return micro
 
 
-def _identity(scales: Mapping[str, tuple[float, float]] | None) -> bool:
-    return not scales or all(v == 1.0 for pair in scales.values() for v in pair)
-
-
 def _write_model(model_dir: Path, sec: _Section, mixture, scales, options: ReproduceOptions,
                  overwrite: bool):
     from .assembly.build import assemble, density_from_micro
@@ -920,49 +916,21 @@ def _write_model(model_dir: Path, sec: _Section, mixture, scales, options: Repro
     asm = assemble(sec.labels, sec.m_per_px, radius=options.radius_m, shape="rect",
                    window=sec.window, density=density_from_micro(micro))
     prov = {"source": "hmadem reproduce", "section": sec.provenance, "mixture": mixture.name,
-            "calibration_scales": {k: list(v) for k, v in scales.items()} if scales else None}
+            "calibration": {k: list(v) for k, v in scales.items()} if scales else None}
     side = write_model(model_dir, asm, micro, prov, mixture=mixture, overwrite=overwrite)
     return side, micro
 
 
 def _modulus_runs(model_dir: Path, run_root: Path, mixture, moduli: Mapping[float, float],
                   scales, options: ReproduceOptions, overwrite: bool) -> list[dict[str, Any]]:
-    """The quasi-elastic E*(f) of a model: :func:`hmadem.protocols.quasi_elastic` when the
-    phases are not scaled; otherwise the same runs with coefficients written from the
-    *scaled* micro parameters (quasi_elastic rebuilds the coefficients from the model's
-    materials and would drop the calibration scales)."""
+    """The quasi-elastic E*(f) of a model (:func:`hmadem.protocols.quasi_elastic`, with
+    the calibration factors the model was built with)."""
     from . import protocols
 
-    if _identity(scales):
-        qe = protocols.quasi_elastic(model_dir, run_root, dict(moduli), mixture=mixture,
-                                     overwrite=overwrite, progress=options.progress)
-        rows = [dict(r) for r in qe.rows]
-        for r in rows:
-            r["route"] = "hmadem.protocols.quasi_elastic"
-        return rows
-    from .assembly.build import density_from_micro
-    from .io import atomic_file
-    from .lmp.coeffs import write_coefficients
-
-    rows = []
-    run_root.mkdir(parents=True, exist_ok=True)
-    for f, e_am in sorted(moduli.items()):
-        micro = _micro(mixture.with_matrix_modulus(float(e_am)), scales, options.radius_m)
-        coeffs = run_root / f"coeffs_f_{f:g}Hz.in"
-        write_coefficients(coeffs, micro, density=density_from_micro(micro))
-        run = run_root / f"f_{f:g}Hz"
-        res = protocols.modulus(model_dir, run, coeffs=coeffs, overwrite=overwrite,
-                                progress=options.progress)
-        rows.append({"frequency_hz": float(f), "matrix_modulus_pa": float(e_am),
-                     "modulus_pa": res.modulus_pa, "modulus_plate_pa": res.modulus_plate_pa,
-                     "poisson_ratio": res.poisson_ratio, "imbalance_at_peak": res.imbalance_at_peak,
-                     "quasi_static": res.quasi_static, "run_dir": str(run),
-                     "route": "quasi-elastic with calibrated coefficients (hmadem.reproduce)"})
-    import pandas as pd
-
-    with atomic_file(run_root / "quasi_elastic.csv") as fh:
-        pd.DataFrame(rows).to_csv(fh, index=False, float_format="%.10g")
-    return rows
+    qe = protocols.quasi_elastic(model_dir, run_root, dict(moduli), mixture=mixture,
+                                 scales=scales or {}, overwrite=overwrite,
+                                 progress=options.progress)
+    return [dict(r) for r in qe.rows]
 
 
 def _eq18_fits(modulus_rows, sweep_rows, options: ReproduceOptions) -> dict[str, Any]:

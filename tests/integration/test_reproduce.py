@@ -130,7 +130,6 @@ def test_calibration_is_applied_and_reported(quick):
     assert side["micro"]["matrix"]["kn_n_per_m"] == pytest.approx(2 * 391e6 * cal["ac5_neat"]["stiffness_scale"])
     # and so do the quasi-elastic coefficients: the matrix-matrix contact at 25 Hz is two
     # particles of kn = 2 E*_AM(25) t x scale in series, i.e. E*_AM(25) t x scale (t = 1 m)
-    assert r["modulus_runs"][0]["route"].startswith("quasi-elastic with calibrated")
     kn = _pair_kn(out / "mixtures/ac5_neat/modulus/coeffs_f_25Hz.in")
     assert kn == pytest.approx(back_calculated_matrix_modulus(5085e6) * cal["ac5_neat"]["stiffness_scale"],
                                rel=1e-12)
@@ -216,7 +215,6 @@ def test_uncalibrated_scan_route_with_user_moduli(tmp_path):
                                   matrix_moduli_file=str(moduli))
     r = run_reproduction(tmp_path / "out", opts, say=lambda s: None)
     (run,) = r["modulus_runs"]
-    assert run["route"] == "hmadem.protocols.quasi_elastic"
     assert run["matrix_modulus_pa"] == 900e6 and run["matrix_modulus_source"] == "user input"
     assert r["models"]["ac5_neat"]["section"]["kind"] == "scan"
     assert abs(r["models"]["ac5_neat"]["aggregate_fraction"] - 0.5) < 0.1

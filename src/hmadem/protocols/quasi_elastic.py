@@ -50,13 +50,29 @@ def _mixture(model_json: Mapping[str, Any], mixture):
     return load_library().mixture(name)
 
 
+def model_scales(model_json: Mapping[str, Any]) -> dict[str, tuple[float, ...]] | None:
+    """The per-phase calibration factors a model was built with (model.json's
+    ``provenance.calibration``: {"aggregate": (k, S, Ss), "matrix": (...)}), or None."""
+    cal = (model_json.get("provenance") or {}).get("calibration")
+    if not isinstance(cal, Mapping) or not {"aggregate", "matrix"} <= set(cal):
+        return None
+    return {role: tuple(float(v) for v in cal[role]) for role in ("aggregate", "matrix")}
+
+
 def write_frequency_coefficients(model_dir: str | os.PathLike, path: str | os.PathLike,
-                                 matrix_modulus_pa: float, *, mixture=None) -> dict[str, Any]:
-    """coeffs.in for the model of ``model_dir`` with the matrix modulus replaced (Pa)."""
+                                 matrix_modulus_pa: float, *, mixture=None,
+                                 scales: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """coeffs.in for the model of ``model_dir`` with the matrix modulus replaced (Pa).
+
+    The micro parameters are rebuilt by Eqs. 9-17 from the mixture with that modulus,
+    then the model's calibration factors are applied again: ``scales`` (per phase, as
+    :func:`hmadem.micro.scaled` takes them), by default those recorded in its model.json
+    (:func:`model_scales`), so a calibrated model stays calibrated at every frequency.
+    """
     import json
 
     from ..lmp.coeffs import CoeffOptions, write_coefficients
-    from ..micro import MicroOptions, mixture_micro
+    from ..micro import MicroOptions, mixture_micro, scaled
 
     if not (isinstance(matrix_modulus_pa, (int, float)) and math.isfinite(matrix_modulus_pa)
             and matrix_modulus_pa > 0):
@@ -75,6 +91,9 @@ def write_frequency_coefficients(model_dir: str | os.PathLike, path: str | os.Pa
     names = {"aggregate": 1, "matrix": 2, "interface": 3, "plate_bottom": 4, "plate_top": 5}
     density = {names[k]: float(v) for k, v in (side.get("density_kg_m3") or {}).items() if k in names}
     micro = mixture_micro(mix, mopt)
+    factors = scales if scales is not None else model_scales(side)
+    if factors:
+        micro = scaled(micro, aggregate=factors.get("aggregate"), matrix=factors.get("matrix"))
     from ..lmp.driver import mpi_rank
 
     if mpi_rank() == 0:
@@ -101,11 +120,13 @@ def write_frequency_coefficients(model_dir: str | os.PathLike, path: str | os.Pa
 
 def quasi_elastic(model_dir: str | os.PathLike, run_root: str | os.PathLike,
                   moduli: Mapping[float, float], settings=None, *, mixture=None,
+                  scales: Mapping[str, Any] | None = None,
                   overwrite: bool = False, **overrides: Any) -> QuasiElasticResult:
     """Run the modulus protocol once per frequency of ``moduli`` (frequency in Hz ->
     E*_AM in Pa) on the model of ``model_dir``; runs go to ``run_root/f_<f>Hz``; the
     table goes to ``run_root/quasi_elastic.csv``. ``mixture`` (a Mixture or library
-    name) defaults to the one named in model.json."""
+    name) defaults to the one named in model.json; ``scales`` (calibration factors per
+    phase) to those recorded there (see :func:`write_frequency_coefficients`)."""
     from ..io import atomic_file, write_json
     from ..lmp.driver import mpi_rank
     from .modulus import modulus
@@ -120,7 +141,7 @@ def quasi_elastic(model_dir: str | os.PathLike, run_root: str | os.PathLike,
             raise InputError(f"quasi_elastic(): frequencies must be positive (Hz), got {f!r}")
         run = root / f"f_{f:g}Hz"
         coeffs = root / f"coeffs_f_{f:g}Hz.in"
-        write_frequency_coefficients(model_dir, coeffs, e_am, mixture=mixture)
+        write_frequency_coefficients(model_dir, coeffs, e_am, mixture=mixture, scales=scales)
         res = modulus(model_dir, run, settings, coeffs=coeffs, overwrite=overwrite, **overrides)
         results.append(res)
         rows.append({"frequency_hz": float(f), "matrix_modulus_pa": float(e_am),
