@@ -33,6 +33,9 @@ class DemoOptions:
     a folder of cached calibrations (hmadem calibrate --cache DIR), or None for
     Eqs. 9-17 as they are. dump_every: particle and bond dump interval of the
     compression, steps (frames for the force chains and the crack map).
+    compression_rate_m_s: plate speed of the compression to failure. The protocols'
+    default, 0.02 m/s, left the calibrated demo specimen's plate forces 2.15 % apart at
+    the peak (the limit is 2 %); 0.0125 m/s keeps the whole demo under 3 minutes.
     """
 
     mixture: str = "ac5_neat"
@@ -43,6 +46,7 @@ class DemoOptions:
     radius: float = 0.5 * MM
     calibration: str | None = "bundled"
     dump_every: int = 6000
+    compression_rate_m_s: float = 0.0125
     progress: bool | None = None
 
     def to_dict(self) -> dict[str, Any]:
@@ -103,6 +107,7 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
                             progress=options.progress)
     say("4/5 uniaxial compression to failure")
     uni = protocols.uniaxial(model_dir, out / "uniaxial", overwrite=overwrite,
+                             rate_m_s=options.compression_rate_m_s,
                              progress=options.progress, dump_every=options.dump_every,
                              bond_dump_every=options.dump_every)
 

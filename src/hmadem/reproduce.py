@@ -92,8 +92,10 @@ class ReproduceOptions:
     top-left corner; None: the whole image).
 
     radius_m: disk radius (paper 0.127 mm; 0.5 mm keeps the whole run near 20 minutes
-    on 2 cores). calibrate: apply single-phase calibrations; calibration_source: None
-    runs them here (cached in calibration_dir, default OUTDIR/calibration) with
+    on 2 cores). calibrate: apply single-phase calibrations; calibration_source:
+    "bundled" by default (hmadem's own, made at the paper's 5,000-disk specimens by
+    workflows/calibrate_presets.py: about 40 minutes on 2 cores, so not redone here);
+    None runs them here (cached in calibration_dir, default OUTDIR/calibration) with
     calibration_particles disks of radius_m, at most calibration_max_iterations runs
     per target; "bundled" (hmadem's own, src/hmadem/data/calibrations.json) or a folder
     of finished calibrations (hmadem calibrate --cache DIR) applies those instead, as
@@ -127,7 +129,7 @@ class ReproduceOptions:
     scan_min_aggregate_m: float = 2.0 * MM
     radius_m: float = 0.5 * MM
     calibrate: bool = True
-    calibration_source: str | None = None
+    calibration_source: str | None = "bundled"
     calibration_dir: str | None = None
     calibration_particles: int = 1000
     calibration_max_iterations: int = 3
@@ -216,7 +218,8 @@ class ReproduceOptions:
         stiffness-only calibrations of 150 disks, no fraction sweep."""
         base = dict(mixtures=("ac5_neat",), frequencies_hz=(25.0,), width_m=6 * MM,
                     height_m=12 * MM, min_stone_m=1.0 * MM, seed=3, radius_m=0.5 * MM,
-                    calibration_particles=150, calibration_max_iterations=2,
+                    calibration_source=None, calibration_particles=150,
+                    calibration_max_iterations=2,
                     calibrate_strength_kinds=(), fraction_sweep=(), dump_every=500,
                     figures_dpi=60, progress=False)
         base.update(changes)

@@ -63,8 +63,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--calibration-dir", metavar="DIR",
                    help="cache of the single-phase calibrations run here [OUTDIR/calibration]")
     p.add_argument("--calibrations", metavar="SOURCE",
-                   help="apply finished calibrations instead of running them: 'bundled' "
-                   "(hmadem's own) or a folder of hmadem calibrate --cache DIR")
+                   help="finished calibrations to apply: 'bundled' (hmadem's own, at the "
+                   "paper's 5,000-disk specimens; the default), a folder of hmadem calibrate "
+                   "--cache DIR, or 'run' to run them here (--calibration-particles ...)")
     p.add_argument("--no-calibration", action="store_true", help="Eqs. 9-17 as they are")
     p.add_argument("--calibration-particles", type=int, help="disks of a calibration specimen [1000]")
     p.add_argument("--calibration-iterations", type=int, help="runs per calibration target at most [3]")
@@ -138,7 +139,10 @@ def options_from_args(args: argparse.Namespace):
     if args.scan_window_mm is not None:
         ch["scan_window_m"] = tuple(v * MM for v in args.scan_window_mm)
     if args.calibrations is not None:
-        ch["calibration_source"] = args.calibrations
+        ch["calibration_source"] = None if args.calibrations == "run" else args.calibrations
+    elif any(v is not None for v in (args.calibration_dir, args.calibration_particles,
+                                     args.calibration_iterations, args.calibrate_strength_of)):
+        ch["calibration_source"] = None  # options of calibrations run here: run them
     if args.no_calibration:
         ch["calibrate"] = False
     if args.calibration_particles is not None:
