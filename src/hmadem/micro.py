@@ -315,8 +315,10 @@ def scaled(micro: MixtureMicro, *, stiffness: float = 1.0, strength: float = 1.0
     strength) or (stiffness, strength, shear_strength), the last on Ss alone. The
     interface follows the matrix's stiffness and strength factors: its parallel-bond
     stiffness comes from the matrix kn, ks (Eq. 14) and its contact is in series with
-    both phases; its strengths are the lab's bond test's, so the matrix's shear factor
-    (calibrated on the matrix's own compressive strength) is not applied to them.
+    both phases; the common strength factor corrects what the regular lattice does to
+    any bond's strength (a 5,000-disk matrix lattice with Eq. 13's bonds fails at 0.68
+    of the lab's sigma_c), so it applies to the interface's bonds too, while the shear
+    factor, a correction of the matrix bonds' compression-shear interaction, does not.
     """
     from dataclasses import replace
 
