@@ -105,8 +105,10 @@ class ReproduceOptions:
     in an HMA compression). strength_tests: run the compressions to failure.
     fraction_sweep: extra sections of fraction_sweep_mixture at these target fractions,
     tested at fraction_sweep_frequencies_hz (Fig. 9, and our exponent c of Eq. 18).
-    dump_every: particle and bond dump interval of the compressions (force chains,
-    crack maps). figures_dpi: resolution of the embedded figures. progress: tqdm bars
+    compression_rate_m_s: plate speed of the compressions to failure (0.0125 m/s, as
+    the demo: at the protocols' 0.02 m/s the calibrated AC5-neat model's plate forces
+    were 2.15 % apart at the peak, over the 2 % limit). dump_every: particle and bond
+    dump interval of the compressions (force chains, crack maps). figures_dpi: resolution of the embedded figures. progress: tqdm bars
     of the runs (None: when stderr is a terminal).
     """
 
@@ -138,6 +140,7 @@ class ReproduceOptions:
     fraction_sweep: tuple[float, ...] = (0.4, 0.6)
     fraction_sweep_mixture: str = "ac5_neat"
     fraction_sweep_frequencies_hz: tuple[float, ...] = (25.0, 1.0)
+    compression_rate_m_s: float = 0.0125
     dump_every: int = 6000
     figures_dpi: int = 100
     progress: bool | None = None
@@ -164,7 +167,8 @@ class ReproduceOptions:
         set_("frequencies_hz", tuple(_frequency(f, "frequencies_hz") for f in self.frequencies_hz))
         set_("fraction_sweep_frequencies_hz", tuple(
             _frequency(f, "fraction_sweep_frequencies_hz") for f in self.fraction_sweep_frequencies_hz))
-        for name in ("width_m", "height_m", "radius_m", "min_stone_m", "scan_min_aggregate_m"):
+        for name in ("width_m", "height_m", "radius_m", "min_stone_m", "scan_min_aggregate_m",
+                     "compression_rate_m_s"):
             _positive(getattr(self, name), f"ReproduceOptions(): {name}")
         if self.radius_m > 5 * MM:
             raise InputError(f"ReproduceOptions(): radius_m is in metres; {self.radius_m!r} m "
@@ -722,6 +726,7 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
             say(f"uniaxial compression to failure of {name}")
             res = protocols.uniaxial(models[name]["model_dir"], out / "mixtures" / name / "uniaxial",
                                      overwrite=overwrite, progress=options.progress,
+                                     rate_m_s=options.compression_rate_m_s,
                                      dump_every=options.dump_every,
                                      bond_dump_every=options.dump_every)
             strength_rows.append({
