@@ -1024,6 +1024,16 @@ def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[s
                  + (f"; at 1 Hz the same back-calculation gives "
                     f"{', '.join(f'{d:+.1f} %' for d in one)} against Table 2, the scatter of "
                     "the paper's own regression" if one else "") + ".")
+    for r in result.get("strength_runs", []):
+        bb = r.get("broken_bonds") or {}
+        if bb.get("total"):
+            notes.append(
+                f"{r['mixture']}: of the {bb['total']} bonds broken in the compression, "
+                f"{bb.get('interface', 0)} ({100 * bb.get('interface', 0) / bb['total']:.0f} %) are "
+                f"interface bonds, {bb.get('matrix', 0)} matrix, {bb.get('aggregate', 0)} aggregate: "
+                "the HMA fails at the aggregate-matrix interface, whose parallel bonds (Table 2's "
+                "bond strengths) are not calibrated, and under LAMMPS's linear-sum rule fail "
+                "earlier under combined loading than PFC's separate checks would let them.")
     fit = result.get("eq18_fit") or {}
     if fit.get("exponent_c_per_frequency"):
         cs = ", ".join(f"{f} Hz: c = {v['c']:.3g}" for f, v in fit["exponent_c_per_frequency"].items())
