@@ -75,8 +75,7 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
     if out.exists() and any(out.iterdir()) and not overwrite:
         raise InputError(f"run_demo(): {out} exists and is not empty; choose another folder or overwrite")
     out.mkdir(parents=True, exist_ok=True)
-    lib = load_library()
-    mixture = lib.mixture(options.mixture)
+    mixture = load_library().mixture(options.mixture)
 
     say(f"1/5 synthetic section {options.width_mm:g} x {options.height_mm:g} mm, "
         f"target aggregate fraction {options.fraction:g}, seed {options.seed}")
@@ -88,7 +87,7 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
     micro = mixture_micro(mixture, MicroOptions(radius=options.radius))
     calibration = None
     if options.calibration:
-        calibration = _calibrated(options.calibration, mixture, lib)
+        calibration = _calibrated(options.calibration, mixture)
         micro = scaled(micro, aggregate=calibration["aggregate"], matrix=calibration["matrix"])
     asm = assemble(section.labels, section.m_per_px, radius=options.radius, shape="rect")
     model_dir = out / "model"
@@ -138,7 +137,7 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
     return results
 
 
-def _calibrated(source: str, mixture, lib) -> dict[str, tuple[float, ...]]:
+def _calibrated(source: str, mixture) -> dict[str, tuple[float, ...]]:
     """The calibrated scales of this mixture's phases (``source``: "bundled" or a
     calibration cache folder)."""
     from .calibrate import calibrated_scales, load_calibrations
