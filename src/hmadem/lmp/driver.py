@@ -60,11 +60,16 @@ INFO_VARIABLES = ("H0", "W", "R", "M_spec", "L_v0", "L_h0", "tau_s", "t_reverse_
 
 
 def decks_dir() -> Path:
-    """The folder of the plain decks (``HMADEM_DECKS`` or the repository's lammps_inputs)."""
+    """The folder of the plain decks: ``HMADEM_DECKS``, else the repository's
+    lammps_inputs (an editable install), else the copy a normal install puts in
+    ``<prefix>/share/hmadem/lammps_inputs``."""
+    import sys
+
     env = os.environ.get("HMADEM_DECKS")
     candidates = [Path(env)] if env else []
     here = Path(__file__).resolve()
-    candidates += [here.parents[3] / "lammps_inputs", Path.cwd() / "lammps_inputs"]
+    candidates += [here.parents[3] / "lammps_inputs",
+                   Path(sys.prefix) / "share" / "hmadem" / "lammps_inputs"]
     for c in candidates:
         if (c / "common.in").is_file():
             return c.resolve()
