@@ -708,7 +708,7 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
         say(f"quasi-elastic modulus tests of {name} at "
             f"{', '.join(f'{f:g} Hz (E*_AM = {e / MPA:.0f} MPa)' for f, e in mod.items())}")
         rows = _modulus_runs(Path(models[name]["model_dir"]), out / "mixtures" / name / "modulus",
-                             mix, mod, scales.get(name), options, overwrite)
+                             mix, mod, options, overwrite)
         for r in rows:
             r.update(mixture=name, aggregate_fraction=models[name]["aggregate_fraction"],
                      matrix_modulus_source=moduli[name][r["frequency_hz"]][1])
@@ -754,7 +754,7 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
             say(f"fraction sweep {name}: target {v:g}, V_i = {vi:.3f}, "
                 f"{side['counts']['atoms_total']:,} disks")
             rows = _modulus_runs(model_dir, out / "fraction_sweep" / tag / "modulus", sweep_mix,
-                                 mod, scales.get(name), options, overwrite)
+                                 mod, options, overwrite)
             for r in rows:
                 r.update(mixture=name, aggregate_fraction=vi, target_fraction=v,
                          matrix_modulus_source=moduli[name][r["frequency_hz"]][1])
@@ -930,14 +930,13 @@ def _write_model(model_dir: Path, sec: _Section, mixture, scales, options: Repro
 
 
 def _modulus_runs(model_dir: Path, run_root: Path, mixture, moduli: Mapping[float, float],
-                  scales, options: ReproduceOptions, overwrite: bool) -> list[dict[str, Any]]:
-    """The quasi-elastic E*(f) of a model (:func:`hmadem.protocols.quasi_elastic`, with
-    the calibration factors the model was built with)."""
+                  options: ReproduceOptions, overwrite: bool) -> list[dict[str, Any]]:
+    """The quasi-elastic E*(f) of a model (:func:`hmadem.protocols.quasi_elastic`, which
+    applies the calibration factors recorded in the model's model.json again)."""
     from . import protocols
 
     qe = protocols.quasi_elastic(model_dir, run_root, dict(moduli), mixture=mixture,
-                                 scales=scales or {}, overwrite=overwrite,
-                                 progress=options.progress)
+                                 overwrite=overwrite, progress=options.progress)
     return [dict(r) for r in qe.rows]
 
 

@@ -167,18 +167,20 @@ def options_from_args(args: argparse.Namespace):
 def print_summary(r: dict) -> None:
     """The tables and targets of a finished reproduction, as text."""
     print()
+    def f(v):
+        return "       -" if v is None else f"{v:8.0f}"
+
+    def p(v):
+        return "      -" if v is None else f"{v:+6.1f}%"
+
     print("Table 4: E* (MPa)      f    measured  paper DEM  ours E_i  ours E_c  ours-meas  paper-meas")
     for t in r["table4"]:
-        f = lambda v: "       -" if v is None else f"{v:8.0f}"  # noqa: E731
-        p = lambda v: "      -" if v is None else f"{v:+6.1f}%"  # noqa: E731
         print(f"  {t['mixture']:<14} {t['frequency_hz']:5g}  {f(t['measured_e_mpa'])}  "
               f"{f(t['paper_dem_ec_mpa'])}   {f(t['ours_ei_mpa'])}  {f(t['ours_ec_mpa'])}  "
               f"{p(t['ours_vs_measured_percent'])}   {p(t['paper_vs_measured_percent'])}")
     if r["table5"]:
         print("Table 5: strength (kPa)      measured  paper DEM  ours S_i  ours S_c  ours-meas  paper-meas")
         for t in r["table5"]:
-            f = lambda v: "       -" if v is None else f"{v:8.0f}"  # noqa: E731
-            p = lambda v: "      -" if v is None else f"{v:+6.1f}%"  # noqa: E731
             print(f"  {t['mixture']:<14}          {f(t['measured_ics_kpa'])}  {f(t['paper_dem_sc_kpa'])}"
                   f"   {f(t['ours_si_kpa'])}  {f(t['ours_sc_kpa'])}  {p(t['ours_vs_measured_percent'])}"
                   f"   {p(t['paper_vs_measured_percent'])}")
