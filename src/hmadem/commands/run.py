@@ -1,19 +1,19 @@
-"""``hmadem run uniaxial|modulus|idt MODEL_DIR -o RUN_DIR``: a virtual test on LAMMPS."""
+"""``hmadem run uniaxial|modulus|idt|tension MODEL_DIR -o RUN_DIR``: a virtual test on LAMMPS."""
 
 from __future__ import annotations
 
 import argparse
 
-PROTOCOLS = ("uniaxial", "modulus", "idt")
+PROTOCOLS = ("uniaxial", "modulus", "idt", "tension")  # hmadem.lmp.driver.PROTOCOLS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "run",
-        help="run a virtual test (uniaxial, modulus, idt) on a model folder",
+        help="run a virtual test (uniaxial, modulus, idt, tension) on a model folder",
         description="Run a virtual test through LAMMPS's Python module with the plain decks "
         "of lammps_inputs/: uniaxial compression to failure, the 150-microstrain "
-        "load-unload modulus test, or indirect tension of a disk. Writes timeseries.csv, "
+        "load-unload modulus test, indirect tension of a disk, or direct tension of a dogbone. Writes timeseries.csv, "
         "results.json, run.json, log.lammps, dumps and restarts to RUN_DIR and prints the "
         "headline results (SI units). Time step, damping, rate and stop rule: see "
         "docs/virtual-tests.md.",
@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("model_dir", metavar="MODEL_DIR", help="folder written by `hmadem build`")
     p.add_argument("-o", "--output", required=True, metavar="RUN_DIR", help="run folder")
     p.add_argument("--rate-m-s", type=float, default=None,
-                   help="top plate speed, m/s (default: 0.02 uniaxial/IDT, 0.005 modulus)")
+                   help="top plate speed, m/s (default: 0.02 uniaxial/IDT, 0.005 modulus, 0.01 tension)")
     p.add_argument("--max-strain", type=float, default=None, help="plate strain that ends the test")
     p.add_argument("--stop-fraction", type=float, default=None,
                    help="stop once the stress fell below this fraction of its peak (0.7)")
@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     from .. import protocols
 
     settings = _settings(args)
-    func = {"uniaxial": protocols.uniaxial, "modulus": protocols.modulus, "idt": protocols.idt}[args.protocol]
+    func = getattr(protocols, args.protocol)
     result = func(args.model_dir, args.output, settings, resume=args.resume,
                   overwrite=args.overwrite)
     if mpi_rank() == 0:

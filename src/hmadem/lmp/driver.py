@@ -39,7 +39,7 @@ from ..errors import EngineError, InputError, RunError
 from ..safety import check_path, check_token
 from . import timestep as ts
 
-PROTOCOLS = ("uniaxial", "modulus", "idt")
+PROTOCOLS = ("uniaxial", "modulus", "idt", "tension")
 
 #: columns of fix series (output.in), in order, after TimeStep
 SERIES_COLUMNS = (
@@ -50,7 +50,7 @@ SERIES_COLUMNS = (
 _COL = {name: i for i, name in enumerate(SERIES_COLUMNS)}
 
 #: default top-plate speeds, m/s (see docs/virtual-tests.md for why)
-DEFAULT_RATE_M_S = {"uniaxial": 0.02, "modulus": 0.005, "idt": 0.02}
+DEFAULT_RATE_M_S = {"uniaxial": 0.02, "modulus": 0.005, "idt": 0.02, "tension": 0.01}
 #: fraction of the disks a failing specimen may shed (spalling) before the peak
 #: without the run being called a blow-up
 SPALL_LIMIT = 0.005
@@ -444,7 +444,7 @@ def run_protocol(
     variables: dict[str, Any] = {
         "data": model.data, "coeffs": model.coeffs, "out": run_dir, "dt": dt,
         "decks": decks, "thickness": model.thickness_m,
-        "width": settings.width_m or 0, "height": settings.height_m or 0,
+        "width": settings.width_m or _load_width(protocol, model), "height": settings.height_m or 0,
         "nout": nout, "nevery": nevery, "nchunk": nchunk,
         "dump_every": settings.dump_every, "bond_dump_every": settings.bond_dump_every,
         "restart_every": restart_every, "rate_m_s": rate,
@@ -610,6 +610,19 @@ def _recalled_work(run_dir: Path, step: int) -> float:
         if str(int(step)) in data:
             return float(data[str(int(step))]["work_j"])
     return 0.0
+
+
+def _load_width(protocol: str, model: "ModelDir") -> float:
+    """The load-bearing width the deck divides by when the user gave none: a dogbone's
+    neck in direct tension, else 0 (the deck's area-equivalent width)."""
+    if protocol != "tension":
+        return 0.0
+    w = model.get("neck_width_m")
+    if not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
+        raise InputError(f"tension: {model.path} is not a dogbone model (no neck_width_m in "
+                         "model.json); build one with hmadem.assembly.tension.dogbone, or give "
+                         "width_m")
+    return float(w)
 
 
 def _deck_command(protocol: str, decks: Path, variables: Mapping[str, Any]) -> str:
