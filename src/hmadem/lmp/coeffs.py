@@ -77,6 +77,42 @@ BOND_ARGS = ("kr", "ks", "kt", "kb", "fcr", "fcs", "tct", "tcb",
 BOND_UNITS = {"kr": "N/m", "ks": "N/m", "kt": "N m/rad", "kb": "N m/rad", "fcr": "N",
               "fcs": "N", "tct": "N m", "tcb": "N m", "gamma_n": "N s/m", "gamma_s": "N s/m",
               "gamma_r": "N s", "gamma_t": "N m s"}
+#: the argument order of bond_coeff for hmadem's bond_style hmadem/pfc (the plugin of
+#: hmadem.lmp.plugin; docs/pfc-bond.md)
+PFC_BOND_ARGS = ("kn", "ks", "sn", "ss", "mu", "lambda", "kpn", "kps", "sigma_pt", "tau_po",
+                 "gamma_n", "gamma_s", "gamma_r")
+PFC_BOND_UNITS = {"kn": "N/m", "ks": "N/m", "sn": "N", "ss": "N", "mu": "-", "lambda": "-",
+                  "kpn": "Pa/m", "kps": "Pa/m", "sigma_pt": "Pa", "tau_po": "Pa",
+                  "gamma_n": "N s/m", "gamma_s": "N s/m", "gamma_r": "N m s"}
+
+
+@dataclass(frozen=True)
+class BondModel:
+    """One bond style hmadem can write: its deck settings, bond_coeff arguments, units."""
+
+    name: str
+    bond_style: str
+    fix_integrate: str
+    args: tuple[str, ...]
+    units: Mapping[str, str]
+    summary: str
+
+    def expects(self) -> dict[str, str]:
+        """What the deck must set before including the coefficient file."""
+        return {**EXPECTED_SETTINGS, "bond_style": self.bond_style,
+                "fix_integrate": self.fix_integrate}
+
+
+#: the bond models by name (``CoeffOptions.bond_model``, ``hmadem build --bond-model``)
+BOND_MODELS = {
+    "bpm": BondModel("bpm", "bpm/rotational smooth no", "nve/bpm/sphere disc", BOND_ARGS,
+                     BOND_UNITS, "LAMMPS bpm/rotational: breaks on one linear sum of force "
+                     "and moment ratios, compression lowering it"),
+    "pfc": BondModel("pfc", "hmadem/pfc", "nve/bpm/sphere disc", PFC_BOND_ARGS, PFC_BOND_UNITS,
+                     "hmadem/pfc plugin: PFC2D contact bonds (Fn >= Sn or |Fs| >= Ss) and "
+                     "parallel bonds (sigma_max >= sigma_pt or tau_max >= tau_po), each "
+                     "check alone; a frictional contact after a break"),
+}
 
 
 @dataclass(frozen=True)
@@ -100,6 +136,7 @@ class CoeffOptions:
     interface_contact_in_bond: bool = True
     unbreakable_factor: float = 1e12
     limit_damping: bool = True
+    bond_model: str = "bpm"
 
     def __post_init__(self) -> None:
         def num(name: str, lo: float, hi: float, lo_open: bool = False, hi_open: bool = False):
@@ -116,6 +153,9 @@ class CoeffOptions:
         num("plate_friction", 0.0, 1e3)
         num("contact_bending", 0.0, 1e6)
         num("unbreakable_factor", 1.0, 1e100)
+        if self.bond_model not in BOND_MODELS:
+            raise InputError(f"CoeffOptions(): bond_model must be one of {sorted(BOND_MODELS)}, "
+                             f"got {self.bond_model!r}")
         for name in ("interface_contact_in_bond", "limit_damping"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"CoeffOptions(): {name} must be True or False, "
@@ -228,26 +268,58 @@ def coefficients(
             })
 
     # ---- bonds
-    big = options.unbreakable_factor
+    model = BOND_MODELS[options.bond_model]
+    build = _pfc_bonds if model.name == "pfc" else _bpm_bonds
+    bonds = build(micro, r, t, mass, inertia, options)
+    for b in bonds:
+        b["line"] = f"bond_coeff {b['type']} " + " ".join(f"{b[k]:.17g}" for k in model.args)
+    # sqrt(m_eff / k) of the stiffest bond: the time scale a stable timestep must resolve
+    # (a lattice disk has 6 bonds; explicit runs are stable at about 0.1-0.2 of it)
+    pair_masses = {BOND_AGGREGATE: (AGGREGATE, AGGREGATE), BOND_MATRIX: (MATRIX, MATRIX),
+                   BOND_INTERFACE: (AGGREGATE, INTERFACE)}
+    t_min = min(math.sqrt(_series(mass[a], mass[b_]) / bd["k_normal_n_per_m"])
+                for bd in bonds for a, b_ in [pair_masses[bd["type"]]])
 
-    def damping(kr, ks_, kb, kt, m1, m2, i1, i2):
-        meff, ieff = _series(m1, m2), _series(i1, i2)
-        return {
-            "gamma_n": 2.0 * zeta * math.sqrt(meff * kr),
-            "gamma_s": 2.0 * zeta * math.sqrt(meff * ks_),
+    return {
+        "mixture": micro.name,
+        "radius_m": r,
+        "thickness_m": t,
+        "density_kg_m3": {ATOM_TYPE_NAMES[k]: v for k, v in sorted(rho.items())},
+        "options": options.to_dict(),
+        "bond_model": model.name,
+        "expects": model.expects(),
+        "bond_args": list(model.args),
+        "bond_units": dict(model.units),
+        "pair": pairs,
+        "bond": bonds,
+        "bond_time_scale_s": t_min,
+        "mapping": MAPPING if model.name == "bpm" else PFC_MAPPING,
+    }
+
+
+def _bond_damping(zeta, kn, ks, kb, m1, m2, i1, i2, r):
+    """Dashpots of a bond with damping ratio zeta: translational from the reduced mass,
+    rotational from the reduced moment of inertia (SI)."""
+    meff, ieff = _series(m1, m2), _series(i1, i2)
+    return {"gamma_n": 2.0 * zeta * math.sqrt(meff * kn),
+            "gamma_s": 2.0 * zeta * math.sqrt(meff * ks),
             "gamma_r": 2.0 * zeta * math.sqrt(ieff * kb) / r,
-            "gamma_t": 4.0 * zeta * math.sqrt(ieff * kt),
-        }
+            "gamma_t": 4.0 * zeta * math.sqrt(ieff * kb)}
 
+
+def _bpm_bonds(micro, r, t, mass, inertia, options) -> list[dict[str, Any]]:
+    """bond_style bpm/rotational coefficients (the module docstring's mapping)."""
+    agg, itf = micro.aggregate, micro.interface
+    zeta, big = options.damping_ratio, options.unbreakable_factor
     bonds = []
-    for btype, phase, ptype in ((BOND_AGGREGATE, agg, AGGREGATE), (BOND_MATRIX, mat, MATRIX)):
+    for btype, phase, ptype in ((BOND_AGGREGATE, agg, AGGREGATE), (BOND_MATRIX, micro.matrix, MATRIX)):
         kr_, ks_ = _series(phase.kn, phase.kn), _series(phase.ks, phase.ks)
         kb = options.contact_bending * kr_ * r * r
         c = {"kr": kr_, "ks": ks_, "kt": kb, "kb": kb, "fcr": phase.sn, "fcs": phase.ss,
-             "tct": big * phase.ss * r, "tcb": big * phase.ss * r}
-        c.update(damping(kr_, ks_, kb, kb, mass[ptype], mass[ptype], inertia[ptype], inertia[ptype]))
+             "tct": big * phase.ss * r, "tcb": big * phase.ss * r, "k_normal_n_per_m": kr_}
+        c.update(_bond_damping(zeta, kr_, ks_, kb, mass[ptype], mass[ptype], inertia[ptype],
+                               inertia[ptype], r))
         bonds.append({"type": btype, "name": BOND_TYPE_NAMES[btype], "model": "contact bond", **c})
-
     lam = itf.radius_multiplier
     length = 2.0 * lam * r
     area = length * t
@@ -257,35 +329,47 @@ def coefficients(
     kb = itf.kpn * second_moment
     tcb = itf.sigma_pt * second_moment / (lam * r)
     c = {"kr": kr_, "ks": ks_, "kt": kb, "kb": kb, "fcr": itf.sigma_pt * area,
-         "fcs": itf.tau_po * area, "tct": big * itf.tau_po * area * r, "tcb": tcb}
-    c.update(damping(kr_, ks_, kb, kb, mass[AGGREGATE], mass[INTERFACE],
-                     inertia[AGGREGATE], inertia[INTERFACE]))
+         "fcs": itf.tau_po * area, "tct": big * itf.tau_po * area * r, "tcb": tcb,
+         "k_normal_n_per_m": kr_}
+    c.update(_bond_damping(zeta, kr_, ks_, kb, mass[AGGREGATE], mass[INTERFACE],
+                           inertia[AGGREGATE], inertia[INTERFACE], r))
     bonds.append({"type": BOND_INTERFACE, "name": BOND_TYPE_NAMES[BOND_INTERFACE],
                   "model": "parallel bond", "area_m2": area, "second_moment_m4": second_moment,
                   "bond_length_m": length, **c})
-    for b in bonds:
-        b["line"] = f"bond_coeff {b['type']} " + " ".join(f"{b[k]:.17g}" for k in BOND_ARGS)
-    # sqrt(m_eff / k) of the stiffest bond: the time scale a stable timestep must resolve
-    # (a lattice disk has 6 bonds; explicit runs are stable at about 0.1-0.2 of it)
-    pair_masses = {BOND_AGGREGATE: (AGGREGATE, AGGREGATE), BOND_MATRIX: (MATRIX, MATRIX),
-                   BOND_INTERFACE: (AGGREGATE, INTERFACE)}
-    t_min = min(math.sqrt(_series(mass[a], mass[b_]) / bd["kr"])
-                for bd in bonds for a, b_ in [pair_masses[bd["type"]]])
+    return bonds
 
-    return {
-        "mixture": micro.name,
-        "radius_m": r,
-        "thickness_m": t,
-        "density_kg_m3": {ATOM_TYPE_NAMES[k]: v for k, v in sorted(rho.items())},
-        "options": options.to_dict(),
-        "expects": dict(EXPECTED_SETTINGS),
-        "bond_args": list(BOND_ARGS),
-        "bond_units": dict(BOND_UNITS),
-        "pair": pairs,
-        "bond": bonds,
-        "bond_time_scale_s": t_min,
-        "mapping": MAPPING,
-    }
+
+def _pfc_bonds(micro, r, t, mass, inertia, options) -> list[dict[str, Any]]:
+    """bond_style hmadem/pfc coefficients: PFC2D's contact bonds inside each phase
+    (Eqs. 9-10, 13), the parallel bond at the interface (Eq. 14, lambda) beside the
+    aggregate-matrix contact springs (compression only), dashpots of damping ratio
+    zeta on every intact bond (gamma_r on the relative spin, from the beam's kpn I)."""
+    agg, mat, itf = micro.aggregate, micro.matrix, micro.interface
+    zeta = options.damping_ratio
+    bonds = []
+    for btype, phase, ptype in ((BOND_AGGREGATE, agg, AGGREGATE), (BOND_MATRIX, mat, MATRIX)):
+        kn, ks = _series(phase.kn, phase.kn), _series(phase.ks, phase.ks)
+        d = _bond_damping(zeta, kn, ks, 0.0, mass[ptype], mass[ptype], inertia[ptype],
+                          inertia[ptype], r)
+        bonds.append({"type": btype, "name": BOND_TYPE_NAMES[btype], "model": "contact bond",
+                      "kn": kn, "ks": ks, "sn": phase.sn, "ss": phase.ss, "mu": phase.mu,
+                      "lambda": 0.0, "kpn": 0.0, "kps": 0.0, "sigma_pt": 0.0, "tau_po": 0.0,
+                      "gamma_n": d["gamma_n"], "gamma_s": d["gamma_s"], "gamma_r": 0.0,
+                      "k_normal_n_per_m": kn})
+    lam = itf.radius_multiplier
+    rp = lam * r
+    area, second_moment = 2.0 * rp * t, 2.0 * rp ** 3 * t / 3.0
+    kn, ks = itf.kn_contact, itf.ks_contact
+    k_beam = itf.kpn * area
+    d = _bond_damping(zeta, k_beam + kn, itf.kps * area + ks, itf.kpn * second_moment,
+                      mass[AGGREGATE], mass[INTERFACE], inertia[AGGREGATE], inertia[INTERFACE], 1.0)
+    bonds.append({"type": BOND_INTERFACE, "name": BOND_TYPE_NAMES[BOND_INTERFACE],
+                  "model": "parallel bond", "area_m2": area, "second_moment_m4": second_moment,
+                  "bond_radius_m": rp, "kn": kn, "ks": ks, "sn": 0.0, "ss": 0.0, "mu": itf.mu,
+                  "lambda": lam, "kpn": itf.kpn, "kps": itf.kps, "sigma_pt": itf.sigma_pt,
+                  "tau_po": itf.tau_po, "gamma_n": d["gamma_n"], "gamma_s": d["gamma_s"],
+                  "gamma_r": 0.5 * d["gamma_t"], "k_normal_n_per_m": k_beam + kn})
+    return bonds
 
 
 #: the mapping in words, stored in the sidecar
@@ -313,6 +397,25 @@ MAPPING = {
     "breaking": "LAMMPS: Fr/Fcr + |Fs|/Fcs + |Tb|/Tcb + |Tt|/Tct >= 1 (linear sum, "
                 "compression lowers it); PFC contact bond: Fn >= Sn or |Fs| >= Ss; PFC "
                 "parallel bond: F/A + |M| R/I >= sigma_pt or |Fs|/A >= tau_po",
+}
+#: the hmadem/pfc mapping in words, stored in the sidecar
+PFC_MAPPING = {
+    "contact_bond_kn_ks": "Kn, Ks: series of the two disks' kn, ks (Eqs. 9-10), N/m",
+    "contact_bond_sn_ss": "Sn = 2 sigma_t R t, Ss = 2 tau_o R t (Eq. 13), N; breaks when the "
+                          "tensile normal force reaches Sn or the shear force Ss, each alone",
+    "contact_bond_mu": "the phase's mu (Eq. 15), for the contact left after a break",
+    "parallel_bond_geometry": "R_p = lambda min(Ri, Rj), A = 2 R_p t, I = 2 R_p^3 t / 3",
+    "parallel_bond_kpn_kps": "kpn, kps (Eq. 14), Pa/m: Fn += kpn A dUn, Fs += -kps A dUs, "
+                             "M += -kpn I dtheta",
+    "parallel_bond_contact": "kn, ks of the aggregate-matrix contact (Eqs. 9-10) beside the "
+                             "beam, compression only, friction mu of the interface",
+    "parallel_bond_strength": "breaks when Fn/A + |M| R_p / I >= sigma_pt or |Fs| / A >= tau_po",
+    "bond_damping": "gamma_n = 2 zeta sqrt(m_eff k_n), gamma_s = 2 zeta sqrt(m_eff k_s) (k: "
+                    "contact springs, plus the beam's for the parallel bond); gamma_r = 2 zeta "
+                    "sqrt(I_eff kpn I) (parallel bond only), N m s on the relative spin",
+    "after_break": "a frictional contact in the bond style: compression-only kn, shear "
+                   "limited by mu Fn, carried over from the bond",
+    "pair": "pair granular as for bpm, for the pairs that were never bonded",
 }
 
 

@@ -406,7 +406,7 @@ def run_protocol(
 
     # ---- time step (identical on every rank: deterministic Lanczos start vector)
     arrays = ts.read_data_file(model.data)
-    springs = ts.read_coefficients(model.coeffs)
+    springs = ts.read_coefficients(model.coeffs, model.thickness_m)
     if resume:
         rep = ts.TimestepReport(**{k: v for k, v in prior["timestep_report"].items()
                                    if k in ts.TimestepReport.__dataclass_fields__},

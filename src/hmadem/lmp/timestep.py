@@ -61,6 +61,9 @@ PLATE_TYPES = (4, 5)
 #: bond_coeff argument order of bond_style bpm/rotational (as hmadem.lmp.coeffs writes it)
 BOND_ARGS = ("kr", "ks", "kt", "kb", "fcr", "fcs", "tct", "tcb",
              "gamma_n", "gamma_s", "gamma_r", "gamma_t")
+#: bond_coeff argument order of hmadem's bond_style hmadem/pfc (hmadem.lmp.coeffs)
+PFC_BOND_ARGS = ("kn", "ks", "sn", "ss", "mu", "lambda", "kpn", "kps", "sigma_pt", "tau_po",
+                 "gamma_n", "gamma_s", "gamma_r")
 DEFAULT_SAFETY = 0.7
 
 
@@ -171,12 +174,31 @@ def read_data_file(path: str | os.PathLike) -> ModelArrays:
 class Springs:
     """Stiffnesses read from a coefficient include file (SI).
 
-    bond: bond type -> dict(kr, ks, kt, kb, ...) (N/m, N m/rad); pair: (i, j) with
-    i <= j -> dict(kn, kt) (N/m).
+    bond: bond type -> dict(kr, ks, kt, kb, ...) (N/m, N m/rad; bpm/rotational) or
+    dict(kn, ks, lambda, kpn, kps, ...) (hmadem/pfc, ``"bond_model": "pfc"``); pair:
+    (i, j) with i <= j -> dict(kn, kt) (N/m). thickness: t, m (the parallel bond's
+    section A = 2 R_p t of hmadem/pfc depends on it).
     """
 
     bond: Mapping[int, Mapping[str, float]]
     pair: Mapping[tuple[int, int], Mapping[str, float]] = field(default_factory=dict)
+    thickness: float = 1.0
+
+    def bond_springs(self, bond_type: int, ri: np.ndarray, rj: np.ndarray) -> dict[str, np.ndarray]:
+        """Per-bond kn, ks (N/m), kb (N m/rad) and dashpots cn, cs (N s/m), cb (N m s)
+        of the bonds of ``bond_type`` between disks of radii ``ri``, ``rj`` (m)."""
+        c = self.bond[bond_type]
+        one = np.ones(np.shape(ri))
+        if c.get("bond_model") == "pfc":
+            rp = c["lambda"] * np.minimum(ri, rj)
+            area, inertia = 2.0 * rp * self.thickness, 2.0 * rp ** 3 * self.thickness / 3.0
+            return {"kn": c["kn"] + c["kpn"] * area, "ks": c["ks"] + c["kps"] * area,
+                    "kb": c["kpn"] * inertia, "cn": c["gamma_n"] * one,
+                    "cs": c["gamma_s"] * one, "cb": c["gamma_r"] * one}
+        # bpm/rotational: rolling damping torque 0.5 gamma_r |r| |w1 - w2|, |r| = 2 Rbar
+        return {"kn": c["kr"] * one, "ks": c["ks"] * one, "kb": c.get("kb", 0.0) * one,
+                "cn": c.get("gamma_n", 0.0) * one, "cs": c.get("gamma_s", 0.0) * one,
+                "cb": c.get("gamma_r", 0.0) * 0.5 * (np.asarray(ri) + np.asarray(rj))}
 
     def pair_springs(self, i: int, j: int) -> tuple[float, float]:
         c = self.pair.get((min(i, j), max(i, j)), {})
@@ -202,6 +224,9 @@ class Springs:
     def check(self) -> None:
         """Refuse impossible stiffnesses (InputError)."""
         for t, c in self.bond.items():
+            if c.get("bond_model") == "pfc":
+                _check_pfc(t, c)
+                continue
             for k in ("kr", "ks"):
                 v = c.get(k)
                 if v is None or not math.isfinite(v) or v <= 0:
@@ -227,6 +252,15 @@ class Springs:
                 raise InputError(f"pair {key}: the contact stiffness kn must be positive, got {c.get('kn')!r}")
 
 
+def _check_pfc(t: int, c: Mapping[str, float]) -> None:
+    for k in ("kn", "ks"):
+        if not (math.isfinite(c[k]) and c[k] > 0):
+            raise InputError(f"bond type {t}: {k} must be a positive stiffness (N/m), got {c[k]!r}")
+    for k in PFC_BOND_ARGS:
+        if not math.isfinite(c[k]) or (k in ("mu", "lambda", "kpn", "kps") or k.startswith("gamma")) and c[k] < 0:
+            raise InputError(f"bond type {t}: {k} must be finite and >= 0, got {c[k]!r}")
+
+
 def _types(token: str, n: int = 5) -> list[int]:
     if token == "*":
         return list(range(1, n + 1))
@@ -238,9 +272,11 @@ def _types(token: str, n: int = 5) -> list[int]:
     return [int(token)]
 
 
-def parse_coefficients(text: str) -> Springs:
+def parse_coefficients(text: str, thickness: float = 1.0) -> Springs:
     """Springs from the text of a coefficient include file (``pair_coeff I J hooke kn ...
-    tangential linear_history kt ...`` and ``bond_coeff T kr ks kt kb ...``)."""
+    tangential linear_history kt ...`` and ``bond_coeff T kr ks kt kb ...`` of
+    bpm/rotational, 12 values, or ``bond_coeff T kn ks sn ss mu lambda ...`` of
+    hmadem/pfc, 13 values); ``thickness`` t, m."""
     bond: dict[int, dict[str, float]] = {}
     pair: dict[tuple[int, int], dict[str, float]] = {}
     for raw in text.splitlines():
@@ -248,11 +284,16 @@ def parse_coefficients(text: str) -> Springs:
         if not line:
             continue
         if line[0] == "bond_coeff":
-            vals = [float(v) for v in line[2:2 + len(BOND_ARGS)]]
-            if len(vals) < 4:
-                raise InputError(f"bond_coeff line has too few values for bpm/rotational: {raw!r}")
+            vals = [float(v) for v in line[2:]]
+            if len(vals) == len(PFC_BOND_ARGS):
+                entry: dict[str, Any] = {"bond_model": "pfc", **dict(zip(PFC_BOND_ARGS, vals))}
+            elif 4 <= len(vals) <= len(BOND_ARGS):
+                entry = dict(zip(BOND_ARGS, vals))
+            else:
+                raise InputError(f"bond_coeff line has {len(vals)} values: neither bpm/rotational "
+                                 f"({len(BOND_ARGS)}) nor hmadem/pfc ({len(PFC_BOND_ARGS)}): {raw!r}")
             for t in _types(line[1], 3):
-                bond[t] = dict(zip(BOND_ARGS, vals))
+                bond[t] = entry
         elif line[0] == "pair_coeff":
             words = line[3:]
             kn = kt = damp0 = 0.0
@@ -279,13 +320,13 @@ def parse_coefficients(text: str) -> Springs:
                     pair[(min(i, j), max(i, j))] = {"kn": kn, "kt": kt, "damping_model": dmodel,
                                                     "damping": damp0, "x_gamma_t": x_gamma_t,
                                                     "mu": mu}
-    return Springs(bond, pair)
+    return Springs(bond, pair, float(thickness))
 
 
-def read_coefficients(path: str | os.PathLike) -> Springs:
+def read_coefficients(path: str | os.PathLike, thickness: float = 1.0) -> Springs:
     """:func:`parse_coefficients` of a file."""
     try:
-        return parse_coefficients(Path(path).read_text())
+        return parse_coefficients(Path(path).read_text(), thickness)
     except OSError as exc:
         raise InputError(f"read_coefficients(): cannot read {path}: {exc}") from exc
 
@@ -319,17 +360,14 @@ def spring_list(model: ModelArrays, springs: Springs, *,
     bonds = np.sort(np.asarray(model.bonds, dtype=np.int64).reshape(-1, 2), axis=1)
     nb = len(bonds)
     vals = {k: np.zeros(nb) for k in ("kn", "ks", "kb", "cn", "cs", "cb")}
-    rb = 0.5 * (model.radii[bonds[:, 0]] + model.radii[bonds[:, 1]]) if nb else np.zeros(0)
+    ri, rj = model.radii[bonds[:, 0]], model.radii[bonds[:, 1]]
     for t in np.unique(model.bond_types):
         if int(t) not in springs.bond:
             raise InputError(f"bond type {int(t)} has no bond_coeff")
         sel = model.bond_types == t
-        c = springs.bond[int(t)]
-        vals["kn"][sel], vals["ks"][sel], vals["kb"][sel] = c["kr"], c["ks"], c.get("kb", 0.0)
-        vals["cn"][sel] = c.get("gamma_n", 0.0)
-        vals["cs"][sel] = c.get("gamma_s", 0.0)
-        # rolling damping torque 0.5 gamma_r |r| |w1 - w2|, |r| = 2 Rbar
-        vals["cb"][sel] = c.get("gamma_r", 0.0) * rb[sel]
+        per_bond = springs.bond_springs(int(t), ri[sel], rj[sel])
+        for key in ("kn", "ks", "kb", "cn", "cs", "cb"):
+            vals[key][sel] = per_bond[key]
     contacts = _touching_pairs(model)
     ti, tj = model.types[contacts[:, 0]], model.types[contacts[:, 1]]
     mi, mj = model.masses[contacts[:, 0]], model.masses[contacts[:, 1]]
