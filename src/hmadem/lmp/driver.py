@@ -49,6 +49,8 @@ SERIES_COLUMNS = (
 )
 _COL = {name: i for i, name in enumerate(SERIES_COLUMNS)}
 
+#: columns of the broken_bonds.txt that bond_style hmadem/pfc appends to
+PFC_BROKEN_COLUMNS = ("step", "type", "id1", "id2", "mode", "x_m", "y_m", "fn_n", "fs_n", "m_nm")
 #: default top-plate speeds, m/s (see docs/virtual-tests.md for why)
 DEFAULT_RATE_M_S = {"uniaxial": 0.02, "modulus": 0.005, "idt": 0.02, "tension": 0.01}
 #: fraction of the disks a failing specimen may shed (spalling) before the peak
@@ -335,7 +337,8 @@ def _truncate_after(path: Path, step: int, kind: str) -> None:
             if ln.startswith("#") or not s or int(float(s[0])) <= step:
                 out.append(ln)
     elif kind == "broken":
-        out = [ln for ln in lines if not ln.split() or int(float(ln.split()[0])) <= step]
+        out = [ln for ln in lines
+               if not ln.split() or ln.startswith("#") or int(float(ln.split()[0])) <= step]
     elif kind == "dump":  # frames start with ITEM: TIMESTEP
         keep = True
         for i, ln in enumerate(lines):
@@ -460,6 +463,12 @@ def run_protocol(
     if restart_from is not None:
         variables["restart"] = restart_from[0]
         variables["work0_j"] = _recalled_work(run_dir, restart_from[1])
+    bond_model = _bond_model(model)
+    variables["bond_model"] = bond_model
+    if bond_model == "pfc":
+        from .plugin import ensure_plugin
+
+        variables["plugin"] = ensure_plugin()
     variables.update(extra_vars or {})
     deck_cmd = _deck_command(protocol, decks, {k: v for k, v in variables.items()
                                                if k not in ("restart",)})
@@ -483,6 +492,7 @@ def run_protocol(
                 "settings": settings.to_dict(), "dt_s": dt,
                 "timestep_report": rep.to_dict(), "deck_variables": {k: str(v) for k, v in variables.items()},
                 "equivalent_deck_command": deck_cmd,
+                **({"broken_columns": list(PFC_BROKEN_COLUMNS)} if bond_model == "pfc" else {}),
             })
 
     # ---- LAMMPS
@@ -558,10 +568,12 @@ def run_protocol(
                 break
         bar.close()
         # exact intact-bond counts at the end (the series rows are window averages)
-        bonds_end = [0.5 * float(engine.lmp.extract_compute("nbonds2", 0, 1)[k]) for k in range(3)]
+        bonds_end = [engine.scalar(f"v_bonds_{k}") for k in (1, 2, 3)]
         info["broken_bonds_end"] = {name: int(round(b0 - b)) for name, b0, b in
                                     zip(("aggregate", "matrix", "interface"), bonds0, bonds_end)}
         info["broken_bonds_end"]["total"] = int(sum(info["broken_bonds_end"].values()))
+        if bond_model == "pfc":
+            info["broken_bonds_by_mode"] = _pfc_modes(engine)
         info["atoms_lost"] = int(natoms0 - engine.natoms())
         info.update({"stopped_by": stopped_by, "steps": int(engine.thermo("step")),
                      "steps_this_session": steps_done, "peak_stress_pa_live": state.peak})
@@ -610,6 +622,23 @@ def _recalled_work(run_dir: Path, step: int) -> float:
         if str(int(step)) in data:
             return float(data[str(int(step))]["work_j"])
     return 0.0
+
+
+def _bond_model(model: "ModelDir") -> str:
+    """The model's bond model (model.json ``bond_model``; models older than the choice:
+    bpm)."""
+    name = model.get("bond_model", "bpm")
+    if name not in ("bpm", "pfc"):
+        raise InputError(f"{model.path}/model.json: bond_model must be 'bpm' or 'pfc', got {name!r}")
+    return name
+
+
+def _pfc_modes(engine) -> dict[str, dict[str, int]]:
+    """Broken hmadem/pfc bonds by bond type and mode (the style's own count)."""
+    vec = engine.lmp.extract_compute("pfc_bonds", 0, 1)
+    return {name: {mode: int(round(vec[4 * t + k])) for k, mode in
+                   ((1, "tension"), (2, "shear"), (3, "bending"))}
+            for t, name in enumerate(("aggregate", "matrix", "interface"))}
 
 
 def _load_width(protocol: str, model: "ModelDir") -> float:

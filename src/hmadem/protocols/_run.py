@@ -43,6 +43,8 @@ def run_and_record(protocol: str, analyse: Callable[..., dict[str, Any]], model_
     extra = dict(values.pop("extra", {}))
     extra["timestep"] = rec.info.get("timestep")
     extra["deck"] = rec.info.get("deck")
+    if rec.info.get("broken_bonds_by_mode"):  # hmadem/pfc: by bond type and break mode
+        extra["broken_bonds_by_mode"] = rec.info["broken_bonds_by_mode"]
     result = R.TestResult(protocol=protocol, run_dir=str(Path(run_dir).resolve()),
                           **values, **R.run_facts(rec.info), extra=extra)
     if mpi_rank() == 0:
