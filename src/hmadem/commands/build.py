@@ -56,6 +56,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     mod.add_argument("--no-plates", action="store_true", help="no loading plates / strips")
     mod.add_argument("--strip-width-mm", type=float, help="IDT strip width, mm (default 19 x D/150)")
     mod.add_argument("--plate-friction", type=float, default=0.0, help="plate-disk friction mu")
+    mod.add_argument("--bond-model", choices=("bpm", "pfc"), default="bpm",
+                     help="bond style: bpm (LAMMPS bpm/rotational) or pfc (hmadem's plugin "
+                          "hmadem/pfc, PFC2D's contact and parallel bonds; docs/pfc-bond.md)")
     mod.add_argument("--damping-ratio", type=float, default=0.1,
                      help="fraction of critical damping of contacts and bonds (default 0.1)")
     mod.add_argument("--friction-method", default="angle", choices=("angle", "mohr_coulomb", "griffith"))
@@ -108,7 +111,8 @@ def run(args: argparse.Namespace) -> int:
                         parallel_bond_radius_multiplier=args.parallel_bond_radius)
     micro = mixture_micro(mixture, opts)
     asm = replace(asm, density=density_from_micro(micro))
-    coeff_opts = CoeffOptions(damping_ratio=args.damping_ratio, plate_friction=args.plate_friction)
+    coeff_opts = CoeffOptions(damping_ratio=args.damping_ratio, plate_friction=args.plate_friction,
+                              bond_model=args.bond_model)
     prov["mixture"] = mixture.name
     prov["command"] = "hmadem build"
     side = write_model(args.output, asm, micro, prov, mixture=mixture, coeff_options=coeff_opts,
@@ -119,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
         "model_dir": str(args.output),
         "files": side["files"],
         "shape": asm.meta.get("shape"),
+        "bond_model": side["bond_model"],
         "radius_m": side["radius_m"],
         "thickness_m": side["thickness_m"],
         "aggregate_fraction": side["aggregate_fraction"],
