@@ -307,7 +307,8 @@ def scaled_phase(phase: PhaseMicro, *, stiffness: float = 1.0, strength: float =
 
 def scaled(micro: MixtureMicro, *, stiffness: float = 1.0, strength: float = 1.0,
            aggregate: tuple[float, ...] | None = None,
-           matrix: tuple[float, ...] | None = None) -> MixtureMicro:
+           matrix: tuple[float, ...] | None = None,
+           interface_strength: float | None = None) -> MixtureMicro:
     """Micro parameters with stiffness and strength multipliers applied.
 
     ``stiffness`` / ``strength`` scale every phase and the interface; ``aggregate`` and
@@ -319,6 +320,9 @@ def scaled(micro: MixtureMicro, *, stiffness: float = 1.0, strength: float = 1.0
     any bond's strength (a 5,000-disk matrix lattice with Eq. 13's bonds fails at 0.68
     of the lab's sigma_c), so it applies to the interface's bonds too, while the shear
     factor, a correction of the matrix bonds' compression-shear interaction, does not.
+    ``interface_strength``, when given, replaces the matrix's strength factor on the
+    interface's sigma_pt and tau_po (an interface calibration of its own, against the
+    lab's bond test).
     """
     from dataclasses import replace
 
@@ -337,6 +341,9 @@ def scaled(micro: MixtureMicro, *, stiffness: float = 1.0, strength: float = 1.0
                        shear_strength=msh)
     itf = micro.interface
     k, s = stiffness * mk, strength * ms
+    if interface_strength is not None:
+        _check_scale(interface_strength, "interface_strength")
+        s = strength * interface_strength
     itf = replace(itf, kpn=itf.kpn * k, kps=itf.kps * k,
                   kn_contact=series(agg.kn, mat.kn), ks_contact=series(agg.ks, mat.ks),
                   sigma_pt=itf.sigma_pt * s, tau_po=itf.tau_po * s)
