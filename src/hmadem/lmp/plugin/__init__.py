@@ -1,0 +1,227 @@
+"""hmadem's LAMMPS plugin: ``bond_style hmadem/pfc`` (PFC2D contact and parallel bonds)
+and ``compute hmadem/pfc/breaks``. Equations, coefficients and deck lines:
+docs/pfc-bond.md.
+
+:func:`ensure_plugin` compiles ``pfc_bond.cpp`` (shipped as package data) once with the
+mpich wheel's ``mpicxx`` against the headers and ``liblammps.so.0`` of the installed
+LAMMPS wheel and caches the shared object under a key of the LAMMPS version and the
+source hash, in ``$HMADEM_CACHE`` or ``~/.cache/hmadem``. Concurrent first uses are
+safe: each compiles to a private temporary file and renames it into place.
+
+Interface for the model builder and the decks::
+
+    from hmadem.lmp.plugin import ensure_plugin, plugin_load_command, BOND_ARGS
+    so = ensure_plugin()                 # Path of the cached .so (compiles if needed)
+    plugin_load_command()                # "plugin load /abs/path/hmadem_pfc-<key>.so"
+    bond_coeff_line(1, coeffs)           # "bond_coeff 1 kn ks Sn Ss mu lambda ..."
+    read_breaks(path)                    # the break records the style appends to
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from importlib import resources
+from pathlib import Path
+from typing import Mapping
+
+from ...errors import EngineError, InputError
+from ...safety import check_path
+from ..coeffs import EXPECTED_SETTINGS
+
+#: LAMMPS style names registered by the plugin
+BOND_STYLE = "hmadem/pfc"
+BREAKS_COMPUTE_STYLE = "hmadem/pfc/breaks"
+
+#: bond_coeff arguments after the bond type, in order, with units
+BOND_ARGS = ("kn", "ks", "sn", "ss", "mu", "lam", "kpn", "kps", "sigma_pt", "tau_po",
+             "gamma_n", "gamma_s", "gamma_r")
+BOND_UNITS = {"kn": "N/m", "ks": "N/m", "sn": "N", "ss": "N", "mu": "-", "lam": "-",
+              "kpn": "Pa/m", "kps": "Pa/m", "sigma_pt": "Pa", "tau_po": "Pa",
+              "gamma_n": "N s/m", "gamma_s": "N s/m", "gamma_r": "N m s"}
+
+#: break modes, in the order of compute hmadem/pfc/breaks (after "intact")
+BREAK_MODES = ("tension", "shear", "bending")
+
+#: what a deck must set for the style (docs/pfc-bond.md): the bpm decks' settings, with
+#: ``bond_style hmadem/pfc`` instead of bpm/rotational (pair granular stays for unbonded pairs)
+REQUIRED_SETTINGS = {k: v for k, v in EXPECTED_SETTINGS.items() if k != "bond_style"}
+
+SOURCES = ("pfc_bond.cpp",)
+
+
+def _source_dir() -> Path:
+    return Path(str(resources.files(__name__)))
+
+
+def _source_hash() -> str:
+    h = hashlib.sha256()
+    for name in SOURCES:
+        p = _source_dir() / name
+        if not p.is_file():
+            raise EngineError(f"hmadem plugin source missing: {p} (reinstall hmadem)")
+        h.update(name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def lammps_dir() -> Path:
+    """Folder of the installed LAMMPS wheel (holds include/lammps and liblammps.so.0)."""
+    from importlib import util
+
+    spec = util.find_spec("lammps")
+    if spec is None or not spec.origin:
+        raise EngineError("cannot build the hmadem plugin: the LAMMPS Python module is not "
+                          "installed (pip install 'lammps[mpi]')")
+    return Path(spec.origin).resolve().parent
+
+
+def lammps_version() -> str:
+    """The installed LAMMPS wheel's version (from its package metadata)."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("lammps")
+    except metadata.PackageNotFoundError as exc:
+        raise EngineError("cannot build the hmadem plugin: the lammps wheel is not "
+                          "installed (pip install 'lammps[mpi]')") from exc
+
+
+def find_compiler() -> Path:
+    """The MPI C++ compiler wrapper: ``$HMADEM_MPICXX``, else the venv's ``mpicxx``
+    (mpich wheel), else one on PATH."""
+    env = os.environ.get("HMADEM_MPICXX")
+    cands = [Path(env)] if env else []
+    cands.append(Path(sys.executable).parent / "mpicxx")
+    which = shutil.which("mpicxx")
+    if which:
+        cands.append(Path(which))
+    for c in cands:
+        if c.is_file() and os.access(c, os.X_OK):
+            return c
+    raise EngineError("cannot build the hmadem plugin: no MPI C++ compiler (mpicxx) found "
+                      f"beside {sys.executable} or on PATH (pip install mpich; set HMADEM_MPICXX)")
+
+
+def cache_dir() -> Path:
+    env = os.environ.get("HMADEM_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "hmadem"
+
+
+def plugin_key() -> str:
+    ver = lammps_version().replace("/", "_").replace(" ", "_")
+    return f"lammps{ver}-{_source_hash()}"
+
+
+def plugin_path() -> Path:
+    """Where the cached shared object for this LAMMPS and these sources lives."""
+    return cache_dir() / f"hmadem_pfc-{plugin_key()}.so"
+
+
+def _compile(dest: Path) -> None:
+    ldir = lammps_dir()
+    inc = ldir / "include" / "lammps"
+    lib = ldir / "liblammps.so.0"
+    for what, p in (("LAMMPS header bond.h", inc / "bond.h"), ("LAMMPS header atom.h", inc / "atom.h")):
+        if not p.is_file():
+            raise EngineError(f"cannot build the hmadem plugin: {what} missing (looked in {inc})")
+    if not lib.is_file():
+        raise EngineError(f"cannot build the hmadem plugin: LAMMPS library missing ({lib})")
+    cxx = find_compiler()
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=dest.name + ".", suffix=".tmp", dir=dest.parent)
+    os.close(fd)
+    cmd = [str(cxx), "-O3", "-std=c++17", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG",
+           f"-I{inc}", *[str(_source_dir() / s) for s in SOURCES], "-o", tmp, str(lib)]
+    env = dict(os.environ)
+    # the mpich wheel's wrapper needs its own lib folder to find libmpi at link time
+    try:
+        res = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        os.unlink(tmp)
+        raise EngineError(f"cannot build the hmadem plugin: {cxx} failed to run: {exc}") from exc
+    if res.returncode != 0:
+        os.unlink(tmp)
+        err = (res.stderr or res.stdout).strip().splitlines()
+        first = next((ln for ln in err if "error" in ln), err[0] if err else "no output")
+        if "No such file" in first or "not found" in first:
+            raise EngineError(f"cannot build the hmadem plugin: {first.strip()}")
+        raise EngineError(f"cannot build the hmadem plugin ({cxx}): {first.strip()}",
+                          log_tail="\n".join(err[-30:]), deck=" ".join(cmd))
+    os.chmod(tmp, 0o755)
+    os.replace(tmp, dest)    # atomic: a concurrent builder's identical file is replaced whole
+
+
+def ensure_plugin(rebuild: bool = False) -> Path:
+    """Path of the compiled plugin, compiling it first if it is not cached.
+
+    Raises :class:`~hmadem.errors.EngineError` with one line naming what is missing
+    (compiler, header, library) when it cannot be built.
+    """
+    dest = plugin_path()
+    if rebuild or not dest.is_file():
+        _compile(dest)
+    return dest
+
+
+def plugin_load_command(path: str | os.PathLike | None = None) -> str:
+    """The LAMMPS command that loads the plugin (``plugin load /abs/path.so``), the path
+    validated for LAMMPS (:func:`hmadem.safety.check_path`)."""
+    p = Path(path) if path is not None else ensure_plugin()
+    return f"plugin load {check_path(str(p.resolve()), 'hmadem plugin path')}"
+
+
+def _fmt(v: float) -> str:
+    return format(float(v), ".17g")
+
+
+def bond_coeff_line(bond_type: int, coeffs: Mapping[str, float]) -> str:
+    """``bond_coeff T kn ks Sn Ss mu lambda kpn kps sigma_pt tau_po gamma_n gamma_s
+    gamma_r`` from a mapping with the keys of :data:`BOND_ARGS` (damping keys default to 0;
+    a strength <= 0 means never breaks)."""
+    if not isinstance(bond_type, int) or isinstance(bond_type, bool) or bond_type < 1:
+        raise InputError(f"bond_coeff_line(): bond_type must be a positive int, got {bond_type!r}")
+    unknown = set(coeffs) - set(BOND_ARGS)
+    if unknown:
+        raise InputError(f"bond_coeff_line(): unknown coefficient(s) {sorted(unknown)}; "
+                         f"expected {BOND_ARGS}")
+    vals = []
+    for k in BOND_ARGS:
+        v = coeffs.get(k, 0.0 if k.startswith("gamma") else None)
+        if v is None:
+            raise InputError(f"bond_coeff_line(): coefficient {k} ({BOND_UNITS[k]}) missing")
+        v = float(v)
+        if not math.isfinite(v) or (v < 0 and k not in ("sn", "ss", "sigma_pt", "tau_po")):
+            raise InputError(f"bond_coeff_line(): {k} must be a finite number >= 0, got {v!r}")
+        vals.append(_fmt(v))
+    return f"bond_coeff {bond_type} " + " ".join(vals)
+
+
+def bond_style_command(thickness: float = 1.0, breaks: str | os.PathLike | None = None) -> str:
+    """``bond_style hmadem/pfc thickness t [breaks FILE]`` with the path validated."""
+    t = float(thickness)
+    if not (math.isfinite(t) and t > 0):
+        raise InputError(f"bond_style_command(): thickness must be > 0 (m), got {thickness!r}")
+    cmd = f"bond_style {BOND_STYLE} thickness {_fmt(t)}"
+    if breaks is not None:
+        cmd += f" breaks {check_path(os.fspath(breaks), 'breaks file')}"
+    return cmd
+
+
+def read_breaks(path: str | os.PathLike):
+    """The break records appended by the style: a pandas DataFrame with columns step,
+    type, id1, id2, mode (tension|shear|bending), x_m, y_m, Fn_N, Fs_N, M_Nm, sorted by
+    step then id1 (ranks append in any order). An absent file gives an empty frame."""
+    import pandas as pd
+
+    cols = ["step", "type", "id1", "id2", "mode", "x_m", "y_m", "Fn_N", "Fs_N", "M_Nm"]
+    p = Path(path)
+    if not p.is_file() or p.stat().st_size == 0:
+        return pd.DataFrame({c: [] for c in cols})
+    df = pd.read_csv(p, sep=r"\s+", comment="#", header=None, names=cols)
+    return df.sort_values(["step", "id1", "id2"], kind="stable").reset_index(drop=True)
