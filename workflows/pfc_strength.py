@@ -46,6 +46,7 @@ MM = 1e-3
 #: Table 5's measured ICS, Pa (what the model predicts; never an input)
 MEASURED_ICS_PA = {"ac5_neat": 5022e3, "ac5_cnf1_5": 6561e3, "ac5_cnf6_5": 4424e3}
 COMPRESSION_RATE = 0.0125  # m/s, the reproduction's
+MODULUS_RATE = 0.0025  # m/s: half the default, whose imbalance is near the 2 % limit here
 PFC = CoeffOptions(bond_model="pfc")
 
 
@@ -96,12 +97,13 @@ def calibrate_mixture(name: str, lib, runner: Runner, width: float, height: floa
     # 1. stiffness
     k = lattice_stiffness_scale(mat)
     res = runner.run(f"{name}-modulus", rect, one, scaled(micro1, matrix=(k, 1, 1), aggregate=(k, 1, 1)),
-                     "modulus")
+                     "modulus", rate_m_s=MODULUS_RATE)
     e_err = res.modulus_pa / mat.elastic_modulus - 1
     if abs(e_err) > 0.02:
         k /= 1 + e_err
         res = runner.run(f"{name}-modulus-2", rect, one,
-                         scaled(micro1, matrix=(k, 1, 1), aggregate=(k, 1, 1)), "modulus")
+                         scaled(micro1, matrix=(k, 1, 1), aggregate=(k, 1, 1)), "modulus",
+                         rate_m_s=MODULUS_RATE)
         e_err = res.modulus_pa / mat.elastic_modulus - 1
 
     # 2. tensile strength: the common strength factor a
