@@ -11,8 +11,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="check the LAMMPS engine: version, packages, MPI, OpenMP, styles, a bond check",
         description="Start LAMMPS through its Python module, list what it has, check every "
         "style hmadem needs and run a two-disk bond check (pull one bonded disk by a "
-        "known distance, compare the bond force with Kr*dx). Exit code 1 if anything is "
-        "wrong.",
+        "known distance, compare the bond force with Kr*dx); build (once, cached) and load "
+        "hmadem's plugin (bond_style hmadem/pfc) and run its two-disk checks, and print "
+        "its path for the plain decks (-var plugin PATH). Exit code 1 if anything is wrong.",
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
@@ -22,7 +23,7 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from ..errors import EngineError
-    from ..lmp.checks import two_disk_bond_check
+    from ..lmp.checks import pfc_two_disk_checks, two_disk_bond_check
     from ..lmp.engine import Engine, lmp_executable, preload_mpi
     from ._common import emit_json
 
@@ -34,6 +35,15 @@ def run(args: argparse.Namespace) -> int:
         report["lmp_executable"] = lmp_executable()
         report["bond_check"] = two_disk_bond_check()
     except EngineError as exc:
+        report["problems"].append(str(exc).splitlines()[0])
+    try:
+        report["plugin"] = {"loaded": True, **pfc_two_disk_checks()}
+        if not report["plugin"]["ok"]:
+            report["problems"].append("hmadem/pfc two-disk checks failed: force error "
+                                      f"{report['plugin']['force_rel_error']:.3g}, intact after "
+                                      f"pulls {report['plugin']['intact_after_pulls']}")
+    except EngineError as exc:
+        report["plugin"] = {"loaded": False, "error": str(exc).splitlines()[0]}
         report["problems"].append(str(exc).splitlines()[0])
     if report.get("missing_styles"):
         report["problems"].append("missing styles: " + ", ".join(report["missing_styles"]))
@@ -59,6 +69,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"bond check          F = {bc['bond_force_n']:.6g} N, Kr*dx = "
                   f"{bc['expected_bond_force_n']:.6g} N (rel. error {bc['bond_force_rel_error']:.1e}); "
                   f"disk mass error {bc['disk_mass_rel_error']:.1e}")
+        pl = report.get("plugin", {})
+        if pl.get("loaded"):
+            print(f"plugin              {pl['plugin_path']} (bond_style {pl['bond_style']}; "
+                  f"decks: -var bond_model pfc -var plugin PATH)")
+            print(f"plugin checks       forces rel. error {pl['force_rel_error']:.1e}, break at Sn: "
+                  f"{'yes' if pl['intact_after_pulls'] == [1, 1, 0] else 'NO'}")
         print("status              " + ("OK" if report["ok"] else "PROBLEMS"))
         for p in report["problems"]:
             print(f"  - {p}", file=sys.stderr)

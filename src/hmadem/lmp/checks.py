@@ -65,3 +65,76 @@ def two_disk_bond_check(*, kr: float = 1.0e8, radius: float = 1.0e-3, dx: float 
         "disk_mass_rel_error": mass_err,
         "ok": bool(force_err <= rtol and mass_err <= rtol),
     }
+
+
+def pfc_two_disk_checks(*, kn: float = 1.0e8, kpn: float = 1.0e11, radius: float = 1.0e-3,
+                        dx: float = 1.0e-6, sn: float = 150.0, rtol: float = 1e-6) -> dict[str, Any]:
+    """Load hmadem's plugin and check ``bond_style hmadem/pfc`` on two touching disks
+    (radius m): a contact bond (kn N/m) pulled by ``dx`` (m) carries kn dx; a parallel
+    bond (lambda 1, kpn Pa/m, t 1 m) pulled by dx carries kpn A dx with A = 2 R t (the
+    contact springs beside it act in compression only); the contact bond pulled to
+    ``Sn`` = ``sn`` N (plus 10 %) breaks in tension. Returns the figures and ``ok``."""
+    from .plugin import BOND_STYLE, ensure_plugin, plugin_load_command
+
+    path = ensure_plugin()
+    out: dict[str, Any] = {"plugin_path": str(path), "bond_style": BOND_STYLE}
+    area = 2.0 * radius
+    cases = {"contact": (f"{kn!r} {kn!r} 1e30 1e30 0.5 0 0 0 0 0", kn * dx),
+             "parallel": (f"{kn!r} {kn!r} 0 0 0.5 1 {kpn!r} {kpn!r} 1e30 1e30", kpn * area * dx)}
+    worst = 0.0
+    for name, (coeffs, expected) in cases.items():
+        fx = _pfc_pull(plugin_load_command(path), coeffs, radius, [dx])[0][0]
+        err = abs(-fx - expected) / expected
+        worst = max(worst, err)
+        out[f"{name}_force_n"], out[f"{name}_expected_force_n"] = -fx, expected
+    # pull a contact bond past Sn in steps of 1 % of it: intact until, broken after
+    steps = [sn / kn * s for s in (0.5, 0.99, 1.1)]
+    res = _pfc_pull(plugin_load_command(path), f"{kn!r} {kn!r} {sn!r} 1e30 0.5 0 0 0 0 0",
+                    radius, steps)
+    intact = [r[1] for r in res]
+    out["intact_after_pulls"] = intact
+    out["force_rel_error"] = worst
+    out["ok"] = bool(worst <= rtol and intact == [1, 1, 0])
+    return out
+
+
+def _pfc_pull(load: str, coeffs: str, radius: float, pulls) -> list[tuple[float, int]]:
+    """(force x on disk 2, intact bonds) after moving disk 2 by each pull (m) in turn."""
+    import numpy as np
+
+    out = []
+    with Engine() as e:
+        e.command(load)
+        e.commands(f"""
+            units si
+            dimension 2
+            boundary f f p
+            atom_style bpm/sphere
+            newton on off
+            comm_modify vel yes
+            region box block -0.01 0.01 -0.01 0.01 -{radius} {radius} units box
+            create_box 1 box bond/types 1 extra/bond/per/atom 2 extra/special/per/atom 2
+            create_atoms 1 single 0 0 0 units box
+            create_atoms 1 single {2 * radius!r} 0 0 units box
+            set type 1 diameter {2 * radius!r}
+            set type 1 density/disc 2000
+            pair_style zero {4 * radius!r}
+            pair_coeff * *
+            bond_style hmadem/pfc thickness 1
+            bond_coeff 1 {coeffs} 0 0 0
+            special_bonds lj 0 1 1 coul 1 1 1
+            create_bonds single/bond 1 1 2
+            compute brk all hmadem/pfc/breaks
+            fix integrate all nve/bpm/sphere disc
+            fix plane all enforce2d
+            timestep 1e-12
+            run 0
+        """)
+        for d in pulls:
+            e.command(f"set atom 2 x {2 * radius + d!r}")
+            e.command("run 0 post no")
+            f = e.lmp.numpy.extract_atom("f")
+            ids = e.lmp.numpy.extract_atom("id")
+            fx = float(f[np.argsort(ids[:2])[1], 0])
+            out.append((fx, int(round(e.lmp.extract_compute("brk", 0, 1)[0]))))
+    return out

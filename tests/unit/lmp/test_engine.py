@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 import subprocess
 import sys
 
@@ -85,6 +86,18 @@ def test_doctor_ok_and_json(capsys):
     report = json.loads(capsys.readouterr().out)
     assert report["ok"] and report["bond_check"]["ok"] and report["missing_styles"] == []
     assert report["mpi_support"] is True
+    pl = report["plugin"]
+    assert pl["loaded"] and pl["ok"] and pl["intact_after_pulls"] == [1, 1, 0]
+    assert pl["force_rel_error"] < 1e-9 and Path(pl["plugin_path"]).is_file()
+
+
+def test_doctor_names_a_plugin_that_cannot_be_built(monkeypatch, capsys):
+    monkeypatch.setenv("HMADEM_MPICXX", "/nonexistent/mpicxx")
+    monkeypatch.setenv("HMADEM_CACHE", "/nonexistent-cache-dir")
+    monkeypatch.setattr("shutil.which", lambda name: None)
+    monkeypatch.setattr("sys.executable", "/nonexistent/bin/python")
+    assert main(["doctor"]) == 1
+    assert "mpicxx" in capsys.readouterr().err
 
 
 def test_doctor_fails_when_a_style_is_missing(monkeypatch, capsys):
