@@ -53,6 +53,10 @@ BREAK_MODES = ("tension", "shear", "bending")
 REQUIRED_SETTINGS = {k: v for k, v in EXPECTED_SETTINGS.items() if k != "bond_style"}
 
 SOURCES = ("pfc_bond.cpp",)
+#: compiler flags (part of the cache key). Hidden visibility lets the compiler inline the
+#: style's own methods; only lammpsplugin_init is exported.
+CXXFLAGS = ("-O3", "-std=c++17", "-fPIC", "-shared", "-fvisibility=hidden",
+            "-fno-semantic-interposition", "-DLAMMPS_SMALLBIG")
 
 
 def _source_dir() -> Path:
@@ -60,7 +64,7 @@ def _source_dir() -> Path:
 
 
 def _source_hash() -> str:
-    h = hashlib.sha256()
+    h = hashlib.sha256(" ".join(CXXFLAGS).encode())
     for name in SOURCES:
         p = _source_dir() / name
         if not p.is_file():
@@ -136,8 +140,7 @@ def _compile(dest: Path) -> None:
     dest.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=dest.name + ".", suffix=".tmp", dir=dest.parent)
     os.close(fd)
-    cmd = [str(cxx), "-O3", "-std=c++17", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG",
-           f"-I{inc}", *[str(_source_dir() / s) for s in SOURCES], "-o", tmp, str(lib)]
+    cmd = [str(cxx), *CXXFLAGS, f"-I{inc}", *[str(_source_dir() / s) for s in SOURCES], "-o", tmp, str(lib)]
     env = dict(os.environ)
     # the mpich wheel's wrapper needs its own lib folder to find libmpi at link time
     try:

@@ -103,7 +103,7 @@ namespace {
 // state layout per bond slot
 enum {
   S_FLAG = 0,    // 0 uninitialised, 1 intact, 2 + mode broken (mode 0 tension, 1 shear, 2 bending)
-  S_PARTNER,     // atom ID of the other atom (checked: slots that moved are re-initialised)
+  S_PARTNER,     // sum of the two atom IDs (checked: slots that moved are re-initialised)
   S_L0,          // reference length (m)
   S_CA_RE,       // exp(-i (theta_a0 - phi0)), the reference of atom a
   S_CA_IM,
@@ -112,6 +112,9 @@ enum {
   S_SC,          // shear force of the frictional contact (N), S convention
   S_AA_PREV,     // alpha_a at the previous evaluation (for the contact increments)
   S_AB_PREV,     // alpha_b at the previous evaluation
+  S_DA,          // d_a = L0 Ra / (Ra + Rb), the lever arm of atom a (m)
+  S_RMIN,        // min(Ra, Rb) (m)
+  S_LC,          // contact reference length min(L0, Ra + Rb) (m)
   NS
 };
 
@@ -122,6 +125,18 @@ const char *const STATE_FIX_ID = "HMADEM_PFC_STATE";
 const char *const STATE_NAME = "hmadem_pfc_state";    // d2_ prefix in the fix command
 
 inline double wrap_pi(double x) { return std::remainder(x, 2.0 * M_PI); }
+
+// the angle of the unit complex number (c, s): for c > 0 and |s| <= 0.05 by the series
+// of asin (relative error < 1e-16, no division), else atan2. Bonds rotate little, and
+// atan2 would be most of a bond's cost.
+inline double angle_of(double s, double c)
+{
+  if (c > 0.0 && fabs(s) <= 0.05) {
+    const double s2 = s * s;
+    return s * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0 + s2 * (63.0 / 2816.0))))));
+  }
+  return atan2(s, c);
+}
 
 }    // namespace
 
@@ -148,6 +163,7 @@ class BondHmademPFC : public Bond {
  protected:
   // coefficients, per type
   double *kn, *ks, *sn, *ss, *mu, *lam, *kpn, *kps, *spt, *tpo, *gn, *gs, *gr;
+  std::vector<char> damped;    // per type: any dashpot > 0
   double thickness;
   std::string breaks_file;
   int breaks_fd;
@@ -296,6 +312,10 @@ void BondHmademPFC::init_style()
   if (force->special_lj[1] != 0.0)
     error->all(FLERR, "bond_style hmadem/pfc needs special_bonds lj 0 ... (bonded pairs off the pair style)");
 
+  damped.assign(atom->nbondtypes + 1, 0);
+  for (int i = 1; i <= atom->nbondtypes; i++)
+    damped[i] = (gn[i] > 0.0 || gs[i] > 0.0 || gr[i] > 0.0) ? 1 : 0;
+
   ncols = NS * atom->bond_per_atom;
   Fix *fix = modify->get_fix_by_id(STATE_FIX_ID);
   if (!fix) {
@@ -367,36 +387,50 @@ void BondHmademPFC::compute(int eflag, int vflag)
   if ((int) slot_cache.size() < 2 * nbondlist) slot_cache.resize(2 * nbondlist + 1024, -1);
   std::string brk;
 
+  const int PF = 8;    // prefetch distance (bonds): the partner's data is a random access
   for (int n = 0; n < nbondlist; n++) {
+    if (n + PF < nbondlist) {
+      const int jn = bondlist[n + PF][1];
+      __builtin_prefetch(x[jn], 0, 1);
+      __builtin_prefetch(quat[jn], 0, 1);
+      __builtin_prefetch(f[jn], 1, 1);
+      __builtin_prefetch(torque[jn], 1, 1);
+      __builtin_prefetch(&tag[jn], 0, 1);
+    }
     const int type = bondlist[n][2];
     if (type <= 0) continue;
-    int a = bondlist[n][0], b = bondlist[n][1];
+    // the state is read from the bondlist's own atom (always local: the rows are then
+    // read in order) and copied to the partner's slot when it changes
+    const int p = bondlist[n][0], q = bondlist[n][1];
+    int sp = (p < nlocal) ? find_slot(p, tag[q], slot_cache[2 * n]) : -1;
+    int sq = -1;    // the partner's slot: looked up only when the state must be copied
+    if (sp < 0) {
+      sq = (q < nlocal) ? find_slot(q, tag[p], slot_cache[2 * n + 1]) : -1;
+      if (sq < 0) continue;
+    }
+    double *st = (sp >= 0) ? &state[p][sp * NS] : &state[q][sq * NS];
+
+    // the physics is written for a = lower atom ID, b = higher (the same on every rank)
+    int a = p, b = q;
     if (tag[a] > tag[b]) std::swap(a, b);
-    const int sa = (a < nlocal) ? find_slot(a, tag[b], slot_cache[2 * n]) : -1;
-    const int sb = (b < nlocal) ? find_slot(b, tag[a], slot_cache[2 * n + 1]) : -1;
-    if (sa < 0 && sb < 0) continue;
-    double *st = (sa >= 0) ? &state[a][sa * NS] : &state[b][sb * NS];
-    double *st2 = (sa >= 0 && sb >= 0) ? &state[b][sb * NS] : nullptr;
-    const double partner = (sa >= 0) ? (double) tag[b] : (double) tag[a];
+    const double partner = (double) (tag[a] + tag[b]);    // ID sum: the same in both slots
 
     const double rx = x[b][0] - x[a][0], ry = x[b][1] - x[a][1];
     const double L = sqrt(rx * rx + ry * ry);
-    const double ux = rx / L, uy = ry / L;    // n = exp(i phi)
+    const double invL = 1.0 / L;
+    const double ux = rx * invL, uy = ry * invL;    // n = exp(i phi)
     const double *qa = quat[a], *qb = quat[b];
-    // exp(i theta) from a rotation about z: (q0^2 - q3^2, 2 q0 q3) / (q0^2 + q3^2)
-    double za_re = qa[0] * qa[0] - qa[3] * qa[3], za_im = 2.0 * qa[0] * qa[3];
-    double zb_re = qb[0] * qb[0] - qb[3] * qb[3], zb_im = 2.0 * qb[0] * qb[3];
-    {
-      const double na = 1.0 / (qa[0] * qa[0] + qa[3] * qa[3]);
-      const double nb = 1.0 / (qb[0] * qb[0] + qb[3] * qb[3]);
-      za_re *= na; za_im *= na; zb_re *= nb; zb_im *= nb;
-    }
+    // exp(i theta) from a unit quaternion of a rotation about z: (q0^2 - q3^2, 2 q0 q3)
+    // (fix nve/bpm/sphere keeps it normalised, and q1 = q2 = 0 in 2d)
+    const double za_re = qa[0] * qa[0] - qa[3] * qa[3], za_im = 2.0 * qa[0] * qa[3];
+    const double zb_re = qb[0] * qb[0] - qb[3] * qb[3], zb_im = 2.0 * qb[0] * qb[3];
     // z * conj(n): exp(i (theta - phi))
     const double pa_re = za_re * ux + za_im * uy, pa_im = za_im * ux - za_re * uy;
     const double pb_re = zb_re * ux + zb_im * uy, pb_im = zb_im * ux - zb_re * uy;
 
     bool changed = false;
     if (st[S_FLAG] == 0.0 || st[S_PARTNER] != partner) {
+      const double Ra = radius[a], Rb = radius[b];
       st[S_FLAG] = 1.0;
       st[S_PARTNER] = partner;
       st[S_L0] = L;
@@ -404,6 +438,9 @@ void BondHmademPFC::compute(int eflag, int vflag)
       st[S_CB_RE] = pb_re; st[S_CB_IM] = -pb_im;
       st[S_SC] = 0.0;
       st[S_AA_PREV] = 0.0; st[S_AB_PREV] = 0.0;
+      st[S_DA] = L * Ra / (Ra + Rb);
+      st[S_RMIN] = std::min(Ra, Rb);
+      st[S_LC] = std::min(L, Ra + Rb);    // touching, or L0 if created overlapping
       changed = true;
     }
     const double L0 = st[S_L0];
@@ -412,29 +449,31 @@ void BondHmademPFC::compute(int eflag, int vflag)
     const double ea_im = pa_re * st[S_CA_IM] + pa_im * st[S_CA_RE];
     const double eb_re = pb_re * st[S_CB_RE] - pb_im * st[S_CB_IM];
     const double eb_im = pb_re * st[S_CB_IM] + pb_im * st[S_CB_RE];
-    const double alpha_a = atan2(ea_im, ea_re);
-    const double alpha_b = atan2(eb_im, eb_re);
+    const double alpha_a = angle_of(ea_im, ea_re);
+    const double alpha_b = angle_of(eb_im, eb_re);
 
-    const double Ra = radius[a], Rb = radius[b];
-    const double da = L0 * Ra / (Ra + Rb), db = L0 - da;
+    const double da = st[S_DA], db = L0 - da;
     const double Un = L - L0;
     const double Us = -(da * alpha_a + db * alpha_b);
     const double dth = alpha_b - alpha_a;
 
-    // relative velocities: normal, shear at the contact point (dUs/dt), spin
-    const double dvx = v[b][0] - v[a][0], dvy = v[b][1] - v[a][1];
-    const double vn = dvx * ux + dvy * uy;
-    const double dphidt = (-dvx * uy + dvy * ux) / L;
-    const double wa = omega[a][2], wb = omega[b][2];
-    const double vs = L0 * dphidt - da * wa - db * wb;
-    const double wrel = wb - wa;
+    // relative velocities: normal, shear at the contact point (dUs/dt), spin; read
+    // only when a dashpot of this type needs them
+    double vn = 0.0, vs = 0.0, wrel = 0.0;
+    if (damped[type]) {
+      const double dvx = v[b][0] - v[a][0], dvy = v[b][1] - v[a][1];
+      vn = dvx * ux + dvy * uy;
+      const double dphidt = (-dvx * uy + dvy * ux) * invL;
+      const double wa = omega[a][2], wb = omega[b][2];
+      vs = L0 * dphidt - da * wa - db * wb;
+      wrel = wb - wa;
+    }
 
     double T = 0.0, S = 0.0, M = 0.0, ebond = 0.0;
     int flag = (int) st[S_FLAG];
     int broke_mode = -1;
     double bT = 0.0, bS = 0.0, bM = 0.0;
-    const double Lc = std::min(L0, Ra + Rb);    // contact reference: touching, or L0 if overlapping
-    const double gap = L - Lc;
+    const double gap = L - st[S_LC];
 
     if (flag == 1) {
       if (lam[type] == 0.0) {
@@ -461,7 +500,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
         }
       } else {
         // parallel bond: beam + frictional compression-only contact
-        const double Rp = lam[type] * std::min(Ra, Rb);
+        const double Rp = lam[type] * st[S_RMIN];
         const double A = 2.0 * Rp * thickness;
         const double I = 2.0 * Rp * Rp * Rp * thickness / 3.0;
         const double Tp = kpn[type] * A * Un;
@@ -527,10 +566,13 @@ void BondHmademPFC::compute(int eflag, int vflag)
       st[S_AB_PREV] = alpha_b;
       changed = true;
     }
-    if (changed && st2) memcpy(st2, st, NS * sizeof(double));
+    if (changed && sp >= 0 && q < nlocal) {
+      sq = find_slot(q, tag[p], slot_cache[2 * n + 1]);
+      if (sq >= 0) memcpy(&state[q][sq * NS], st, NS * sizeof(double));
+    }
 
     // forces: on a, +T n + S (L0/L) t, t = (-uy, ux); on b the opposite
-    const double Sf = S * L0 / L;
+    const double Sf = S * L0 * invL;
     const double fx = T * ux - Sf * uy;
     const double fy = T * uy + Sf * ux;
     if (newton_bond || a < nlocal) {
@@ -697,7 +739,7 @@ static Compute *pfc_breaks_creator(LAMMPS *lmp, int argc, char **argv)
   return new ComputeHmademPFCBreaks(lmp, argc, argv);
 }
 
-extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
   lammpsplugin_t plugin;
   auto register_plugin = (lammpsplugin_regfunc) regfunc;

@@ -1,0 +1,175 @@
+"""Bond cost: bond_style hmadem/pfc (the plugin) beside bpm/rotational, one run.
+
+The paper-size model of ../shared/bench/in.reference (25 x 50 mm, hex lattice of disks
+R = 0.127 mm, ~22,400 disks, ~66,600 bonds, granular hooke pair, plates pressed at
+0.05 m/s) run for the same steps with each bond style, serial, then the speed unit U
+(../shared/bench/unit) in the same script run. Prints, per style: Bond time per
+bond-step (LAMMPS's timing breakdown), whole loop time per step, and the ratios.
+
+    python benchmarks/bond_speed.py [--steps 2000] [--lmp .venv/bin/lmp] [--json]
+
+The pfc run uses contact bonds with the reference deck's stiffness and strengths
+(kn = 5e10, ks = 2e10 N/m, Sn = 2337, Ss = 4674 N, mu = 0.6, no dashpots), the bpm run
+the reference deck's own bond_coeff. The machine is shared: ratios are meaningful
+within one run only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT / "src"))
+
+from hmadem.lmp.plugin import ensure_plugin, plugin_load_command  # noqa: E402
+
+BENCH = ROOT.parent / "shared" / "bench"
+
+DECK = """\
+{load}
+variable        nsteps index 2000
+units           si
+dimension       2
+boundary        f f p
+atom_style      bpm/sphere
+newton          on off
+comm_modify     vel yes cutoff 3.0e-4
+special_bonds   lj 0 1 1 coul 0 1 1
+lattice         hex 0.254e-3
+region          simbox block -0.005 0.030 -0.002 0.052 -0.5e-3 0.5e-3 units box
+create_box      1 simbox bond/types 1 extra/bond/per/atom 6 extra/special/per/atom 24
+region          sample block 0.0 0.025 0.0 0.050 -0.5e-3 0.5e-3 units box
+create_atoms    1 region sample
+set             type 1 diameter 0.254e-3
+set             type 1 density/disc 2700
+variable        ytop equal bound(all,ymax)
+region          botreg block INF INF INF 0.1e-3 INF INF units box
+region          topreg block INF INF $(v_ytop-0.1e-3) INF INF INF units box
+group           bottom region botreg
+group           top region topreg
+group           plates union bottom top
+group           mobile subtract all plates
+pair_style      granular
+pair_coeff      * * hooke 5e10 0.0 tangential linear_history 2e10 0.0 0.6 damping mass_velocity
+neighbor        2.5e-5 bin
+neigh_modify    every 1 delay 0 check yes
+bond_style      zero
+bond_coeff      1
+create_bonds    many all all 1 0.0 2.57e-4
+special_bonds   lj 0 1 1 coul 1 1 1
+{bond}
+fix             1 mobile nve/bpm/sphere disc
+fix             2 all enforce2d
+velocity        bottom set 0 0 0
+fix             3 bottom setforce 0 0 0
+fix             4 top move linear 0 -0.05 0 units box
+timestep        5e-9
+{count}
+thermo_style    custom step atoms ke v_nbonds f_3[2] cpu
+thermo_modify   norm no
+thermo          500
+run             ${{nsteps}}
+print           "NBONDS $(v_nbonds)"
+"""
+
+BONDS = {
+    "bpm/rotational": "bond_style      bpm/rotational\n"
+                      "bond_coeff      1 5e10 2e10 0 0 2337 4674 1 1 0 0 0 0",
+    "hmadem/pfc": "bond_style      hmadem/pfc thickness 1.0\n"
+                  "bond_coeff      1 5e10 2e10 2337 4674 0.6 0 0 0 0 0 0 0 0",
+}
+
+# intact bonds: bpm/rotational zeroes a broken bond's type; hmadem/pfc keeps it and counts
+COUNT = {
+    "bpm/rotational": "compute         nb all nbond/atom\n"
+                      "compute         nbsum all reduce sum c_nb\n"
+                      "variable        nbonds equal c_nbsum/2",
+    "hmadem/pfc": "compute         brk all hmadem/pfc/breaks\n"
+                  "variable        nbonds equal c_brk[1]",
+}
+
+
+def parse_log(text: str) -> dict:
+    loop = re.findall(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms",
+                      text, re.M)[-1]
+    sec = {}
+    for name in ("Pair", "Bond", "Neigh", "Comm", "Output", "Modify", "Other"):
+        m = re.findall(rf"^{name}\s+\|\s*([0-9.eE+-]+)\s*\|\s*([0-9.eE+-]+)\s*\|\s*([0-9.eE+-]+)", text, re.M)
+        if m:
+            sec[name] = float(m[-1][1])
+    nb = re.findall(r"^NBONDS ([0-9.]+)", text, re.M)
+    return {"loop_s": float(loop[0]), "procs": int(loop[1]), "steps": int(loop[2]),
+            "atoms": int(loop[3]), "nbonds_end": float(nb[-1]) if nb else float("nan"), "sections_s": sec}
+
+
+def run_style(lmp: str, style: str, steps: int, work: Path) -> dict:
+    load = plugin_load_command() if style == "hmadem/pfc" else ""
+    deck = work / f"in.{style.replace('/', '_')}"
+    deck.write_text(DECK.format(load=load, bond=BONDS[style], count=COUNT[style]))
+    log = work / f"log.{style.replace('/', '_')}"
+    subprocess.run([lmp, "-in", str(deck), "-var", "nsteps", str(steps), "-log", str(log),
+                    "-screen", "none", "-nocite"], check=True, cwd=work)
+    return parse_log(log.read_text())
+
+
+def unit(lmp: str) -> float:
+    out = subprocess.run([str(BENCH / "unit"), lmp], capture_output=True, text=True, check=True).stdout
+    return float(re.search(r"U = ([0-9.]+) s", out).group(1))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--lmp", default=str(Path(sys.executable).parent / "lmp"))
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="runs per style, interleaved; the fastest of each is reported")
+    ap.add_argument("--no-unit", action="store_true", help="skip measuring U")
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args(argv)
+    ensure_plugin()
+    res = {}
+    with tempfile.TemporaryDirectory() as d:
+        for _ in range(a.repeat):
+            for style in BONDS:
+                r = run_style(a.lmp, style, a.steps, Path(d))
+                if style not in res or r["loop_s"] < res[style]["loop_s"]:
+                    res[style] = r
+    U = None if a.no_unit else unit(a.lmp)
+    for r in res.values():
+        nb = r["nbonds_end"]
+        r["bond_ns_per_bond_step"] = 1e9 * r["sections_s"].get("Bond", float("nan")) / (nb * r["steps"])
+        r["loop_ms_per_step"] = 1e3 * r["loop_s"] / r["steps"]
+    b, p = res["bpm/rotational"], res["hmadem/pfc"]
+    summary = {
+        "U_s": U, "steps": a.steps, "atoms": p["atoms"], "bonds": p["nbonds_end"],
+        "styles": res,
+        "bond_time_ratio_pfc_over_bpm": p["bond_ns_per_bond_step"] / b["bond_ns_per_bond_step"],
+        "whole_step_speedup_bpm_over_pfc": b["loop_s"] / p["loop_s"],
+    }
+    if a.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"{p['atoms']} disks, {p['nbonds_end']:.0f} bonds (pfc) / {b['nbonds_end']:.0f} (bpm) at the end, "
+          f"{a.steps} steps, serial, fastest of {a.repeat} interleaved runs per style"
+          + (f", U = {U:.1f} s" if U else ""))
+    print(f"{'bond style':<16} {'Bond s':>8} {'Bond ns/bond-step':>18} {'loop s':>8} "
+          f"{'loop/U':>8} {'ms/step':>8} {'Bond %':>7}")
+    for style, r in res.items():
+        bs = r["sections_s"].get("Bond", float("nan"))
+        print(f"{style:<16} {bs:8.3f} {r['bond_ns_per_bond_step']:18.1f} {r['loop_s']:8.2f} "
+              f"{(r['loop_s'] / U) if U else float('nan'):8.3f} {r['loop_ms_per_step']:8.3f} "
+              f"{100 * bs / r['loop_s']:7.1f}")
+    print(f"Bond time per bond-step, pfc / bpm: {summary['bond_time_ratio_pfc_over_bpm']:.3f} (target <= 0.2)")
+    print(f"whole step, bpm / pfc: {summary['whole_step_speedup_bpm_over_pfc']:.2f}x (target >= 3)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
