@@ -159,11 +159,12 @@ def main(argv=None) -> int:
     print(f"{p['atoms']} disks, {p['nbonds_end']:.0f} bonds (pfc) / {b['nbonds_end']:.0f} (bpm) at the end, "
           f"{a.steps} steps, serial, fastest of {a.repeat} interleaved runs per style"
           + (f", U = {U:.1f} s" if U else ""))
-    print(f"{'bond style':<16} {'Bond s':>8} {'Bond ns/bond-step':>18} {'loop s':>8} "
+    print(f"{'bond style':<16} {'Bond s':>8} {'Bond/U':>8} {'Bond ns/bond-step':>18} {'loop s':>8} "
           f"{'loop/U':>8} {'ms/step':>8} {'Bond %':>7}")
     for style, r in res.items():
         bs = r["sections_s"].get("Bond", float("nan"))
-        print(f"{style:<16} {bs:8.3f} {r['bond_ns_per_bond_step']:18.1f} {r['loop_s']:8.2f} "
+        print(f"{style:<16} {bs:8.3f} {(bs / U) if U else float('nan'):8.3f} "
+              f"{r['bond_ns_per_bond_step']:18.1f} {r['loop_s']:8.2f} "
               f"{(r['loop_s'] / U) if U else float('nan'):8.3f} {r['loop_ms_per_step']:8.3f} "
               f"{100 * bs / r['loop_s']:7.1f}")
     print(f"Bond time per bond-step, pfc / bpm: {summary['bond_time_ratio_pfc_over_bpm']:.3f} (target <= 0.2)")

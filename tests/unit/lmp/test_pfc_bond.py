@@ -466,3 +466,9 @@ def test_hex_lattice_E_and_nu(tmp_path, so):
     nu_th = (KN - KS) / (3 * KN + KS)
     assert abs(E / E_th - 1) < 0.01, (E, E_th)
     assert abs(nu / nu_th - 1) < 0.01, (nu, nu_th)
+
+
+def test_self_check_for_doctor(so):
+    res = pfc.self_check()
+    assert res["ok"] and res["breaks_in_tension"] and res["pull_rel_err"] <= 1e-9
+    assert res["plugin"] == str(so)

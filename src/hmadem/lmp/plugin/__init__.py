@@ -228,3 +228,38 @@ def read_breaks(path: str | os.PathLike):
         return pd.DataFrame({c: [] for c in cols})
     df = pd.read_csv(p, sep=r"\s+", comment="#", header=None, names=cols)
     return df.sort_values(["step", "id1", "id2"], kind="stable").reset_index(drop=True)
+
+
+def self_check() -> dict:
+    """Load the plugin into a fresh LAMMPS and run two two-disk checks (for ``hmadem
+    doctor``): a contact bond pulled by 1e-7 m gives kn x 1e-7 to 1e-9, and pulled past
+    Sn / kn it breaks in tension. Returns ``{"plugin", "ok", "pull_rel_err",
+    "breaks_in_tension"}``; build errors propagate as EngineError."""
+    from ...safety import safe_path
+    from ..engine import Engine
+
+    so = ensure_plugin()
+    r, kn, sn = 0.5e-3, 1.0e6, 10.0
+    with tempfile.TemporaryDirectory() as d:
+        data = Path(d) / "two.data"
+        data.write_text(
+            "hmadem plugin check\n\n2 atoms\n1 atom types\n1 bonds\n1 bond types\n\n"
+            "-0.01 0.01 xlo xhi\n-0.01 0.01 ylo yhi\n-0.001 0.001 zlo zhi\n\n"
+            f"Atoms # bpm/sphere\n\n1 1 1 {2 * r!r} 2000 0 0 0\n2 1 1 {2 * r!r} 2000 {2 * r!r} 0 0\n\n"
+            "Bonds\n\n1 1 1 2\n")
+        coeffs = dict(kn=kn, ks=0.4 * kn, sn=sn, ss=sn, mu=0.5, lam=0.0, kpn=0.0, kps=0.0,
+                      sigma_pt=0.0, tau_po=0.0)
+        with Engine() as e:
+            e.commands([plugin_load_command(so), "units si", "dimension 2", "boundary f f p",
+                        "atom_style bpm/sphere", "newton on off",
+                        "special_bonds lj 0 1 1 coul 1 1 1", f"read_data {safe_path(data)}",
+                        "comm_modify vel yes", "pair_style zero 0.0012", "pair_coeff * *",
+                        bond_style_command(1.0), bond_coeff_line(1, coeffs),
+                        f"compute brk all {BREAKS_COMPUTE_STYLE}", "variable fx1 equal fx[1]",
+                        "variable nt equal c_brk[2]", "run 0 post no",
+                        f"set atom 2 x {2 * r + 1e-7!r}", "run 0 post no"])
+            err = abs(e.scalar("v_fx1") - kn * 1e-7) / (kn * 1e-7)
+            e.commands([f"set atom 2 x {2 * r + 1.01 * sn / kn!r}", "run 0 post no"])
+            broke = e.scalar("v_nt") == 1.0
+    return {"plugin": str(so), "ok": bool(err <= 1e-9 and broke), "pull_rel_err": err,
+            "breaks_in_tension": broke}
