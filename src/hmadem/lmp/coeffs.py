@@ -52,6 +52,7 @@ from ..assembly.model import (AGGREGATE, ATOM_TYPE_NAMES, BOND_AGGREGATE, BOND_I
                               PLATE_BOTTOM, PLATE_TOP)
 from ..errors import InputError
 from ..safety import check_path, check_token
+from ..validate import number_text
 
 PLATES = (PLATE_BOTTOM, PLATE_TOP)
 
@@ -212,9 +213,8 @@ def coefficients(
                 mu, mu_from = agg.mu, "aggregate"
             else:
                 mu, mu_from = mat.mu, "matrix"
-            line = (f"pair_coeff {i} {j} hooke {kn_ij:.17g} {e:.17g} tangential linear_history "
-                    f"{kt_ij:.17g} {options.tangential_damping:.17g} {mu:.17g} "
-                    f"damping coeff_restitution" + (" limit_damping" if options.limit_damping else ""))
+            line = pair_line(i, j, kn_ij, e, kt_ij, options.tangential_damping, mu,
+                             options.limit_damping)
             pairs.append({
                 "types": [i, j],
                 "names": [ATOM_TYPE_NAMES[i], ATOM_TYPE_NAMES[j]],
@@ -264,7 +264,7 @@ def coefficients(
                   "model": "parallel bond", "area_m2": area, "second_moment_m4": second_moment,
                   "bond_length_m": length, **c})
     for b in bonds:
-        b["line"] = f"bond_coeff {b['type']} " + " ".join(f"{b[k]:.17g}" for k in BOND_ARGS)
+        b["line"] = bond_line(b["type"], [b[k] for k in BOND_ARGS])
     # sqrt(m_eff / k) of the stiffest bond: the time scale a stable timestep must resolve
     # (a lattice disk has 6 bonds; explicit runs are stable at about 0.1-0.2 of it)
     pair_masses = {BOND_AGGREGATE: (AGGREGATE, AGGREGATE), BOND_MATRIX: (MATRIX, MATRIX),
@@ -380,3 +380,190 @@ def format_coefficients(data: Mapping[str, Any]) -> str:
         out.append(f"# {b['name']}: {b['model']}")
         out.append(b["line"])
     return "\n".join(out) + "\n"
+
+
+# ----------------------------------------------------------------------------- lines
+#: the words of a pair_coeff line as hmadem writes it; None marks a number
+PAIR_WORDS = ("pair_coeff", "I", "J", "hooke", None, None, "tangential", "linear_history",
+              None, None, None, "damping", "coeff_restitution")
+PAIR_ARGS = ("kn", "e", "kt", "x_gamma_t", "mu")
+
+
+def pair_line(i: int, j: int, kn: float, e: float, kt: float, x_gamma_t: float, mu: float,
+              limit_damping: bool) -> str:
+    """The ``pair_coeff`` command of types i <= j (SI, full precision)."""
+    return (f"pair_coeff {int(i)} {int(j)} hooke {kn:.17g} {e:.17g} tangential linear_history "
+            f"{kt:.17g} {x_gamma_t:.17g} {mu:.17g} damping coeff_restitution"
+            + (" limit_damping" if limit_damping else ""))
+
+
+def bond_line(t: int, values) -> str:
+    """The ``bond_coeff`` command of bond type ``t`` (values in :data:`BOND_ARGS` order)."""
+    return f"bond_coeff {int(t)} " + " ".join(f"{float(v):.17g}" for v in values)
+
+
+@dataclass(frozen=True)
+class CoefficientSet:
+    """The values of a coefficient file, as parsed by :func:`read_coefficient_file`:
+    ``pair[(i, j)]`` = {kn, e, kt, x_gamma_t, mu, limit_damping}, ``bond[t]`` = the
+    :data:`BOND_ARGS` values. :meth:`commands` gives the LAMMPS commands built from
+    these numbers alone (nothing of the file's text goes to LAMMPS)."""
+
+    pair: Mapping[tuple[int, int], Mapping[str, Any]]
+    bond: Mapping[int, Mapping[str, float]]
+    source: str = ""
+
+    def commands(self) -> list[str]:
+        out = [pair_line(i, j, *(c[k] for k in PAIR_ARGS), c["limit_damping"])
+               for (i, j), c in sorted(self.pair.items())]
+        out += [bond_line(t, [c[k] for k in BOND_ARGS]) for t, c in sorted(self.bond.items())]
+        return out
+
+    def text(self) -> str:
+        """An include file of :meth:`commands` (with a header naming the source)."""
+        head = ["# pair and bond coefficients checked and rewritten by hmadem from",
+                f"# {self.source or 'a coefficient file'} (only the numbers were taken)"]
+        return "\n".join(head + self.commands()) + "\n"
+
+
+def _bad(where: str, why: str, raw: str) -> InputError:
+    shown = raw if len(raw) <= 120 else raw[:117] + "..."
+    return InputError(f"{where}: {why} (only hmadem's pair_coeff / bond_coeff lines and "
+                      f"comments are accepted), got {shown!r}")
+
+
+def _numbers(words, where: str, raw: str, names) -> dict[str, float]:
+    out = {}
+    for w, name in zip(words, names):
+        v = number_text(w)
+        if v is None:
+            raise _bad(where, f"{name} must be a plain finite number", raw)
+        out[name] = v
+    return out
+
+
+def _check_pair(c: Mapping[str, float], where: str, raw: str) -> None:
+    if not c["kn"] > 0:
+        raise _bad(where, "kn must be > 0 (N/m)", raw)
+    if not 0 < c["e"] <= 1:
+        raise _bad(where, "the restitution e must be in (0, 1]", raw)
+    for k in ("kt", "x_gamma_t", "mu"):
+        if c[k] < 0:
+            raise _bad(where, f"{k} must be >= 0", raw)
+
+
+def _check_bond(c: Mapping[str, float], where: str, raw: str) -> None:
+    for k in ("kr", "ks", "fcr", "fcs", "tct", "tcb"):
+        if not c[k] > 0:
+            raise _bad(where, f"{k} must be > 0 ({BOND_UNITS[k]})", raw)
+    for k in ("kt", "kb", "gamma_n", "gamma_s", "gamma_r", "gamma_t"):
+        if c[k] < 0:
+            raise _bad(where, f"{k} must be >= 0 ({BOND_UNITS[k]})", raw)
+
+
+def parse_coefficient_text(text: str, source: str = "coefficient file") -> CoefficientSet:
+    """Parse the text of a coeffs.in strictly: blank lines, ``#`` comments, and the
+    ``pair_coeff`` (every type pair i <= j of 1-5 once) and ``bond_coeff`` (types 1-3
+    once) lines :func:`write_coefficients` writes, with plain finite numbers in the
+    expected count and order. Anything else -- another command, a ``$`` variable, a
+    continuation ``&``, a missing or repeated line -- is an InputError naming
+    ``source`` and the line."""
+    if not isinstance(text, str):
+        raise InputError(f"{source}: expected text, got {type(text).__name__}")
+    pair: dict[tuple[int, int], dict[str, Any]] = {}
+    bond: dict[int, dict[str, float]] = {}
+    for n, raw in enumerate(text.splitlines(), start=1):
+        where = f"{source}, line {n}"
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            if line.endswith("&"):  # LAMMPS would join the next line to it
+                raise _bad(where, "a comment must not end with the continuation mark &", raw)
+            continue
+        if not line.isascii() or any(not ch.isprintable() for ch in line):
+            raise _bad(where, "non-printable or non-ASCII characters", raw)
+        words = line.split()
+        if words[0] == "pair_coeff":
+            limit = len(words) == len(PAIR_WORDS) + 1 and words[-1] == "limit_damping"
+            body = words[:-1] if limit else words
+            if len(body) != len(PAIR_WORDS) or any(
+                    want is not None and want not in ("I", "J") and w != want
+                    for w, want in zip(body, PAIR_WORDS)):
+                raise _bad(where, "a pair_coeff line must read 'pair_coeff I J hooke kn e "
+                           "tangential linear_history kt x_gamma_t mu damping "
+                           "coeff_restitution [limit_damping]'", raw)
+            ij = []
+            for w in body[1:3]:
+                if not (w.isdigit() and 1 <= int(w) <= N_ATOM_TYPES):
+                    raise _bad(where, f"pair_coeff atom types must be integers 1-{N_ATOM_TYPES}", raw)
+                ij.append(int(w))
+            i, j = ij
+            if i > j:
+                raise _bad(where, "pair_coeff types must be given as I <= J", raw)
+            if (i, j) in pair:
+                raise _bad(where, f"pair_coeff {i} {j} is given twice", raw)
+            c: dict[str, Any] = _numbers([body[4], body[5], body[8], body[9], body[10]],
+                                         where, raw, PAIR_ARGS)
+            _check_pair(c, where, raw)
+            c["limit_damping"] = limit
+            pair[(i, j)] = c
+        elif words[0] == "bond_coeff":
+            if len(words) != 2 + len(BOND_ARGS):
+                raise _bad(where, f"a bond_coeff line must hold the bond type and "
+                           f"{len(BOND_ARGS)} numbers ({' '.join(BOND_ARGS)})", raw)
+            if not (words[1].isdigit() and 1 <= int(words[1]) <= len(BOND_TYPE_NAMES)):
+                raise _bad(where, f"bond_coeff bond type must be an integer 1-{len(BOND_TYPE_NAMES)}", raw)
+            t = int(words[1])
+            if t in bond:
+                raise _bad(where, f"bond_coeff {t} is given twice", raw)
+            b = _numbers(words[2:], where, raw, BOND_ARGS)
+            _check_bond(b, where, raw)
+            bond[t] = b
+        else:
+            raise _bad(where, f"{words[0]!r} is not a pair_coeff or bond_coeff line", raw)
+    want_pairs = {(i, j) for i in range(1, N_ATOM_TYPES + 1) for j in range(i, N_ATOM_TYPES + 1)}
+    missing = sorted(want_pairs - set(pair))
+    if missing:
+        raise InputError(f"{source}: pair_coeff missing for type pair(s) "
+                         f"{', '.join(f'{i} {j}' for i, j in missing)}")
+    missing_b = sorted(set(BOND_TYPE_NAMES) - set(bond))
+    if missing_b:
+        raise InputError(f"{source}: bond_coeff missing for bond type(s) "
+                         f"{', '.join(map(str, missing_b))}")
+    return CoefficientSet(pair, bond, source)
+
+
+#: the largest coefficient file read (hmadem's are about 4 kB)
+MAX_COEFF_BYTES = 1 << 20
+
+
+def read_coefficient_file(path: str | os.PathLike) -> CoefficientSet:
+    """:func:`parse_coefficient_text` of the file ``path`` (InputError if it cannot
+    be read, is larger than 1 MiB or is not UTF-8)."""
+    p = os.fspath(path)
+    try:
+        with open(p, "rb") as fh:
+            data = fh.read(MAX_COEFF_BYTES + 1)
+    except OSError as exc:
+        raise InputError(f"coefficient file {p}: cannot read it: {exc.strerror or exc}") from exc
+    if len(data) > MAX_COEFF_BYTES:
+        raise InputError(f"coefficient file {p}: larger than {MAX_COEFF_BYTES} bytes; "
+                         "not a file hmadem wrote")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"coefficient file {p}: not UTF-8 text ({exc.reason} at byte "
+                         f"{exc.start})") from exc
+    return parse_coefficient_text(text, f"coefficient file {p}")
+
+
+def write_checked_coefficients(src: str | os.PathLike, dst: str | os.PathLike) -> CoefficientSet:
+    """Parse ``src`` strictly and write, atomically at ``dst``, an include file made
+    only of the commands rebuilt from its numbers (what a run hands to LAMMPS)."""
+    from ..io import atomic_file
+
+    cs = read_coefficient_file(src)
+    with atomic_file(check_path(dst, "checked coefficient file")) as fh:
+        fh.write(cs.text())
+    return cs

@@ -37,6 +37,7 @@ from typing import Any, Callable, Mapping
 
 from ..errors import EngineError, InputError, RunError
 from ..safety import check_path, check_token
+from ..validate import is_number, number_text, positive_number
 from . import timestep as ts
 
 PROTOCOLS = ("uniaxial", "modulus", "idt")
@@ -196,22 +197,42 @@ class ModelDir:
         meta: dict[str, Any] = {}
         js = p / "model.json"
         if js.is_file():
-            try:
-                meta = json.loads(js.read_text())
-            except json.JSONDecodeError as exc:
-                raise InputError(f"{js} is not valid JSON: {exc}") from exc
+            meta = read_json_object(js, "model sidecar")
         flat = _flatten(meta)
         thickness = flat.get("thickness_m")
         if thickness is None:
-            m = re.search(r"thickness t = ([0-9.eE+-]+) m", data.open().read(2000))
-            thickness = float(m.group(1)) if m else 1.0
+            with open(data, errors="replace") as fh:
+                m = re.search(r"thickness t = ([0-9.eE+-]+) m", fh.read(2000))
+            try:
+                thickness = float(m.group(1)) if m else 1.0
+            except ValueError:
+                thickness = None
+        thickness = positive_number(thickness, f"{js}: thickness_m", "m")
         radius = flat.get("radius_m")
         if radius is None:
             radius = float(ts.read_data_file(data).radii.max())
-        return cls(p, data, cpath, meta, float(thickness), float(radius))
+        radius = positive_number(radius, f"{js}: radius_m", "m")
+        return cls(p, data, cpath, meta, thickness, radius)
 
     def get(self, key: str, default: Any = None) -> Any:
         return _flatten(self.meta).get(key, default)
+
+
+def read_json_object(path: Path, what: str) -> dict[str, Any]:
+    """The JSON object in ``path``; InputError (naming ``what`` and the file) if it
+    cannot be read, is not JSON, holds NaN/Infinity or is not an object."""
+    def no_constant(name: str) -> float:
+        raise ValueError(f"{name} is not a number JSON allows")
+
+    try:
+        data = json.loads(Path(path).read_text("utf-8"), parse_constant=no_constant)
+    except OSError as exc:
+        raise InputError(f"{what} {path}: cannot read it: {exc.strerror or exc}") from exc
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise InputError(f"{what} {path} is not valid JSON: {exc}") from exc
+    if not isinstance(data, dict):
+        raise InputError(f"{what} {path} must hold a JSON object, got {type(data).__name__}")
+    return data
 
 
 def _flatten(d: Mapping[str, Any], out: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -302,50 +323,284 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+_RESTART = re.compile(r"restart\.(\d+)")
+#: LAMMPS writes restarts under this prefix; the driver renames a finished one to
+#: restart.<step> (a half-written restart never carries the name a resume reads)
+PARTIAL_RESTART = ".restart-partial"
+#: files of a run folder that a run writes (removed by overwrite; a model folder or a
+#: sweep's section.json beside them is left alone)
+RUN_FILES = ("run.json", "results.json", "timeseries.txt", "timeseries.csv",
+             "broken_bonds.txt", "particles.lammpstrj", "bonds.dump", "log.lammps",
+             "geometry0.in", "gauge0.in", "restart_state.json", "mass_factors.txt",
+             "coeffs.checked.in", "report.html")
+LOCK_FILE = ".hmadem-run.lock"
+#: the start-geometry files a resumed run includes: their only lines
+_GEOMETRY_FILES = {
+    "geometry0.in": ("R", "x_min0", "x_max0", "y_min0", "y_max0", "n_spec",
+                     "bonds1_0", "bonds2_0", "bonds3_0"),
+    "gauge0.in": ("L_v0", "L_h0"),
+}
+
+
+def _restarts(run_dir: Path) -> list[tuple[Path, int]]:
+    """The binary restarts ``restart.<step>`` in ``run_dir``, newest first."""
+    found = [(f, int(m.group(1))) for f in run_dir.glob("restart.*")
+             if (m := _RESTART.fullmatch(f.name)) and f.is_file()]
+    return sorted(found, key=lambda fs: -fs[1])
+
+
 def _latest_restart(run_dir: Path) -> tuple[Path, int] | None:
     """The newest binary restart ``restart.<step>`` in ``run_dir`` and its step."""
-    best = None
-    for f in run_dir.glob("restart.*"):
-        m = re.fullmatch(r"restart\.(\d+)", f.name)
-        if m and (best is None or int(m.group(1)) > best[1]):
-            best = (f, int(m.group(1)))
-    return best
+    found = _restarts(run_dir)
+    return found[0] if found else None
 
 
 def _prune_restarts(run_dir: Path, keep: int = 2) -> None:
     """Delete all but the ``keep`` newest restart files (rank 0)."""
-    found = sorted((int(m.group(1)), f) for f in run_dir.glob("restart.*")
-                   if (m := re.fullmatch(r"restart\.(\d+)", f.name)))
-    for _, f in found[:-keep]:
+    for f, _ in _restarts(run_dir)[keep:]:
         try:
             f.unlink()
         except OSError:
             pass
 
 
+def _publish_restart(run_dir: Path, step: int) -> bool:
+    """Move the restart LAMMPS finished at ``step`` into place: flush it to disk and
+    rename it ``restart.<step>`` (rank 0). False if there is none to move."""
+    tmp = run_dir / f"{PARTIAL_RESTART}.{int(step)}"
+    if not tmp.is_file() or tmp.stat().st_size == 0:
+        return False
+    with open(tmp, "rb") as fh:
+        os.fsync(fh.fileno())
+    os.replace(tmp, run_dir / f"restart.{int(step)}")
+    return True
+
+
+def _probe_restart(path: Path) -> str | None:
+    """None if serial LAMMPS reads the restart ``path``, else its error line. Runs
+    ``lmp`` in a child process without the MPI launcher's environment, so every rank
+    of an MPI run gets the same answer and a bad file cannot hang the ranks."""
+    import subprocess
+
+    from .engine import lmp_executable
+
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("PMI_", "PMIX_", "HYDRA_", "MPIR_", "OMPI_", "MPI_LOCAL"))}
+    try:
+        proc = subprocess.run([lmp_executable(), "-nocite", "-log", "none"],
+                              input=f"read_restart {check_path(str(path), 'restart file')}\n",
+                              capture_output=True, text=True, env=env, timeout=600)
+    except (OSError, subprocess.SubprocessError) as exc:
+        return f"cannot run lmp to read it: {exc}"
+    if proc.returncode == 0:
+        return None
+    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if "ERROR" in ln]
+    return lines[0].strip() if lines else f"lmp exited with code {proc.returncode}"
+
+
+def _good_restart(run_dir: Path, rank0: bool) -> tuple[tuple[Path, int] | None, list[str]]:
+    """The newest restart LAMMPS can read, and what was wrong with the newer ones
+    (those are renamed ``.corrupt-restart.<step>`` by rank 0, so no later resume tries
+    them again)."""
+    skipped = []
+    for path, step in _restarts(run_dir):
+        why = _probe_restart(path)
+        if why is None:
+            return (path, step), skipped
+        skipped.append(f"{path.name}: {why}")
+        if rank0:
+            try:
+                os.replace(path, run_dir / f".corrupt-{path.name}")
+            except OSError:
+                pass
+    return None, skipped
+
+
+def _check_geometry_file(path: Path) -> None:
+    """A resumed run includes ``geometry0.in`` / ``gauge0.in`` of the run folder: they
+    must hold only ``variable NAME equal NUMBER`` lines for the names the deck wrote."""
+    names = _GEOMETRY_FILES[path.name]
+    if not path.is_file():
+        raise InputError(f"resume: {path} is missing (the run that wrote the restart "
+                         "keeps its start geometry there); start the run again")
+    try:
+        text = path.read_text("utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"resume: cannot read {path}: {exc}") from exc
+    seen = set()
+    for n, raw in enumerate(text.splitlines(), start=1):
+        if not raw.strip():
+            continue
+        words = raw.split()
+        ok = (len(words) == 4 and words[0] == "variable" and words[1] in names
+              and words[2] == "equal" and number_text(words[3]) is not None
+              and words[1] not in seen)
+        if not ok:
+            raise InputError(f"resume: {path}, line {n}: expected 'variable NAME equal NUMBER' "
+                             f"with NAME one of {', '.join(names)} (once each), got {raw[:120]!r}")
+        seen.add(words[1])
+    missing = [k for k in names if k not in seen]
+    if missing:
+        raise InputError(f"resume: {path} lacks {', '.join(missing)}; start the run again")
+
+
 def _truncate_after(path: Path, step: int, kind: str) -> None:
-    """Drop output lines written after ``step`` (rank 0, before a resume appends)."""
+    """Drop output lines written after ``step`` (rank 0, before a resume appends).
+    Lines that do not start with a step number are dropped too (a torn last line)."""
     if not path.is_file():
         return
-    lines = path.read_text().splitlines(keepends=True)
+
+    def step_of(ln: str) -> int | None:
+        s = ln.split()
+        try:
+            return int(float(s[0])) if s else None
+        except ValueError:
+            return None
+
+    lines = path.read_text(errors="replace").splitlines(keepends=True)
     out = []
     if kind == "series":
         for ln in lines:
-            s = ln.split()
-            if ln.startswith("#") or not s or int(float(s[0])) <= step:
+            k = step_of(ln)
+            if ln.startswith("#") or not ln.split() or (k is not None and k <= step):
                 out.append(ln)
     elif kind == "broken":
-        out = [ln for ln in lines if not ln.split() or int(float(ln.split()[0])) <= step]
+        out = [ln for ln in lines if not ln.split() or ((k := step_of(ln)) is not None and k <= step)]
     elif kind == "dump":  # frames start with ITEM: TIMESTEP
         keep = True
         for i, ln in enumerate(lines):
             if ln.startswith("ITEM: TIMESTEP"):
-                keep = int(lines[i + 1].split()[0]) <= step
+                k = step_of(lines[i + 1]) if i + 1 < len(lines) else None
+                keep = k is not None and k <= step
             if keep:
                 out.append(ln)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text("".join(out))
-    os.replace(tmp, path)
+    if out and not out[-1].endswith("\n"):
+        out = out[:-1]
+    from ..io import atomic_file
+
+    with atomic_file(path) as fh:
+        fh.write("".join(out))
+
+
+def _clear_run_files(run_dir: Path) -> None:
+    """What ``overwrite`` removes: the files an earlier run wrote, its restarts above
+    all (a later resume would start from another run's state)."""
+    for name in RUN_FILES:
+        (run_dir / name).unlink(missing_ok=True)
+    for f in run_dir.iterdir():
+        if (_RESTART.fullmatch(f.name) or f.name.startswith((PARTIAL_RESTART, ".corrupt-restart."))) \
+                and f.is_file():
+            f.unlink()
+
+
+class RunFolderLock:
+    """An exclusive lock on a run folder (``flock`` of ``.hmadem-run.lock``), held
+    while a run writes there; a second run on the same folder is refused. The kernel
+    drops it when the process ends, however it ends."""
+
+    def __init__(self, run_dir: Path):
+        import fcntl
+
+        self.path = run_dir / LOCK_FILE
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            try:
+                holder = os.pread(self.fd, 64, 0).decode("ascii", "replace").strip()
+            except OSError:
+                holder = ""
+            os.close(self.fd)
+            raise InputError(f"run folder {run_dir} is in use by another hmadem run"
+                             f"{f' (pid {holder})' if holder else ''}; wait for it to end or "
+                             "use another folder") from None
+        os.ftruncate(self.fd, 0)
+        os.pwrite(self.fd, f"{os.getpid()}\n".encode(), 0)
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+
+def _resume_coeffs(run_dir: Path, prior: Mapping[str, Any], coeffs) -> Path | None:
+    """The coefficient override of a resumed run: only the one the caller gives, and
+    it must be the file the run started with (run.json names it; a path read from a
+    run folder is never used by itself)."""
+    recorded = prior.get("coeffs_override")
+    if recorded is not None and not isinstance(recorded, str):
+        raise InputError(f"resume: {run_dir / 'run.json'}: coeffs_override must be a path or "
+                         f"null, got {recorded!r}")
+    given = None if coeffs is None else Path(coeffs).resolve()
+    if recorded is None and given is None:
+        return None
+    if recorded is None:
+        raise InputError(f"resume: {run_dir} ran with the model's own coeffs.in, not {given}; "
+                         "resume it without a coefficient override")
+    if given is None:
+        raise InputError(f"resume: {run_dir} ran with the coefficient override {recorded}; "
+                         "give that file again (--coeffs) to resume")
+    if given != Path(recorded).resolve():
+        raise InputError(f"resume: {run_dir} ran with the coefficient override {recorded}, "
+                         f"not {given}")
+    return given
+
+
+def _check_extra_vars(extra: Any, reserved: set[str], what: str) -> dict[str, str]:
+    """Extra deck variables: token names the driver does not set itself, plain
+    finite numbers as values (they reach LAMMPS)."""
+    if extra is None:
+        return {}
+    if not isinstance(extra, Mapping):
+        raise InputError(f"{what} must map deck variable names to numbers, got {extra!r}")
+    out = {}
+    for k, v in extra.items():
+        check_token(k, f"{what}: deck variable name")
+        if k in reserved:
+            raise InputError(f"{what}: {k!r} is set by the driver itself and cannot be given")
+        text = _fmt(v) if is_number(v) else v
+        if number_text(text) is None:
+            raise InputError(f"{what}: the value of {k!r} must be a finite number, got {v!r}")
+        out[k] = text
+    return out
+
+
+#: deck variables the driver sets (never from extra_vars)
+_DRIVER_VARIABLES = {"data", "coeffs", "out", "dt", "decks", "thickness", "width", "height",
+                     "nout", "nevery", "nchunk", "dump_every", "bond_dump_every",
+                     "restart_every", "rate_m_s", "ramp_strain", "max_strain",
+                     "stop_fraction", "max_chunks", "mass_file", "target_strain", "gauge_m",
+                     "restart", "work0_j", "driver", "restart_name", "protocol", "resuming",
+                     "scaling", "stop_rule", "log"}
+
+
+def _prior_run(run_dir: Path, protocol: str) -> dict[str, Any]:
+    """run.json of a run to resume, checked."""
+    rj = run_dir / "run.json"
+    if not rj.is_file():
+        raise InputError(f"resume: {run_dir} has no run.json; start the run without --resume")
+    prior = read_json_object(rj, "resume: run record")
+    if prior.get("protocol") != protocol:
+        raise InputError(f"resume: {run_dir} holds a {prior.get('protocol')!r} run, not {protocol!r}")
+    for key, kind in (("settings", Mapping), ("model_dir", str), ("timestep_report", Mapping)):
+        if not isinstance(prior.get(key), kind):
+            raise InputError(f"resume: {rj}: {key} is missing or of the wrong type; start the "
+                             "run again")
+    positive_number(prior.get("dt_s"), f"resume: {rj}: dt_s", "s")
+    return prior
+
+
+def _update_record(run_dir: Path, **changes: Any) -> None:
+    """Rewrite fields of run.json (rank 0), keeping the rest."""
+    from ..io import write_json
+
+    f = run_dir / "run.json"
+    try:
+        record = json.loads(f.read_text())
+    except (OSError, ValueError):
+        return
+    record.update(changes)
+    write_json(f, record)
 
 
 def run_protocol(
@@ -364,12 +619,18 @@ def run_protocol(
     write everything to ``run_dir`` (see the module docstring).
 
     ``coeffs`` replaces the model's coeffs.in (the quasi-elastic sweep). ``resume``
-    continues from the newest restart in ``run_dir`` with the settings stored in its
-    run.json. ``overwrite`` allows an existing, non-empty ``run_dir``.
-    """
-    import numpy as np
+    continues from the newest readable restart in ``run_dir`` with the settings stored
+    in its run.json (a run started with ``coeffs`` needs the same ``coeffs`` again).
+    ``overwrite`` allows an existing, non-empty ``run_dir`` and removes what an earlier
+    run wrote there. ``extra_vars``: further deck variables, numbers only.
 
-    from .engine import Engine
+    The model's coefficient file is parsed strictly
+    (:func:`hmadem.lmp.coeffs.read_coefficient_file`) and LAMMPS gets only the
+    commands rebuilt from its numbers (``RUN_DIR/coeffs.checked.in``). The run folder
+    is locked while the run writes there; run.json's ``status`` says ``running``,
+    ``done``, ``failed`` or ``interrupted``.
+    """
+    from .coeffs import read_coefficient_file
 
     if protocol not in PROTOCOLS:
         raise InputError(f"run_protocol(): protocol must be one of {PROTOCOLS}, got {protocol!r}")
@@ -379,38 +640,82 @@ def run_protocol(
     rank0 = mpi_rank() == 0
     run_dir = Path(run_dir).resolve()
     check_path(str(run_dir), "run folder")
-    decks = decks_dir()
-    restart_from: tuple[Path, int] | None = None
+    if run_dir.exists() and not run_dir.is_dir():
+        raise InputError(f"run folder {run_dir} is a file, not a folder")
     prior: dict[str, Any] = {}
     if resume:
-        rj = run_dir / "run.json"
-        if not rj.is_file():
-            raise InputError(f"resume: {run_dir} has no run.json; start the run without --resume")
-        prior = json.loads(rj.read_text())
-        if prior.get("protocol") != protocol:
-            raise InputError(f"resume: {run_dir} holds a {prior.get('protocol')!r} run, not {protocol!r}")
-        restart_from = _latest_restart(run_dir)
-        if restart_from is None:
+        prior = _prior_run(run_dir, protocol)
+        if _latest_restart(run_dir) is None:
             raise InputError(f"resume: {run_dir} has no restart file yet; start the run again")
         keep_progress = settings.progress
-        settings = RunSettings(**prior["settings"])
+        try:
+            settings = RunSettings(**prior["settings"])
+        except TypeError as exc:
+            raise InputError(f"resume: {run_dir / 'run.json'}: settings: {exc}") from None
         settings = replace(settings, progress=keep_progress)
         model_dir = prior["model_dir"]
-        coeffs = prior.get("coeffs_override")
+        coeffs = _resume_coeffs(run_dir, prior, coeffs)
         extra_vars = prior.get("extra_vars") or extra_vars
-    elif run_dir.exists() and any(run_dir.iterdir()) and not overwrite:
+    elif (run_dir.is_dir() and any(f.name != LOCK_FILE for f in run_dir.iterdir())
+          and not overwrite):
         raise InputError(f"run folder {run_dir} exists and is not empty; choose another, "
                          "pass overwrite, or resume")
+    extra_vars = _check_extra_vars(extra_vars, _DRIVER_VARIABLES,
+                                   "resume: run.json extra_vars" if resume else "extra_vars")
     model = ModelDir.open(model_dir, coeffs=coeffs)
+    checked = read_coefficient_file(model.coeffs)  # before anything is written
+    made = not run_dir.exists()
     run_dir.mkdir(parents=True, exist_ok=True)
+    lock = RunFolderLock(run_dir) if rank0 else None
+    try:
+        return _run_locked(protocol, model, checked, run_dir, settings, resume=resume,
+                           overwrite=overwrite, prior=prior, extra_vars=extra_vars,
+                           coeffs_override=coeffs, on_chunk=on_chunk, t_start=t_start)
+    except BaseException:
+        if made and rank0 and all(f.name == LOCK_FILE for f in run_dir.iterdir()):
+            import shutil
+
+            shutil.rmtree(run_dir, ignore_errors=True)  # a failed run leaves no empty folder
+        raise
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _run_locked(protocol: str, model: ModelDir, checked, run_dir: Path, settings: RunSettings,
+                *, resume: bool, overwrite: bool, prior: Mapping[str, Any],
+                extra_vars: Mapping[str, str], coeffs_override, on_chunk, t_start: float
+                ) -> RunRecord:
+    import numpy as np
+
+    from .engine import Engine
+
+    rank0 = mpi_rank() == 0
+    decks = decks_dir()
+    restart_from: tuple[Path, int] | None = None
+    if resume:
+        restart_from, skipped = _good_restart(run_dir, rank0)
+        if restart_from is None:
+            raise InputError(f"resume: no restart in {run_dir} can be read "
+                             f"({'; '.join(skipped)}); start the run again")
+        if skipped and rank0:
+            print(f"hmadem: {'; '.join(skipped)}; resuming from {restart_from[0].name} "
+                  "instead", file=sys.stderr, flush=True)
+        for name in _GEOMETRY_FILES:
+            _check_geometry_file(run_dir / name)
+    elif overwrite and rank0:
+        _clear_run_files(run_dir)
 
     # ---- time step (identical on every rank: deterministic Lanczos start vector)
     arrays = ts.read_data_file(model.data)
-    springs = ts.read_coefficients(model.coeffs)
+    springs = ts.parse_coefficients(checked.text())
     if resume:
-        rep = ts.TimestepReport(**{k: v for k, v in prior["timestep_report"].items()
-                                   if k in ts.TimestepReport.__dataclass_fields__},
-                                mass_factors=np.ones(arrays.n_atoms))
+        try:
+            rep = ts.TimestepReport(**{k: v for k, v in prior["timestep_report"].items()
+                                       if k in ts.TimestepReport.__dataclass_fields__},
+                                    mass_factors=np.ones(arrays.n_atoms))
+        except TypeError as exc:
+            raise InputError(f"resume: {run_dir / 'run.json'}: timestep_report: {exc}") from None
         dt = float(prior["dt_s"])
     else:
         rep = ts.critical_timestep(arrays, springs, safety=settings.safety,
@@ -441,8 +746,9 @@ def run_protocol(
     nchunk = nout * chunk_rows
     restart_every = nchunk * settings.restart_every_chunks
     mass_file = run_dir / "mass_factors.txt"
+    coeffs_file = run_dir / "coeffs.checked.in"
     variables: dict[str, Any] = {
-        "data": model.data, "coeffs": model.coeffs, "out": run_dir, "dt": dt,
+        "data": model.data, "coeffs": coeffs_file, "out": run_dir, "dt": dt,
         "decks": decks, "thickness": model.thickness_m,
         "width": settings.width_m or 0, "height": settings.height_m or 0,
         "nout": nout, "nevery": nevery, "nchunk": nchunk,
@@ -460,13 +766,15 @@ def run_protocol(
     if restart_from is not None:
         variables["restart"] = restart_from[0]
         variables["work0_j"] = _recalled_work(run_dir, restart_from[1])
-    variables.update(extra_vars or {})
+    variables.update(extra_vars)
     deck_cmd = _deck_command(protocol, decks, {k: v for k, v in variables.items()
                                                if k not in ("restart",)})
 
     if rank0:
-        from ..io import write_json
+        from ..io import atomic_file, write_json
 
+        with atomic_file(coeffs_file) as fh:
+            fh.write(checked.text())
         if settings.density_scaling and not resume:
             ts.write_mass_factors(mass_file, arrays, rep.mass_factors)
         if resume and restart_from is not None:
@@ -475,11 +783,13 @@ def run_protocol(
             _truncate_after(run_dir / "broken_bonds.txt", step0, "broken")
             _truncate_after(run_dir / "particles.lammpstrj", step0, "dump")
             _truncate_after(run_dir / "bonds.dump", step0, "dump")
+            _update_record(run_dir, status="running", resumed_from_step=step0,
+                           coeffs_override=None if coeffs_override is None else str(model.coeffs))
         if not resume:
             write_json(run_dir / "run.json", {
                 "protocol": protocol, "status": "running", "model_dir": str(model.path),
-                "coeffs_override": str(model.coeffs) if coeffs is not None else None,
-                "extra_vars": {k: str(v) for k, v in (extra_vars or {}).items()},
+                "coeffs_override": str(model.coeffs) if coeffs_override is not None else None,
+                "extra_vars": dict(extra_vars),
                 "settings": settings.to_dict(), "dt_s": dt,
                 "timestep_report": rep.to_dict(), "deck_variables": {k: str(v) for k, v in variables.items()},
                 "equivalent_deck_command": deck_cmd,
@@ -492,10 +802,12 @@ def run_protocol(
     stopped_by = "max_chunks"
     steps_done = 0
     loop_time = 0.0
+    last_step = restart_from[1] if restart_from else 0
     try:
         engine.log = check_path(str(log), "LAMMPS log path")
         engine.command(f"log {engine.log}" + (" append" if resume else ""))
-        for name, value in variables.items():
+        # LAMMPS writes restarts under a temporary name; _publish_restart renames them
+        for name, value in {**variables, "restart_name": PARTIAL_RESTART}.items():
             check_token(name, "deck variable name")
             engine.command(f"variable {name} index {check_path(_fmt(value), f'deck variable {name}')}")
         engine.command("variable driver index 1")
@@ -544,10 +856,12 @@ def run_protocol(
             row = {name: float(engine.lmp.extract_fix("series", 0, 1, i))
                    for name, i in _COL.items()}
             row["step"] = int(engine.thermo("step"))
+            last_step = row["step"]
             natoms = engine.natoms()
             if rank0 and restart_every and row["step"] % restart_every == 0:
-                _prune_restarts(run_dir)
                 _remember(run_dir, row["step"], engine.scalar("v_work_j"))
+                _publish_restart(run_dir, row["step"])
+                _prune_restarts(run_dir)
             verdict = state.update(row, bonds0, natoms, natoms0, settings, protocol)
             bar.update(nchunk, strain=f"{row['strain_plate']:.3e}",
                        stress_MPa=f"{row['stress_pa'] / 1e6:.4g}", broken=int(state.broken))
@@ -565,6 +879,16 @@ def run_protocol(
         info["atoms_lost"] = int(natoms0 - engine.natoms())
         info.update({"stopped_by": stopped_by, "steps": int(engine.thermo("step")),
                      "steps_this_session": steps_done, "peak_stress_pa_live": state.peak})
+    except BaseException as exc:
+        if rank0:
+            interrupted = isinstance(exc, (KeyboardInterrupt, SystemExit))
+            first_line = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            latest = _latest_restart(run_dir)
+            _update_record(run_dir, status="interrupted" if interrupted else "failed",
+                           error=f"{type(exc).__name__}: {first_line}"[:500],
+                           last_step=last_step,
+                           latest_restart=latest[0].name if latest else None)
+        raise
     finally:
         engine.close()
 
@@ -583,13 +907,11 @@ def run_protocol(
         "dt_s": dt, "timestep": rep.to_dict(),
     })
     if rank0:
-        from ..io import atomic_file, write_json
+        from ..io import atomic_file
 
         with atomic_file(run_dir / "timeseries.csv") as fh:
             df.to_csv(fh, index=False, float_format="%.12g")
-        record = json.loads((run_dir / "run.json").read_text())
-        record.update({"status": "done", "info": info})
-        write_json(run_dir / "run.json", record)
+        _update_record(run_dir, status="done", info=info, error=None)
     return RunRecord(protocol, run_dir, df, info, rep)
 
 
@@ -598,7 +920,12 @@ def _remember(run_dir: Path, step: int, work: float) -> None:
     from ..io import write_json
 
     f = run_dir / "restart_state.json"
-    data = json.loads(f.read_text()) if f.is_file() else {}
+    try:
+        data = json.loads(f.read_text()) if f.is_file() else {}
+    except (OSError, ValueError):
+        data = {}
+    if not isinstance(data, dict):
+        data = {}
     data[str(int(step))] = {"work_j": float(work)}
     write_json(f, data)
 
@@ -606,9 +933,14 @@ def _remember(run_dir: Path, step: int, work: float) -> None:
 def _recalled_work(run_dir: Path, step: int) -> float:
     f = run_dir / "restart_state.json"
     if f.is_file():
-        data = json.loads(f.read_text())
-        if str(int(step)) in data:
-            return float(data[str(int(step))]["work_j"])
+        data = read_json_object(f, "resume: restart record")
+        entry = data.get(str(int(step)))
+        if entry is not None:
+            work = entry.get("work_j") if isinstance(entry, Mapping) else None
+            if not is_number(work):
+                raise InputError(f"resume: {f}: work_j of step {step} must be a finite "
+                                 f"number, got {work!r}")
+            return float(work)
     return 0.0
 
 
