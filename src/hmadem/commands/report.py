@@ -117,4 +117,7 @@ def run(args: argparse.Namespace) -> int:
         bad = [s["run"] for s in ss if s.get("quasi_static_ok") is False]
         print(f"wrote {out} ({len(runs)} run{'s' if len(runs) > 1 else ''}"
               f"{'; quasi-static checks FAIL for ' + ', '.join(bad) if bad else ''})")
+        for s in ss:
+            if s.get("complete") is False:
+                print(f"INCOMPLETE RUN {s['run']}: {s.get('incomplete_reason')}")
     return 0

@@ -40,7 +40,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--restart-every", type=int, default=None, metavar="K",
                    help="binary restart every K chunks (50; 0: none)")
     p.add_argument("--resume", action="store_true", help="continue from the newest restart")
-    p.add_argument("--overwrite", action="store_true", help="replace a non-empty RUN_DIR")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a non-empty RUN_DIR (the files and restarts of the earlier run "
+                   "are removed)")
+    p.add_argument("--coeffs", metavar="FILE", default=None,
+                   help="coefficient file to use instead of MODEL_DIR/coeffs.in (checked as "
+                   "strictly; a run started with it needs it again to --resume)")
     p.add_argument("--np", type=int, default=1, metavar="N",
                    help="MPI ranks: re-runs this command under mpirun -np N")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -68,14 +73,11 @@ def _settings(args: argparse.Namespace):
 
 
 def _under_mpirun(args: argparse.Namespace) -> int:
-    import subprocess
+    import os
     import sys
 
-    from ..errors import InputError
-    from ..lmp.engine import mpirun_executable
+    from ..lmp.engine import mpirun_executable, run_process_group
 
-    if args.np < 1:
-        raise InputError(f"--np must be >= 1, got {args.np}")
     argv = [a for a in sys.argv[1:]]
     # drop "--np N" / "--np=N" and run the same command on N ranks
     out, skip = [], False
@@ -90,7 +92,38 @@ def _under_mpirun(args: argparse.Namespace) -> int:
             continue
         out.append(a)
     cmd = [mpirun_executable(), "-np", str(args.np), sys.executable, "-m", "hmadem.cli", *out]
-    return subprocess.call(cmd)
+    # mpirun and its ranks run in their own process group, which is ended with this
+    # process however it ends (Ctrl-C, SIGTERM, or SIGKILL of this process)
+    env = {**os.environ, "HMADEM_UNDER_MPIRUN": "1"}
+    try:
+        return run_process_group(cmd, env=env)
+    except KeyboardInterrupt:
+        print(_interrupted_message(args), file=sys.stderr)
+        raise
+
+
+def _interrupted_message(args: argparse.Namespace) -> str:
+    """What an interrupted run left in its folder and how to go on."""
+    import json
+    from pathlib import Path
+
+    from ..lmp.driver import _latest_restart
+
+    out = Path(args.output)
+    latest = _latest_restart(out) if out.is_dir() else None
+    try:
+        status = json.loads((out / "run.json").read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        status = None
+    cmd = f"hmadem run {args.protocol} {args.model_dir} -o {args.output}"
+    if args.coeffs:
+        cmd += f" --coeffs {args.coeffs}"
+    if latest is None:
+        return (f"hmadem run: interrupted; {out} has no restart yet (run.json status: "
+                f"{status or 'none'}): start again with `{cmd} --overwrite`")
+    return (f"hmadem run: interrupted; {out} keeps the time series and {latest[0].name} "
+            f"(step {latest[1]}; run.json status: {status or 'none'}): continue with "
+            f"`{cmd} --resume`")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -99,14 +132,26 @@ def run(args: argparse.Namespace) -> int:
     from ..lmp.driver import mpi_rank
     from ._common import emit_json
 
-    if args.np and args.np > 1:
+    import os
+    import sys
+
+    from ..errors import InputError
+
+    if args.np < 1:
+        raise InputError(f"--np must be an integer >= 1 (MPI ranks), got {args.np}")
+    if args.np > 1:
         return _under_mpirun(args)
     from .. import protocols
 
     settings = _settings(args)
     func = {"uniaxial": protocols.uniaxial, "modulus": protocols.modulus, "idt": protocols.idt}[args.protocol]
-    result = func(args.model_dir, args.output, settings, resume=args.resume,
-                  overwrite=args.overwrite)
+    try:
+        result = func(args.model_dir, args.output, settings, resume=args.resume,
+                      overwrite=args.overwrite, coeffs=args.coeffs)
+    except KeyboardInterrupt:
+        if mpi_rank() == 0 and not os.environ.get("HMADEM_UNDER_MPIRUN"):
+            print(_interrupted_message(args), file=sys.stderr)
+        raise
     if mpi_rank() == 0:
         if args.json:
             emit_json(json.loads(json.dumps(result.to_dict(), default=str)))

@@ -455,7 +455,7 @@ def _check_pair(c: Mapping[str, float], where: str, raw: str) -> None:
 def _check_bond(c: Mapping[str, float], where: str, raw: str) -> None:
     for k in ("kr", "ks", "fcr", "fcs", "tct", "tcb"):
         if not c[k] > 0:
-            raise _bad(where, f"{k} must be > 0 ({BOND_UNITS[k]})", raw)
+            raise _bad(where, f"{k} must be positive" + (" (a positive stiffness, N/m)" if k in ("kr", "ks") else f" ({BOND_UNITS[k]})"), raw)
     for k in ("kt", "kb", "gamma_n", "gamma_s", "gamma_r", "gamma_t"):
         if c[k] < 0:
             raise _bad(where, f"{k} must be >= 0 ({BOND_UNITS[k]})", raw)

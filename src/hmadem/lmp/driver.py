@@ -885,7 +885,8 @@ def _run_locked(protocol: str, model: ModelDir, checked, run_dir: Path, settings
             first_line = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
             latest = _latest_restart(run_dir)
             _update_record(run_dir, status="interrupted" if interrupted else "failed",
-                           error=f"{type(exc).__name__}: {first_line}"[:500],
+                           error=("interrupted (Ctrl-C or SIGTERM)" if interrupted else
+                                  f"{type(exc).__name__}: {first_line}"[:500]),
                            last_step=last_step,
                            latest_restart=latest[0].name if latest else None)
         raise

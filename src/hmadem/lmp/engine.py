@@ -227,6 +227,51 @@ def mpirun_executable() -> str:
     return found
 
 
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
+    """Ask Linux to send SIGTERM to this process when its parent dies (prctl
+    PR_SET_PDEATHSIG), so mpirun does not outlive a killed hmadem."""
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
+
+
+def run_process_group(cmd: Sequence[str], *, grace: float = 5.0, **popen: Any) -> int:
+    """Run ``cmd`` (e.g. mpirun and its ranks) in a process group of its own and wait
+    for it; return its exit code. If this process is interrupted (Ctrl-C, SIGTERM
+    turned into KeyboardInterrupt) the whole group gets SIGTERM, then SIGKILL after
+    ``grace`` seconds; if this process is killed outright the child gets SIGTERM
+    from the kernel (PR_SET_PDEATHSIG)."""
+    import signal
+
+    proc = subprocess.Popen(list(cmd), start_new_session=True, preexec_fn=_die_with_parent,
+                            **popen)
+    try:
+        return proc.wait()
+    except BaseException:
+        stop_process_group(proc, grace=grace)
+        raise
+
+
+def stop_process_group(proc: subprocess.Popen, *, grace: float = 5.0) -> None:
+    """SIGTERM to ``proc``'s process group, SIGKILL after ``grace`` s if it is still there."""
+    import signal
+
+    for sig, wait in ((signal.SIGTERM, grace), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except (ProcessLookupError, PermissionError):
+            pass
+        try:
+            proc.wait(timeout=wait)
+            break
+        except subprocess.TimeoutExpired:
+            continue
+
+
 def run_deck(deck: str | os.PathLike, *, variables: Mapping[str, Any] | None = None,
              log: str | os.PathLike, nprocs: int = 1, cwd: str | os.PathLike | None = None,
              timeout: float | None = None) -> subprocess.CompletedProcess:

@@ -231,6 +231,9 @@ def run_report(run: RunDir | str, *, summary: Mapping[str, Any] | None = None,
     verdict = ("<span class='pass'>&nbsp;quasi-static checks PASS&nbsp;</span>" if ok else
                "<span class='fail'>&nbsp;quasi-static checks FAIL&nbsp;</span>" if ok is False else
                "<span class='na'>no quasi-static checks</span>")
+    if s.get("complete") is False:
+        verdict = ("<span class='fail'>&nbsp;INCOMPLETE RUN: "
+                   f"{_e(s.get('incomplete_reason', ''))}&nbsp;</span> " + verdict)
     notes = "".join(f"<li>{_e(n)}</li>" for n in s.get("notes", []))
     model = run.model
     model_short = {k: model[k] for k in ("radius_m", "thickness_m", "aggregate_fraction",

@@ -105,6 +105,38 @@ def measured_of(run: RunDir) -> dict[str, float]:
 # ------------------------------------------------------------------------- one run
 
 
+def completeness(run: RunDir) -> str | None:
+    """Why the run is incomplete, or None if nothing says so. A run written by
+    hmadem's driver is complete when run.json says ``status: done`` and its time
+    series reaches the last step recorded there (a killed run stays ``running``; a
+    failed or interrupted one says so; a truncated series ends early)."""
+    rec = run.choices
+    if not rec:
+        return None  # not a driver run (a plain deck): nothing to go by
+    status = rec.get("status")
+    if status is None:
+        return None
+    if status != "done":
+        why = {"running": "run.json still says 'running': the run was killed or is "
+                          "still going"}.get(status, f"run.json says {status!r}")
+        err = rec.get("error")
+        return why + (f" ({err})" if isinstance(err, str) and err else "")
+    info = rec.get("info") if isinstance(rec.get("info"), Mapping) else {}
+    steps, nout = _num(info, "steps"), _num(info, "nout")
+    if steps is not None:
+        try:
+            ts = run.timeseries
+            last = float(ts["step"].max()) if "step" in ts and len(ts) else None
+        except InputError:
+            last = None
+        if last is None:
+            return f"run.json records {steps:.0f} steps but the time series is missing or empty"
+        if last < steps - (nout or 0):
+            return (f"the time series ends at step {last:.0f}, before the last step "
+                    f"{steps:.0f} run.json records (a truncated file)")
+    return None
+
+
 def _frame_index_near_step(run: RunDir, step: float) -> int:
     steps = run.frame_steps
     return int(np.argmin(np.abs(steps - step)))
@@ -320,6 +352,12 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
     run = run if isinstance(run, RunDir) else open_run(run)
     notes: list[str] = []
     out: dict[str, Any] = {"run": run.name, "path": str(run.path), "protocol": protocol_of(run)}
+    incomplete = completeness(run)
+    out["complete"] = incomplete is None
+    if incomplete is not None:
+        out["incomplete_reason"] = incomplete
+        notes.append(f"INCOMPLETE RUN: {incomplete}; the peak and moduli below are those of "
+                     "the part that ran, not results of the test")
     mats = materials_of(run)
     out.update({k: v for k, v in mats.items() if v is not None})
     out.update(measured_of(run))
@@ -447,6 +485,9 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
     out["checks"] = [c.to_dict() for c in q.quasi_static_checks(vals)]
     if not out["checks"]:
         notes.append("no quasi-static indicator (imbalance_at_peak, ke_ratio_max) to check")
+    if incomplete is not None:
+        out["checks"].insert(0, {"name": "run_complete", "value": 0.0, "limit": 1.0,
+                                 "passed": False, "what": f"the run is incomplete: {incomplete}"})
     out["quasi_static_ok"] = all(c["passed"] for c in out["checks"]) if out["checks"] else None
     # results.json may itself be an earlier summary (hmadem.sweep writes one): keep its
     # flat numbers, never nest it again
