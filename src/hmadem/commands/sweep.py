@@ -71,6 +71,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..sweep.execute import run_sweep
+    from ..sweep.store import DRY_RUNNER
     from ._common import emit_json
 
     report = run_sweep(
@@ -78,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         scheduler=args.scheduler, dask_local=args.dask_local,
         retry_failed=not args.no_retry_failed, resume=not args.no_resume,
         progress=not (args.no_progress or args.json), timeout=args.timeout,
-        runner="hmadem.sweep.execute:paper_point" if args.dry_run else None,
+        runner=DRY_RUNNER if args.dry_run else None,
     )
     if args.json:
         emit_json({"root": report.root, "ids": report.ids, "ran": report.ran,
@@ -90,8 +91,11 @@ def run(args: argparse.Namespace) -> int:
         print(report.summary())
         for pid, err in report.failed.items():
             print(f"  failed {pid}: {err.splitlines()[0] if err else ''}")
+        for pid in report.interrupted:
+            print(f"  interrupted {pid}: its worker ended before it ran the point; it is "
+                  "still pending (run the spec again)")
         print(f"sweep folder: {report.root}")
-    return 1 if report.failed else 0
+    return 1 if (report.failed or report.interrupted) else 0
 
 
 def status_cmd(args: argparse.Namespace) -> int:

@@ -195,7 +195,37 @@ def build_assembly(config: PointConfig, micro):
 
 
 #: files of a point's output folder that belong to the model build, not the run
-_BUILD_FILES = ("model", "section.json")
+_BUILD_FILES = ("model", "section.json", "model_manifest.json")
+#: the model files whose SHA-256 the manifest keeps (checked before a model is reused)
+_MODEL_FILES = ("model.data", "coeffs.in", "model.json")
+
+
+def _model_digest(model_dir: Path) -> dict[str, str] | None:
+    """SHA-256 of each model file, None if one is missing or unreadable."""
+    import hashlib
+
+    out = {}
+    for name in _MODEL_FILES:
+        try:
+            out[name] = hashlib.sha256((model_dir / name).read_bytes()).hexdigest()
+        except OSError:
+            return None
+    return out
+
+
+def _model_intact(out: Path) -> bool:
+    """Whether the point's model folder is the one built for it: every file present
+    and as the manifest written at build time records it (a resumed sweep must not run
+    a model changed since)."""
+    import json
+
+    try:
+        manifest = json.loads((out / "model_manifest.json").read_text("utf-8"))
+        json.loads((out / "section.json").read_text("utf-8"))
+    except (OSError, ValueError):
+        return False
+    digest = _model_digest(out / "model")
+    return digest is not None and manifest == digest
 
 
 def _outputs(workdir: str | os.PathLike) -> Path:
@@ -220,13 +250,18 @@ def prepare_point(config: PointConfig, workdir: str | os.PathLike, *,
     out.mkdir(parents=True, exist_ok=True)
     model_dir = out / "model"
     section_json = out / "section.json"
-    if (model_dir / "model.json").is_file() and section_json.is_file():
+    if _model_intact(out):
         info = json.loads(section_json.read_text("utf-8"))
     else:
+        if model_dir.exists():
+            print(f"hmadem sweep: the model in {model_dir} is incomplete or changed since it "
+                  "was built; building it again", file=sys.stderr, flush=True)
+        resume = False  # a run on another model cannot be continued
         micro = micro_from_config(config)
         asm, info = build_assembly(config, micro)
         _write_model(model_dir, asm, micro, config)
         write_json(section_json, info)
+        write_json(out / "model_manifest.json", _model_digest(model_dir))
     can_resume = resume and _resumable(out)
     if not can_resume:  # a broken earlier run without a checkpoint: start it afresh
         _clear_run(out)
@@ -521,10 +556,18 @@ class SweepReport:
     def failed(self) -> dict[str, str]:
         return {i: r.get("error", "") for i, r in self.ran.items() if r.get("state") == "failed"}
 
+    @property
+    def interrupted(self) -> list[str]:
+        """Points whose worker ended without running them (still pending)."""
+        return [i for i, r in self.ran.items()
+                if r.get("state") not in ("done", "failed")]
+
     def summary(self) -> str:
         n_ok = sum(1 for r in self.ran.values() if r.get("state") == "done")
+        n_int = len(self.interrupted)
         s = (f"{len(self.ids)} points: ran {len(self.ran)} ({n_ok} done, {len(self.failed)} "
-             f"failed), skipped {len(self.skipped)} in {self.elapsed_s:.1f} s "
+             f"failed{f', {n_int} interrupted and still pending' if n_int else ''}), "
+             f"skipped {len(self.skipped)} in {self.elapsed_s:.1f} s "
              f"[{self.executor}: {self.workers} worker(s) x {self.ranks_per_run} rank(s)]")
         if self.status is not None:
             s += "\n" + self.status.summary()
@@ -560,6 +603,7 @@ def run_sweep(spec: Sweep | str | os.PathLike, out: str | os.PathLike | None = N
         _check_mpi(ranks)
     store = Store(out)
     ids = store.init(sweep)
+    _check_runner(store, ids, runner)
     todo, skipped = [], []
     for pid in ids:
         st = store.state(pid).state
@@ -597,6 +641,28 @@ def run_sweep(spec: Sweep | str | os.PathLike, out: str | os.PathLike | None = N
     report.elapsed_s = round(time.time() - t0, 3)
     report.status = status(store.root, ids)
     return report
+
+
+def _check_runner(store: Store, ids: Sequence[str], runner: str | None) -> None:
+    """Refuse to mix runners in one sweep folder: the done points of a dry run would
+    be skipped by a real run (and collected as its results), and the other way round."""
+    from .store import DEFAULT_RUNNER, DRY_RUNNER, runner_of
+
+    want = runner or DEFAULT_RUNNER
+    other = {}
+    for pid in ids:
+        st = store.state(pid)
+        if st.state == "done" and runner_of(st.done) != want:
+            other.setdefault(runner_of(st.done), []).append(pid)
+    if other:
+        by, pids = next(iter(other.items()))
+        kind = "a dry run (--dry-run: Eqs. 18/21, no LAMMPS)" if by == DRY_RUNNER else f"runner {by}"
+        n = sum(len(v) for v in other.values())
+        raise InputError(
+            f"run_sweep(): {store.root} holds {n} point(s) done by {kind}, e.g. {pids[0]}; "
+            f"this run ({'a dry run' if want == DRY_RUNNER else want}) would skip them and "
+            "collect would mix the two: use another sweep folder, or remove "
+            "points/<id>/result of those points")
 
 
 def _progress(total: int, name: str, enabled: bool):

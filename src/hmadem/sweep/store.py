@@ -57,6 +57,10 @@ __all__ = [
 ]
 
 STATES = ("done", "failed", "running", "pending")
+#: the point runners (``module:function``): the real pipeline, and the dry run's
+#: stand-in (Eqs. 18 and 21 instead of LAMMPS)
+DEFAULT_RUNNER = "hmadem.sweep.execute:run_point"
+DRY_RUNNER = "hmadem.sweep.execute:paper_point"
 POINTS = "points"
 CONFIG = "config.json"
 RUNNING = "running.json"
@@ -206,10 +210,13 @@ class Claim:
                                   "elapsed_s": round(time.time() - self.t0, 3), **extra})
         self.store._drop_marker(self.id, self.info["token"])
 
-    def done(self, outputs: str | os.PathLike | None, summary: Mapping[str, Any]) -> Path:
+    def done(self, outputs: str | os.PathLike | None, summary: Mapping[str, Any], *,
+             runner: str | None = None) -> Path:
         """Publish the attempt: copy ``outputs`` (a folder; restart files left out) and
         ``summary`` into a staging folder, rename it to ``result/`` (the one atomic
-        step), then drop the marker and the work folder. Returns ``result/``."""
+        step), then drop the marker and the work folder. Returns ``result/``.
+        ``runner`` (``module:function``, default the real one) is recorded: a dry run's
+        results are never taken for a real run's."""
         pdir = self.dir
         stage = pdir / f".result.{self.info['token']}"
         shutil.rmtree(stage, ignore_errors=True)
@@ -217,6 +224,7 @@ class Claim:
             shutil.copytree(outputs, stage, ignore=_ignore_restarts, symlinks=True)
         else:
             stage.mkdir(parents=True)
+        _repoint_run_dir(stage / "results.json", pdir / RESULT)
         finished = _now()
         record = {
             "id": self.id,
@@ -227,6 +235,7 @@ class Claim:
             "host": self.info["host"],
             "pid": self.info["pid"],
             "ranks": self.info.get("ranks", 1),
+            "runner": runner or DEFAULT_RUNNER,
             "summary": dict(summary),
         }
         write_json(stage / DONE, record)
@@ -256,6 +265,20 @@ class Claim:
     def release(self) -> None:
         """Give the point back (pending) without recording an outcome."""
         self._end("released")
+
+
+def _repoint_run_dir(results: Path, final: Path) -> None:
+    """results.json names the attempt's work folder, which goes away: name result/."""
+    data = _read_json(results)
+    if isinstance(data, dict) and "run_dir" in data and not data.get("unreadable"):
+        data["run_dir"] = str(final)
+        write_json(results, data)
+
+
+def runner_of(done: Mapping[str, Any] | None) -> str:
+    """The runner that produced a done point (older records: the real one)."""
+    r = (done or {}).get("runner")
+    return r if isinstance(r, str) and r else DEFAULT_RUNNER
 
 
 def _ignore_restarts(folder: str, names: list[str]) -> set[str]:
@@ -318,7 +341,9 @@ class Store:
         pdir = self.point_dir(pid)
         path = pdir / CONFIG
         have = _read_json(path)
-        if have is None:
+        if have is None or (isinstance(have, dict) and have.get("unreadable")):
+            # new, or a config.json that was damaged: the spec gives it again (its hash
+            # is the folder's name)
             pdir.mkdir(parents=True, exist_ok=True)
             write_json(path, d)
         elif canonical_json(have) != canonical_json(d):
@@ -327,9 +352,14 @@ class Store:
         return pid
 
     def config(self, point_id: str) -> dict[str, Any]:
-        d = _read_json(self.point_dir(point_id) / CONFIG)
+        path = self.point_dir(point_id) / CONFIG
+        d = _read_json(path)
         if d is None:
             raise InputError(f"Store.config(): no point {point_id} in {self.root}")
+        if not isinstance(d, dict) or d.get("unreadable"):
+            raise InputError(f"{path} is not a readable JSON object (damaged?); run the "
+                             "spec again (`hmadem sweep run SPEC -o DIR` rewrites it) or "
+                             "remove the point's folder")
         return d
 
     # -- states ----------------------------------------------------------------------
@@ -590,9 +620,12 @@ def collect(root: str | os.PathLike, *, write: bool = True, include_materials: b
         if st.state == "done":
             summary = (st.done or {}).get("summary", {})
             results = _read_json(store.point_dir(st.id) / RESULT / "results.json") or {}
+            row["runner"] = runner_of(st.done)
+            row["dry_run"] = row["runner"] == DRY_RUNNER
             row.update({k: v for k, v in _headline(summary).items() if k not in row})
             row.update({k: v for k, v in _headline(results).items() if k not in ("id", "state")})
             row["elapsed_s"] = (st.done or {}).get("elapsed_s")
+            row["run_dir"] = str(store.point_dir(st.id) / RESULT)  # the work folder is gone
         elif st.state == "failed":
             lines = str((st.failed or {}).get("error", "")).strip().splitlines()
             row["error"] = lines[0] if lines else ""

@@ -23,8 +23,9 @@ import sys
 import time
 from pathlib import Path
 
+from .store import DEFAULT_RUNNER
+
 EXIT_DONE, EXIT_FAILED, EXIT_USAGE, EXIT_SKIPPED = 0, 1, 2, 3
-DEFAULT_RUNNER = "hmadem.sweep.execute:run_point"
 
 
 def load_runner(spec: str):
@@ -88,7 +89,7 @@ def run_one(root: str, point_id: str, *, ranks: int = 1, retry_failed: bool = Tr
     except BaseException as exc:  # noqa: BLE001 - every failure is recorded
         claim.failed(exc)
         return EXIT_FAILED
-    claim.done(claim.workdir / "outputs", summary)
+    claim.done(claim.workdir / "outputs", summary, runner=runner)
     return EXIT_DONE
 
 
