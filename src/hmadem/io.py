@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import tempfile
+import threading
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -58,17 +59,48 @@ def atomic_file(final: str | os.PathLike, mode: str = "w") -> Iterator[Any]:
         raise
 
 
+_UMASK_LOCK = threading.Lock()
+
+
 def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
+    """The process's umask, read without changing it (Linux: /proc/self/status), so
+    that another thread creating a file meanwhile never sees a umask of 0."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    with _UMASK_LOCK:  # elsewhere: set and restore, one thread at a time
+        mask = os.umask(0o022)
+        os.umask(mask)
     return mask
 
 
+def finite_or_none(obj: Any) -> Any:
+    """``obj`` with every NaN or infinite float (also numpy's) replaced by None: strict
+    JSON has no NaN or Infinity, and a reader must not take them for numbers."""
+    import math
+
+    if isinstance(obj, dict):
+        return {k: finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite_or_none(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if type(obj).__module__ == "numpy":
+        return finite_or_none(_default(obj))
+    return obj
+
+
 def write_json(path: str | os.PathLike, data: Any) -> None:
-    """Write ``data`` as indented JSON, atomically."""
+    """Write ``data`` as indented JSON, atomically. Non-finite numbers are written as
+    null (never as the NaN / Infinity tokens that strict JSON readers refuse)."""
+    text = json.dumps(finite_or_none(data), indent=2, sort_keys=False, default=_default,
+                      allow_nan=False)
     with atomic_file(path) as fh:
-        json.dump(data, fh, indent=2, sort_keys=False, default=_default)
-        fh.write("\n")
+        fh.write(text + "\n")
 
 
 def _default(obj: Any) -> Any:

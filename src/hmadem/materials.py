@@ -60,6 +60,9 @@ class Material:
         from dataclasses import replace
 
         _positive(f"material {self.name!r}", "elastic_modulus", elastic_modulus)
+        if not float(elastic_modulus) <= MAX_PRESSURE_PA:
+            raise MaterialError(f"material {self.name!r}: elastic_modulus must be at most "
+                                f"{MAX_PRESSURE_PA:.0e} Pa, got {elastic_modulus!r}")
         return replace(self, elastic_modulus=float(elastic_modulus))
 
     def to_dict(self) -> dict[str, Any]:
@@ -227,8 +230,16 @@ def _pressure(table: Mapping[str, Any], base: str, where: str, *, required: bool
             )
         return None
     key = keys[0]
-    value = _number(table[key], where, key)
-    return value * _PRESSURE_UNITS[key[len(base) + 1 :]]
+    value = _number(table[key], where, key) * _PRESSURE_UNITS[key[len(base) + 1 :]]
+    if not abs(value) <= MAX_PRESSURE_PA:
+        raise MaterialError(f"{where}: {key} = {table[key]!r} is {value:.3g} Pa, beyond any "
+                            f"material ({MAX_PRESSURE_PA:.0e} Pa at most)")
+    return value
+
+
+#: the largest modulus or strength a material file may give (diamond: 1.2e12 Pa); far
+#: larger values overflow the micro parameters derived from them
+MAX_PRESSURE_PA = 1e15
 
 
 def _number(value: Any, where: str, key: str) -> float:

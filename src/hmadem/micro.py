@@ -96,6 +96,9 @@ class PhaseMicro:
     friction_angle_deg: float
     density: float  #: kg/m^3 (carried for the model)
 
+    def __post_init__(self) -> None:
+        _check_fields(self, ("kn", "ks", "sn", "ss", "density"), ("mu", "friction_angle_deg"))
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "name": self.name,
@@ -122,6 +125,10 @@ class InterfaceMicro:
     radius_multiplier: float  #: lambda, R_p = lambda * mean R
     kn_contact: float  #: aggregate-matrix contact normal stiffness, N/m (Eq. 9)
     ks_contact: float  #: aggregate-matrix contact shear stiffness, N/m (Eq. 10)
+
+    def __post_init__(self) -> None:
+        _check_fields(self, ("kpn", "kps", "sigma_pt", "tau_po", "radius_multiplier",
+                             "kn_contact", "ks_contact"), ("mu",))
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -155,6 +162,23 @@ class MixtureMicro:
             "interface": self.interface.to_dict(),
             "options": self.options.to_dict(),
         }
+
+
+def _check_fields(obj: Any, positive: Iterable[str], finite: Iterable[str]) -> None:
+    """Every derived micro parameter must be a finite number (some positive):
+    an overflowing input (E = 1e300 Pa) is refused here, not written as nan."""
+    import numbers
+
+    who = f"{type(obj).__name__} {getattr(obj, 'name', '')!r}"
+    for names, ok, what in ((positive, lambda v: v > 0, "a finite number > 0"),
+                            (finite, lambda v: True, "a finite number")):
+        for n in names:
+            v = getattr(obj, n)
+            if not (isinstance(v, numbers.Real) and not isinstance(v, bool)
+                    and math.isfinite(v) and ok(v)):
+                raise InputError(f"{who}: derived micro parameter {n} must be {what}, got "
+                                 f"{v!r}; an input (modulus, strength, radius or thickness) "
+                                 "is out of range")
 
 
 def series(a: float, b: float) -> float:

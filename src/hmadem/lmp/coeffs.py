@@ -271,6 +271,13 @@ def coefficients(
                    BOND_INTERFACE: (AGGREGATE, INTERFACE)}
     t_min = min(math.sqrt(_series(mass[a], mass[b_]) / bd["kr"])
                 for bd in bonds for a, b_ in [pair_masses[bd["type"]]])
+    # every coefficient LAMMPS gets must be a finite number (an overflowing input
+    # would otherwise be written as nan or inf)
+    from ..validate import all_finite
+
+    all_finite({"pair": [{k: v for k, v in p.items() if k != "line"} for p in pairs],
+                "bond": [{k: v for k, v in b.items() if k != "line"} for b in bonds],
+                "bond_time_scale_s": t_min}, f"coefficients() of mixture {micro.name}")
 
     return {
         "mixture": micro.name,
