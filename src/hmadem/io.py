@@ -19,27 +19,40 @@ def atomic_dir(final: str | os.PathLike, *, overwrite: bool = False) -> Iterator
     On any exception the temporary folder is removed and ``final`` is untouched.
     With ``overwrite`` an existing ``final`` is replaced only after success.
     """
-    final = Path(final)
-    if final.exists() and not overwrite:
-        from .errors import InputError
+    from .errors import InputError
 
+    given = final
+    final = Path(final).resolve()
+    cwd = Path.cwd().resolve()
+    if final == cwd or final in cwd.parents or final == Path(final.anchor):
+        what = ("the current folder" if final == cwd else "the root folder"
+                if final == Path(final.anchor) else "a folder that holds the current one")
+        raise InputError(f"output folder {given} is {what}; it cannot be replaced by the "
+                         "output: name a new folder")
+    if final.exists() and not final.is_dir():
+        raise InputError(f"output folder {given} is a file; choose another name")
+    if final.exists() and not overwrite:
         raise InputError(f"output folder {final} exists; choose another or pass overwrite")
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
-    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it 0700; give it the usual mode
     try:
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it 0700; give it the usual mode
         yield tmp
+        if final.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old.", dir=final.parent))
+            os.rmdir(old)
+            final.rename(old)
+            try:
+                tmp.rename(final)
+            except BaseException:
+                old.rename(final)  # put the earlier folder back
+                raise
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            tmp.rename(final)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    if final.exists():
-        old = final.with_name(f".{final.name}.old")
-        shutil.rmtree(old, ignore_errors=True)
-        final.rename(old)
-        tmp.rename(final)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        tmp.rename(final)
 
 
 @contextlib.contextmanager

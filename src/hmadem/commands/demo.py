@@ -39,7 +39,20 @@ def run(args: argparse.Namespace) -> int:
                        calibration=None if args.calibration == "none" else args.calibration,
                        progress=False if args.no_progress else None)
     say = (lambda s: None) if args.json else print
-    r = run_demo(args.out, opts, overwrite=args.overwrite, say=say)
+    from pathlib import Path
+
+    from ..errors import InputError
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output folder {args.out} is a file; choose another name (-o)")
+    made = not out.exists()
+    try:
+        r = run_demo(args.out, opts, overwrite=args.overwrite, say=say)
+    except BaseException:
+        if made and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()  # a failed demo leaves no empty folder behind
+        raise
     if args.json:
         emit_json(r)
         return 0
