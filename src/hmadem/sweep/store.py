@@ -620,8 +620,8 @@ def collect(root: str | os.PathLike, *, write: bool = True, include_materials: b
         if st.state == "done":
             summary = (st.done or {}).get("summary", {})
             results = _read_json(store.point_dir(st.id) / RESULT / "results.json") or {}
-            row["runner"] = runner_of(st.done)
-            row["dry_run"] = row["runner"] == DRY_RUNNER
+            row["point_runner"] = runner_of(st.done)
+            row["dry_run"] = row["point_runner"] == DRY_RUNNER
             row.update({k: v for k, v in _headline(summary).items() if k not in row})
             row.update({k: v for k, v in _headline(results).items() if k not in ("id", "state")})
             row["elapsed_s"] = (st.done or {}).get("elapsed_s")
