@@ -33,8 +33,12 @@ def atomic_dir(final: str | os.PathLike, *, overwrite: bool = False) -> Iterator
         raise InputError(f"output folder {given} is a file; choose another name")
     if final.exists() and not overwrite:
         raise InputError(f"output folder {final} exists; choose another or pass overwrite")
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
+    made = _make_parents(final)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
+    except BaseException:
+        _remove_empty(made)
+        raise
     try:
         os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it 0700; give it the usual mode
         yield tmp
@@ -52,23 +56,52 @@ def atomic_dir(final: str | os.PathLike, *, overwrite: bool = False) -> Iterator
             tmp.rename(final)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        _remove_empty(made)
         raise
+
+
+def _make_parents(final: Path) -> list[Path]:
+    """Create the missing parent folders of ``final``; return those made (outermost
+    first), so that a failure can take them away again."""
+    missing = []
+    p = final.parent
+    while not p.exists() and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    missing.reverse()
+    for d in missing:
+        d.mkdir(exist_ok=True)
+    return missing
+
+
+def _remove_empty(folders: list[Path]) -> None:
+    """Remove the folders of :func:`_make_parents` that are still empty (innermost first)."""
+    for d in reversed(folders):
+        try:
+            d.rmdir()
+        except OSError:
+            break
 
 
 @contextlib.contextmanager
 def atomic_file(final: str | os.PathLike, mode: str = "w") -> Iterator[Any]:
     """Open a temporary file beside ``final`` and move it into place on success."""
     final = Path(final)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", dir=final.parent)
-    os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it 0600; give it the usual mode
+    made = _make_parents(final)
     try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", dir=final.parent)
+    except BaseException:
+        _remove_empty(made)
+        raise
+    try:
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it 0600; give it the usual mode
         with os.fdopen(fd, mode) as fh:
             yield fh
         os.replace(tmp, final)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        _remove_empty(made)
         raise
 
 

@@ -514,8 +514,11 @@ class RunFolderLock:
             raise InputError(f"run folder {run_dir} is in use by another hmadem run"
                              f"{f' (pid {holder})' if holder else ''}; wait for it to end or "
                              "use another folder") from None
-        os.ftruncate(self.fd, 0)
-        os.pwrite(self.fd, f"{os.getpid()}\n".encode(), 0)
+        try:  # the holder's pid, for the message above (a full disk may refuse it)
+            os.ftruncate(self.fd, 0)
+            os.pwrite(self.fd, f"{os.getpid()}\n".encode(), 0)
+        except OSError:
+            pass
 
     def release(self) -> None:
         if self.fd is not None:
@@ -666,8 +669,9 @@ def run_protocol(
     checked = read_coefficient_file(model.coeffs)  # before anything is written
     made = not run_dir.exists()
     run_dir.mkdir(parents=True, exist_ok=True)
-    lock = RunFolderLock(run_dir) if rank0 else None
+    lock = None
     try:
+        lock = RunFolderLock(run_dir) if rank0 else None
         return _run_locked(protocol, model, checked, run_dir, settings, resume=resume,
                            overwrite=overwrite, prior=prior, extra_vars=extra_vars,
                            coeffs_override=coeffs, on_chunk=on_chunk, t_start=t_start)

@@ -602,7 +602,15 @@ def run_sweep(spec: Sweep | str | os.PathLike, out: str | os.PathLike | None = N
     if ranks > 1:
         _check_mpi(ranks)
     store = Store(out)
-    ids = store.init(sweep)
+    made = not store.root.exists()
+    try:
+        ids = store.init(sweep)
+    except BaseException:
+        if made:  # a sweep folder that could not even be set up is not left half made
+            import shutil
+
+            shutil.rmtree(store.root, ignore_errors=True)
+        raise
     _check_runner(store, ids, runner)
     todo, skipped = [], []
     for pid in ids:
