@@ -5,7 +5,6 @@ system; -o . / .. / a file; a string thickness in model.json; --np 0)."""
 
 import contextlib
 import json
-import os
 import shutil
 import subprocess
 from pathlib import Path

@@ -80,16 +80,22 @@ def test_sigkill_of_run_np_2_leaves_no_rank_running(tiny_model, tmp_path):
     assert rec.info["steps"] > 0
 
 
-def test_sigterm_says_what_was_saved_and_how_to_resume(tiny_model, tmp_path):
-    out = tmp_path / "r"
-    proc = _start(tiny_model, out)
+def _terminated(tiny_model, out: Path, *extra) -> tuple[int, str]:
+    """Start a run, send SIGTERM once it has a restart; (exit code, stderr)."""
+    proc = _start(tiny_model, out, *extra)
     try:
         _wait_for("restart.*", out)
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
     finally:
         with_group_killed(proc)
-    assert proc.returncode == 143
+    return proc.returncode, err
+
+
+def test_sigterm_says_what_was_saved_and_how_to_resume(tiny_model, tmp_path):
+    out = tmp_path / "r"
+    rc, err = _terminated(tiny_model, out)
+    assert rc == 143
     assert "keeps the time series and restart." in err and "--resume" in err
     assert "Traceback" not in err
     rec = json.loads((out / "run.json").read_text())
@@ -101,14 +107,8 @@ def test_sigterm_says_what_was_saved_and_how_to_resume(tiny_model, tmp_path):
 
 def test_sigterm_of_run_np_2_ends_every_rank(tiny_model, tmp_path):
     out = tmp_path / "r"
-    proc = _start(tiny_model, out, "--np", "2")
-    try:
-        _wait_for("restart.*", out)
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
-    finally:
-        with_group_killed(proc)
-    assert proc.returncode == 143
+    rc, err = _terminated(tiny_model, out, "--np", "2")
+    assert rc == 143
     assert "--resume" in err
     assert _gone(out) == []
 

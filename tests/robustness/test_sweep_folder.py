@@ -1,7 +1,6 @@
 """Issue 15 items 3, 4, 5 and 11, and a damaged config.json: a sweep folder is input
 too, and a sweep's report never hides a point that did not run."""
 
-import functools
 import json
 import os
 import stat
@@ -13,7 +12,7 @@ from hmadem.cli import main
 from hmadem.errors import InputError
 from hmadem.sweep import execute
 from hmadem.sweep.spec import load_spec
-from hmadem.sweep.store import DRY_RUNNER, Store, collect, status
+from hmadem.sweep.store import DRY_RUNNER, Store, collect
 
 from probes import one_line_error
 

@@ -67,19 +67,6 @@ def lab_curve(args: argparse.Namespace):
     return read_lab_curve(args.lab) if args.lab else None
 
 
-def _finite(obj: Any) -> Any:
-    """``obj`` with NaN/inf floats as None (strict JSON has no NaN)."""
-    import math
-
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "report",
@@ -106,7 +93,9 @@ def run(args: argparse.Namespace) -> int:
     runs = open_runs(args)
     ss = summaries(args, runs)
     if args.json:
-        emit_json(_finite(ss[0] if len(ss) == 1 else {"runs": ss}))
+        from ..io import finite_or_none
+
+        emit_json(finite_or_none(ss[0] if len(ss) == 1 else {"runs": ss}))
         if not args.output:
             return 0
     from ..post.report import write_report

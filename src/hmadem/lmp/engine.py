@@ -245,8 +245,6 @@ def run_process_group(cmd: Sequence[str], *, grace: float = 5.0, **popen: Any) -
     turned into KeyboardInterrupt) the whole group gets SIGTERM, then SIGKILL after
     ``grace`` seconds; if this process is killed outright the child gets SIGTERM
     from the kernel (PR_SET_PDEATHSIG)."""
-    import signal
-
     proc = subprocess.Popen(list(cmd), start_new_session=True, preexec_fn=_die_with_parent,
                             **popen)
     try:
