@@ -118,6 +118,8 @@ def _interrupted_message(args: argparse.Namespace) -> str:
     cmd = f"hmadem run {args.protocol} {args.model_dir} -o {args.output}"
     if args.coeffs:
         cmd += f" --coeffs {args.coeffs}"
+    if args.np > 1:
+        cmd += f" --np {args.np}"
     if latest is None:
         return (f"hmadem run: interrupted; {out} has no restart yet (run.json status: "
                 f"{status or 'none'}): start again with `{cmd} --overwrite`")
