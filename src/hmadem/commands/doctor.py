@@ -23,7 +23,8 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from ..errors import EngineError
-    from ..lmp.checks import pfc_two_disk_checks, two_disk_bond_check
+    from ..lmp.checks import two_disk_bond_check
+    from ..lmp.plugin import self_check
     from ..lmp.engine import Engine, lmp_executable, preload_mpi
     from ._common import emit_json
 
@@ -37,11 +38,13 @@ def run(args: argparse.Namespace) -> int:
     except EngineError as exc:
         report["problems"].append(str(exc).splitlines()[0])
     try:
-        report["plugin"] = {"loaded": True, **pfc_two_disk_checks()}
-        if not report["plugin"]["ok"]:
-            report["problems"].append("hmadem/pfc two-disk checks failed: force error "
-                                      f"{report['plugin']['force_rel_error']:.3g}, intact after "
-                                      f"pulls {report['plugin']['intact_after_pulls']}")
+        report["plugin"] = {"loaded": True, **self_check()}
+        pl = report["plugin"]
+        if not pl["ok"]:
+            report["problems"].append(
+                "hmadem/pfc two-disk checks failed: force errors "
+                f"{pl['pull_rel_err']:.3g} (contact), {pl['parallel_pull_rel_err']:.3g} "
+                f"(parallel), breaks at Sn: {pl['breaks_in_tension']}")
     except EngineError as exc:
         report["plugin"] = {"loaded": False, "error": str(exc).splitlines()[0]}
         report["problems"].append(str(exc).splitlines()[0])
@@ -71,10 +74,11 @@ def run(args: argparse.Namespace) -> int:
                   f"disk mass error {bc['disk_mass_rel_error']:.1e}")
         pl = report.get("plugin", {})
         if pl.get("loaded"):
-            print(f"plugin              {pl['plugin_path']} (bond_style {pl['bond_style']}; "
-                  f"decks: -var bond_model pfc -var plugin PATH)")
-            print(f"plugin checks       forces rel. error {pl['force_rel_error']:.1e}, break at Sn: "
-                  f"{'yes' if pl['intact_after_pulls'] == [1, 1, 0] else 'NO'}")
+            print(f"plugin              {pl['plugin']} (bond_style hmadem/pfc; decks: "
+                  "-var bond_model pfc -var plugin PATH)")
+            print(f"plugin checks       forces rel. error {pl['pull_rel_err']:.1e} (contact), "
+                  f"{pl['parallel_pull_rel_err']:.1e} (parallel); breaks at Sn: "
+                  f"{'yes' if pl['breaks_in_tension'] else 'NO'}")
         print("status              " + ("OK" if report["ok"] else "PROBLEMS"))
         for p in report["problems"]:
             print(f"  - {p}", file=sys.stderr)

@@ -80,9 +80,9 @@ BOND_UNITS = {"kr": "N/m", "ks": "N/m", "kt": "N m/rad", "kb": "N m/rad", "fcr":
               "gamma_r": "N s", "gamma_t": "N m s"}
 #: the argument order of bond_coeff for hmadem's bond_style hmadem/pfc (the plugin of
 #: hmadem.lmp.plugin; docs/pfc-bond.md)
-PFC_BOND_ARGS = ("kn", "ks", "sn", "ss", "mu", "lambda", "kpn", "kps", "sigma_pt", "tau_po",
+PFC_BOND_ARGS = ("kn", "ks", "sn", "ss", "mu", "lam", "kpn", "kps", "sigma_pt", "tau_po",
                  "gamma_n", "gamma_s", "gamma_r")
-PFC_BOND_UNITS = {"kn": "N/m", "ks": "N/m", "sn": "N", "ss": "N", "mu": "-", "lambda": "-",
+PFC_BOND_UNITS = {"kn": "N/m", "ks": "N/m", "sn": "N", "ss": "N", "mu": "-", "lam": "-",
                   "kpn": "Pa/m", "kps": "Pa/m", "sigma_pt": "Pa", "tau_po": "Pa",
                   "gamma_n": "N s/m", "gamma_s": "N s/m", "gamma_r": "N m s"}
 
@@ -361,7 +361,7 @@ def _pfc_bonds(micro, r, t, mass, inertia, options) -> list[dict[str, Any]]:
                           inertia[ptype], r)
         bonds.append({"type": btype, "name": BOND_TYPE_NAMES[btype], "model": "contact bond",
                       "kn": kn, "ks": ks, "sn": phase.sn, "ss": phase.ss, "mu": phase.mu,
-                      "lambda": 0.0, "kpn": 0.0, "kps": 0.0, "sigma_pt": 0.0, "tau_po": 0.0,
+                      "lam": 0.0, "kpn": 0.0, "kps": 0.0, "sigma_pt": 0.0, "tau_po": 0.0,
                       "gamma_n": d["gamma_n"], "gamma_s": d["gamma_s"], "gamma_r": 0.0,
                       "k_normal_n_per_m": kn})
     lam = itf.radius_multiplier
@@ -374,7 +374,7 @@ def _pfc_bonds(micro, r, t, mass, inertia, options) -> list[dict[str, Any]]:
     bonds.append({"type": BOND_INTERFACE, "name": BOND_TYPE_NAMES[BOND_INTERFACE],
                   "model": "parallel bond", "area_m2": area, "second_moment_m4": second_moment,
                   "bond_radius_m": rp, "kn": kn, "ks": ks, "sn": 0.0, "ss": 0.0, "mu": itf.mu,
-                  "lambda": lam, "kpn": itf.kpn, "kps": itf.kps, "sigma_pt": itf.sigma_pt,
+                  "lam": lam, "kpn": itf.kpn, "kps": itf.kps, "sigma_pt": itf.sigma_pt,
                   "tau_po": itf.tau_po, "gamma_n": d["gamma_n"], "gamma_s": d["gamma_s"],
                   "gamma_r": 0.5 * d["gamma_t"], "k_normal_n_per_m": k_beam + kn})
     return bonds
@@ -572,7 +572,7 @@ def _check_bond(c: Mapping[str, float], where: str, raw: str, model: str = "bpm"
         for k in ("kn", "ks"):
             if not c[k] > 0:
                 raise _bad(where, f"{k} must be a positive stiffness (N/m)", raw)
-        for k in ("mu", "lambda", "kpn", "kps", "gamma_n", "gamma_s", "gamma_r"):
+        for k in ("mu", "lam", "kpn", "kps", "gamma_n", "gamma_s", "gamma_r"):
             if c[k] < 0:
                 raise _bad(where, f"{k} must be >= 0 ({PFC_BOND_UNITS[k]})", raw)
         return

@@ -55,15 +55,10 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import InputError
+from .coeffs import BOND_ARGS, PFC_BOND_ARGS  # bond_coeff argument orders (bpm, pfc)
 
 #: atom types of the plates (held fixed in the stability analysis)
 PLATE_TYPES = (4, 5)
-#: bond_coeff argument order of bond_style bpm/rotational (as hmadem.lmp.coeffs writes it)
-BOND_ARGS = ("kr", "ks", "kt", "kb", "fcr", "fcs", "tct", "tcb",
-             "gamma_n", "gamma_s", "gamma_r", "gamma_t")
-#: bond_coeff argument order of hmadem's bond_style hmadem/pfc (hmadem.lmp.coeffs)
-PFC_BOND_ARGS = ("kn", "ks", "sn", "ss", "mu", "lambda", "kpn", "kps", "sigma_pt", "tau_po",
-                 "gamma_n", "gamma_s", "gamma_r")
 DEFAULT_SAFETY = 0.7
 
 
@@ -175,7 +170,7 @@ class Springs:
     """Stiffnesses read from a coefficient include file (SI).
 
     bond: bond type -> dict(kr, ks, kt, kb, ...) (N/m, N m/rad; bpm/rotational) or
-    dict(kn, ks, lambda, kpn, kps, ...) (hmadem/pfc, ``"bond_model": "pfc"``); pair:
+    dict(kn, ks, lam, kpn, kps, ...) (hmadem/pfc, ``"bond_model": "pfc"``); pair:
     (i, j) with i <= j -> dict(kn, kt) (N/m). thickness: t, m (the parallel bond's
     section A = 2 R_p t of hmadem/pfc depends on it).
     """
@@ -190,7 +185,7 @@ class Springs:
         c = self.bond[bond_type]
         one = np.ones(np.shape(ri))
         if c.get("bond_model") == "pfc":
-            rp = c["lambda"] * np.minimum(ri, rj)
+            rp = c["lam"] * np.minimum(ri, rj)
             area, inertia = 2.0 * rp * self.thickness, 2.0 * rp ** 3 * self.thickness / 3.0
             return {"kn": c["kn"] + c["kpn"] * area, "ks": c["ks"] + c["kps"] * area,
                     "kb": c["kpn"] * inertia, "cn": c["gamma_n"] * one,
@@ -257,7 +252,7 @@ def _check_pfc(t: int, c: Mapping[str, float]) -> None:
         if not (math.isfinite(c[k]) and c[k] > 0):
             raise InputError(f"bond type {t}: {k} must be a positive stiffness (N/m), got {c[k]!r}")
     for k in PFC_BOND_ARGS:
-        if not math.isfinite(c[k]) or (k in ("mu", "lambda", "kpn", "kps") or k.startswith("gamma")) and c[k] < 0:
+        if not math.isfinite(c[k]) or (k in ("mu", "lam", "kpn", "kps") or k.startswith("gamma")) and c[k] < 0:
             raise InputError(f"bond type {t}: {k} must be finite and >= 0, got {c[k]!r}")
 
 
@@ -275,7 +270,7 @@ def _types(token: str, n: int = 5) -> list[int]:
 def parse_coefficients(text: str, thickness: float = 1.0) -> Springs:
     """Springs from the text of a coefficient include file (``pair_coeff I J hooke kn ...
     tangential linear_history kt ...`` and ``bond_coeff T kr ks kt kb ...`` of
-    bpm/rotational, 12 values, or ``bond_coeff T kn ks sn ss mu lambda ...`` of
+    bpm/rotational, 12 values, or ``bond_coeff T kn ks sn ss mu lam ...`` of
     hmadem/pfc, 13 values); ``thickness`` t, m."""
     bond: dict[int, dict[str, float]] = {}
     pair: dict[tuple[int, int], dict[str, float]] = {}

@@ -87,8 +87,9 @@ def test_doctor_ok_and_json(capsys):
     assert report["ok"] and report["bond_check"]["ok"] and report["missing_styles"] == []
     assert report["mpi_support"] is True
     pl = report["plugin"]
-    assert pl["loaded"] and pl["ok"] and pl["intact_after_pulls"] == [1, 1, 0]
-    assert pl["force_rel_error"] < 1e-9 and Path(pl["plugin_path"]).is_file()
+    assert pl["loaded"] and pl["ok"] and pl["breaks_in_tension"]
+    assert max(pl["pull_rel_err"], pl["parallel_pull_rel_err"]) < 1e-9
+    assert Path(pl["plugin"]).is_file()
 
 
 def test_doctor_names_a_plugin_that_cannot_be_built(monkeypatch, capsys):

@@ -32,18 +32,15 @@ from typing import Mapping
 
 from ...errors import EngineError, InputError
 from ...safety import check_path
-from ..coeffs import EXPECTED_SETTINGS
+from ..coeffs import EXPECTED_SETTINGS, PFC_BOND_ARGS, PFC_BOND_UNITS
 
 #: LAMMPS style names registered by the plugin
 BOND_STYLE = "hmadem/pfc"
 BREAKS_COMPUTE_STYLE = "hmadem/pfc/breaks"
 
-#: bond_coeff arguments after the bond type, in order, with units
-BOND_ARGS = ("kn", "ks", "sn", "ss", "mu", "lam", "kpn", "kps", "sigma_pt", "tau_po",
-             "gamma_n", "gamma_s", "gamma_r")
-BOND_UNITS = {"kn": "N/m", "ks": "N/m", "sn": "N", "ss": "N", "mu": "-", "lam": "-",
-              "kpn": "Pa/m", "kps": "Pa/m", "sigma_pt": "Pa", "tau_po": "Pa",
-              "gamma_n": "N s/m", "gamma_s": "N s/m", "gamma_r": "N m s"}
+#: bond_coeff arguments after the bond type, in order, with units (hmadem.lmp.coeffs
+#: owns them: its pfc bond model writes these lines)
+BOND_ARGS, BOND_UNITS = PFC_BOND_ARGS, PFC_BOND_UNITS
 
 #: break modes, in the order of compute hmadem/pfc/breaks (after "intact")
 BREAK_MODES = ("tension", "shear", "bending")
@@ -231,15 +228,21 @@ def read_breaks(path: str | os.PathLike):
 
 
 def self_check() -> dict:
-    """Load the plugin into a fresh LAMMPS and run two two-disk checks (for ``hmadem
-    doctor``): a contact bond pulled by 1e-7 m gives kn x 1e-7 to 1e-9, and pulled past
-    Sn / kn it breaks in tension. Returns ``{"plugin", "ok", "pull_rel_err",
+    """Load the plugin into a fresh LAMMPS and run the two-disk checks of ``hmadem
+    doctor``: a contact bond (kn) and a parallel bond (lambda 1, kpn; A = 2 R t, t = 1 m,
+    its contact springs act in compression only) pulled by 1e-7 m carry kn x 1e-7 and
+    kpn A x 1e-7 to 1e-9, and the contact bond pulled past Sn / kn breaks in tension.
+    Returns ``{"plugin", "ok", "pull_rel_err", "parallel_pull_rel_err",
     "breaks_in_tension"}``; build errors propagate as EngineError."""
     from ...safety import safe_path
     from ..engine import Engine
 
     so = ensure_plugin()
-    r, kn, sn = 0.5e-3, 1.0e6, 10.0
+    r, kn, sn, kpn, dx = 0.5e-3, 1.0e6, 10.0, 1.0e9, 1e-7
+    contact = dict(kn=kn, ks=0.4 * kn, sn=sn, ss=sn, mu=0.5, lam=0.0, kpn=0.0, kps=0.0,
+                   sigma_pt=0.0, tau_po=0.0)
+    parallel = dict(contact, sn=0.0, ss=0.0, lam=1.0, kpn=kpn, kps=0.4 * kpn)
+    out = {"plugin": str(so)}
     with tempfile.TemporaryDirectory() as d:
         data = Path(d) / "two.data"
         data.write_text(
@@ -247,19 +250,21 @@ def self_check() -> dict:
             "-0.01 0.01 xlo xhi\n-0.01 0.01 ylo yhi\n-0.001 0.001 zlo zhi\n\n"
             f"Atoms # bpm/sphere\n\n1 1 1 {2 * r!r} 2000 0 0 0\n2 1 1 {2 * r!r} 2000 {2 * r!r} 0 0\n\n"
             "Bonds\n\n1 1 1 2\n")
-        coeffs = dict(kn=kn, ks=0.4 * kn, sn=sn, ss=sn, mu=0.5, lam=0.0, kpn=0.0, kps=0.0,
-                      sigma_pt=0.0, tau_po=0.0)
-        with Engine() as e:
-            e.commands([plugin_load_command(so), "units si", "dimension 2", "boundary f f p",
-                        "atom_style bpm/sphere", "newton on off",
-                        "special_bonds lj 0 1 1 coul 1 1 1", f"read_data {safe_path(data)}",
-                        "comm_modify vel yes", "pair_style zero 0.0012", "pair_coeff * *",
-                        bond_style_command(1.0), bond_coeff_line(1, coeffs),
-                        f"compute brk all {BREAKS_COMPUTE_STYLE}", "variable fx1 equal fx[1]",
-                        "variable nt equal c_brk[2]", "run 0 post no",
-                        f"set atom 2 x {2 * r + 1e-7!r}", "run 0 post no"])
-            err = abs(e.scalar("v_fx1") - kn * 1e-7) / (kn * 1e-7)
-            e.commands([f"set atom 2 x {2 * r + 1.01 * sn / kn!r}", "run 0 post no"])
-            broke = e.scalar("v_nt") == 1.0
-    return {"plugin": str(so), "ok": bool(err <= 1e-9 and broke), "pull_rel_err": err,
-            "breaks_in_tension": broke}
+        for name, coeffs, expected in (("pull_rel_err", contact, kn * dx),
+                                       ("parallel_pull_rel_err", parallel, kpn * 2 * r * dx)):
+            with Engine() as e:
+                e.commands([plugin_load_command(so), "units si", "dimension 2", "boundary f f p",
+                            "atom_style bpm/sphere", "newton on off",
+                            "special_bonds lj 0 1 1 coul 1 1 1", f"read_data {safe_path(data)}",
+                            "comm_modify vel yes", "pair_style zero 0.0012", "pair_coeff * *",
+                            bond_style_command(1.0), bond_coeff_line(1, coeffs),
+                            f"compute brk all {BREAKS_COMPUTE_STYLE}", "variable fx1 equal fx[1]",
+                            "variable nt equal c_brk[2]", "run 0 post no",
+                            f"set atom 2 x {2 * r + dx!r}", "run 0 post no"])
+                out[name] = abs(e.scalar("v_fx1") - expected) / expected
+                if coeffs is contact:
+                    e.commands([f"set atom 2 x {2 * r + 1.01 * sn / kn!r}", "run 0 post no"])
+                    out["breaks_in_tension"] = e.scalar("v_nt") == 1.0
+    out["ok"] = bool(max(out["pull_rel_err"], out["parallel_pull_rel_err"]) <= 1e-9
+                     and out["breaks_in_tension"])
+    return out
