@@ -112,7 +112,7 @@ def calibrate_mixture(name: str, lib, runner: Runner, width: float, height: floa
         res = runner.run(f"{name}-tension-{it + 1}", bone, one,
                          scaled(micro1, matrix=(k, a, b), aggregate=(k, a, b)), "tension")
         t_err = res.peak_stress_pa / mat.tensile_strength - 1
-        if abs(t_err) <= 0.05:
+        if abs(t_err) <= 0.05 or it == 2:  # the factor kept is always a tested one
             break
         a /= 1 + t_err
     # 3. compressive strength: Ss alone (log secant)
@@ -124,6 +124,12 @@ def calibrate_mixture(name: str, lib, runner: Runner, width: float, height: floa
         c_err = res.peak_stress_pa / mat.compressive_strength - 1
         hist.append((b, res.peak_stress_pa))
         if abs(c_err) <= 0.05:
+            break
+        if it == 3 or (len(hist) >= 2 and hist[-1][1] == hist[-2][1]):
+            # not matched, or Ss does not move sigma_c (a tension-governed lattice):
+            # keep the closest tested factor
+            b, s_best = min(hist, key=lambda h: abs(h[1] / mat.compressive_strength - 1))
+            c_err = s_best / mat.compressive_strength - 1
             break
         if len(hist) >= 2 and hist[-1][1] != hist[-2][1] and hist[-1][0] != hist[-2][0]:
             (b1, s1), (b2, s2) = hist[-2], hist[-1]
@@ -145,7 +151,7 @@ def calibrate_mixture(name: str, lib, runner: Runner, width: float, height: floa
                          scaled(micro2, matrix=(k, a, b), aggregate=(ka, 1, 1), interface_strength=c),
                          "tension")
         i_err = res.peak_stress_pa / target_b - 1
-        if abs(i_err) <= 0.05:
+        if abs(i_err) <= 0.05 or it == 2:
             break
         c /= 1 + i_err
 
