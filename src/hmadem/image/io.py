@@ -21,6 +21,11 @@ from ..units import INCH, MM
 
 __all__ = [
     "read_section",
+    "image_header_size",
+    "check_pixel_size",
+    "MAX_IMAGE_PIXELS",
+    "MIN_M_PER_PX",
+    "MAX_M_PER_PX",
     "Scale",
     "resolve_scale",
     "crop_window",
@@ -30,8 +35,114 @@ __all__ = [
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
+#: default largest image read_section() decodes, in pixels (override with the
+#: ``max_pixels`` argument or the HMADEM_MAX_IMAGE_PIXELS environment variable)
+MAX_IMAGE_PIXELS = 150_000_000
+#: bytes per pixel a segmentation works with beyond the decoded image (float32
+#: channel, features, masks and labels)
+_WORK_BYTES_PER_PX = 40
+#: the scales a section image may have: a pixel of 1 um to 10 mm
+MIN_M_PER_PX, MAX_M_PER_PX = 1e-6, 1e-2
 
-def read_section(path: str | os.PathLike) -> np.ndarray:
+
+def check_pixel_size(m_per_px: float, who: str = "image scale") -> float:
+    """``m_per_px`` as a float if a pixel is 1 um - 10 mm, else :class:`ImageError`
+    (every kernel hmadem derives from the scale is then bounded by the image)."""
+    v = float(m_per_px)
+    if not (math.isfinite(v) and MIN_M_PER_PX <= v <= MAX_M_PER_PX):
+        raise ImageError(
+            f"{who}: a pixel of {v / MM:.4g} mm is implausible: outside the accepted 0.001-10 mm "
+            f"(m_per_px {MIN_M_PER_PX:g}-{MAX_M_PER_PX:g} m); is the scale in the right unit?"
+        )
+    return v
+
+
+def _max_pixels(max_pixels: int | None) -> int:
+    if max_pixels is None:
+        env = os.environ.get("HMADEM_MAX_IMAGE_PIXELS")
+        if env is None:
+            return MAX_IMAGE_PIXELS
+        try:
+            max_pixels = int(float(env))
+        except ValueError:
+            raise ImageError(f"HMADEM_MAX_IMAGE_PIXELS must be a whole number of pixels, got {env!r}") from None
+    if max_pixels <= 0:
+        raise ImageError(f"read_section(): max_pixels must be a positive number of pixels, got {max_pixels!r}")
+    return int(max_pixels)
+
+
+def image_header_size(data: bytes) -> tuple[int, int, int, int] | None:
+    """``(width, height, channels, bytes_per_sample)`` read from the header of a PNG,
+    JPEG, BMP or TIFF file's bytes without decoding it, or None if the format or its
+    header is not recognised."""
+    try:
+        if data.startswith(_PNG_SIGNATURE) and data[12:16] == b"IHDR":
+            w, h = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+            depth, ctype = data[24], data[25]
+            ch = {0: 1, 2: 3, 3: 3, 4: 2, 6: 4}.get(ctype, 4)
+            return w, h, ch, 2 if depth == 16 else 1
+        if data[:3] == b"\xff\xd8\xff":
+            pos = 2
+            while pos + 9 < len(data):
+                if data[pos] != 0xFF:
+                    pos += 1
+                    continue
+                marker = data[pos + 1]
+                if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7 or marker == 0xFF:
+                    pos += 1 if marker == 0xFF else 2
+                    continue
+                seg_len = int.from_bytes(data[pos + 2:pos + 4], "big")
+                if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):
+                    h = int.from_bytes(data[pos + 5:pos + 7], "big")
+                    w = int.from_bytes(data[pos + 7:pos + 9], "big")
+                    return w, h, data[pos + 9], 1
+                pos += 2 + seg_len
+            return None
+        if data[:2] == b"BM" and len(data) >= 30:
+            w = abs(int.from_bytes(data[18:22], "little", signed=True))
+            h = abs(int.from_bytes(data[22:26], "little", signed=True))
+            bpp = int.from_bytes(data[28:30], "little")
+            return w, h, max(1, bpp // 8), 1
+        if data[:4] in (b"II*\x00", b"MM\x00*"):
+            order = "little" if data[:2] == b"II" else "big"
+            ifd = int.from_bytes(data[4:8], order)
+            n = int.from_bytes(data[ifd:ifd + 2], order)
+            tags: dict[int, int] = {}
+            for i in range(n):
+                e = ifd + 2 + 12 * i
+                tag = int.from_bytes(data[e:e + 2], order)
+                typ = int.from_bytes(data[e + 2:e + 4], order)
+                raw = data[e + 8:e + 12]
+                tags[tag] = int.from_bytes(raw[:2] if typ == 3 else raw, order)
+            if 256 in tags and 257 in tags:
+                bits = tags.get(258, 8)
+                bits = bits if bits in (1, 8, 16, 32, 64) else 8
+                return tags[256], tags[257], tags.get(277, 1), max(1, bits // 8)
+    except (IndexError, ValueError):
+        return None
+    return None
+
+
+def _check_header_size(path: Path, data: bytes, max_pixels: int) -> None:
+    size = image_header_size(data)
+    if size is None:
+        return
+    w, h, ch, bps = size
+    if w <= 0 or h <= 0:
+        raise ImageError(f"read_section(): {path} declares an empty image ({w} x {h} px)")
+    n = w * h
+    if n > max_pixels:
+        decode = n * ch * bps
+        work = decode + n * _WORK_BYTES_PER_PX
+        raise ImageError(
+            f"read_section(): {path} is {w} x {h} px ({n / 1e6:.1f} Mpx); decoding it needs "
+            f"{decode / 1e9:.2f} GB and segmenting it about {work / 1e9:.1f} GB, over the limit of "
+            f"{max_pixels / 1e6:.0f} Mpx (raise it with max_pixels, --max-megapixels or "
+            "HMADEM_MAX_IMAGE_PIXELS, or crop the image)"
+        )
+
+
+def read_section(path: str | os.PathLike, *, max_pixels: int | None = None) -> np.ndarray:
     """Read a section image (PNG, JPEG, TIFF, BMP; grey or colour; 8 or 16 bit).
 
     Returns the array as stored: ``(H, W)`` for grey, ``(H, W, 3)`` RGB for colour
@@ -39,8 +150,12 @@ def read_section(path: str | os.PathLike) -> np.ndarray:
     ``uint8`` or ``uint16`` (or float for float TIFFs). The file is decoded with
     OpenCV (``IMREAD_UNCHANGED``) from its bytes, so paths with any characters work.
 
-    Raises :class:`ImageError` if the file is missing, is not an image, is truncated
-    or cannot be decoded, or decodes to an empty array.
+    The size declared in the file's header is checked before decoding against
+    ``max_pixels`` (default :data:`MAX_IMAGE_PIXELS`, or the environment variable
+    HMADEM_MAX_IMAGE_PIXELS); the error states the memory the image would need.
+
+    Raises :class:`ImageError` if the file is missing, is not an image, is too large,
+    is truncated or cannot be decoded, or decodes to an empty array.
     """
     import cv2
 
@@ -52,6 +167,7 @@ def read_section(path: str | os.PathLike) -> np.ndarray:
     data = path.read_bytes()
     if len(data) == 0:
         raise ImageError(f"read_section(): image file {path} is empty (0 bytes)")
+    _check_header_size(path, data, _max_pixels(max_pixels))
     _check_complete(path, data)
     buf = np.frombuffer(data, dtype=np.uint8)
     try:
@@ -164,9 +280,9 @@ class Scale:
                 f"width_mm/height_mm, got {vals}"
             )
         if mm_per_px is not None:
-            return cls(float(mm_per_px) * MM, "mm_per_px")
+            return cls(check_pixel_size(float(mm_per_px) * MM, "image scale"), "mm_per_px")
         if dpi is not None:
-            return cls(INCH / float(dpi), "dpi")
+            return cls(check_pixel_size(INCH / float(dpi), "image scale"), "dpi")
         if len(shape) < 2 or shape[0] <= 0 or shape[1] <= 0:
             raise ImageError(f"image scale: cannot use a physical size for an image of shape {shape}")
         h_px, w_px = int(shape[0]), int(shape[1])
@@ -182,7 +298,7 @@ class Scale:
                 f"{vals[0] / MM:.5g} mm/px but height_mm={height_mm} over {h_px} px gives "
                 f"{vals[1] / MM:.5g} mm/px (pixels are square; they must agree within 1 %)"
             )
-        return cls(float(np.mean(vals)), "size")
+        return cls(check_pixel_size(float(np.mean(vals)), "image scale"), "size")
 
 
 def resolve_scale(

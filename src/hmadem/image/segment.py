@@ -4,7 +4,17 @@
 :class:`PhaseMap`; :func:`phase_map_from_mask` wraps a mask segmented elsewhere.
 
 Labels follow one convention everywhere in hmadem (also :mod:`hmadem.image.synth`):
-``0`` outside the specimen, ``1`` asphalt matrix (AM), ``2`` aggregate.
+``0`` outside the specimen, ``1`` asphalt matrix (AM), ``2`` aggregate, and with
+``phases=3`` ``3`` air void.
+
+Segmentation methods live in a registry looked up by name (:data:`METHODS`):
+``'tone'`` thresholds intensity (sawn faces, colour photographs, grey scans),
+``'texture'`` thresholds a local mean at a scale read off the image's own speckle
+(black-and-white scans whose phases differ in the density of white pixels), and
+``'auto'`` picks between them from the speckle share of the image's variance. Every
+result says which method and scale it used, why it took the phase it took for the
+aggregate (``polarity_evidence``, from the geometry: stones are compact blobs, the
+matrix is the connected network around them) and how sure it is (``confidence``).
 
 The matrix of the paper (AM) is binder plus the fine aggregate passing the 2.0 mm
 (No. 10) sieve, so by default every light particle whose equivalent diameter is below
@@ -15,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -29,15 +39,25 @@ __all__ = [
     "phase_map_from_mask",
     "detect_specimen",
     "split_touching",
+    "METHODS",
+    "register_method",
+    "LOW_CONFIDENCE",
     "OUTSIDE",
     "MATRIX",
     "AGGREGATE",
+    "VOID",
 ]
 
-OUTSIDE, MATRIX, AGGREGATE = 0, 1, 2
+OUTSIDE, MATRIX, AGGREGATE, VOID = 0, 1, 2, 3
+
+#: below this confidence figure a segmentation carries a warning
+LOW_CONFIDENCE = 0.5
+#: the speckle share of the variance above which ``method='auto'`` reads texture
+TEXTURE_SPECKLE_SHARE = 0.3
 
 _CHANNELS = ("gray", "L", "V", "R", "G", "B", "S")
 _SPECIMEN_MODES = ("auto", "none", "circle", "hull")
+_METHOD_NAMES = ("auto", "tone", "texture")
 
 
 @dataclass(frozen=True)
@@ -73,10 +93,25 @@ class SegmentParams:
         span after filtering and flattening). The threshold reported on the
         :class:`PhaseMap` is on that same 0-1 scale (for ``'auto'``, the detection
         level).
+    method
+        ``'auto'`` (default): ``'texture'`` when more than 30 % of the image's variance
+        is pixel-scale speckle (its autocorrelation drops within a few pixels), else
+        ``'tone'``. ``'tone'``: threshold the intensity (below). ``'texture'``: a
+        Gaussian local mean at the scale ``scale_mm`` (None = chosen from the
+        speckle's correlation area, see :mod:`hmadem.image.texture`), split at the
+        mid-point of its two modes (a two-component Gaussian mixture), then the same
+        size-aware clean-up.
+    scale_mm
+        Feature scale of the texture method (Gaussian sigma, mm); None = from the image.
     polarity
-        ``'lighter'`` (aggregate lighter than the matrix, the usual sawn face),
-        ``'darker'``, or ``'auto'`` (the phase that forms one continuous network is
-        taken as the matrix).
+        ``'auto'`` (default): decided from the geometry (the phase whose pieces are
+        compact blobs is the aggregate, the connected network is the matrix);
+        ``'lighter'`` (aggregate lighter than the matrix, the usual sawn face) or
+        ``'darker'`` force it.
+    phases, min_void_size_mm
+        ``2`` (default) or ``3``: also find air voids (label 3), the darkest compact
+        phase within the matrix, of at least ``min_void_size_mm`` equivalent diameter
+        (tone method, stones lighter than the matrix).
     open_mm, close_mm
         Radii (mm) of a morphological opening / closing of the aggregate mask
         (0 = off): opening removes thin bridges and burrs, closing seals cracks.
@@ -109,7 +144,11 @@ class SegmentParams:
     flatten: bool = True
     flatten_degree: int = 2
     threshold: str | float = "auto"
-    polarity: str = "lighter"
+    polarity: str = "auto"
+    method: str = "auto"
+    scale_mm: float | None = None
+    phases: int = 2
+    min_void_size_mm: float = 0.5
     open_mm: float = 0.0
     close_mm: float = 0.0
     fill_holes: bool = True
@@ -142,6 +181,14 @@ class SegmentParams:
             raise bad("threshold", "'auto', 'otsu' or a number in (0, 1)")
         if self.polarity not in ("lighter", "darker", "auto"):
             raise bad("polarity", "'lighter', 'darker' or 'auto'")
+        if self.method not in _METHOD_NAMES:
+            raise bad("method", f"one of {', '.join(_METHOD_NAMES)}")
+        if self.scale_mm is not None and not (_nonneg(self.scale_mm) and self.scale_mm > 0):
+            raise bad("scale_mm", "None or a number > 0 (mm)")
+        if self.phases not in (2, 3) or isinstance(self.phases, bool):
+            raise bad("phases", "2 (matrix, aggregate) or 3 (and air voids)")
+        if not _nonneg(self.min_void_size_mm):
+            raise bad("min_void_size_mm", "a number >= 0 (mm)")
         for name in ("open_mm", "close_mm", "min_aggregate_size_mm"):
             if not _nonneg(getattr(self, name)):
                 raise bad(name, "a number >= 0 (mm)")
@@ -166,10 +213,14 @@ def _nonneg(v: Any) -> bool:
 @dataclass(frozen=True, eq=False)
 class PhaseMap:
     """A segmented section: ``labels`` (uint8, read-only; 0 outside the specimen, 1
-    matrix, 2 aggregate), the scale ``m_per_px`` (m), and how it was made: ``params``
-    (None for masks made elsewhere), the ``threshold`` used (fraction of the dynamic
-    range) and ``polarity`` (``'lighter'``/``'darker'``), ``source`` (``'segment'``,
-    ``'mask'`` or ``'synthetic'``)."""
+    matrix, 2 aggregate, 3 air void), the scale ``m_per_px`` (m), and how it was made:
+    ``params`` (None for masks made elsewhere), the ``threshold`` used (fraction of
+    the dynamic range of the feature thresholded) and ``polarity``
+    (``'lighter'``/``'darker'``), ``source`` (``'segment'``, ``'mask'`` or
+    ``'synthetic'``), the ``method`` (``'tone'``/``'texture'``), ``scale`` (the
+    feature scale and speckle statistics, lengths in mm and px), the
+    ``polarity_evidence`` and the ``confidence`` (a dict whose ``figure`` is in 0-1,
+    see :func:`segment`), and ``warnings`` (plain sentences)."""
 
     labels: np.ndarray
     m_per_px: float
@@ -177,18 +228,24 @@ class PhaseMap:
     threshold: float | None = None
     polarity: str | None = None
     source: str = "segment"
+    method: str | None = None
+    scale: dict | None = None
+    polarity_evidence: dict | None = None
+    confidence: dict | None = None
+    warnings: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         labels = np.array(self.labels, dtype=np.uint8, copy=True)
         if labels.ndim != 2 or labels.size == 0:
             raise ImageError(f"PhaseMap(): labels must be a non-empty 2D array, got shape {labels.shape}")
-        if labels.max() > AGGREGATE:
-            raise ImageError(f"PhaseMap(): labels must be 0, 1 or 2, found {int(labels.max())}")
+        if labels.max() > VOID:
+            raise ImageError(f"PhaseMap(): labels must be 0, 1, 2 or 3, found {int(labels.max())}")
         if not (math.isfinite(self.m_per_px) and self.m_per_px > 0):
             raise ImageError(f"PhaseMap(): m_per_px must be > 0, got {self.m_per_px!r}")
         labels.setflags(write=False)
         object.__setattr__(self, "labels", labels)
         object.__setattr__(self, "m_per_px", float(self.m_per_px))
+        object.__setattr__(self, "warnings", tuple(self.warnings))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -209,9 +266,16 @@ class PhaseMap:
 
     @property
     def aggregate_fraction(self) -> float:
-        """Aggregate pixels / specimen pixels (the image's V_i)."""
+        """Aggregate pixels / specimen pixels, voids included in the specimen (the
+        image's V_i)."""
         n_spec = int(np.count_nonzero(self.labels))
         return float(np.count_nonzero(self.labels == AGGREGATE)) / n_spec if n_spec else 0.0
+
+    @property
+    def void_fraction(self) -> float:
+        """Air-void pixels / specimen pixels (0 for a two-phase map)."""
+        n_spec = int(np.count_nonzero(self.labels))
+        return float(np.count_nonzero(self.labels == VOID)) / n_spec if n_spec else 0.0
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -220,8 +284,14 @@ class PhaseMap:
             "height_px": int(self.shape[0]),
             "mm_per_px": self.mm_per_px,
             "aggregate_fraction": self.aggregate_fraction,
+            "void_fraction": self.void_fraction,
+            "method": self.method,
+            "scale": self.scale,
             "threshold": self.threshold,
             "polarity": self.polarity,
+            "polarity_evidence": self.polarity_evidence,
+            "confidence": self.confidence,
+            "warnings": list(self.warnings),
             "params": self.params.to_dict() if self.params is not None else None,
         }
 
@@ -233,19 +303,29 @@ def segment(
     params: SegmentParams | None = None,
     specimen_mask: np.ndarray | None = None,
 ) -> PhaseMap:
-    """Segment a section image into outside (0), matrix (1) and aggregate (2).
+    """Segment a section image into outside (0), matrix (1), aggregate (2) and, with
+    ``params.phases == 3``, air voids (3).
 
-    ``image`` is a grey ``(H, W)`` or RGB(A) ``(H, W, 3|4)`` array (uint8, uint16 or
-    float in 0-1), ``m_per_px`` its scale in metres per pixel. ``specimen_mask``, a
-    boolean ``(H, W)`` array, overrides ``params.specimen_mask``. The input is not
-    modified.
+    ``image`` is a grey ``(H, W)`` or RGB(A) ``(H, W, 3|4)`` array (binary, uint8,
+    uint16 or float in 0-1), ``m_per_px`` its scale in metres per pixel (1 um - 10
+    mm). ``specimen_mask``, a boolean ``(H, W)`` array, overrides
+    ``params.specimen_mask``. The input is not modified.
+
+    The method is looked up by name in :data:`METHODS` (``params.method``; ``'auto'``
+    reads the image's speckle share, see :class:`SegmentParams`). The result carries
+    the ``confidence``: ``figure`` in 0-1 is ``1 - spread / 0.05`` (clipped), where
+    ``spread`` is the largest change of V_i when the method's scale and threshold
+    are perturbed (texture: scale x0.7 and x1.4, threshold +-5 % of the gap between
+    the modes; tone: detection level 3-5.5 noise widths, edge level 0.4-0.6 of the
+    way to each stone's tone), times ``min(1, (D - 1) / 2)`` for the separation ``D``
+    (Ashman's D) of the two phases' features. Below :data:`LOW_CONFIDENCE` the map
+    has a warning.
 
     Raises :class:`ImageError` for an image that is not a 2D/3D numeric array, is
     uniform within the specimen, or segments to no aggregate or no matrix (the
-    message names the threshold and the fraction found).
+    message names the threshold and the fraction found), for a scale outside 1 um -
+    10 mm per pixel, and for a morphology radius larger than the image.
     """
-    import cv2
-
     params = params or SegmentParams()
     if not isinstance(params, SegmentParams):
         raise ImageError(f"segment(): params must be a SegmentParams, got {type(params).__name__}")
@@ -253,20 +333,237 @@ def segment(
     image = _check_image(image, "segment()")
     chan = _channel(image, params.channel)
     h, w = chan.shape
+    for name in ("open_mm", "close_mm"):
+        _kernel_radius_px(getattr(params, name), m_per_px, (h, w), name)
 
-    # --- the specimen
+    spec_given = None
     if specimen_mask is not None:
-        spec = np.asarray(specimen_mask)
-        if spec.shape != (h, w):
+        spec_given = np.asarray(specimen_mask)
+        if spec_given.shape != (h, w):
             raise ImageError(
-                f"segment(): specimen_mask has shape {spec.shape}, the image is {(h, w)}"
+                f"segment(): specimen_mask has shape {spec_given.shape}, the image is {(h, w)}"
             )
-        spec = spec.astype(bool)
-    else:
-        spec = _specimen(image, chan, m_per_px, params.specimen_mask)
+        spec_given = spec_given.astype(bool)
+        if not spec_given.any():
+            raise ImageError("segment(): the specimen mask is empty; nothing to segment")
+
+    from .texture import speckle_statistics
+
+    stats = speckle_statistics(chan, spec_given if spec_given is not None else np.ones((h, w), bool))
+    method = params.method
+    if method == "auto":
+        method = "texture" if stats.speckle_share >= TEXTURE_SPECKLE_SHARE else "tone"
+    if params.phases == 3 and method != "tone":
+        raise ImageError(
+            f"segment(): phases=3 (air voids) needs the tone method; this image reads as "
+            f"{method} (speckle share {stats.speckle_share:.2f})"
+        )
+    res = METHODS[method](image, chan, m_per_px, params, spec_given, stats)
+    spec, agg = res.spec, res.agg
+
+    n_spec = int(np.count_nonzero(spec))
+    n_agg = int(np.count_nonzero(agg))
+    frac = n_agg / n_spec
+    how = (f"threshold {res.threshold:.3f} of the dynamic range ({params.threshold}), "
+           f"method {method}, polarity {res.polarity}, channel {params.channel!r}, "
+           f"min_aggregate_size_mm {params.min_aggregate_size_mm:g}")
+    if n_agg == 0:
+        raise ImageError(
+            f"segment(): no aggregate found: {how} gives aggregate fraction {frac:.3f}; "
+            "try another threshold, polarity or channel, or a smaller min_aggregate_size_mm"
+        )
+    if n_agg == n_spec:
+        raise ImageError(
+            f"segment(): no matrix found: {how} gives aggregate fraction {frac:.3f}; "
+            "try another threshold, polarity or channel"
+        )
+    labels = np.where(spec, np.where(agg, AGGREGATE, MATRIX), OUTSIDE).astype(np.uint8)
+    if res.voids is not None:
+        labels[res.voids & spec & ~agg] = VOID
+
+    warnings = list(res.warnings)
+    conf = res.confidence
+    if conf["figure"] < LOW_CONFIDENCE:
+        warnings.append(
+            f"low confidence {conf['figure']:.2f}: V_i moves by up to {conf['vi_spread']:.3f} "
+            f"under small changes of the scale and threshold (phase separation D = "
+            f"{conf['separation_d']:.2f}); check overlay.png"
+        )
+    scale = {"method_chosen_by": "params" if params.method != "auto" else "speckle share",
+             "speckle_share": stats.speckle_share,
+             "speckle_length_px": stats.length_px,
+             "speckle_length_mm": stats.length_px * m_per_px / MM,
+             **res.scale}
+    return PhaseMap(labels, m_per_px, params=params, threshold=res.threshold, polarity=res.polarity,
+                    source="segment", method=method, scale=_plain(scale),
+                    polarity_evidence=_plain(res.evidence), confidence=_plain(conf),
+                    warnings=tuple(warnings))
+
+
+@dataclass(frozen=True, eq=False)
+class _Classified:
+    """What a segmentation method returns to :func:`segment`."""
+
+    spec: np.ndarray
+    agg: np.ndarray
+    threshold: float
+    polarity: str
+    evidence: dict
+    confidence: dict
+    scale: dict
+    voids: np.ndarray | None = None
+    warnings: tuple[str, ...] = ()
+
+
+#: segmentation methods by name: ``f(image, channel, m_per_px, params, specimen_mask
+#: or None, speckle_stats) -> _Classified``
+METHODS: dict[str, Callable[..., _Classified]] = {}
+
+
+def register_method(name: str):
+    """Decorator: register a segmentation method under ``name`` in :data:`METHODS`."""
+
+    def deco(fn):
+        METHODS[name] = fn
+        return fn
+
+    return deco
+
+
+def _plain(obj: Any) -> Any:
+    """numpy scalars -> Python numbers, recursively (for JSON)."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def _cleanup(agg: np.ndarray, spec: np.ndarray, params: SegmentParams, m_per_px: float) -> np.ndarray:
+    """The size-aware clean-up every method ends with: opening and closing
+    (``open_mm``, ``close_mm``), filling small holes enclosed by one stone, dropping
+    particles finer than ``min_aggregate_size_mm``, splitting touching stones."""
+    import cv2
+
+    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
+    r_open = _kernel_radius_px(params.open_mm, m_per_px, agg.shape, "open_mm")
+    r_close = _kernel_radius_px(params.close_mm, m_per_px, agg.shape, "close_mm")
+    if r_open > 0:
+        agg = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_OPEN, _disk(r_open)).astype(bool)
+    if r_close > 0:
+        agg = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_CLOSE, _disk(r_close)).astype(bool)
+    agg = agg & spec
+    if params.fill_holes:
+        agg = _fill_holes(agg, spec, _max_hole_px(params, m_per_px))
+    agg = _remove_small(agg, min_area)
+    if params.split_touching:
+        agg = split_touching(agg, min_radius_px=0.8 * math.sqrt(max(min_area, 1.0) / math.pi),
+                             neck_ratio=params.split_neck_ratio)
+    return agg
+
+
+def _max_hole_px(params: SegmentParams, m_per_px: float) -> float:
+    if not params.fill_holes:
+        return 0.0
+    d = params.min_aggregate_size_mm if params.max_hole_mm is None else params.max_hole_mm
+    return _disk_area_px(d, m_per_px)
+
+
+def _separation(a: np.ndarray, b: np.ndarray) -> float:
+    """Ashman's D between two samples: |mean difference| / rms of their stds."""
+    if a.size < 2 or b.size < 2:
+        return 0.0
+    sd = math.sqrt(0.5 * (float(a.var()) + float(b.var())))
+    return abs(float(a.mean()) - float(b.mean())) / sd if sd > 0 else float("inf")
+
+
+def _confidence(vi: float, vi_perturbed: list[float], sep_d: float, near_fraction: float) -> dict:
+    """The confidence record (see :func:`segment`)."""
+    spread = max((abs(v - vi) for v in vi_perturbed), default=0.0)
+    stability = float(np.clip(1.0 - spread / 0.05, 0.0, 1.0))
+    d = sep_d if math.isfinite(sep_d) else 10.0
+    separation = float(np.clip((d - 1.0) / 2.0, 0.0, 1.0))
+    return {"figure": stability * separation, "vi_spread": spread,
+            "vi_perturbed": [float(v) for v in vi_perturbed], "separation_d": d,
+            "near_boundary_fraction": near_fraction, "stability": stability}
+
+
+def _fraction(agg: np.ndarray, spec: np.ndarray) -> float:
+    return float(np.count_nonzero(agg & spec)) / max(int(np.count_nonzero(spec)), 1)
+
+
+def _polarity_evidence(light: np.ndarray, spec: np.ndarray, min_area_px: float) -> dict:
+    """Which of two phases is the aggregate, from their geometry alone.
+
+    For each phase (pieces finer than the coarse limit dropped), ``largest_piece_share``
+    (share of its area in its largest 8-connected piece: ~1 for the matrix network)
+    and ``solidity`` (area-weighted mean of piece area / convex hull area: ~0.9 for
+    compact stones, low for a network). The matrix is the phase with the larger
+    ``largest_piece_share - solidity``; ``margin`` is the difference of the two scores.
+    """
+    import cv2
+
+    out: dict[str, Any] = {}
+    score = {}
+    for name, mask in (("lighter", light & spec), ("darker", spec & ~light)):
+        m = _remove_small(mask, min_area_px).astype(np.uint8)
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+        areas = stats[1:, cv2.CC_STAT_AREA].astype(np.float64)
+        if areas.size == 0:
+            out[name] = {"n_pieces": 0, "largest_piece_share": 0.0, "solidity": 1.0}
+            score[name] = -1.0
+            continue
+        cnts, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        hull_area = np.zeros(n)
+        for c in cnts:
+            x0, y0 = c[0, 0]
+            i = lab[y0, x0]
+            hull_area[i] += max(cv2.contourArea(cv2.convexHull(c)), 1.0)
+        solid = np.clip(areas / np.maximum(hull_area[1:], areas), 0.0, 1.0)
+        largest = float(areas.max() / areas.sum())
+        solidity = float((solid * areas).sum() / areas.sum())
+        out[name] = {"n_pieces": int(areas.size), "largest_piece_share": largest,
+                     "solidity": solidity}
+        score[name] = largest - solidity
+    matrix = "lighter" if score["lighter"] > score["darker"] else "darker"
+    out["aggregate_phase"] = "darker" if matrix == "lighter" else "lighter"
+    out["margin"] = abs(score["lighter"] - score["darker"])
+    out["rule"] = "matrix = phase with the larger largest_piece_share - solidity"
+    return out
+
+
+def _decide_polarity(given: str, evidence: dict) -> tuple[str, list[str]]:
+    geo = evidence["aggregate_phase"]
+    if given == "auto":
+        if min(evidence["lighter"]["n_pieces"], evidence["darker"]["n_pieces"]) == 0:
+            # one phase has no coarse piece: the geometry cannot tell; a sawn face's stones
+            # are the lighter phase
+            evidence["decided_by"] = "default (one phase has no coarse piece): lighter"
+            evidence["aggregate_phase"] = "lighter"
+            return "lighter", []
+        evidence["decided_by"] = "geometry"
+        return geo, []
+    evidence["decided_by"] = "given"
+    warn = []
+    if given != geo and evidence["margin"] > 0.2:
+        warn.append(f"polarity {given!r} was given, but the geometry says the aggregate is the "
+                    f"{geo} phase (margin {evidence['margin']:.2f}); check overlay.png")
+    return given, warn
+
+
+@register_method("tone")
+def _segment_tone(image: np.ndarray, chan: np.ndarray, m_per_px: float, params: SegmentParams,
+                  spec_given: np.ndarray | None, stats) -> _Classified:
+    """Threshold the intensity: matrix-anchored detection, per-stone edge refinement,
+    illumination flattening (see :class:`SegmentParams`)."""
+    import cv2
+
+    h, w = chan.shape
+    spec = spec_given if spec_given is not None else _specimen(image, chan, m_per_px, params.specimen_mask)
     if not spec.any():
         raise ImageError("segment(): the specimen mask is empty; nothing to segment")
-
     vals = chan[spec]
     lo, hi = np.percentile(vals, [0.5, 99.5])
     if hi - lo < 2.0 / 255.0:
@@ -281,87 +578,176 @@ def segment(
     if not spec.all():
         x[~spec] = float(np.median(vals))
     x = _denoise(x, params)
+    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
 
-    # --- polarity (decided on the raw image when asked to guess)
-    def norm(v: np.ndarray) -> np.ndarray:
+    def norm(v: np.ndarray, pol: str) -> np.ndarray:
         """Normalise to the specimen's 0.5-99.5 % range, aggregate lighter."""
         a, b = np.percentile(v[spec], [0.5, 99.5])
         out = np.clip((v - a) / max(b - a, 1e-9), 0.0, 1.0)
-        return 1.0 - out if polarity == "darker" else out
+        return 1.0 - out if pol == "darker" else out
 
-    polarity = params.polarity
-    if polarity == "auto":
-        polarity = "lighter"
-        xn = norm(x)
-        light = (xn > _otsu(xn[spec])) & spec
-        polarity = "darker" if _continuity(light) > _continuity(spec & ~light) else "lighter"
-    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
-    max_hole = params.min_aggregate_size_mm if params.max_hole_mm is None else params.max_hole_mm
-    max_hole_px = _disk_area_px(max_hole, m_per_px) if params.fill_holes else 0.0
+    # --- polarity from the geometry of the two tones (raw image, Otsu split)
+    xn = norm(x, "lighter")
+    evidence = _polarity_evidence((xn > _otsu(xn[spec])) & spec, spec, min_area)
+    polarity, warnings = _decide_polarity(params.polarity, evidence)
+    max_hole_px = _max_hole_px(params, m_per_px)
     fixed = None if isinstance(params.threshold, str) else float(params.threshold)
     if fixed is not None and polarity == "darker":
         fixed = 1.0 - fixed  # the given level is on the original (non-inverted) scale
 
-    def detect(xn: np.ndarray) -> tuple[np.ndarray, float, float | None]:
+    def detect(xn: np.ndarray, k_sigma: float = 4.0, shift: float = 0.0):
         if params.threshold == "auto":
-            return _detect(xn, spec, min_area, max_hole_px)
-        t = _otsu(xn[spec]) if fixed is None else fixed
-        return (xn > t) & spec, t, None
+            return _detect(xn, spec, min_area, max_hole_px, k_sigma=k_sigma)
+        t = (_otsu(xn[spec]) if fixed is None else fixed) + shift
+        return (xn > t) & spec, t, None, None
 
     # --- illumination: divide out a smooth gain fitted to the matrix
     if params.flatten:
         ring = np.ones((5, 5), np.uint8)
 
         def matrix_of(xc: np.ndarray) -> np.ndarray:
-            det = detect(norm(xc))[0]
+            det = detect(norm(xc, polarity))[0]
             return spec & ~cv2.dilate(det.astype(np.uint8), ring).astype(bool)
 
         x = _flatten(x, spec, params.flatten_degree, matrix_of=matrix_of,
                      matrix_dark=(polarity == "lighter"), m_per_px=m_per_px)
     if np.percentile(x[spec], 99.5) - np.percentile(x[spec], 0.5) < 1e-6:  # pragma: no cover
         raise ImageError("segment(): the image is uniform after filtering; nothing to segment")
-    x = norm(x)
+    x = norm(x, polarity)
 
-    # --- threshold
-    agg, t, m_level = detect(x)
-    if params.threshold == "auto":
-        agg = _refine(agg, x, m_level, t)
+    def classify(k_sigma: float = 4.0, edge: float = 0.5, shift: float = 0.0):
+        det, t, m_level, s_level = detect(x, k_sigma, shift)
+        if params.threshold == "auto":
+            det = _refine(det, x, m_level, t, edge=edge)
+        return _cleanup(det, spec, params, m_per_px), t, m_level, s_level
+
+    agg, t, m_level, s_level = classify()
     t_report = float(t if polarity == "lighter" else 1.0 - t)
+    vi = _fraction(agg, spec)
+    if params.threshold == "auto":
+        alts = [classify(3.0)[0], classify(5.5)[0], classify(edge=0.4)[0], classify(edge=0.6)[0]]
+    else:
+        alts = [classify(shift=-0.03)[0], classify(shift=0.03)[0]]
+    mat = spec & ~agg
+    sep = _separation(x[agg][:: max(1, agg.sum() // 200000)], x[mat][:: max(1, mat.sum() // 200000)])
+    near = float(np.mean(np.abs(x[spec] - t) < 0.05))
+    conf = _confidence(vi, [_fraction(a, spec) for a in alts], sep, near)
 
-    # --- clean up
-    r_open = _mm_to_px(params.open_mm, m_per_px)
-    r_close = _mm_to_px(params.close_mm, m_per_px)
-    if r_open > 0:
-        agg = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_OPEN, _disk(r_open)).astype(bool)
-    if r_close > 0:
-        agg = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_CLOSE, _disk(r_close)).astype(bool)
-    agg &= spec
-    if params.fill_holes:
-        agg = _fill_holes(agg, spec, max_hole_px)
-    agg = _remove_small(agg, min_area)
-    if params.split_touching:
-        agg = split_touching(agg, min_radius_px=0.8 * math.sqrt(max(min_area, 1.0) / math.pi),
-                             neck_ratio=params.split_neck_ratio)
+    voids = None
+    if params.phases == 3:
+        if polarity != "lighter":
+            raise ImageError("segment(): phases=3 (air voids) needs stones lighter than the matrix "
+                             "(polarity 'lighter'); this image reads 'darker'")
+        voids = _find_voids(x, spec & ~agg, m_level if m_level is not None else float(np.median(x[mat])),
+                            s_level, params, m_per_px)
+    scale = {"feature": "intensity", "median_px": params.median_px}
+    return _Classified(spec=spec, agg=agg, threshold=t_report, polarity=polarity, evidence=evidence,
+                       confidence=conf, scale=scale, voids=voids, warnings=tuple(warnings))
 
-    n_spec = int(np.count_nonzero(spec))
-    n_agg = int(np.count_nonzero(agg))
-    frac = n_agg / n_spec
-    how = (f"threshold {t_report:.3f} of the dynamic range ({params.threshold}), "
-           f"polarity {polarity}, channel {params.channel!r}, "
-           f"min_aggregate_size_mm {params.min_aggregate_size_mm:g}")
-    if n_agg == 0:
+
+def _find_voids(x: np.ndarray, matrix: np.ndarray, m: float, s: float | None,
+                params: SegmentParams, m_per_px: float) -> np.ndarray:
+    """Air voids: compact pieces of the matrix darker than the level half-way between
+    the matrix ``m`` and the void tone (the median of the pixels more than 4 noise
+    widths ``s`` below ``m``), of at least ``min_void_size_mm``."""
+    import cv2
+
+    vals = x[matrix]
+    s = float(s) if s else float(1.4826 * np.median(np.abs(vals - np.median(vals))))
+    dark = vals[vals < m - 4.0 * s]
+    if dark.size < 10:
+        return np.zeros(x.shape, bool)
+    t = min(0.5 * (m + float(np.median(dark))), m - 3.0 * s)
+    cand = (x < t) & matrix
+    cand = cv2.morphologyEx(cand.astype(np.uint8), cv2.MORPH_OPEN, np.ones((2, 2), np.uint8)).astype(bool)
+    return _remove_small(cand, _disk_area_px(params.min_void_size_mm, m_per_px))
+
+
+@register_method("texture")
+def _segment_texture(image: np.ndarray, chan: np.ndarray, m_per_px: float, params: SegmentParams,
+                     spec_given: np.ndarray | None, stats) -> _Classified:
+    """Threshold a Gaussian local mean at the scale the speckle asks for (see
+    :mod:`hmadem.image.texture`) at the mid-point of its two modes."""
+    from .texture import MAX_SIGMA_PX, feature_scale_px, local_mean
+
+    h, w = chan.shape
+    px_per_mm = MM / m_per_px
+    min_d_px = params.min_aggregate_size_mm * px_per_mm
+    sigma_max = float(max(0.7, min(MAX_SIGMA_PX, 0.25 * max(min_d_px, 4.0), min(h, w) / 8.0)))
+    if params.scale_mm is not None:
+        sigma = params.scale_mm * px_per_mm
+        if not 0.3 <= sigma <= sigma_max:
+            raise ImageError(
+                f"segment(): scale_mm={params.scale_mm:g} is {sigma:.3g} px; the texture scale must "
+                f"be 0.3-{sigma_max:.3g} px here (a quarter of the finest stone, an eighth of the image)"
+            )
+        chosen_by = "params"
+    else:
+        sigma = feature_scale_px(stats, max_px=sigma_max)
+        chosen_by = "speckle correlation area"
+    x = chan
+    if params.median_px > 1 and stats.speckle_share < TEXTURE_SPECKLE_SHARE:
+        x = _denoise(x, params)
+    f0 = local_mean(x, sigma)
+    spec = spec_given if spec_given is not None else _specimen(image, f0, m_per_px, params.specimen_mask,
+                                                               rim_pct=75.0)
+    if not spec.any():  # pragma: no cover - _specimen falls back to the whole image
+        raise ImageError("segment(): the specimen mask is empty; nothing to segment")
+    f = local_mean(x, sigma, spec)
+    vals = f[spec]
+    lo, hi = np.percentile(vals, [0.5, 99.5])
+    if hi - lo < 2.0 / 255.0:
         raise ImageError(
-            f"segment(): no aggregate found: {how} gives aggregate fraction {frac:.3f}; "
-            "try another threshold, polarity or channel, or a smaller min_aggregate_size_mm"
+            f"segment(): the local mean at {sigma:.2g} px is uniform within the specimen "
+            f"({lo:.4f}-{hi:.4f}); there is nothing to segment"
         )
-    if n_agg == n_spec:
-        raise ImageError(
-            f"segment(): no matrix found: {how} gives aggregate fraction {frac:.3f}; "
-            "try another threshold, polarity or channel"
-        )
-    labels = np.where(spec, np.where(agg, AGGREGATE, MATRIX), OUTSIDE).astype(np.uint8)
-    return PhaseMap(labels, m_per_px, params=params, threshold=t_report, polarity=polarity,
-                    source="segment")
+    mu_lo, mu_hi = _two_modes(vals)
+    gap = mu_hi - mu_lo
+    if params.threshold == "auto":
+        t = 0.5 * (mu_lo + mu_hi)
+    elif params.threshold == "otsu":
+        t = lo + (hi - lo) * _otsu((vals - lo) / max(hi - lo, 1e-9))
+    else:
+        t = lo + (hi - lo) * float(params.threshold)
+    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
+    evidence = _polarity_evidence((f > t) & spec, spec, min_area)
+    polarity, warnings = _decide_polarity(params.polarity, evidence)
+
+    def classify(feat: np.ndarray, thr: float) -> np.ndarray:
+        raw = (feat > thr) if polarity == "lighter" else (feat <= thr)
+        return _cleanup(raw & spec, spec, params, m_per_px)
+
+    agg = classify(f, t)
+    if gap < 0.02:  # one tone at this scale: no phases to tell apart
+        agg = np.zeros_like(agg)
+    vi = _fraction(agg, spec)
+    alts = [classify(local_mean(x, min(sigma * fac, MAX_SIGMA_PX), spec), t) for fac in (0.7, 1.4)]
+    alts += [classify(f, t - 0.05 * gap), classify(f, t + 0.05 * gap)]
+    mat = spec & ~agg
+    sep = _separation(f[agg][:: max(1, agg.sum() // 200000)], f[mat][:: max(1, mat.sum() // 200000)])
+    near = float(np.mean(np.abs(vals - t) < 0.25 * abs(gap)))
+    conf = _confidence(vi, [_fraction(a, spec) for a in alts], sep, near)
+    t_report = float(np.clip((t - lo) / max(hi - lo, 1e-9), 0.0, 1.0))
+    scale = {"feature": "local mean", "feature_scale_px": sigma,
+             "feature_scale_mm": sigma / px_per_mm, "scale_chosen_by": chosen_by,
+             "feature_modes": [float(mu_lo), float(mu_hi)]}
+    return _Classified(spec=spec, agg=agg, threshold=t_report, polarity=polarity, evidence=evidence,
+                       confidence=conf, scale=scale, warnings=tuple(warnings))
+
+
+def _two_modes(vals: np.ndarray, n_max: int = 20000) -> tuple[float, float]:
+    """The means of a two-component Gaussian mixture fitted to ``vals`` (a seeded
+    subsample of at most ``n_max``), low first."""
+    from sklearn.mixture import GaussianMixture
+
+    v = np.asarray(vals, dtype=np.float64).ravel()
+    if v.size > n_max:
+        v = v[np.random.default_rng(0).choice(v.size, n_max, replace=False)]
+    t = float(np.median(v))
+    init = np.array([[float(v[v <= t].mean())], [float(v[v > t].mean()) if (v > t).any() else t]])
+    gm = GaussianMixture(2, means_init=init, random_state=0, max_iter=200).fit(v[:, None])
+    mu = np.sort(gm.means_.ravel())
+    return float(mu[0]), float(mu[1])
 
 
 def phase_map_from_mask(
@@ -578,12 +964,22 @@ def _check_scale(m_per_px: Any, who: str) -> float:
         raise ImageError(f"{who}: m_per_px must be a positive number, got {m_per_px!r}") from None
     if not (math.isfinite(v) and v > 0):
         raise ImageError(f"{who}: m_per_px must be a positive number, got {m_per_px!r}")
-    if v > 0.1:
+    from .io import check_pixel_size
+
+    return check_pixel_size(v, who)
+
+
+def _kernel_radius_px(r_mm: float, m_per_px: float, shape: tuple[int, int], name: str) -> int:
+    """A morphology radius in mm as whole pixels, refused when larger than half the
+    image's smaller side (the kernel would be bigger than the image)."""
+    r = _mm_to_px(r_mm, m_per_px)
+    limit = max(1, min(shape[:2]) // 2)
+    if r > limit:
         raise ImageError(
-            f"{who}: m_per_px={v:g} m per pixel is implausible (is it in mm? convert with "
-            "hmadem.units.MM)"
+            f"segment(): {name}={r_mm:g} mm is {r} px at {m_per_px / MM:.4g} mm/px, larger than half "
+            f"the image ({limit} px); give a radius below {limit * m_per_px / MM:.4g} mm"
         )
-    return v
+    return r
 
 
 def _check_image(image: Any, who: str) -> np.ndarray:
@@ -721,6 +1117,10 @@ def _flatten(x: np.ndarray, spec: np.ndarray, degree: int, *, matrix_of, matrix_
         else:
             is_mat = matrix_of(xc) & spec
             pct = 40.0 if matrix_dark else 60.0
+        if matrix_dark:
+            # air voids and pits (far darker than any lighting makes the matrix) are not
+            # the matrix's level
+            is_mat = is_mat & (xc > 0.45 * float(np.percentile(xc[spec], 25)))
         is_mat = is_mat[: ny * tile, : nx * tile]
         blocks = np.where(is_mat, xc[: ny * tile, : nx * tile], np.nan)
         blocks = blocks.reshape(ny, tile, nx, tile).transpose(0, 2, 1, 3).reshape(ny * nx, tile * tile)
@@ -763,7 +1163,7 @@ def _eval_field(coef: np.ndarray, degree: int, rows: int, cols: int, half: float
 
 
 def _detect(x: np.ndarray, spec: np.ndarray, min_area_px: float,
-            max_hole_px: float) -> tuple[np.ndarray, float, float]:
+            max_hole_px: float, k_sigma: float = 4.0) -> tuple[np.ndarray, float, float, float]:
     """Matrix-anchored detection of particles (``x`` normalised, aggregate lighter).
 
     The matrix level ``m`` is the mode of the pixels below Otsu's threshold and its
@@ -775,9 +1175,13 @@ def _detect(x: np.ndarray, spec: np.ndarray, min_area_px: float,
     """
     vals = x[spec]
     t_otsu = _otsu(vals)
+    if np.mean(vals <= t_otsu) < 0.15:
+        # a small dark class (air voids, pits) split off: the matrix lies above it
+        t_otsu = _otsu(np.clip((vals[vals > t_otsu] - t_otsu) / max(1.0 - t_otsu, 1e-6), 0, 1)) \
+            * max(1.0 - t_otsu, 1e-6) + t_otsu
     low = vals[vals <= t_otsu]
     if low.size < 100:
-        return (x > t_otsu) & spec, t_otsu, float(np.median(low)) if low.size else 0.0
+        return (x > t_otsu) & spec, t_otsu, float(np.median(low)) if low.size else 0.0, 0.0
     hist, edges = np.histogram(low, bins=128, range=(0.0, max(t_otsu, 1e-3)))
     hist = np.convolve(hist, np.ones(5) / 5.0, mode="same")
     k = int(np.argmax(hist))
@@ -792,17 +1196,17 @@ def _detect(x: np.ndarray, spec: np.ndarray, min_area_px: float,
     else:
         hwhm = m - float(edges[0])
     s = max(float(hwhm) / 1.1774, 0.0)
-    t_det = float(min(t_otsu, max(m + 4.0 * s, m + 0.05)))
+    t_det = float(min(t_otsu, max(m + k_sigma * s, m + 0.05)))
     det = (x > t_det) & spec
     if max_hole_px > 0:
         det = _fill_holes(det, spec, max_hole_px)
     det = _remove_small(det, min_area_px)
-    return det, t_det, m
+    return det, t_det, m, s
 
 
-def _refine(det: np.ndarray, x: np.ndarray, m: float, t_det: float) -> np.ndarray:
-    """Move each detected particle's boundary to the level half-way between the
-    matrix ``m`` and the particle's own median tone, where a blurred edge between the
+def _refine(det: np.ndarray, x: np.ndarray, m: float, t_det: float, edge: float = 0.5) -> np.ndarray:
+    """Move each detected particle's boundary to the level ``edge`` of the way (half-way
+    by default) from the matrix ``m`` to the particle's own median tone, where a blurred edge between the
     two lies (a global threshold puts light stones' edges outside and dark stones'
     edges inside their true outline)."""
     import cv2
@@ -814,7 +1218,7 @@ def _refine(det: np.ndarray, x: np.ndarray, m: float, t_det: float) -> np.ndarra
     tone_core, n_core = _grouped_median(x[core], lab[core], n)
     tone_all, _ = _grouped_median(x[det], lab[det], n)
     tone = np.where(n_core >= 20, tone_core, tone_all)[1:]
-    t_each = np.maximum(m + 0.5 * (tone - m), t_det)
+    t_each = np.maximum(m + edge * (tone - m), t_det)
     t_map = np.concatenate([[np.inf], t_each])[lab]
     return det & (x > t_map)
 
@@ -837,17 +1241,6 @@ def _grouped_median(values: np.ndarray, labels: np.ndarray, n: int,
     cum = np.cumsum(hist, axis=1)
     k = np.argmax(cum >= (0.5 * count)[:, None], axis=1)
     return (k + 0.5) / bins, count
-
-
-def _continuity(mask: np.ndarray) -> float:
-    """Share of a phase's pixels in its largest 8-connected piece (matrix ~ 1)."""
-    import cv2
-
-    n_total = int(np.count_nonzero(mask))
-    if n_total == 0:
-        return 0.0
-    n, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-    return float(stats[1:, cv2.CC_STAT_AREA].max()) / n_total
 
 
 def _mm_to_px(r_mm: float, m_per_px: float) -> int:
@@ -911,8 +1304,11 @@ def _remove_small(agg: np.ndarray, min_area_px: float) -> np.ndarray:
     return keep[lab]
 
 
-def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -> np.ndarray:
-    """See detect_specimen().
+def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str,
+              rim_pct: float | None = None) -> np.ndarray:
+    """See detect_specimen(). ``rim_pct``: read the matrix level just inside the rim
+    as this percentile rather than the mode (a texture feature, where dark stones
+    against the rim have nearly the surround's level and the matrix is the lighter).
 
     The background is modelled from the image border: a smooth (quadratic) level
     fitted robustly to the border ring, so vignetting over a light scanner lid is
@@ -937,7 +1333,7 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -
             return alpha > 0
     px_per_mm = MM / m_per_px
     s = cv2.medianBlur(gray.astype(np.float32), 3)
-    s = cv2.GaussianBlur(s, (0, 0), max(1.0, 0.1 * px_per_mm))
+    s = _blur_large(s, max(1.0, 0.1 * px_per_mm))
     s2 = _blur_large(s, max(1.5, 0.5 * px_per_mm))
     p1, p99 = np.percentile(s[:: max(1, h // 512), :: max(1, w // 512)], [1, 99])
     rng = float(p99 - p1)
@@ -979,8 +1375,9 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -
         return full
     hull_mask = np.zeros((h, w), np.uint8)
     cv2.fillPoly(hull_mask, [hull], 1)
-    r1 = max(1, int(round(0.3 * px_per_mm)))
-    r2 = max(r1 + 2, int(round(3.0 * px_per_mm)))
+    r_cap = max(3, min(h, w) // 8)  # kernels never outgrow the image
+    r1 = min(max(1, int(round(0.3 * px_per_mm))), r_cap)
+    r2 = min(max(r1 + 2, int(round(3.0 * px_per_mm))), r_cap + 2)
     annulus = cv2.erode(hull_mask, _disk(r1)).astype(bool) & ~cv2.erode(hull_mask, _disk(r2)).astype(bool)
     if annulus.sum() < 50:
         return full if mode == "auto" else hull_mask.astype(bool)
@@ -998,6 +1395,9 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -
     k = int(np.argmax(hist))
     ref_rim = float(np.mean(ref[annulus]))
     rim_step = 0.5 * (edges[k] + edges[k + 1]) - ref_rim
+    if rim_pct is not None:
+        level = float(np.percentile(s[annulus], rim_pct)) - ref_rim
+        rim_step = level if abs(level) > abs(rim_step) else rim_step
     rim_dark = float(np.percentile(s[annulus], 20)) - ref_rim
     if mode == "auto" and min(abs(rim_step), abs(rim_dark)) < max(6.0 * spread, 0.03 * rng):
         return full  # "background" as dark as the matrix just inside: it is matrix
@@ -1053,6 +1453,7 @@ def _blur_large(x: np.ndarray, sigma: float) -> np.ndarray:
     h, w = x.shape
     if sigma <= 6:
         return cv2.GaussianBlur(x, (0, 0), sigma)
+    sigma = min(sigma, 0.5 * max(h, w))  # beyond the image's size a blur is its mean
     f = sigma / 3.0
     small = cv2.resize(x, (max(2, int(w / f)), max(2, int(h / f))), interpolation=cv2.INTER_AREA)
     small = cv2.GaussianBlur(small, (0, 0), 3.0)

@@ -24,7 +24,11 @@ from ..errors import InputError
 from ..units import MM
 from .gradation import TABLE1_HMA, Gradation
 
-__all__ = ["SynthParams", "SyntheticSection", "synthesize", "make_scan_like", "MAX_FRACTION"]
+__all__ = ["SynthParams", "SyntheticSection", "synthesize", "make_scan_like", "MAX_FRACTION",
+           "add_voids", "render_binary_speckle", "synthetic_scan", "SCAN_KINDS", "VOID"]
+
+#: label of air voids (the optional third phase; 0 outside, 1 matrix, 2 aggregate)
+VOID = 3
 
 #: highest target aggregate fraction accepted: random sequential packing of
 #: convex stones of a dense gradation jams around 0.6-0.7 in 2D.
@@ -188,12 +192,14 @@ def _pos(v: Any) -> bool:
 
 @dataclass(frozen=True, eq=False)
 class SyntheticSection:
-    """A synthesised section. ``labels`` (uint8; 0 outside, 1 matrix, 2 aggregate),
+    """A synthesised section. ``labels`` (uint8; 0 outside, 1 matrix, 2 aggregate, 3 air
+    void after :func:`add_voids`),
     ``image`` (uint8 grey rendering: light stones on a dark matrix), ``true_fraction``
     (aggregate pixels / specimen pixels, exact), ``polygons`` (each stone's vertices
     as an ``(N, 2)`` array of x, y in metres from the image's top-left corner; stones
     cut by the edge are given whole), ``sizes_m`` (each stone's equivalent diameter
-    before cutting, m), ``m_per_px`` and the ``params``. Arrays are read-only."""
+    before cutting, m), ``m_per_px`` and the ``params``; ``void_fraction`` (void
+    pixels / specimen pixels, exact). Arrays are read-only."""
 
     labels: np.ndarray
     image: np.ndarray
@@ -202,6 +208,7 @@ class SyntheticSection:
     sizes_m: np.ndarray
     m_per_px: float
     params: SynthParams
+    void_fraction: float = 0.0
 
     @property
     def n_stones(self) -> int:
@@ -220,6 +227,7 @@ class SyntheticSection:
     def to_dict(self, *, polygons: bool = False) -> dict[str, Any]:
         out: dict[str, Any] = {
             "true_aggregate_fraction": self.true_fraction,
+            "true_void_fraction": self.void_fraction,
             "target_aggregate_fraction": self.params.target_fraction,
             "n_aggregates": self.n_stones,
             "mm_per_px": self.mm_per_px,
@@ -542,6 +550,8 @@ def make_scan_like(
     noise_grey: float = 6.0,
     blur_px: float = 0.8,
     jpeg_quality: int | None = 80,
+    lighting: float = 0.04,
+    grey: bool = False,
 ) -> np.ndarray:
     """Render ``section`` as a realistic colour scan: an ``(H, W, 3)`` uint8 RGB array.
 
@@ -552,8 +562,12 @@ def make_scan_like(
     ``'dark'`` (a scanner with the lid open) or ``'light'``. Then a radial
     ``vignetting`` (relative fall-off of brightness at the corners) with an off-centre
     optical axis, pixel noise (``noise_grey``, std in 8-bit levels), Gaussian blur
-    (``blur_px``) and a JPEG round trip (``jpeg_quality``; None = off). Reproducible
-    from ``seed``; the section is not modified.
+    (``blur_px``) and a JPEG round trip (``jpeg_quality``; None = off). ``lighting``:
+    the largest slope of a linear lighting gradient (relative change of brightness
+    across the image, in each direction; e.g. 0.6 for a photograph lit from one
+    side). Air voids (label 3, see :func:`add_voids`) are near black. ``grey=True``
+    returns an ``(H, W)`` grey scan instead. Reproducible from ``seed``; the section
+    is not modified.
     """
     import cv2
 
@@ -567,6 +581,8 @@ def make_scan_like(
         raise InputError(f"make_scan_like(): speckle must be within 0-0.5, got {speckle!r}")
     if not 0 < stone_tone[0] <= stone_tone[1] <= 1:
         raise InputError(f"make_scan_like(): stone_tone must be (lo, hi) within (0, 1], got {stone_tone!r}")
+    if not (math.isfinite(lighting) and 0 <= lighting <= 0.9):
+        raise InputError(f"make_scan_like(): lighting must be within 0-0.9, got {lighting!r}")
     if jpeg_quality is not None and not 5 <= int(jpeg_quality) <= 100:
         raise InputError(f"make_scan_like(): jpeg_quality must be 5-100 or None, got {jpeg_quality!r}")
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 7331]))
@@ -619,6 +635,11 @@ def make_scan_like(
     stone_rgb[dark_grains] *= 0.6
     img[agg] = stone_rgb[agg]
 
+    # air voids: near black pits
+    holes = labels == VOID
+    if holes.any():
+        img[holes] = 0.05 * (1.0 + 0.15 * smooth_noise(0.2)[holes, None])
+
     # background
     if out.any():
         level = 0.07 if background == "dark" else 0.92
@@ -630,7 +651,7 @@ def make_scan_like(
         cy = h * (0.5 + rng.uniform(-0.08, 0.08))
         yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
         rr2 = ((xx - cx) ** 2 + (yy - cy) ** 2) / (0.25 * (w * w + h * h))
-        gx, gy = rng.uniform(-0.04, 0.04, 2)
+        gx, gy = rng.uniform(-lighting, lighting, 2)
         gain = (1.0 - vignetting * np.clip(rr2, 0, 1.5)) * (1 + gx * (xx / w - 0.5) + gy * (yy / h - 0.5))
         img *= gain[..., None]
 
@@ -640,9 +661,175 @@ def make_scan_like(
     if blur_px > 0:
         img = cv2.GaussianBlur(img, (0, 0), float(blur_px))
     out8 = np.clip(np.round(img), 0, 255).astype(np.uint8)
+    if grey:
+        out8 = cv2.cvtColor(out8, cv2.COLOR_RGB2GRAY)
     if jpeg_quality is not None:
-        ok, buf = cv2.imencode(".jpg", cv2.cvtColor(out8, cv2.COLOR_RGB2BGR),
-                               [cv2.IMWRITE_JPEG_QUALITY, int(jpeg_quality)])
+        enc = out8 if grey else cv2.cvtColor(out8, cv2.COLOR_RGB2BGR)
+        ok, buf = cv2.imencode(".jpg", enc, [cv2.IMWRITE_JPEG_QUALITY, int(jpeg_quality)])
         if ok:
-            out8 = cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+            dec = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+            out8 = dec if grey else cv2.cvtColor(dec, cv2.COLOR_BGR2RGB)
     return out8
+
+
+# ---------------------------------------------------------------------- air voids
+def add_voids(
+    section: SyntheticSection,
+    fraction: float = 0.05,
+    seed: int = 0,
+    *,
+    size_mm: tuple[float, float] = (0.8, 2.5),
+) -> SyntheticSection:
+    """A copy of ``section`` with air voids (label :data:`VOID`) cut into its matrix.
+
+    Voids are ellipses (aspect 1-1.6, random orientation) of equivalent diameter
+    uniform in ``size_mm`` (mm), placed at random wholly inside the matrix and at
+    least 1 px from any stone, other void or the outside, until ``fraction`` of the
+    specimen (Table 1 mixes have 0.04-0.07) is void. ``true_fraction`` (aggregate /
+    specimen) is unchanged; ``void_fraction`` is the exact void share.
+
+    Raises :class:`InputError` for a fraction outside (0, 0.3] or when the matrix has
+    no room left, naming the fraction reached.
+    """
+    import cv2
+
+    if not isinstance(section, SyntheticSection):
+        raise InputError(f"add_voids(): section must be a SyntheticSection, got {type(section).__name__}")
+    if not (isinstance(fraction, (int, float)) and 0 < fraction <= 0.3):
+        raise InputError(f"add_voids(): fraction must be in (0, 0.3], got {fraction!r}")
+    lo, hi = (float(v) for v in size_mm)
+    if not (0 < lo <= hi):
+        raise InputError(f"add_voids(): size_mm must be (lo, hi) with 0 < lo <= hi, got {size_mm!r}")
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 4242]))
+    ppm = MM / section.m_per_px
+    labels = section.labels.copy()
+    n_spec = int(np.count_nonzero(labels))
+    target = fraction * n_spec
+    placed = 0
+    free = (labels == 1).astype(np.uint8)
+    misses = 0
+    while placed < target and misses < 200:
+        d_px = rng.uniform(lo, hi) * ppm
+        aspect = rng.uniform(1.0, 1.6)
+        a, b = 0.5 * d_px * math.sqrt(aspect), 0.5 * d_px / math.sqrt(aspect)
+        edt = cv2.distanceTransform(free, cv2.DIST_L2, 5)
+        cand = np.flatnonzero(edt.ravel() >= a + 1.5)
+        if len(cand) == 0:
+            misses += 1
+            continue
+        cy, cx = np.divmod(int(cand[rng.integers(0, len(cand))]), labels.shape[1])
+        blob = np.zeros(labels.shape, np.uint8)
+        cv2.ellipse(blob, ((float(cx), float(cy)), (2 * a, 2 * b), float(rng.uniform(0, 180))), 1, -1)
+        blob = blob.astype(bool) & (labels == 1)
+        labels[blob] = VOID
+        placed += int(np.count_nonzero(blob))
+        free[cv2.dilate(blob.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)] = 0
+    if placed < 0.9 * target:
+        raise InputError(
+            f"add_voids(): could fit only a void fraction {placed / n_spec:.3f} of the requested "
+            f"{fraction:g} into the matrix; lower fraction or size_mm"
+        )
+    labels.setflags(write=False)
+    return SyntheticSection(labels=labels, image=section.image, true_fraction=section.true_fraction,
+                            polygons=section.polygons, sizes_m=section.sizes_m,
+                            m_per_px=section.m_per_px, params=section.params,
+                            void_fraction=placed / n_spec)
+
+
+# ---------------------------------------------------------------------- binary speckle scans
+def render_binary_speckle(
+    section: SyntheticSection,
+    seed: int = 0,
+    *,
+    mastic_white: float = 0.49,
+    stone_white: float = 0.07,
+    fines: float = 0.05,
+    speckle_px: float = 0.7,
+) -> np.ndarray:
+    """Render ``section`` as a black-and-white scan (``(H, W)`` uint8, 0 and 255 only),
+    the kind thresholded scans of sawn cores come as: black stones with faint white
+    streaks (``stone_white``: share of their pixels), a mastic of salt-and-pepper
+    speckle (``mastic_white`` of its pixels white, correlated over ``speckle_px``)
+    holding black fines below the coarse size (``fines``: share of the mastic, truth
+    says matrix), on a black surround. Reproducible from ``seed``."""
+    import cv2
+
+    if not isinstance(section, SyntheticSection):
+        raise InputError(
+            f"render_binary_speckle(): section must be a SyntheticSection, got {type(section).__name__}")
+    for name, v, top in (("mastic_white", mastic_white, 1.0), ("stone_white", stone_white, 1.0),
+                         ("fines", fines, 0.5)):
+        if not (isinstance(v, (int, float)) and 0 <= v < top):
+            raise InputError(f"render_binary_speckle(): {name} must be within 0-{top:g}, got {v!r}")
+    if not (isinstance(speckle_px, (int, float)) and 0 < speckle_px <= 5):
+        raise InputError(f"render_binary_speckle(): speckle_px must be in (0, 5], got {speckle_px!r}")
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 9001]))
+    labels = section.labels
+    h, w = labels.shape
+    ppm = MM / section.m_per_px
+    mastic = labels == 1
+    stone = labels == 2
+
+    def field(sx: float, sy: float) -> np.ndarray:
+        n = rng.standard_normal((h, w)).astype(np.float32)
+        return cv2.GaussianBlur(n, (0, 0), sigmaX=sx, sigmaY=sy)
+
+    def top_share(f: np.ndarray, where: np.ndarray, share: float) -> np.ndarray:
+        if share <= 0 or not where.any():
+            return np.zeros((h, w), bool)
+        return (f > np.quantile(f[where], 1.0 - share)) & where
+
+    white = top_share(field(speckle_px, speckle_px), mastic, mastic_white)
+    # black fines (fine aggregate below the coarse size) in the mastic
+    grains = top_share(field(0.2 * ppm, 0.2 * ppm), mastic, fines)
+    white &= ~grains
+    # faint streaks in the stones (elongated along a random direction per image)
+    angle = float(rng.uniform(0, 180))
+    f = field(2.5, 0.6)
+    rot = cv2.getRotationMatrix2D((w / 2, h / 2), angle, 1.0)
+    f = cv2.warpAffine(f, rot, (w, h), borderMode=cv2.BORDER_REFLECT)
+    white |= top_share(f, stone | grains, stone_white)
+    return np.where(white, 255, 0).astype(np.uint8)
+
+
+# ---------------------------------------------------------------------- test kinds
+#: the kinds of synthetic scan :func:`synthetic_scan` makes, each with a known truth
+SCAN_KINDS = {
+    "scan": "grey-brown colour scan of a sawn face: speckled matrix, stones of varied "
+            "tone, vignetting, dark surround (a 40 mm disk at 10 px/mm)",
+    "binary_speckle": "black-and-white scan of a drilled core: black stones with faint "
+                      "white streaks, salt-and-pepper mastic, black surround (a 30 mm disk "
+                      "at 16 px/mm, stones cut by the core's edge)",
+    "colour_uneven": "colour photograph of a sawn face lit from one side: a lighting "
+                     "gradient of up to 0.6 across, strong vignetting (a 25 x 25 mm window "
+                     "at 10 px/mm)",
+    "grey_voids": "grey scan of a sawn face with 4-7 % air voids, the darkest phase (a "
+                  "25 x 25 mm window at 10 px/mm)",
+}
+
+
+def synthetic_scan(kind: str, seed: int = 0, *, fraction: float | None = None,
+                   px_per_mm: float | None = None) -> tuple[np.ndarray, SyntheticSection]:
+    """A synthetic scan of one of the :data:`SCAN_KINDS` and its truth: returns
+    ``(image, section)``, ``section.labels`` being the truth (with label 3 for voids
+    in ``'grey_voids'``). ``fraction``: target aggregate fraction (default drawn from
+    0.40-0.55 with the seed); ``px_per_mm`` overrides the kind's resolution. The same
+    ``kind`` and ``seed`` give the same arrays."""
+    if kind not in SCAN_KINDS:
+        raise InputError(f"synthetic_scan(): kind must be one of {', '.join(SCAN_KINDS)}, got {kind!r}")
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 77]))
+    f = float(rng.uniform(0.40, 0.55)) if fraction is None else fraction
+    if kind == "scan":
+        sec = synthesize(SynthParams(diameter_mm=40, target_fraction=f, seed=seed,
+                                     px_per_mm=px_per_mm or 10.0))
+        return make_scan_like(sec, seed=seed), sec
+    if kind == "binary_speckle":
+        sec = synthesize(SynthParams(diameter_mm=30, target_fraction=f, seed=seed, cut_edges=True,
+                                     margin_mm=2.0, px_per_mm=px_per_mm or 16.0))
+        return render_binary_speckle(sec, seed=seed), sec
+    sec = synthesize(SynthParams(width_mm=25, height_mm=25, target_fraction=f, seed=seed,
+                                 px_per_mm=px_per_mm or 10.0))
+    if kind == "colour_uneven":
+        return make_scan_like(sec, seed=seed, vignetting=0.4, lighting=0.6), sec
+    sec = add_voids(sec, fraction=float(rng.uniform(0.04, 0.07)), seed=seed)
+    return make_scan_like(sec, seed=seed, grey=True), sec

@@ -210,8 +210,8 @@ def test_bad_inputs():
         segment(np.zeros((20, 20), np.uint8), 0.5)  # mm given as m
     with pytest.raises(ImageError, match="needs a colour image"):
         segment(np.tile(np.arange(20, dtype=np.uint8), (20, 1)) * 10, MM, SegmentParams(channel="S"))
-    with pytest.raises(ImageError, match="labels must be 0, 1 or 2"):
-        PhaseMap(np.full((5, 5), 3, np.uint8), MM)
+    with pytest.raises(ImageError, match="labels must be 0, 1, 2 or 3"):
+        PhaseMap(np.full((5, 5), 4, np.uint8), MM)
 
 
 def test_explicit_specimen_mask_and_forced_modes(disk_section, disk_scan):
