@@ -50,7 +50,7 @@ from .model import (AGGREGATE, ATOM_TYPE_NAMES, BOND_AGGREGATE, BOND_INTERFACE, 
                     INTERFACE, MATRIX, PLATE_BOTTOM, PLATE_TOP, Assembly)
 
 #: label values of a phase map (hmadem.image): outside, matrix, aggregate
-LABEL_OUTSIDE, LABEL_MATRIX, LABEL_AGGREGATE = 0, 1, 2
+LABEL_OUTSIDE, LABEL_MATRIX, LABEL_AGGREGATE, LABEL_VOID = 0, 1, 2, 3
 #: the paper's IDT loading strip: 19 mm wide for a 150 mm specimen
 IDT_STRIP_WIDTH = 19.0 * MM
 IDT_REFERENCE_DIAMETER = 150.0 * MM
@@ -144,9 +144,9 @@ def _check_labels(labels: Any, who: str) -> np.ndarray:
         raise InputError(f"{who}: labels must be an integer array (0 outside, 1 matrix, "
                          f"2 aggregate), got dtype {arr.dtype}")
     lo, hi = int(arr.min()), int(arr.max())
-    if lo < 0 or hi > LABEL_AGGREGATE:
-        raise InputError(f"{who}: labels must be 0 (outside), 1 (matrix) or 2 (aggregate), "
-                         f"found values {lo}..{hi}")
+    if lo < 0 or hi > LABEL_VOID:
+        raise InputError(f"{who}: labels must be 0 (outside), 1 (matrix), 2 (aggregate) or 3 "
+                         f"(air void, left empty), found values {lo}..{hi}")
     return arr
 
 
@@ -413,13 +413,14 @@ def assemble(
     col = np.clip(np.floor((off_x + full[:, 0]) / s).astype(np.int64), 0, cols - 1)
     row = np.clip(np.floor((bottom_y - full[:, 1]) / s).astype(np.int64), 0, rows - 1)
     lab = labels[row, col]
-    inside = lab != LABEL_OUTSIDE
-    dropped_outside = int(np.count_nonzero(~inside))
+    inside = (lab != LABEL_OUTSIDE) & (lab != LABEL_VOID)  # air voids stay empty
+    dropped_outside = int(np.count_nonzero(lab == LABEL_OUTSIDE))
+    dropped_void = int(np.count_nonzero(lab == LABEL_VOID))
     positions = full[inside]
     phase_types = np.where(lab[inside] == LABEL_AGGREGATE, AGGREGATE, MATRIX).astype(np.int64)
     if len(positions) == 0:
         raise InputError(f"{who}: no disk lies over the specimen: all pixels under the lattice "
-                         "are outside (label 0)")
+                         "are outside (label 0) or air void (label 3)")
     spec = _specimen(positions, phase_types, r, tol, keep_largest_cluster)
     n_agg = int(np.count_nonzero(spec["types"] == AGGREGATE))
     n_mat = len(spec["types"]) - n_agg
@@ -463,6 +464,7 @@ def assemble(
         "lattice": "hexagonal, rows along x",
         "lattice_disks": int(len(full)),
         "dropped_outside": dropped_outside,
+        "dropped_void": dropped_void,
         "tol": tol,
         "pixel_aggregate_fraction": (int(np.count_nonzero(win == LABEL_AGGREGATE)) / n_spec_px
                                             if n_spec_px else 0.0),

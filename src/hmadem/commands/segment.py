@@ -22,9 +22,12 @@ def register(subparsers) -> None:
         "segment",
         help="segment a section image into matrix and aggregate, and measure it",
         description=(
-            "Segment a scanned section into outside (0), matrix (1) and aggregate (2) and "
-            "measure it. Writes phase_map.png (colour), labels.png (0/1/2), "
-            "measurements.json, aggregates.csv, size_distribution.csv and overlay.png."
+            "Segment a scanned section into outside (0), matrix (1), aggregate (2) and, with "
+            "--phases 3, air voids (3), and measure it. The method (tone or texture) and its "
+            "scale are chosen from the image unless given; the result reports why it took "
+            "the phase it took for the aggregate (polarity_evidence) and a confidence figure "
+            "(0-1, with a warning below 0.5). Writes phase_map.png (colour), labels.png "
+            "(0/1/2/3), measurements.json, aggregates.csv, size_distribution.csv and overlay.png."
         ),
     )
     p.add_argument("image", help="section image (PNG, JPEG, TIFF; grey or colour, 8/16 bit)")
@@ -39,12 +42,23 @@ def register(subparsers) -> None:
     seg = p.add_argument_group(
         "segmentation (defaults: those of hmadem.image.segment.SegmentParams, which suit a "
         "sawn, scanned HMA face)")
+    seg.add_argument("--method", choices=("auto", "tone", "texture"),
+                     help="tone (threshold intensity), texture (local mean at a scale read off "
+                          "the speckle: binary or speckled scans) or auto (default: from the "
+                          "image's speckle share)")
+    seg.add_argument("--scale-mm", type=float,
+                     help="texture feature scale, Gaussian sigma in mm (default: from the image)")
+    seg.add_argument("--phases", type=int, choices=(2, 3),
+                     help="2 (matrix, aggregate; default) or 3 (also air voids, the darkest phase)")
+    seg.add_argument("--min-void-mm", type=float,
+                     help="smallest air void, equivalent diameter in mm (default 0.5)")
     seg.add_argument("--channel", choices=("gray", "L", "V", "R", "G", "B", "S"),
                      help="intensity to threshold (default gray)")
     seg.add_argument("--threshold", type=_threshold,
                      help="'auto' (default), 'otsu' or a fraction of the dynamic range")
     seg.add_argument("--polarity", choices=("lighter", "darker", "auto"),
-                     help="aggregate lighter (default) or darker than the matrix, or guess")
+                     help="aggregate lighter or darker than the matrix, or auto (default: "
+                          "from the geometry: stones are compact blobs, the matrix the network)")
     seg.add_argument("--median-px", type=int, help="median filter aperture, px (odd; 0 off; default 3)")
     seg.add_argument("--no-flatten", dest="flatten", action="store_false", default=None,
                      help="no illumination (vignetting) correction")
@@ -66,6 +80,9 @@ def register(subparsers) -> None:
     mask.add_argument("--outside-value", type=float, help="mask value of pixels outside the specimen")
     p.add_argument("--gradation", metavar="FILE",
                    help="sieve table (CSV/TOML) to compare the size distribution with; default Table 1 HMA")
+    p.add_argument("--max-megapixels", type=float,
+                   help="refuse images larger than this before decoding them (default 150, or "
+                        "HMADEM_MAX_IMAGE_PIXELS)")
     p.add_argument("-o", "--out", required=True, metavar="OUTDIR", help="output folder (must not exist)")
     p.add_argument("--overwrite", action="store_true", help="replace OUTDIR if it exists")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
@@ -73,6 +90,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import sys
     from pathlib import Path
 
     from ..errors import InputError
@@ -87,7 +105,10 @@ def run(args: argparse.Namespace) -> int:
     if (args.aggregate_value is not None or args.outside_value is not None) and not args.mask:
         raise InputError("--aggregate-value/--outside-value need --mask")
     image_path = Path(args.image)
-    image = read_section(image_path)
+    if args.max_megapixels is not None and not args.max_megapixels > 0:
+        raise InputError(f"--max-megapixels must be > 0, got {args.max_megapixels!r}")
+    image = read_section(image_path, max_pixels=None if args.max_megapixels is None
+                         else max(1, int(args.max_megapixels * 1e6)))
     scale = Scale.resolve(image.shape, mm_per_px=args.mm_per_px, dpi=args.dpi,
                           width_mm=args.width_mm, height_mm=args.height_mm)
     m_per_px = scale.m_per_px
@@ -106,6 +127,8 @@ def run(args: argparse.Namespace) -> int:
             "polarity": args.polarity, "open_mm": args.open_mm, "close_mm": args.close_mm,
             "fill_holes": args.fill_holes, "min_aggregate_size_mm": args.min_size_mm,
             "split_touching": args.split_touching, "specimen_mask": args.specimen,
+            "method": args.method, "scale_mm": args.scale_mm, "phases": args.phases,
+            "min_void_size_mm": args.min_void_mm,
         }
         params = SegmentParams(**{k: v for k, v in given.items() if v is not None})
         phase_map = segment(image, m_per_px, params)
@@ -135,19 +158,31 @@ def run(args: argparse.Namespace) -> int:
         result.size_distribution.to_csv(tmp / "size_distribution.csv", index=False, float_format="%.6g")
         plot_phase_map(image if not args.mask else None, phase_map, tmp / "overlay.png",
                        title=image_path.name)
+    conf = phase_map.confidence or {}
+    for w in phase_map.warnings:
+        print(f"hmadem segment: warning: {w}", file=sys.stderr)
     if args.json:
         emit_json({
             "aggregate_fraction": result.aggregate_fraction,
+            "void_fraction": phase_map.void_fraction,
             "n_aggregates": result.n_aggregates,
             "specimen_area_mm2": summary["specimen_area_mm2"],
             "aggregate_area_mm2": summary["aggregate_area_mm2"],
             "mm_per_px": scale.mm_per_px,
+            "method": phase_map.method,
+            "scale": phase_map.scale,
+            "feature_scale_mm": (phase_map.scale or {}).get("feature_scale_mm"),
             "threshold": phase_map.threshold,
             "polarity": phase_map.polarity,
+            "polarity_evidence": phase_map.polarity_evidence,
+            "confidence": conf.get("figure"),
+            "confidence_details": conf or None,
+            "warnings": list(phase_map.warnings),
             "outdir": str(args.out),
             "files": files,
         })
     else:
+        extra = f", confidence {conf['figure']:.2f}" if conf else ""
         print(f"wrote {args.out}: aggregate fraction {result.aggregate_fraction:.4f}, "
-              f"{result.n_aggregates} aggregates")
+              f"{result.n_aggregates} aggregates ({phase_map.method or 'mask'}{extra})")
     return 0

@@ -35,6 +35,10 @@ def register(subparsers) -> None:
     p.add_argument("--noise", type=float, default=0.0, help="Gaussian noise std on section.png, grey levels")
     p.add_argument("--scan-like", action="store_true",
                    help="also write scan.png, a realistic noisy colour rendering")
+    p.add_argument("--kind", choices=("scan", "binary_speckle", "colour_uneven", "grey_voids"),
+                   help="with --scan-like: the kind of scan (default scan; see "
+                        "hmadem.image.synth.SCAN_KINDS); grey_voids also cuts air voids "
+                        "(label 3) into labels.png")
     p.add_argument("--background", choices=("dark", "light"), default="dark",
                    help="background of scan.png around a disk (default dark)")
     p.add_argument("-o", "--out", required=True, metavar="OUTDIR", help="output folder (must not exist)")
@@ -46,7 +50,8 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..image.gradation import TABLE1_HMA, Gradation
     from ..image.io import write_png
-    from ..image.synth import SynthParams, make_scan_like, synthesize
+    from ..errors import InputError
+    from ..image.synth import SynthParams, make_scan_like, render_kind, synthesize
     from ..io import atomic_dir, write_json
 
     gradation = Gradation.from_table(args.gradation) if args.gradation else TABLE1_HMA
@@ -55,8 +60,14 @@ def run(args: argparse.Namespace) -> int:
         target_fraction=args.fraction, gradation=gradation, min_size_mm=args.min_size_mm,
         gap_mm=args.gap_mm, px_per_mm=args.px_per_mm, noise_grey=args.noise, seed=args.seed,
     )
+    if args.kind is not None and not args.scan_like:
+        raise InputError("--kind needs --scan-like")
     section = synthesize(params)
-    scan = make_scan_like(section, seed=args.seed, background=args.background) if args.scan_like else None
+    scan = None
+    if args.scan_like and args.kind not in (None, "scan"):
+        scan, section = render_kind(section, args.kind, seed=args.seed)
+    elif args.scan_like:
+        scan = make_scan_like(section, seed=args.seed, background=args.background)
     truth = section.to_dict(polygons=True)
     files = ["section.png", "labels.png", "truth.json"] + (["scan.png"] if scan is not None else [])
     with atomic_dir(args.out, overwrite=args.overwrite) as tmp:
@@ -68,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json({
             "true_aggregate_fraction": section.true_fraction,
+            "true_void_fraction": section.void_fraction,
             "target_aggregate_fraction": params.target_fraction,
             "n_aggregates": section.n_stones,
             "mm_per_px": section.mm_per_px,

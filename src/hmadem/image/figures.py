@@ -10,17 +10,17 @@ import os
 import numpy as np
 
 from ..errors import ImageError
-from .segment import AGGREGATE, MATRIX, PhaseMap
+from .segment import AGGREGATE, LOW_CONFIDENCE, MATRIX, VOID, PhaseMap
 
 __all__ = ["phase_map_rgb", "plot_phase_map", "PHASE_COLOURS"]
 
-#: RGB colours of the labels in :func:`phase_map_rgb`: outside, matrix, aggregate
-PHASE_COLOURS = np.array([[0, 0, 0], [70, 70, 78], [235, 200, 120]], np.uint8)
+#: RGB colours of the labels in :func:`phase_map_rgb`: outside, matrix, aggregate, void
+PHASE_COLOURS = np.array([[0, 0, 0], [70, 70, 78], [235, 200, 120], [60, 170, 255]], np.uint8)
 
 
 def phase_map_rgb(phase_map: PhaseMap) -> np.ndarray:
     """An ``(H, W, 3)`` uint8 RGB picture of the labels (black outside, dark grey
-    matrix, sand-coloured aggregate), one pixel per pixel."""
+    matrix, sand-coloured aggregate, blue air voids), one pixel per pixel."""
     if not isinstance(phase_map, PhaseMap):
         raise ImageError(f"phase_map_rgb(): expected a PhaseMap, got {type(phase_map).__name__}")
     return PHASE_COLOURS[phase_map.labels]
@@ -68,6 +68,11 @@ def plot_phase_map(
     over[labels == 0] *= 0.35
     edges = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)).astype(bool)
     over[edges & agg] = (255, 60, 0)
+    voids = labels == VOID
+    if voids.any():
+        vedge = cv2.morphologyEx(voids.astype(np.uint8), cv2.MORPH_GRADIENT,
+                                 np.ones((3, 3), np.uint8)).astype(bool)
+        over[vedge & voids] = (0, 200, 255)
     over = np.clip(over, 0, 255).astype(np.uint8)
 
     mm = phase_map.mm_per_px
@@ -80,17 +85,37 @@ def plot_phase_map(
     axes[0].set_title("aggregate outlined on the scan" if image is not None else "aggregate")
     axes[1].imshow(phase_map_rgb(phase_map), extent=extent, interpolation="nearest")
     frac = phase_map.aggregate_fraction
-    axes[1].set_title(f"phase map: aggregate fraction {frac:.3f}")
+    head = f"phase map: aggregate fraction {frac:.3f}"
+    if voids.any():
+        head += f", voids {phase_map.void_fraction:.3f}"
+    axes[1].set_title(head)
     for ax in axes:
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
-    if title:
-        fig.suptitle(title)
+    lines = [title] if title else []
+    conf = phase_map.confidence or {}
+    if phase_map.method:
+        how = f"method {phase_map.method}"
+        sc = (phase_map.scale or {}).get("feature_scale_mm")
+        if sc is not None:
+            how += f" at {sc:.3g} mm"
+        how += f", aggregate = {phase_map.polarity} phase"
+        if conf:
+            how += f", confidence {conf['figure']:.2f} (V_i spread {conf['vi_spread']:.3f})"
+        lines.append(how)
+    low = bool(conf) and conf["figure"] < LOW_CONFIDENCE
+    if lines:
+        fig.suptitle("\n".join(lines), color="firebrick" if low else "black", fontsize=10)
+    if phase_map.warnings:
+        fig.text(0.01, 0.005, "warning: " + " | ".join(phase_map.warnings), color="firebrick",
+                 fontsize=7, wrap=True)
     from matplotlib.patches import Patch
 
-    axes[1].legend(handles=[Patch(color=PHASE_COLOURS[MATRIX] / 255, label="matrix"),
-                            Patch(color=PHASE_COLOURS[AGGREGATE] / 255, label="aggregate")],
-                   loc="upper right", fontsize=8, framealpha=0.8)
+    handles = [Patch(color=PHASE_COLOURS[MATRIX] / 255, label="matrix"),
+               Patch(color=PHASE_COLOURS[AGGREGATE] / 255, label="aggregate")]
+    if voids.any():
+        handles.append(Patch(color=PHASE_COLOURS[VOID] / 255, label="air void"))
+    axes[1].legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.8)
     try:
         with atomic_file(path, "wb") as fh:
             fig.savefig(fh, format="png", dpi=dpi)

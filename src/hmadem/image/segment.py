@@ -99,7 +99,7 @@ class SegmentParams:
         ``'tone'``. ``'tone'``: threshold the intensity (below). ``'texture'``: a
         Gaussian local mean at the scale ``scale_mm`` (None = chosen from the
         speckle's correlation area, see :mod:`hmadem.image.texture`), split at the
-        mid-point of its two modes (a two-component Gaussian mixture), then the same
+        mid-point of its two modes (a two-component Gaussian mixture fitted by EM), then the same
         size-aware clean-up.
     scale_mm
         Feature scale of the texture method (Gaussian sigma, mm); None = from the image.
@@ -689,8 +689,9 @@ def _segment_texture(image: np.ndarray, chan: np.ndarray, m_per_px: float, param
     if params.median_px > 1 and stats.speckle_share < TEXTURE_SPECKLE_SHARE:
         x = _denoise(x, params)
     f0 = local_mean(x, sigma)
-    spec = spec_given if spec_given is not None else _specimen(image, f0, m_per_px, params.specimen_mask,
-                                                               rim_pct=75.0)
+    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
+    spec = spec_given if spec_given is not None else _specimen_texture(f0, m_per_px, params.specimen_mask,
+                                                                       min_area)
     if not spec.any():  # pragma: no cover - _specimen falls back to the whole image
         raise ImageError("segment(): the specimen mask is empty; nothing to segment")
     f = local_mean(x, sigma, spec)
@@ -709,7 +710,6 @@ def _segment_texture(image: np.ndarray, chan: np.ndarray, m_per_px: float, param
         t = lo + (hi - lo) * _otsu((vals - lo) / max(hi - lo, 1e-9))
     else:
         t = lo + (hi - lo) * float(params.threshold)
-    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
     evidence = _polarity_evidence((f > t) & spec, spec, min_area)
     polarity, warnings = _decide_polarity(params.polarity, evidence)
 
@@ -735,19 +735,49 @@ def _segment_texture(image: np.ndarray, chan: np.ndarray, m_per_px: float, param
                        confidence=conf, scale=scale, warnings=tuple(warnings))
 
 
-def _two_modes(vals: np.ndarray, n_max: int = 20000) -> tuple[float, float]:
-    """The means of a two-component Gaussian mixture fitted to ``vals`` (a seeded
-    subsample of at most ``n_max``), low first."""
-    from sklearn.mixture import GaussianMixture
-
+def _two_modes(vals: np.ndarray, bins: int = 512, iters: int = 200) -> tuple[float, float]:
+    """The two modes of ``vals``: a two-component Gaussian mixture is fitted by EM to
+    their histogram (``bins`` bins over their range; fast on millions of pixels),
+    started from the two sides of the median, and each mode is the median of the
+    values where that component dominates. Low first."""
     v = np.asarray(vals, dtype=np.float64).ravel()
-    if v.size > n_max:
-        v = v[np.random.default_rng(0).choice(v.size, n_max, replace=False)]
-    t = float(np.median(v))
-    init = np.array([[float(v[v <= t].mean())], [float(v[v > t].mean()) if (v > t).any() else t]])
-    gm = GaussianMixture(2, means_init=init, random_state=0, max_iter=200).fit(v[:, None])
-    mu = np.sort(gm.means_.ravel())
-    return float(mu[0]), float(mu[1])
+    lo, hi = float(v.min()), float(v.max())
+    if hi - lo < 1e-12:
+        return lo, hi
+    hist, edges = np.histogram(v, bins=bins, range=(lo, hi))
+    c = 0.5 * (edges[:-1] + edges[1:])
+    n = hist.astype(np.float64)
+    med = float(np.median(v))
+    lowside = c <= med
+    mu = np.array([np.average(c[lowside], weights=n[lowside] + 1e-12),
+                   np.average(c[~lowside], weights=n[~lowside] + 1e-12)])
+    var = np.full(2, max(float(v.var()) / 4.0, (edges[1] - edges[0]) ** 2))
+    wgt = np.array([0.5, 0.5])
+    floor = (edges[1] - edges[0]) ** 2 / 4.0
+    for _ in range(iters):
+        lik = wgt / np.sqrt(2 * np.pi * var) * np.exp(-0.5 * (c[:, None] - mu) ** 2 / var)
+        resp = lik / np.maximum(lik.sum(axis=1, keepdims=True), 1e-300)
+        rn = resp * n[:, None]
+        tot = np.maximum(rn.sum(axis=0), 1e-12)
+        new_mu = (rn * c[:, None]).sum(axis=0) / tot
+        var = np.maximum((rn * (c[:, None] - new_mu) ** 2).sum(axis=0) / tot, floor)
+        wgt = tot / tot.sum()
+        done = np.allclose(new_mu, mu, atol=1e-7)
+        mu = new_mu
+        if done:
+            break
+    # the median of the values where each component dominates: robust to the skewed,
+    # long-tailed shapes of real phases (edge pixels, fines, clustered streaks)
+    order = np.argsort(mu)
+    levels = []
+    for j in order:
+        own = resp[:, j] > 0.5
+        if not own.any() or n[own].sum() <= 0:
+            levels.append(float(mu[j]))
+            continue
+        cum = np.cumsum(n[own])
+        levels.append(float(c[own][np.searchsorted(cum, 0.5 * cum[-1])]))
+    return levels[0], levels[1]
 
 
 def phase_map_from_mask(
@@ -1304,11 +1334,8 @@ def _remove_small(agg: np.ndarray, min_area_px: float) -> np.ndarray:
     return keep[lab]
 
 
-def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str,
-              rim_pct: float | None = None) -> np.ndarray:
-    """See detect_specimen(). ``rim_pct``: read the matrix level just inside the rim
-    as this percentile rather than the mode (a texture feature, where dark stones
-    against the rim have nearly the surround's level and the matrix is the lighter).
+def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str) -> np.ndarray:
+    """See detect_specimen().
 
     The background is modelled from the image border: a smooth (quadratic) level
     fitted robustly to the border ring, so vignetting over a light scanner lid is
@@ -1395,9 +1422,6 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str,
     k = int(np.argmax(hist))
     ref_rim = float(np.mean(ref[annulus]))
     rim_step = 0.5 * (edges[k] + edges[k + 1]) - ref_rim
-    if rim_pct is not None:
-        level = float(np.percentile(s[annulus], rim_pct)) - ref_rim
-        rim_step = level if abs(level) > abs(rim_step) else rim_step
     rim_dark = float(np.percentile(s[annulus], 20)) - ref_rim
     if mode == "auto" and min(abs(rim_step), abs(rim_dark)) < max(6.0 * spread, 0.03 * rng):
         return full  # "background" as dark as the matrix just inside: it is matrix
@@ -1408,9 +1432,19 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str,
             hull = better
             hull_mask = np.zeros((h, w), np.uint8)
             cv2.fillPoly(hull_mask, [hull], 1)
+    return _hull_or_circle(hull, h, w, mode)
+
+
+def _hull_or_circle(hull: np.ndarray, h: int, w: int, mode: str) -> np.ndarray:
+    """The specimen mask from its convex outline ``hull`` (``(N, 2)`` x, y): a circle
+    fitted to the outline when ``mode`` is ``'circle'``, or ``'auto'`` and the circle
+    matches the outline (IoU > 0.97), else the outline's inside."""
+    import cv2
+
+    hull_mask = np.zeros((h, w), np.uint8)
+    cv2.fillPoly(hull_mask, [hull.astype(np.int32)], 1)
     # fillPoly includes the outline's own pixels: take the outline one pixel in
     hull_mask = cv2.erode(hull_mask, np.ones((3, 3), np.uint8)).astype(bool)
-    # --- circle?
     hv = hull.astype(np.float64)
     seg = np.roll(hv, -1, axis=0) - hv
     lengths = np.hypot(seg[:, 0], seg[:, 1])
@@ -1425,6 +1459,77 @@ def _specimen(image: np.ndarray, gray: np.ndarray, m_per_px: float, mode: str,
     if mode == "circle" or (mode == "auto" and iou > 0.97):
         return circle
     return hull_mask
+
+
+def _rim_circle(pieces: np.ndarray, approx: np.ndarray, h: int, w: int) -> np.ndarray | None:
+    """A circle fitted to the outer edge of ``pieces`` (the matrix network) where it
+    runs along the rim: points of its outer contour are kept only while within 1.5 px
+    outside / 3 px inside the current fit (dips around stones cut by the rim drop
+    out), three times; used only when ``approx`` (the first outline) is a circle.
+    Fits the mean of the noisy edge, not its outermost excursions."""
+    import cv2
+
+    a = approx.astype(np.uint8)
+    cnts, _ = cv2.findContours(a, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not cnts:
+        return None
+    big = max(cnts, key=cv2.contourArea).reshape(-1, 2).astype(np.float64)
+    cx0, cy0, r0 = _fit_circle(big[:, 0], big[:, 1])
+    if r0 <= 0 or abs(math.pi * r0 * r0 - float(a.sum())) > 0.05 * float(a.sum()):
+        return None  # the first outline is not round
+    filled = cv2.morphologyEx(pieces.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    cnts, _ = cv2.findContours(filled, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    pts = np.concatenate([c.reshape(-1, 2) for c in cnts]).astype(np.float64)
+    cx, cy, r = cx0, cy0, r0
+    for _ in range(3):
+        d = np.hypot(pts[:, 0] - cx, pts[:, 1] - cy) - r
+        keep = (d > -3.0) & (d < 1.5 + 0.02 * r)
+        if keep.sum() < 50:
+            return None
+        cx, cy, r = _fit_circle(pts[keep, 0], pts[keep, 1])
+    yy, xx = np.ogrid[0:h, 0:w]
+    return ((xx - cx) ** 2 + (yy - cy) ** 2) <= (r + 0.5) ** 2
+
+
+def _specimen_texture(f0: np.ndarray, m_per_px: float, mode: str, min_area_px: float) -> np.ndarray:
+    """The specimen in a texture feature image ``f0`` (local mean), where the surround
+    may have the tone of one phase (black stones on a black surround).
+
+    A surround exists when at least 90 % of a border ring (1 % of the image) lies
+    within a tenth of the feature's range of the ring's median. Its phase is the
+    class (Otsu split of ``f0``) of that level; the specimen is the convex outline
+    of the other phase's coarse pieces (the matrix network reaches the rim all
+    round), or, when that is round, the circle fitted to the network's outer edge
+    along the rim (see :func:`_rim_circle`)."""
+    h, w = f0.shape
+    full = np.ones((h, w), bool)
+    if mode == "none":
+        return full
+    b = max(2, int(round(0.01 * min(h, w))))
+    ring = np.zeros((h, w), bool)
+    ring[:b] = ring[-b:] = True
+    ring[:, :b] = ring[:, -b:] = True
+    p1, p99 = np.percentile(f0[:: max(1, h // 512), :: max(1, w // 512)], [1, 99])
+    level = float(np.median(f0[ring]))
+    uniform = float(np.mean(np.abs(f0[ring] - level) < 0.1 * max(p99 - p1, 1e-6)))
+    if mode == "auto" and uniform < 0.9:
+        return full
+    sub = f0[:: max(1, h // 512), :: max(1, w // 512)]
+    lo, hi = float(sub.min()), float(sub.max())
+    t = lo + (hi - lo) * _otsu((sub - lo) / max(hi - lo, 1e-9))
+    other = (f0 > t) if level <= t else (f0 <= t)
+    pieces = _remove_small(other, min_area_px)
+    hull = _content_hull(pieces, min_area_px)
+    if hull is None:
+        return full
+    spec = _hull_or_circle(hull, h, w, mode)
+    if mode in ("auto", "circle") and spec is not None:
+        circle = _rim_circle(pieces, spec, h, w)
+        if circle is not None:
+            spec = circle
+    if mode == "auto" and not 0.2 <= spec.mean() <= 0.995:
+        return full
+    return spec
 
 
 def _content_hull(content: np.ndarray, min_px: float) -> np.ndarray | None:

@@ -25,7 +25,8 @@ from ..units import MM
 from .gradation import TABLE1_HMA, Gradation
 
 __all__ = ["SynthParams", "SyntheticSection", "synthesize", "make_scan_like", "MAX_FRACTION",
-           "add_voids", "render_binary_speckle", "synthetic_scan", "SCAN_KINDS", "VOID"]
+           "add_voids", "render_binary_speckle", "render_kind", "synthetic_scan", "SCAN_KINDS",
+           "VOID"]
 
 #: label of air voids (the optional third phase; 0 outside, 1 matrix, 2 aggregate)
 VOID = 3
@@ -822,14 +823,27 @@ def synthetic_scan(kind: str, seed: int = 0, *, fraction: float | None = None,
     if kind == "scan":
         sec = synthesize(SynthParams(diameter_mm=40, target_fraction=f, seed=seed,
                                      px_per_mm=px_per_mm or 10.0))
-        return make_scan_like(sec, seed=seed), sec
-    if kind == "binary_speckle":
+    elif kind == "binary_speckle":
         sec = synthesize(SynthParams(diameter_mm=30, target_fraction=f, seed=seed, cut_edges=True,
                                      margin_mm=2.0, px_per_mm=px_per_mm or 16.0))
-        return render_binary_speckle(sec, seed=seed), sec
-    sec = synthesize(SynthParams(width_mm=25, height_mm=25, target_fraction=f, seed=seed,
-                                 px_per_mm=px_per_mm or 10.0))
+    else:
+        sec = synthesize(SynthParams(width_mm=25, height_mm=25, target_fraction=f, seed=seed,
+                                     px_per_mm=px_per_mm or 10.0))
+    return render_kind(sec, kind, seed)
+
+
+def render_kind(section: SyntheticSection, kind: str, seed: int = 0) -> tuple[np.ndarray, SyntheticSection]:
+    """Render ``section`` as a scan of one of the :data:`SCAN_KINDS`; returns
+    ``(image, truth)``, the truth being ``section`` itself except for
+    ``'grey_voids'``, which first cuts 4-7 % air voids into the matrix."""
+    if kind not in SCAN_KINDS:
+        raise InputError(f"render_kind(): kind must be one of {', '.join(SCAN_KINDS)}, got {kind!r}")
+    if kind == "scan":
+        return make_scan_like(section, seed=seed), section
+    if kind == "binary_speckle":
+        return render_binary_speckle(section, seed=seed), section
     if kind == "colour_uneven":
-        return make_scan_like(sec, seed=seed, vignetting=0.4, lighting=0.6), sec
-    sec = add_voids(sec, fraction=float(rng.uniform(0.04, 0.07)), seed=seed)
+        return make_scan_like(section, seed=seed, vignetting=0.4, lighting=0.6), section
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 78]))
+    sec = add_voids(section, fraction=float(rng.uniform(0.04, 0.07)), seed=seed)
     return make_scan_like(sec, seed=seed, grey=True), sec

@@ -153,7 +153,7 @@ def test_errors():
     with pytest.raises(InputError, match="no matrix"):
         assemble(np.full((10, 10), 2, np.uint8), 1 * MM, radius=0.5 * MM)
     with pytest.raises(InputError, match="labels"):
-        assemble(np.full((10, 10), 3, np.uint8), 1 * MM, radius=0.5 * MM)
+        assemble(np.full((10, 10), 4, np.uint8), 1 * MM, radius=0.5 * MM)
     with pytest.raises(InputError, match="shape"):
         assemble(labels, 1 * MM, radius=0.5 * MM, shape="square")
     with pytest.raises(InputError, match="max_disks"):
