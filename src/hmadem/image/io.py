@@ -137,7 +137,7 @@ def _check_header_size(path: Path, data: bytes, max_pixels: int) -> None:
         raise ImageError(
             f"read_section(): {path} is {w} x {h} px ({n / 1e6:.1f} Mpx); decoding it needs "
             f"{decode / 1e9:.2f} GB and segmenting it about {work / 1e9:.1f} GB, over the limit of "
-            f"{max_pixels / 1e6:.0f} Mpx (raise it with max_pixels, --max-megapixels or "
+            f"{max_pixels / 1e6:.4g} Mpx (raise it with max_pixels, --max-megapixels or "
             "HMADEM_MAX_IMAGE_PIXELS, or crop the image)"
         )
 
