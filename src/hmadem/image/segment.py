@@ -316,7 +316,7 @@ def segment(
     the ``confidence``: ``figure`` in 0-1 is ``1 - spread / 0.05`` (clipped), where
     ``spread`` is the largest change of V_i when the method's scale and threshold
     are perturbed (texture: scale x0.7 and x1.4, threshold +-5 % of the gap between
-    the modes; tone: detection level 3-5.5 noise widths, edge level 0.4-0.6 of the
+    the modes, on a central window of at most 1.5 Mpx; tone: detection level 3-5.5 noise widths, edge level 0.4-0.6 of the
     way to each stone's tone), times ``min(1, (D - 1) / 2)`` for the separation ``D``
     (Ashman's D) of the two phases' features. Below :data:`LOW_CONFIDENCE` the map
     has a warning.
@@ -713,26 +713,47 @@ def _segment_texture(image: np.ndarray, chan: np.ndarray, m_per_px: float, param
     evidence = _polarity_evidence((f > t) & spec, spec, min_area)
     polarity, warnings = _decide_polarity(params.polarity, evidence)
 
-    def classify(feat: np.ndarray, thr: float) -> np.ndarray:
+    def classify(feat: np.ndarray, thr: float, sp: np.ndarray = spec) -> np.ndarray:
         raw = (feat > thr) if polarity == "lighter" else (feat <= thr)
-        return _cleanup(raw & spec, spec, params, m_per_px)
+        return _cleanup(raw & sp, sp, params, m_per_px)
 
     agg = classify(f, t)
     if gap < 0.02:  # one tone at this scale: no phases to tell apart
         agg = np.zeros_like(agg)
-    vi = _fraction(agg, spec)
-    alts = [classify(local_mean(x, min(sigma * fac, MAX_SIGMA_PX), spec), t) for fac in (0.7, 1.4)]
-    alts += [classify(f, t - 0.05 * gap), classify(f, t + 0.05 * gap)]
+    # the perturbed runs, on a central window of at most _PROBE_PX pixels
+    win = _probe_window(spec)
+    xw, sw, fw = x[win], spec[win], f[win]
+    vi = _fraction(agg[win], sw)
+    alts = [classify(local_mean(xw, min(sigma * fac, MAX_SIGMA_PX), sw), t, sw) for fac in (0.7, 1.4)]
+    alts += [classify(fw, t - 0.05 * gap, sw), classify(fw, t + 0.05 * gap, sw)]
+    if gap < 0.02:
+        alts = [np.zeros_like(a) for a in alts]
     mat = spec & ~agg
     sep = _separation(f[agg][:: max(1, agg.sum() // 200000)], f[mat][:: max(1, mat.sum() // 200000)])
     near = float(np.mean(np.abs(vals - t) < 0.25 * abs(gap)))
-    conf = _confidence(vi, [_fraction(a, spec) for a in alts], sep, near)
+    conf = _confidence(vi, [_fraction(a, sw) for a in alts], sep, near)
     t_report = float(np.clip((t - lo) / max(hi - lo, 1e-9), 0.0, 1.0))
     scale = {"feature": "local mean", "feature_scale_px": sigma,
              "feature_scale_mm": sigma / px_per_mm, "scale_chosen_by": chosen_by,
              "feature_modes": [float(mu_lo), float(mu_hi)]}
     return _Classified(spec=spec, agg=agg, threshold=t_report, polarity=polarity, evidence=evidence,
                        confidence=conf, scale=scale, warnings=tuple(warnings))
+
+
+#: largest window (pixels) the confidence's perturbed runs are made on
+_PROBE_PX = 1_500_000
+
+
+def _probe_window(spec: np.ndarray) -> tuple[slice, slice]:
+    """The central window, of at most :data:`_PROBE_PX` pixels, of the specimen's
+    bounding box (the whole box when it is smaller)."""
+    ys, xs = np.nonzero(spec.any(axis=1))[0], np.nonzero(spec.any(axis=0))[0]
+    y0, y1, x0, x1 = int(ys[0]), int(ys[-1]) + 1, int(xs[0]), int(xs[-1]) + 1
+    h, w = y1 - y0, x1 - x0
+    f = min(1.0, math.sqrt(_PROBE_PX / max(h * w, 1)))
+    hh, ww = max(8, int(h * f)), max(8, int(w * f))
+    cy, cx = y0 + (h - hh) // 2, x0 + (w - ww) // 2
+    return slice(cy, cy + hh), slice(cx, cx + ww)
 
 
 def _two_modes(vals: np.ndarray, bins: int = 512, iters: int = 200) -> tuple[float, float]:
