@@ -100,7 +100,8 @@ class SegmentParams:
         Gaussian local mean at the scale ``scale_mm`` (None = chosen from the
         speckle's correlation area, see :mod:`hmadem.image.texture`), split at the
         mid-point of its two modes (a two-component Gaussian mixture fitted by EM), then the same
-        size-aware clean-up.
+        size-aware clean-up (keeping particles down to one feature scale below
+        ``min_aggregate_size_mm``, which the local mean's rounding of corners shrank).
     scale_mm
         Feature scale of the texture method (Gaussian sigma, mm); None = from the image.
     polarity
@@ -441,13 +442,18 @@ def _plain(obj: Any) -> Any:
     return obj
 
 
-def _cleanup(agg: np.ndarray, spec: np.ndarray, params: SegmentParams, m_per_px: float) -> np.ndarray:
+def _cleanup(agg: np.ndarray, spec: np.ndarray, params: SegmentParams, m_per_px: float,
+             size_slack_px: float = 0.0) -> np.ndarray:
     """The size-aware clean-up every method ends with: opening and closing
     (``open_mm``, ``close_mm``), filling small holes enclosed by one stone, dropping
-    particles finer than ``min_aggregate_size_mm``, splitting touching stones."""
+    particles finer than ``min_aggregate_size_mm`` (less ``size_slack_px`` of
+    equivalent diameter: a method whose outlines are rounded at a scale keeps the
+    stones that rounding shrank below the limit), splitting touching stones."""
     import cv2
 
-    min_area = _disk_area_px(params.min_aggregate_size_mm, m_per_px)
+    d_min_px = params.min_aggregate_size_mm * MM / m_per_px
+    d_keep = max(d_min_px - size_slack_px, 0.5 * d_min_px)
+    min_area = math.pi * d_keep * d_keep / 4.0
     r_open = _kernel_radius_px(params.open_mm, m_per_px, agg.shape, "open_mm")
     r_close = _kernel_radius_px(params.close_mm, m_per_px, agg.shape, "close_mm")
     if r_open > 0:
@@ -618,7 +624,7 @@ def _segment_tone(image: np.ndarray, chan: np.ndarray, m_per_px: float, params: 
     def classify(k_sigma: float = 4.0, edge: float = 0.5, shift: float = 0.0):
         det, t, m_level, s_level = detect(x, k_sigma, shift)
         if params.threshold == "auto":
-            det = _refine(det, x, m_level, t, edge=edge)
+            det = _refine(det, x, m_level, t, edge=edge, tone_px=max(2.0, 0.5 * MM / m_per_px))
         return _cleanup(det, spec, params, m_per_px), t, m_level, s_level
 
     agg, t, m_level, s_level = classify()
@@ -715,7 +721,7 @@ def _segment_texture(image: np.ndarray, chan: np.ndarray, m_per_px: float, param
 
     def classify(feat: np.ndarray, thr: float, sp: np.ndarray = spec) -> np.ndarray:
         raw = (feat > thr) if polarity == "lighter" else (feat <= thr)
-        return _cleanup(raw & sp, sp, params, m_per_px)
+        return _cleanup(raw & sp, sp, params, m_per_px, size_slack_px=sigma)
 
     agg = classify(f, t)
     if gap < 0.02:  # one tone at this scale: no phases to tell apart
@@ -1255,12 +1261,20 @@ def _detect(x: np.ndarray, spec: np.ndarray, min_area_px: float,
     return det, t_det, m, s
 
 
-def _refine(det: np.ndarray, x: np.ndarray, m: float, t_det: float, edge: float = 0.5) -> np.ndarray:
+def _refine(det: np.ndarray, x: np.ndarray, m: float, t_det: float, edge: float = 0.5,
+            tone_px: float | None = None) -> np.ndarray:
     """Move each detected particle's boundary to the level ``edge`` of the way (half-way
-    by default) from the matrix ``m`` to the particle's own median tone, where a blurred edge between the
-    two lies (a global threshold puts light stones' edges outside and dark stones'
-    edges inside their true outline)."""
+    by default) from the matrix ``m`` to the particle's own tone, where a blurred edge
+    between the two lies (a global threshold puts light stones' edges outside and
+    dark stones' edges inside their true outline).
+
+    The tone is the particle's median; with ``tone_px`` it is the local mean of the
+    particle's interior (its pixels 2 px from its edge) within a Gaussian of that
+    many pixels, so that a dark stone touching a light one in the detection keeps
+    its own level (the median of the pair would erase it)."""
     import cv2
+
+    from .texture import local_mean
 
     n, lab = cv2.connectedComponents(det.astype(np.uint8), connectivity=4)
     if n <= 1:
@@ -1268,9 +1282,14 @@ def _refine(det: np.ndarray, x: np.ndarray, m: float, t_det: float, edge: float 
     core = cv2.erode(det.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     tone_core, n_core = _grouped_median(x[core], lab[core], n)
     tone_all, _ = _grouped_median(x[det], lab[det], n)
-    tone = np.where(n_core >= 20, tone_core, tone_all)[1:]
-    t_each = np.maximum(m + edge * (tone - m), t_det)
-    t_map = np.concatenate([[np.inf], t_each])[lab]
+    tone = np.where(n_core >= 20, tone_core, tone_all)
+    tone_map = tone[lab]
+    if tone_px is not None and core.any():
+        weight = local_mean(core.astype(np.float32), tone_px)
+        near = weight > 0.05
+        local = local_mean(x, tone_px, core)
+        tone_map = np.where(near, local, tone_map)
+    t_map = np.maximum(m + edge * (tone_map - m), t_det)
     return det & (x > t_map)
 
 

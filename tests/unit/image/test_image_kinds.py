@@ -42,10 +42,11 @@ def kind_result(request):
     return request.param, _run(request.param)
 
 
-#: the issue's targets, and where one is not met yet, the bound the code does meet
-#: (see docs/segmentation.md, "Targets not met")
-VI_WORST = {"binary_speckle": 0.04, "colour_uneven": 0.04, "grey_voids": 0.05}
-MAP_WORST = {"binary_speckle": 0.075, "colour_uneven": 0.03, "grey_voids": 0.07}
+#: the issue's targets (V_i worst 0.04; phase map 0.03), except the binary kind's phase
+#: map, which is not met yet: the bound there is what the code does meet (see
+#: docs/segmentation.md, "Targets not met")
+VI_WORST = {"binary_speckle": 0.04, "colour_uneven": 0.04, "grey_voids": 0.04}
+MAP_WORST = {"binary_speckle": 0.075, "colour_uneven": 0.03, "grey_voids": 0.03}
 
 
 @pytest.mark.slow
