@@ -1050,8 +1050,10 @@ def _check_image(image: Any, who: str) -> np.ndarray:
         raise ImageError(f"{who}: image must be (H, W) grey or (H, W, 3|4) colour, got shape {image.shape}")
     if min(image.shape[:2]) < 8:
         raise ImageError(f"{who}: image of {image.shape[1]} x {image.shape[0]} px is too small to segment")
-    if image.dtype == bool or not np.issubdtype(image.dtype, np.number):
-        raise ImageError(f"{who}: image must be numeric (uint8, uint16 or float), got {image.dtype}")
+    if image.dtype == bool:  # a binary scan given as a boolean array: white = True
+        return image.astype(np.uint8) * np.uint8(255)
+    if not np.issubdtype(image.dtype, np.number):
+        raise ImageError(f"{who}: image must be numeric (bool, uint8, uint16 or float), got {image.dtype}")
     return image
 
 

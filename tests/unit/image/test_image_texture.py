@@ -79,7 +79,7 @@ def test_outline_found_when_surround_has_the_stones_tone(binary_scan):
 def test_texture_inputs_8_bit_16_bit_float_and_colour_agree(binary_scan):
     img, truth = binary_scan
     base = segment(img, truth.m_per_px).aggregate_fraction
-    for variant in (img.astype(np.uint16) * 257, img.astype(np.float64) / 255.0,
+    for variant in (img > 0, img.astype(np.uint16) * 257, img.astype(np.float64) / 255.0,
                     np.repeat(img[..., None], 3, axis=2)):
         assert segment(variant, truth.m_per_px).aggregate_fraction == pytest.approx(base, abs=2e-3)
 
