@@ -36,8 +36,10 @@ def plot_phase_map(
     dpi: int = 150,
 ) -> None:
     """Write a PNG: the scan (``image``, grey or RGB, same size as the phase map; None
-    for the labels alone) with the aggregate tinted and outlined and the outside
-    shaded, beside the phase map itself. Axes in mm from the image's top-left corner.
+    for the labels alone) with the aggregate tinted and outlined in orange, air voids
+    outlined in blue, the specimen's outline in green and the outside shaded, beside
+    the phase map itself; the title gives the method, its scale, the phase taken for
+    the aggregate and the confidence (red when low), and warnings are printed below. Axes in mm from the image's top-left corner.
     Written atomically."""
     import matplotlib
 
@@ -68,6 +70,11 @@ def plot_phase_map(
     over[labels == 0] *= 0.35
     edges = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)).astype(bool)
     over[edges & agg] = (255, 60, 0)
+    spec = labels > 0
+    if not spec.all():  # the specimen's outline as found, in green
+        sedge = cv2.morphologyEx(spec.astype(np.uint8), cv2.MORPH_GRADIENT,
+                                 np.ones((3, 3), np.uint8)).astype(bool)
+        over[sedge & spec] = (40, 220, 90)
     voids = labels == VOID
     if voids.any():
         vedge = cv2.morphologyEx(voids.astype(np.uint8), cv2.MORPH_GRADIENT,
