@@ -317,8 +317,9 @@ def segment(
     the ``confidence``: ``figure`` in 0-1 is ``1 - spread / 0.05`` (clipped), where
     ``spread`` is the largest change of V_i when the method's scale and threshold
     are perturbed (texture: scale x0.7 and x1.4, threshold +-5 % of the gap between
-    the modes, on a central window of at most 1.5 Mpx; tone: detection level 3-5.5 noise widths, edge level 0.4-0.6 of the
-    way to each stone's tone), times ``min(1, (D - 1) / 2)`` for the separation ``D``
+    the modes; tone: detection level 3-5.5 noise widths, edge level 0.4-0.6 of the
+    way to each stone's tone; both on a central window of at most 1.5 Mpx), times
+    ``min(1, (D - 1) / 2)`` for the separation ``D``
     (Ashman's D) of the two phases' features. Below :data:`LOW_CONFIDENCE` the map
     has a warning.
 
@@ -601,11 +602,11 @@ def _segment_tone(image: np.ndarray, chan: np.ndarray, m_per_px: float, params: 
     if fixed is not None and polarity == "darker":
         fixed = 1.0 - fixed  # the given level is on the original (non-inverted) scale
 
-    def detect(xn: np.ndarray, k_sigma: float = 4.0, shift: float = 0.0):
+    def detect(xn: np.ndarray, sp: np.ndarray = spec, k_sigma: float = 4.0, shift: float = 0.0):
         if params.threshold == "auto":
-            return _detect(xn, spec, min_area, max_hole_px, k_sigma=k_sigma)
-        t = (_otsu(xn[spec]) if fixed is None else fixed) + shift
-        return (xn > t) & spec, t, None, None
+            return _detect(xn, sp, min_area, max_hole_px, k_sigma=k_sigma)
+        t = (_otsu(xn[sp]) if fixed is None else fixed) + shift
+        return (xn > t) & sp, t, None, None
 
     # --- illumination: divide out a smooth gain fitted to the matrix
     if params.flatten:
@@ -621,23 +622,33 @@ def _segment_tone(image: np.ndarray, chan: np.ndarray, m_per_px: float, params: 
         raise ImageError("segment(): the image is uniform after filtering; nothing to segment")
     x = norm(x, polarity)
 
-    def classify(k_sigma: float = 4.0, edge: float = 0.5, shift: float = 0.0):
-        det, t, m_level, s_level = detect(x, k_sigma, shift)
+    tones: dict[str, np.ndarray] = {}  # the main run's tone map, reused by the perturbed runs
+
+    def classify(k_sigma: float = 4.0, edge: float = 0.5, shift: float = 0.0, win=None):
+        xs, sp = (x, spec) if win is None else (x[win], spec[win])
+        det, t, m_level, s_level = detect(xs, sp, k_sigma, shift)
         if params.threshold == "auto":
-            det = _refine(det, x, m_level, t, edge=edge, tone_px=max(2.0, 0.5 * MM / m_per_px))
-        return _cleanup(det, spec, params, m_per_px), t, m_level, s_level
+            known = tones.get("main")
+            det, tone_map = _refine(det, xs, m_level, t, edge=edge, tone_px=max(2.0, 0.5 * MM / m_per_px),
+                                    tone_map=None if known is None else known[win])
+            tones.setdefault("main", tone_map)
+        return _cleanup(det, sp, params, m_per_px), t, m_level, s_level
 
     agg, t, m_level, s_level = classify()
     t_report = float(t if polarity == "lighter" else 1.0 - t)
-    vi = _fraction(agg, spec)
+    # the perturbed runs, on a central window of at most _PROBE_PX pixels
+    win = _probe_window(spec)
+    sw = spec[win]
+    vi = _fraction(agg[win], sw)
     if params.threshold == "auto":
-        alts = [classify(3.0)[0], classify(5.5)[0], classify(edge=0.4)[0], classify(edge=0.6)[0]]
+        alts = [classify(3.0, win=win)[0], classify(5.5, win=win)[0],
+                classify(edge=0.4, win=win)[0], classify(edge=0.6, win=win)[0]]
     else:
-        alts = [classify(shift=-0.03)[0], classify(shift=0.03)[0]]
+        alts = [classify(shift=-0.03, win=win)[0], classify(shift=0.03, win=win)[0]]
     mat = spec & ~agg
     sep = _separation(x[agg][:: max(1, agg.sum() // 200000)], x[mat][:: max(1, mat.sum() // 200000)])
     near = float(np.mean(np.abs(x[spec] - t) < 0.05))
-    conf = _confidence(vi, [_fraction(a, spec) for a in alts], sep, near)
+    conf = _confidence(vi, [_fraction(a, sw) for a in alts], sep, near)
 
     voids = None
     if params.phases == 3:
@@ -1264,7 +1275,8 @@ def _detect(x: np.ndarray, spec: np.ndarray, min_area_px: float,
 
 
 def _refine(det: np.ndarray, x: np.ndarray, m: float, t_det: float, edge: float = 0.5,
-            tone_px: float | None = None) -> np.ndarray:
+            tone_px: float | None = None,
+            tone_map: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Move each detected particle's boundary to the level ``edge`` of the way (half-way
     by default) from the matrix ``m`` to the particle's own tone, where a blurred edge
     between the two lies (a global threshold puts light stones' edges outside and
@@ -1273,26 +1285,30 @@ def _refine(det: np.ndarray, x: np.ndarray, m: float, t_det: float, edge: float 
     The tone is the particle's median; with ``tone_px`` it is the local mean of the
     particle's interior (its pixels 2 px from its edge) within a Gaussian of that
     many pixels, so that a dark stone touching a light one in the detection keeps
-    its own level (the median of the pair would erase it)."""
+    its own level (the median of the pair would erase it). ``tone_map`` (as returned
+    by an earlier call) skips computing it. Returns the mask and the tone map."""
     import cv2
 
     from .texture import local_mean
 
+    if tone_map is not None:
+        return det & (x > np.maximum(m + edge * (tone_map - m), t_det)), tone_map
     n, lab = cv2.connectedComponents(det.astype(np.uint8), connectivity=4)
     if n <= 1:
-        return det
+        return det, np.full(det.shape, np.inf, np.float32)
     core = cv2.erode(det.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     tone_core, n_core = _grouped_median(x[core], lab[core], n)
     tone_all, _ = _grouped_median(x[det], lab[det], n)
     tone = np.where(n_core >= 20, tone_core, tone_all)
     tone_map = tone[lab]
+    known = det
     if tone_px is not None and core.any():
-        weight = local_mean(core.astype(np.float32), tone_px)
-        near = weight > 0.05
-        local = local_mean(x, tone_px, core)
-        tone_map = np.where(near, local, tone_map)
+        near = local_mean(core.astype(np.float32), tone_px) > 0.05
+        tone_map = np.where(near, local_mean(x, tone_px, core), tone_map)
+        known = det | near
+    tone_map = np.where(known, tone_map, np.inf).astype(np.float32)
     t_map = np.maximum(m + edge * (tone_map - m), t_det)
-    return det & (x > t_map)
+    return det & (x > t_map), tone_map
 
 
 def _row_percentile(rows: np.ndarray, counts: np.ndarray, pct: float) -> np.ndarray:
