@@ -1,6 +1,6 @@
 """Section images in, phase maps and measurements out: read and scale a scan
 (:mod:`~hmadem.image.io`), segment it into outside / matrix / aggregate
-(:mod:`~hmadem.image.segment`), measure aggregate fraction, shapes and gradation
+(:mod:`~hmadem.image.segment`, by tone or by texture, :mod:`~hmadem.image.texture`), measure aggregate fraction, shapes and gradation
 (:mod:`~hmadem.image.measure`, :mod:`~hmadem.image.gradation`), synthesise sections
 with known truth (:mod:`~hmadem.image.synth`) and draw them (:mod:`~hmadem.image.figures`).
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 # the submodules are imported here, before the functions of the same name are
 # bound, so that the package attributes stay the functions whatever is imported later
-from . import figures, gradation, io, measure, segment, synth  # noqa: F401
+from . import figures, gradation, io, measure, segment, synth, texture  # noqa: F401
 from .figures import PHASE_COLOURS, phase_map_rgb, plot_phase_map
 from .gradation import TABLE1_AM, TABLE1_HMA, TABLE1_SIEVES_M, Gradation
 from .io import Scale, crop_window, file_sha256, read_section, resolve_scale, write_png
@@ -22,7 +22,9 @@ from .measure import Measurements, measure
 from .segment import (
     AGGREGATE,
     MATRIX,
+    METHODS,
     OUTSIDE,
+    VOID,
     PhaseMap,
     SegmentParams,
     detect_specimen,
@@ -30,14 +32,16 @@ from .segment import (
     segment,
     split_touching,
 )
-from .synth import SynthParams, SyntheticSection, make_scan_like, synthesize
+from .synth import (SCAN_KINDS, SynthParams, SyntheticSection, add_voids, make_scan_like,
+                    synthesize, synthetic_scan)
 
 __all__ = [
     "read_section", "Scale", "resolve_scale", "crop_window", "file_sha256", "write_png",
     "SegmentParams", "PhaseMap", "segment", "phase_map_from_mask", "detect_specimen",
-    "split_touching", "OUTSIDE", "MATRIX", "AGGREGATE",
+    "split_touching", "OUTSIDE", "MATRIX", "AGGREGATE", "VOID", "METHODS",
     "Measurements", "measure",
     "Gradation", "TABLE1_HMA", "TABLE1_AM", "TABLE1_SIEVES_M",
-    "SynthParams", "SyntheticSection", "synthesize", "make_scan_like",
+    "SynthParams", "SyntheticSection", "synthesize", "make_scan_like", "synthetic_scan",
+    "add_voids", "SCAN_KINDS",
     "phase_map_rgb", "plot_phase_map", "PHASE_COLOURS",
 ]
