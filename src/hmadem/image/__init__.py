@@ -1,6 +1,7 @@
 """Section images in, phase maps and measurements out: read and scale a scan
-(:mod:`~hmadem.image.io`), segment it into outside / matrix / aggregate
-(:mod:`~hmadem.image.segment`, by tone or by texture, :mod:`~hmadem.image.texture`), measure aggregate fraction, shapes and gradation
+(:mod:`~hmadem.image.io`), segment it into outside / matrix / aggregate / air void
+(:mod:`~hmadem.image.segment`, by tone or by texture: :mod:`~hmadem.image.texture`),
+measure aggregate fraction, shapes and gradation
 (:mod:`~hmadem.image.measure`, :mod:`~hmadem.image.gradation`), synthesise sections
 with known truth (:mod:`~hmadem.image.synth`) and draw them (:mod:`~hmadem.image.figures`).
 
