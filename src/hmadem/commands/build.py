@@ -37,8 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     img.add_argument("--dpi", type=float, help="image scale as scanner dots per inch")
     img.add_argument("--window", type=float, nargs=4, metavar=("X", "Y", "W", "H"),
                      help="window of the image to model, mm, from its top-left corner (y down)")
-    img.add_argument("--polarity", choices=("lighter", "darker", "auto"), default="lighter",
-                     help="aggregate lighter or darker than the matrix")
+    img.add_argument("--polarity", choices=("lighter", "darker", "auto"), default="auto",
+                     help="aggregate lighter or darker than the matrix; auto (default) decides "
+                          "from the phases' geometry (docs/segmentation.md)")
     img.add_argument("--threshold", default="otsu", help="'otsu' or a fraction in (0, 1)")
     img.add_argument("--min-aggregate-mm", type=float, default=2.0,
                      help="smallest aggregate kept, equivalent diameter mm (default 2.0)")
