@@ -31,12 +31,13 @@ RATES = {"limestone": (0.05, 0.2)}
 STRENGTH = ("ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5")
 
 
-def options_for(name: str, particles: int):
+def options_for(name: str, particles: int, radius_m: float = 0.25e-3, max_iterations: int = 6):
     from hmadem.calibrate import CalibrationOptions
 
     rates = RATES.get(name)
     return CalibrationOptions(
-        n_particles=particles, max_iterations=6, calibrate_strength=name in STRENGTH,
+        n_particles=particles, radius=radius_m, max_iterations=max_iterations,
+        calibrate_strength=name in STRENGTH,
         modulus_settings={"rate_m_s": rates[0]} if rates else {},
         strength_settings={"rate_m_s": rates[1]} if rates else {})
 
@@ -47,7 +48,12 @@ def main(argv: list[str] | None = None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
     ap.add_argument("--cache", default="hmadem-calibration", help="calibration cache folder")
-    ap.add_argument("--particles", type=int, default=5000)
+    ap.add_argument("--particles", type=int, default=1459,
+                    help="disks of the calibration specimen (default 1459: the reproduction's "
+                         "25 x 50 mm models at R = 0.5 mm; the paper's: 5000 at 0.25 mm)")
+    ap.add_argument("--radius-mm", type=float, default=0.5,
+                    help="disk radius, mm (default 0.5: the reproduction's models)")
+    ap.add_argument("--max-iterations", type=int, default=6)
     ap.add_argument("--materials", nargs="+", default=list(MATERIALS))
     ap.add_argument("--write", action="store_true",
                     help="write src/hmadem/data/calibrations.json from the results")
@@ -56,7 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     cals, times = {}, {}
     for name in args.materials:
         t0 = time.perf_counter()
-        cals[name] = calibrate(name, args.cache, options=options_for(name, args.particles),
+        cals[name] = calibrate(name, args.cache, options=options_for(name, args.particles, args.radius_mm * 1e-3,
+                                                   args.max_iterations),
                                log=lambda line: print(line, flush=True), progress=False)
         times[name] = time.perf_counter() - t0
     print(f"\n{'material':<12} {'k scale':>8} {'S scale':>8} {'Ss scale':>8} {'E err %':>8} "
@@ -74,7 +81,9 @@ def main(argv: list[str] | None = None) -> int:
         data = {}
         for name, c in cals.items():
             d = c.to_dict()
-            d["iterations"] = [{k: v for k, v in it.items() if k != "run_dir"}
+            d["iterations"] = [{k: ([{a: b for a, b in r.items() if a != "run_dir"} for r in v]
+                                    if k == "rejected_runs" else v)
+                                for k, v in it.items() if k != "run_dir"}
                                for it in d["iterations"]]
             data[name] = d
         write_json(out, {
@@ -82,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
             "hmadem_version": __version__,
             "date": datetime.date.today().isoformat(),
             "command": "python workflows/calibrate_presets.py --write "
-                       f"--particles {args.particles}",
+                       f"--particles {args.particles} --radius-mm {args.radius_mm:g} "
+                       f"--max-iterations {args.max_iterations}",
             "calibrations": data,
         })
         print(f"wrote {out}")

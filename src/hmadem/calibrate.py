@@ -30,6 +30,19 @@ Eq. 12): it sets the lattice's Poisson's ratio, (kn - ks) / (3 kn + ks) for the 
 lattice, which can never exceed 1/3 — reported against the target nu, not matched. The
 tensile strength is not a target (no direct-tension protocol).
 
+Every run must pass its quasi-static check (:mod:`hmadem.protocols.results`: the largest
+instantaneous plate-force imbalance over the fitted window or up to the peak); a run
+that fails it is recorded as ``rejected`` and never accepted: it is run again at half
+the plate speed (at most MAX_REJECTIONS times per target). The modulus runs use bonds
+that cannot break (every strength x UNBREAKABLE_SCALE, as the quasi-elastic tests do):
+a run in which a bond broke would not measure an elastic modulus.
+
+The calibration specimen should be what the models are: the same R (``radius``) and,
+since a regular lattice's strength depends on its size in disks, about the same disk
+count (``n_particles``). The interface has no calibration of its own here (no virtual
+bond test yet): a mixture's interface takes the matrix's stiffness and common strength
+factors (:func:`hmadem.micro.scaled`), untested.
+
 Results are cached by the hash of their inputs (material, options, hmadem version) in
 ``cache_dir/<material>-<hash>/calibration.json``.
 """
@@ -51,6 +64,20 @@ from .materials import Interface, Library, Material, Mixture
 from .safety import check_path, check_token
 
 
+#: what the stiffness calibration matches (CalibrationOptions.match)
+MATCH_CHOICES = ("E", "G", "compromise")
+
+
+def modulus_target(e: float, nu: float, nu_lattice: float | None, match: str = "E") -> float:
+    """The lattice E to aim at so that it matches E ("E"), G = E / (2 (1 + nu)) ("G"),
+    or the geometric mean of the two targets ("compromise"), given the lattice's
+    Poisson's ratio ``nu_lattice`` (None: E)."""
+    if match == "E" or nu_lattice is None:
+        return e
+    ratio = (1.0 + nu_lattice) / (1.0 + nu)
+    return e * (ratio if match == "G" else math.sqrt(ratio))
+
+
 @dataclass(frozen=True)
 class CalibrationOptions:
     """What the calibration specimen and its tests are.
@@ -59,6 +86,13 @@ class CalibrationOptions:
     of R = 0.25 mm). modulus_tol, strength_tol: relative tolerances. max_iterations: runs
     per target at most. modulus_settings / strength_settings: RunSettings overrides of the
     two protocols (e.g. rate_m_s). calibrate_strength: False stops after the modulus.
+    match: what the stiffness scale matches. The lattice's Poisson's ratio is fixed by
+    kn/ks (0.2 for Eq. 12's ks = kn/3, against the matrices' 0.5), so it cannot match
+    both E and G = E / (2 (1 + nu)): "E" (the default: the lattice's E is the
+    material's, its G is (1 + nu) / (1 + nu_lattice) times the material's, 1.25x for the
+    matrices), "G" (the lattice's G is the material's, its E (1 + nu_lattice) / (1 + nu)
+    times the material's, 0.8x), or "compromise" (the geometric mean of the two targets:
+    both off by the same factor, about 1.12).
     """
 
     n_particles: int = 5000
@@ -70,8 +104,11 @@ class CalibrationOptions:
     calibrate_strength: bool = True
     modulus_settings: Mapping[str, Any] = field(default_factory=dict)
     strength_settings: Mapping[str, Any] = field(default_factory=dict)
+    match: str = "E"
 
     def __post_init__(self) -> None:
+        if self.match not in MATCH_CHOICES:
+            raise InputError(f"CalibrationOptions(): match must be one of {MATCH_CHOICES}, got {self.match!r}")
         if not (isinstance(self.n_particles, int) and self.n_particles >= 50):
             raise InputError(f"CalibrationOptions(): n_particles must be an integer >= 50, got {self.n_particles!r}")
         for name in ("radius", "aspect", "modulus_tol", "strength_tol"):
@@ -190,40 +227,78 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
                                      aspect=options.aspect, kind=material.kind)
     iterations: list[dict[str, Any]] = []
 
-    def run(protocol: str, k: float, s: float, n: int, ss: float = 1.0):
-        """One test with stiffness scale k, strength scale s (Sn, Ss), shear scale ss."""
-        tag = f"{protocol}-{n}"
-        model_dir = folder / f"model-{tag}"
-        run_dir = folder / f"run-{tag}"
-        shutil.rmtree(model_dir, ignore_errors=True)
-        shutil.rmtree(run_dir, ignore_errors=True)
-        _write(model_dir, assembly, scaled(micro0, stiffness=k, matrix=(1.0, s, ss),
-                                               aggregate=(1.0, s, ss)), mixture)
-        fn = protocols.modulus if protocol == "modulus" else protocols.uniaxial
-        overrides = dict(options.modulus_settings if protocol == "modulus" else options.strength_settings)
-        if progress is not None:
-            overrides.setdefault("progress", progress)
-        return fn(model_dir, run_dir, **overrides)
+    from .protocols.quasi_elastic import UNBREAKABLE_SCALE
 
-    # 1. stiffness scale: E is linear in it
+    slow = {"modulus": 1.0, "uniaxial": 1.0}  # plate-speed factor after rejections
+
+    def run(protocol: str, k: float, s: float, n: int, ss: float = 1.0):
+        """One test with stiffness scale k, strength scale s (Sn, Ss), shear scale ss;
+        a run failing its quasi-static check is run again at half the speed (at most
+        MAX_REJECTIONS times); returns (result, rejected runs)."""
+        rejected = []
+        for attempt in range(MAX_REJECTIONS + 1):
+            tag = f"{protocol}-{n}" + (f"-r{attempt}" if attempt else "")
+            model_dir = folder / f"model-{tag}"
+            run_dir = folder / f"run-{tag}"
+            shutil.rmtree(model_dir, ignore_errors=True)
+            shutil.rmtree(run_dir, ignore_errors=True)
+            u = UNBREAKABLE_SCALE if protocol == "modulus" else 1.0
+            _write(model_dir, assembly, scaled(micro0, stiffness=k, matrix=(1.0, s * u, ss),
+                                                   aggregate=(1.0, s * u, ss)), mixture)
+            fn = protocols.modulus if protocol == "modulus" else protocols.uniaxial
+            overrides = dict(options.modulus_settings if protocol == "modulus" else options.strength_settings)
+            if slow[protocol] != 1.0:
+                from .lmp.driver import DEFAULT_RATE_M_S
+
+                base = overrides.get("rate_m_s") or DEFAULT_RATE_M_S[protocol]
+                overrides["rate_m_s"] = base * slow[protocol]
+            if progress is not None:
+                overrides.setdefault("progress", progress)
+            res = fn(model_dir, run_dir, **overrides)
+            if res.quasi_static is not False or attempt == MAX_REJECTIONS:
+                return res, rejected
+            rejected.append({"rate_m_s": res.rate_m_s, "imbalance_instant_max": res.imbalance_instant_max,
+                             "imbalance_at_peak": res.imbalance_at_peak, "run_dir": res.run_dir})
+            say(f"{material.name}: {protocol} run rejected (not quasi-static: max instantaneous "
+                f"imbalance {100 * (res.imbalance_instant_max or res.imbalance_at_peak or 0):.2f} %); "
+                "again at half the speed")
+            slow[protocol] *= 0.5
+        return res, rejected
+
+    # 1. stiffness scale: E is linear in it (the target follows the lattice's nu when
+    # G or a compromise is matched: modulus_target)
     target_e = material.elastic_modulus
     k, e, nu = 1.0, math.nan, None
     modulus_ok = False
+    accepted = None
     for n in range(options.max_iterations):
-        res = run("modulus", k, 1.0, n)
+        res, rejected = run("modulus", k, 1.0, n)
         e, nu = float(res.modulus_pa), res.poisson_ratio
+        target_e = modulus_target(material.elastic_modulus, material.poisson_ratio, nu, options.match)
         err = e / target_e - 1.0
+        ok = res.quasi_static is not False and res.elastic is not False
         iterations.append({"target": "modulus", "stiffness_scale": k, "strength_scale": 1.0,
                            "shear_strength_scale": 1.0,
                            "modulus_pa": e, "error": err, "poisson_ratio": nu,
-                           "quasi_static": res.quasi_static, "run_dir": res.run_dir})
+                           "quasi_static": res.quasi_static, "elastic": res.elastic,
+                           "broken_bonds": dict(res.broken_bonds or {}),
+                           "imbalance_instant_max": res.imbalance_instant_max,
+                           "static_modulus_pa": res.static_modulus_pa,
+                           "static_difference_percent": res.static_difference_percent,
+                           "rate_m_s": res.rate_m_s, "rejected_runs": rejected,
+                           "rejected": not ok, "run_dir": res.run_dir})
         say(f"{material.name}: modulus run {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
-            f"({100 * err:+.2f} %)")
+            f"({100 * err:+.2f} %)" + ("" if ok else " REJECTED (not quasi-static or a bond broke)"))
+        if not ok:
+            continue
+        accepted = (k, e, nu)
         if abs(err) <= options.modulus_tol:
             modulus_ok = True
             break
         if n + 1 < options.max_iterations:  # the scale returned is always a tested one
             k *= target_e / e
+    if accepted is not None:  # the scale returned is a tested, accepted one
+        k, e, nu = accepted
     modulus_err = e / target_e - 1.0
 
     # 2. strength: the scale of both bond strengths first; where sigma_c does not
@@ -237,7 +312,7 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         for n in range(options.max_iterations):
             a, b = scales["strength"], scales["shear_strength"]
             try:
-                res = run("uniaxial", k, a, n, b)
+                res, rejected = run("uniaxial", k, a, n, b)
             except RunError as exc:  # e.g. a blow-up: recorded, the calibration ends there
                 iterations.append({"target": "compressive_strength", "stiffness_scale": k,
                                    "strength_scale": a, "shear_strength_scale": b,
@@ -252,9 +327,15 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
                                "strain_at_peak": res.strain_at_peak,
                                "quasi_static": res.quasi_static,
                                "imbalance_at_peak": res.imbalance_at_peak,
+                               "imbalance_instant_max": res.imbalance_instant_max,
+                               "rate_m_s": res.rate_m_s, "rejected_runs": rejected,
+                               "rejected": res.quasi_static is False,
                                "run_dir": res.run_dir})
             say(f"{material.name}: strength run {n + 1}: S x {a:.5g}, Ss x {b:.5g} -> sigma_c = "
-                f"{sc / 1e6:.5g} MPa ({100 * err:+.2f} %)")
+                f"{sc / 1e6:.5g} MPa ({100 * err:+.2f} %)"
+                + (" REJECTED (not quasi-static)" if res.quasi_static is False else ""))
+            if res.quasi_static is False:
+                break  # slower runs were tried already (run()); do not calibrate on it
             runs.append((a, b, sc))
             if abs(err) <= options.strength_tol:
                 strength_ok = True
@@ -328,6 +409,9 @@ def _notes(material: Material, nu: float | None, sc: float | None) -> list[str]:
             "the tensile strength is not calibrated (no direct-tension protocol)")
     return notes
 
+
+#: runs again at half the plate speed after a failed quasi-static check, at most
+MAX_REJECTIONS = 2
 
 #: below this |d ln sigma_c / d ln scale| a strength lever is taken as ineffective
 MIN_SENSITIVITY = 0.3

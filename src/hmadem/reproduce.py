@@ -104,7 +104,10 @@ class ReproduceOptions:
     (a limestone compression to failure costs minutes and the aggregate rarely breaks
     in an HMA compression). strength_tests: run the compressions to failure.
     fraction_sweep: extra sections of fraction_sweep_mixture at these target fractions,
-    tested at fraction_sweep_frequencies_hz (Fig. 9, and our exponent c of Eq. 18).
+    tested at fraction_sweep_frequencies_hz (Fig. 9, and our exponent c of Eq. 18) and,
+    with fraction_sweep_strength (and strength_tests), compressed to failure (our
+    exponent c of Eq. 22): Eqs. 20 and 22 are applied with the paper's constants and with
+    these, the constants our DEM fits on its own sweep, as the paper fitted its own.
     compression_rate_m_s: plate speed of the compressions to failure (0.0125 m/s, as
     the demo: at the protocols' 0.02 m/s the calibrated AC5-neat model's plate forces
     were 2.15 % apart at the peak, over the 2 % limit). dump_every: particle and bond
@@ -140,6 +143,7 @@ class ReproduceOptions:
     fraction_sweep: tuple[float, ...] = (0.4, 0.6)
     fraction_sweep_mixture: str = "ac5_neat"
     fraction_sweep_frequencies_hz: tuple[float, ...] = (25.0, 1.0)
+    fraction_sweep_strength: bool = True
     compression_rate_m_s: float = 0.0125
     dump_every: int = 6000
     figures_dpi: int = 100
@@ -420,47 +424,85 @@ def table3_rows(mixtures, micro_as_run: Mapping[str, Any] | None = None) -> list
     return rows
 
 
-def table4_rows(modulus_rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Table 4 side by side: each (mixture, frequency) run with E_i*, E_c* (Eq. 20),
-    the measured E*, the paper's DEM E_c*, Eq. 18 at our V_i, and the % differences."""
+def e_am_source(source: str | None) -> str:
+    """Where a row's E*_AM came from, in one word: "measured" (Table 2, 1 Hz),
+    "back-calculated" (Eq. 18 inverted on the paper's DEM E_c*) or "user input"."""
+    if source == _SRC_TABLE2:
+        return "measured"
+    if source == _SRC_EQ18:
+        return "back-calculated"
+    return "user input"
+
+
+def table4_rows(modulus_rows: Sequence[Mapping[str, Any]],
+                own_c: Mapping[float, tuple[float, str]] | None = None) -> list[dict[str, Any]]:
+    """Table 4 side by side: each (mixture, frequency) run with E_i*, E_c* by Eq. 20 with
+    the paper's c = 3.909 and with ``own_c`` (frequency -> (c, where it came from): the
+    exponent our DEM fits on its own V_i sweep), the measured E*, the paper's DEM E_c*,
+    Eq. 18 at our V_i, and the % differences. ``e_am_source`` says whether the row's
+    E*_AM is measured (an independent prediction) or back-calculated from the paper's
+    DEM (a comparison with the paper's DEM). A run in which a bond broke (``elastic``
+    False) or that failed the quasi-static check gives no E_i* here (its value stays in
+    ``ours_ei_rejected_mpa``)."""
     from .correction import corrected_modulus, modulus_eq18
 
     out = []
     for r in modulus_rows:
         mix, f, v_i = r["mixture"], float(r["frequency_hz"]), float(r["aggregate_fraction"])
-        e_i = r["modulus_pa"]
+        raw = r["modulus_pa"]
+        elastic = r.get("elastic", True) is not False
+        qs = r.get("quasi_static", True) is not False
+        e_i = raw if (raw and elastic and qs) else None
         e_c = float(corrected_modulus(e_i, v_i)) if e_i else None
+        c_own, c_src = (own_c or {}).get(f, (None, None))
+        e_c_own = float(corrected_modulus(e_i, v_i, c=c_own)) if (e_i and c_own) else None
         key = (mix, int(f)) if f.is_integer() else None
         measured, paper = TABLE4.get(key, (None, None))
         spread = TABLE4_SPREAD.get(key)
+        src = e_am_source(r.get("matrix_modulus_source"))
         out.append({
             "mixture": mix, "frequency_hz": f,
             "matrix_modulus_mpa": r["matrix_modulus_pa"] / MPA,
+            "e_am_source": src,
             "matrix_modulus_source": r.get("matrix_modulus_source"),
             "aggregate_fraction": v_i,
             "ours_ei_mpa": e_i / MPA if e_i else None,
             "ours_ec_mpa": e_c / MPA if e_c else None,
+            "own_c": c_own, "own_c_from": c_src,
+            "ours_ec_own_c_mpa": e_c_own / MPA if e_c_own else None,
             "measured_e_mpa": measured, "measured_sd_mpa": spread[0] if spread else None,
             "paper_dem_ec_mpa": paper,
             "paper_printed_difference_percent": spread[4] if spread else None,
             "paper_eq18_at_our_vi_mpa": float(modulus_eq18(r["matrix_modulus_pa"], v_i)) / MPA,
             "ours_vs_measured_percent": percent_difference(e_c, measured * MPA if measured else None),
+            "ours_own_c_vs_measured_percent": percent_difference(e_c_own, measured * MPA if measured else None),
             "paper_vs_measured_percent": percent_difference(paper, measured),
             "ours_vs_paper_percent": percent_difference(e_c, paper * MPA if paper else None),
+            "ours_own_c_vs_paper_percent": percent_difference(e_c_own, paper * MPA if paper else None),
             "quasi_static": r.get("quasi_static"),
+            "elastic": r.get("elastic"),
+            "broken_bonds": r.get("broken_bonds"),
+            "ours_ei_rejected_mpa": (raw / MPA) if (raw and e_i is None) else None,
+            "static_difference_percent": r.get("static_difference_percent"),
+            "imbalance_instant_max": r.get("imbalance_instant_max"),
         })
     return out
 
 
-def table5_rows(strength_rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Table 5 side by side: S_i, S_c (Eq. 22), the measured ICS, the paper's DEM S_c,
-    Eq. 21 at our V_i, and the % differences (kPa, as Table 5)."""
+def table5_rows(strength_rows: Sequence[Mapping[str, Any]],
+                own_c: tuple[float, str] | None = None) -> list[dict[str, Any]]:
+    """Table 5 side by side: S_i, S_c (Eq. 22 with the paper's c = 0.655, and with
+    ``own_c`` = (c, where from): the exponent our DEM fits on its own V_i sweep), the
+    measured ICS, the paper's DEM S_c, Eq. 21 at our V_i, and the % differences (kPa,
+    as Table 5)."""
     from .correction import corrected_strength, strength_eq21
 
     out = []
     for r in strength_rows:
         mix, v_i, s_i = r["mixture"], float(r["aggregate_fraction"]), r["peak_stress_pa"]
         s_c = float(corrected_strength(s_i, v_i)) if s_i and s_i > 0 else None
+        c_own, c_src = own_c or (None, None)
+        s_c_own = float(corrected_strength(s_i, v_i, c=c_own)) if (s_i and s_i > 0 and c_own) else None
         measured, paper = TABLE5.get(mix, (None, None))
         spread = TABLE5_SPREAD.get(mix)
         eq21 = None
@@ -470,6 +512,10 @@ def table5_rows(strength_rows: Sequence[Mapping[str, Any]]) -> list[dict[str, An
             "mixture": mix, "aggregate_fraction": v_i,
             "ours_si_kpa": s_i / KPA if s_i else None,
             "ours_sc_kpa": s_c / KPA if s_c else None,
+            "own_c": c_own, "own_c_from": c_src,
+            "ours_sc_own_c_kpa": s_c_own / KPA if s_c_own else None,
+            "ours_own_c_vs_measured_percent": percent_difference(
+                s_c_own, measured * KPA if measured else None),
             "measured_ics_kpa": measured, "measured_sd_kpa": spread[0] if spread else None,
             "paper_dem_sc_kpa": paper,
             "paper_printed_difference_percent": spread[4] if spread else None,
@@ -514,7 +560,9 @@ def applied_calibration(cal) -> dict[str, Any]:
     belong to one run. The phase's factors for :func:`hmadem.micro.scaled` are
     (stiffness, strength, shear_strength): kn, ks; Sn and Ss; Ss alone (the two levers
     of sigma_c, hmadem.calibrate says why)."""
-    its = [i for i in cal.iterations if "error" in i]  # a failed run has none
+    # a failed run has no error; a rejected one (not quasi-static, or a bond broke in a
+    # modulus run) is never applied
+    its = [i for i in cal.iterations if "error" in i and not i.get("rejected")]
     mod = [i for i in its if i.get("target") == "modulus"]
     strg = [i for i in its if i.get("target") == "compressive_strength"]
     bm = min(mod, key=lambda i: abs(i["error"])) if mod else None
@@ -539,6 +587,12 @@ def applied_calibration(cal) -> dict[str, Any]:
         "strength_converged": cal.strength_converged,
         "target_poisson_ratio": cal.target_poisson_ratio,
         "poisson_ratio": cal.poisson_ratio,
+        # E and G: the lattice's nu is fixed by kn/ks, so matching E sets G
+        "matched": (cal.options or {}).get("match", "E"),
+        "target_shear_modulus_mpa": cal.target_modulus_pa / MPA / (2 * (1 + cal.target_poisson_ratio))
+        if cal.target_poisson_ratio is not None else None,
+        "shear_modulus_mpa": (bm["modulus_pa"] / MPA / (2 * (1 + bm["poisson_ratio"])))
+        if bm and bm.get("poisson_ratio") is not None else None,
         "modulus_within_2_percent": bool(bm and abs(bm["error"]) <= TARGET_CAL_MODULUS),
         "strength_within_5_percent": (bool(abs(bs["error"]) <= TARGET_CAL_STRENGTH) if bs else None),
         "scales_reported_by_calibrate": list(cal.scales),
@@ -561,10 +615,14 @@ def targets(cal_rows: Sequence[Mapping[str, Any]], t4: Sequence[Mapping[str, Any
     """The issue's targets with their outcome (None: not measured in this run)."""
     mod_ok = [r["modulus_within_2_percent"] for r in cal_rows]
     str_ok = [r["strength_within_5_percent"] for r in cal_rows if r["strength_within_5_percent"] is not None]
-    d4 = [r["ours_vs_measured_percent"] for r in t4 if r["ours_vs_measured_percent"] is not None]
-    p4 = [r["paper_vs_measured_percent"] for r in t4 if r["ours_vs_measured_percent"] is not None]
+    meas = [r for r in t4 if r.get("e_am_source") == "measured" and r["ours_vs_measured_percent"] is not None]
+    back = [r for r in t4 if r.get("e_am_source") != "measured" and r["ours_ec_mpa"] is not None]
+    d4 = [r["ours_vs_measured_percent"] for r in meas]
+    p4 = [r["paper_vs_measured_percent"] for r in meas]
+    o4 = [r["ours_own_c_vs_measured_percent"] for r in meas]
     d5 = [r["ours_vs_measured_percent"] for r in t5 if r["ours_vs_measured_percent"] is not None]
     mean4 = _mean_abs(d4)
+    rejected = [f"{r['mixture']} {r['frequency_hz']:g} Hz" for r in t4 if r["ours_ei_mpa"] is None]
     return {
         "calibration_modulus_within_2_percent": {
             "target": "every calibrated phase's E within 2 % of the lab value",
@@ -576,8 +634,22 @@ def targets(cal_rows: Sequence[Mapping[str, Any]], t4: Sequence[Mapping[str, Any
                                if r["strength_error_percent"] is not None},
             "met": all(str_ok) if str_ok else None},
         "modulus_mean_abs_difference": {
-            "target": "mean |E_c* - measured E*| / measured E* <= 15 % (Table 4)",
+            "target": "mean |E_c* - measured E*| / measured E* <= 15 % over the rows whose "
+                      "E*_AM is measured (Table 2, 1 Hz): the independent predictions",
             "value_percent": mean4, "paper_dem_value_percent": _mean_abs(p4), "n": len(d4),
+            "value_own_c_percent": _mean_abs(o4),
+            "rows": [f"{r['mixture']} {r['frequency_hz']:g} Hz" for r in meas],
+            "rejected_rows": rejected,
+            "comparison_with_paper_dem": {
+                "what": "rows whose E*_AM is back-calculated from the paper's DEM (Eq. 18 "
+                        "inverted on Table 4): a comparison with the paper's DEM, not a "
+                        "prediction of the measured E*",
+                "n": len(back),
+                "ours_vs_paper_dem_mean_abs_percent": _mean_abs(r["ours_vs_paper_percent"] for r in back),
+                "ours_own_c_vs_paper_dem_mean_abs_percent": _mean_abs(
+                    r["ours_own_c_vs_paper_percent"] for r in back),
+                "ours_vs_measured_mean_abs_percent": _mean_abs(r["ours_vs_measured_percent"] for r in back),
+                "paper_vs_measured_mean_abs_percent": _mean_abs(r["paper_vs_measured_percent"] for r in back)},
             "met": (mean4 <= 100 * TARGET_MODULUS_MEAN_ABS) if mean4 is not None else None},
         "strength_within_5_percent": {
             "target": "every S_c within 5 % of Table 5's measured ICS",
@@ -742,6 +814,7 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
     # 5. fraction sweep (Fig. 9) --------------------------------------------------------------
     t = time.perf_counter()
     sweep_rows: list[dict[str, Any]] = []
+    sweep_strength_rows: list[dict[str, Any]] = []
     if sweep_mix is not None:
         name = sweep_mix.name
         mod = {f: moduli[name][f][0] for f in options.fraction_sweep_frequencies_hz}
@@ -760,22 +833,37 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
                          matrix_modulus_source=moduli[name][r["frequency_hz"]][1])
                 say(f"    {r['frequency_hz']:g} Hz: E_i = {r['modulus_pa'] / MPA:.0f} MPa")
             sweep_rows += rows
+            if options.strength_tests and options.fraction_sweep_strength:
+                from . import protocols
+
+                res = protocols.uniaxial(model_dir, out / "fraction_sweep" / tag / "uniaxial",
+                                         overwrite=overwrite, progress=options.progress,
+                                         rate_m_s=options.compression_rate_m_s)
+                sweep_strength_rows.append({
+                    "mixture": name, "aggregate_fraction": vi, "target_fraction": v,
+                    "peak_stress_pa": float(res.peak_stress_pa), "strain_at_peak": res.strain_at_peak,
+                    "quasi_static": res.quasi_static, "imbalance_at_peak": res.imbalance_at_peak,
+                    "imbalance_instant_max": res.imbalance_instant_max,
+                    "broken_bonds": dict(res.broken_bonds or {}), "run_dir": res.run_dir})
+                say(f"    S_i = {res.peak_stress_pa / MPA:.3f} MPa")
     stage("fraction_sweep_s", t)
 
     # 6. tables, figures, report ----------------------------------------------------------------
     t = time.perf_counter()
     t3 = table3_rows(list(mixtures.values()), micro_as_run)
-    t4 = table4_rows(modulus_rows)
-    t5 = table5_rows(strength_rows)
-    mm = matrix_moduli_rows({m: moduli[m] for m in moduli}, lib)
     fit = _eq18_fits(modulus_rows, sweep_rows, options)
+    fit.update(_eq22_fit(strength_rows, sweep_strength_rows, options))
+    t4 = table4_rows(modulus_rows, own_c=_own_modulus_c(fit, options.frequencies_hz))
+    t5 = table5_rows(strength_rows, own_c=_own_strength_c(fit))
+    mm = matrix_moduli_rows({m: moduli[m] for m in moduli}, lib)
     result: dict[str, Any] = {
         "what": "hmadem reproduction of the paper's Tables 3-5 and Figs. 7-12",
         "options": options.to_dict(), "output_folder": str(out),
         "calibration_folder": str(cal_dir),
         "calibration": cal_rows, "models": models,
         "matrix_moduli": mm, "modulus_runs": modulus_rows, "strength_runs": strength_rows,
-        "fraction_sweep_runs": sweep_rows, "eq18_fit": fit,
+        "fraction_sweep_runs": sweep_rows, "fraction_sweep_strength_runs": sweep_strength_rows,
+        "eq18_fit": fit,
         "table3": t3, "table4": t4, "table5": t5,
     }
     _write_tables(out, result)
@@ -940,6 +1028,12 @@ def _modulus_runs(model_dir: Path, run_root: Path, mixture, moduli: Mapping[floa
     return [dict(r) for r in qe.rows]
 
 
+def _usable(r: Mapping[str, Any]) -> bool:
+    """A modulus run that may enter a fit or a table: a modulus, no bond broken,
+    quasi-static."""
+    return bool(r.get("modulus_pa")) and r.get("elastic") is not False and r.get("quasi_static") is not False
+
+
 def _eq18_fits(modulus_rows, sweep_rows, options: ReproduceOptions) -> dict[str, Any]:
     """Our DEM against Eq. 18's form: exp(c V) per frequency of the sweep mixture, and
     the full refit ln E = ln a + b ln E_am + c V over all modulus runs."""
@@ -952,13 +1046,13 @@ def _eq18_fits(modulus_rows, sweep_rows, options: ReproduceOptions) -> dict[str,
     per_f = {}
     for f in options.fraction_sweep_frequencies_hz:
         pts = [(r["aggregate_fraction"], r["modulus_pa"]) for r in list(modulus_rows) + list(sweep_rows)
-               if r["mixture"] == name and r["frequency_hz"] == f and r.get("modulus_pa")]
+               if r["mixture"] == name and r["frequency_hz"] == f and _usable(r)]
         if len({round(v, 6) for v, _ in pts}) >= 2:
             v, e = np.array(pts).T
             c, ln_a = np.polyfit(v, np.log(e), 1)
             per_f[f"{f:g}"] = {"c": float(c), "n": len(pts)}
     out["exponent_c_per_frequency"] = per_f
-    rows = [r for r in list(modulus_rows) + list(sweep_rows) if r.get("modulus_pa")]
+    rows = [r for r in list(modulus_rows) + list(sweep_rows) if _usable(r)]
     try:
         fit = fit_modulus_relation({"e_am_pa": [r["matrix_modulus_pa"] for r in rows],
                                     "v_i": [r["aggregate_fraction"] for r in rows],
@@ -968,6 +1062,43 @@ def _eq18_fits(modulus_rows, sweep_rows, options: ReproduceOptions) -> dict[str,
         out["refit"] = None
         out["refit_note"] = str(exc)
     return out
+
+
+def _own_modulus_c(fit: Mapping[str, Any], frequencies: Sequence[float]) -> dict[float, tuple[float, str]]:
+    """Eq. 20's exponent c per frequency as our DEM fits it: the sweep's exp(c V_i) at
+    that frequency; at a frequency the sweep did not test, the c of the refit of Eq. 18
+    over every modulus run."""
+    out: dict[float, tuple[float, str]] = {}
+    per = fit.get("exponent_c_per_frequency") or {}
+    refit = ((fit.get("refit") or {}).get("coefficients") or {}).get("c")
+    for f in frequencies:
+        v = per.get(f"{f:g}")
+        if v:
+            out[float(f)] = (float(v["c"]), f"our V_i sweep at {f:g} Hz ({v['n']} sections)")
+        elif refit is not None:
+            out[float(f)] = (float(refit), "refit of Eq. 18 over all our modulus runs")
+    return out
+
+
+def _eq22_fit(strength_rows, sweep_rows, options: ReproduceOptions) -> dict[str, Any]:
+    """Our DEM's S_i against V_i^c (Eq. 21's form) over the sweep mixture's sections."""
+    import numpy as np
+
+    name = options.fraction_sweep_mixture
+    pts = [(r["aggregate_fraction"], r["peak_stress_pa"]) for r in list(strength_rows) + list(sweep_rows)
+           if r["mixture"] == name and r.get("peak_stress_pa") and r.get("quasi_static") is not False]
+    if len({round(v, 6) for v, _ in pts}) < 2:
+        return {"strength_exponent_c": None}
+    v, sv = np.array(pts).T
+    c, _ = np.polyfit(np.log(v), np.log(sv), 1)
+    return {"strength_exponent_c": {"c": float(c), "n": len(pts), "paper": 0.655}}
+
+
+def _own_strength_c(fit: Mapping[str, Any]) -> tuple[float, str] | None:
+    v = fit.get("strength_exponent_c")
+    if not v:
+        return None
+    return float(v["c"]), f"our V_i sweep ({v['n']} sections)"
 
 
 def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[str]:
@@ -1037,7 +1168,9 @@ def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[s
     if fit.get("exponent_c_per_frequency"):
         cs = ", ".join(f"{f} Hz: c = {v['c']:.3g}" for f, v in fit["exponent_c_per_frequency"].items())
         notes.append(f"aggregate-fraction dependence of our DEM (Fig. 9): {cs} (Eq. 18: 3.909); "
-                     "Eqs. 19-22 correct with the paper's exponents regardless.")
+                     "Eqs. 20 and 22 are applied both with the paper's exponents and with these "
+                     "(Table 4's and Table 5's 'own c' columns), as the paper fitted its constants "
+                     "to its own DEM.")
     return notes
 
 
@@ -1067,7 +1200,8 @@ def _write_tables(out: Path, result: Mapping[str, Any]) -> None:
     _csv(out / "matrix_moduli.csv", result["matrix_moduli"])
     long = []
     for r in result["table4"]:
-        long.append({"table": "Table 4", "quantity": "dynamic modulus E*", "mixture": r["mixture"],
+        long.append({"table": "Table 4", "quantity": "dynamic modulus E*", "e_am_source": r["e_am_source"],
+                     "mixture": r["mixture"],
                      "frequency_hz": r["frequency_hz"], "aggregate_fraction": r["aggregate_fraction"],
                      "measured_mpa": r["measured_e_mpa"], "paper_dem_mpa": r["paper_dem_ec_mpa"],
                      "ours_raw_mpa": r["ours_ei_mpa"], "ours_corrected_mpa": r["ours_ec_mpa"],
@@ -1084,19 +1218,25 @@ def _write_tables(out: Path, result: Mapping[str, Any]) -> None:
                      "paper_vs_measured_percent": r["paper_vs_measured_percent"],
                      "ours_vs_paper_percent": r["ours_vs_paper_percent"]})
     _csv(out / "tables.csv", long,
-         ["table", "quantity", "mixture", "frequency_hz", "aggregate_fraction", "measured_mpa",
+         ["table", "quantity", "e_am_source", "mixture", "frequency_hz", "aggregate_fraction", "measured_mpa",
           "paper_dem_mpa", "ours_raw_mpa", "ours_corrected_mpa", "ours_vs_measured_percent",
           "paper_vs_measured_percent", "ours_vs_paper_percent"])
 
 
-_T4_COLUMNS_CSV = ("mixture", "frequency_hz", "matrix_modulus_mpa", "matrix_modulus_source",
-                   "aggregate_fraction", "ours_ei_mpa", "ours_ec_mpa", "measured_e_mpa",
+_T4_COLUMNS_CSV = ("mixture", "frequency_hz", "matrix_modulus_mpa", "e_am_source",
+                   "matrix_modulus_source",
+                   "aggregate_fraction", "ours_ei_mpa", "ours_ec_mpa", "own_c", "ours_ec_own_c_mpa",
+                   "measured_e_mpa",
                    "measured_sd_mpa", "paper_dem_ec_mpa", "paper_printed_difference_percent",
                    "paper_eq18_at_our_vi_mpa", "ours_vs_measured_percent",
-                   "paper_vs_measured_percent", "ours_vs_paper_percent", "quasi_static")
+                   "ours_own_c_vs_measured_percent",
+                   "paper_vs_measured_percent", "ours_vs_paper_percent", "ours_own_c_vs_paper_percent",
+                   "quasi_static", "imbalance_instant_max", "elastic", "ours_ei_rejected_mpa",
+                   "static_difference_percent")
 _T5_COLUMNS_CSV = ("mixture", "aggregate_fraction", "ours_si_kpa", "ours_sc_kpa", "measured_ics_kpa",
                    "measured_sd_kpa", "paper_dem_sc_kpa", "paper_printed_difference_percent",
-                   "paper_eq21_at_our_vi_kpa", "ours_vs_measured_percent",
+                   "paper_eq21_at_our_vi_kpa", "ours_vs_measured_percent", "own_c",
+                   "ours_sc_own_c_kpa", "ours_own_c_vs_measured_percent",
                    "paper_vs_measured_percent", "ours_vs_paper_percent", "strain_at_peak",
                    "quasi_static")
 
@@ -1271,8 +1411,16 @@ def _write_report(path: Path, result: Mapping[str, Any], figs: Mapping[str, tupl
                 val += (f"; {t['calibrations_from_cache']} of {len(result['calibration'])} "
                         "calibrations read from the cache (not timed)")
         else:
-            val = (f"{t['value_percent']:.1f} % over {t['n']} rows (the paper's DEM: "
-                   f"{t['paper_dem_value_percent']:.1f} %)" if t["value_percent"] is not None else "-")
+            val = (f"{t['value_percent']:.1f} % over the {t['n']} rows with measured E*_AM (the "
+                   f"paper's DEM: {t['paper_dem_value_percent']:.1f} %)" if t["value_percent"] is not None else "-")
+            if t.get("value_own_c_percent") is not None:
+                val += f"; with our own c: {t['value_own_c_percent']:.1f} %"
+            cmp_ = t.get("comparison_with_paper_dem") or {}
+            if cmp_.get("n"):
+                val += (f". Beside it, {cmp_['n']} rows with back-calculated E*_AM (a comparison with "
+                        f"the paper's DEM): ours vs paper DEM {cmp_['ours_vs_paper_dem_mean_abs_percent']:.1f} %")
+            if t.get("rejected_rows"):
+                val += f". Rejected (bond broken or not quasi-static): {', '.join(t['rejected_rows'])}"
         trows.append(f"<tr><td>{e(t['target'])}</td><td>{e(val)}</td>{verdict(t['met'])}</tr>")
     t3 = [dict(r, column=r["column"], unit=r["unit"]) for r in result["table3"]]
     fig_html = "\n".join(
@@ -1312,15 +1460,25 @@ wall time {result['wall_time_s']:.0f} s ({result['wall_time_s'] / 60:.1f} min) o
 <table><tr><th>target</th><th>this run</th><th>outcome</th></tr>{''.join(trows)}</table>
 <h2>Table 4: dynamic modulus E* (MPa)</h2>
 <p>E_i*: our DEM modulus of the section (150 microstrain load-unload, quasi-elastic: matrix
-modulus E*_AM(f)); E_c* = exp(3.909 (0.59 - V_i)) E_i* (Eqs. 19-20). Differences: 100 (x / reference - 1).</p>
+modulus E*_AM(f), bonds that cannot break); E_c* = exp(c (0.59 - V_i)) E_i* (Eqs. 19-20) with the
+paper's c = 3.909 and with our own c (fitted on our V_i sweep). Rows whose E*_AM is
+"back-calculated" (from the paper's DEM E_c*) compare our DEM with the paper's; only the
+"measured" rows are independent predictions of the measured E*. A run in which a bond broke
+or that failed the quasi-static check gives no E_i*. Differences: 100 (x / reference - 1).</p>
 {table(result['table4'], [("mixture", "mix", None), ("frequency_hz", "f (Hz)", "g"),
+                          ("e_am_source", "E*_AM source", None),
                           ("matrix_modulus_mpa", "E*_AM (MPa)", ".4g"), ("aggregate_fraction", "V_i", ".3f"),
                           ("measured_e_mpa", "measured E*", ".4g"), ("paper_dem_ec_mpa", "paper DEM E_c*", ".4g"),
                           ("ours_ei_mpa", "ours E_i*", ".4g"), ("ours_ec_mpa", "ours E_c*", ".4g"),
                           ("ours_vs_measured_percent", "ours vs measured (%)", "pct"),
                           ("paper_vs_measured_percent", "paper vs measured (%)", "pct"),
                           ("ours_vs_paper_percent", "ours vs paper DEM (%)", "pct"),
+                          ("own_c", "own c", ".3g"), ("ours_ec_own_c_mpa", "ours E_c* (own c)", ".4g"),
+                          ("ours_own_c_vs_measured_percent", "own c vs measured (%)", "pct"),
                           ("paper_eq18_at_our_vi_mpa", "Eq. 18 at our V_i", ".4g"),
+                          ("static_difference_percent", "DEM vs static (%)", "pct"),
+                          ("imbalance_instant_max", "max inst. imbalance", ".2g"),
+                          ("elastic", "elastic", None),
                           ("quasi_static", "quasi-static", None)])}
 <h2>Table 5: compressive strength (kPa)</h2>
 <p>S_i: peak stress of our DEM compression; S_c = (0.59 / V_i)^0.655 S_i (Eq. 22).</p>
@@ -1330,6 +1488,8 @@ modulus E*_AM(f)); E_c* = exp(3.909 (0.59 - V_i)) E_i* (Eqs. 19-20). Differences
                           ("ours_vs_measured_percent", "ours vs measured (%)", "pct"),
                           ("paper_vs_measured_percent", "paper vs measured (%)", "pct"),
                           ("ours_vs_paper_percent", "ours vs paper DEM (%)", "pct"),
+                          ("own_c", "own c", ".3g"), ("ours_sc_own_c_kpa", "ours S_c (own c)", ".4g"),
+                          ("ours_own_c_vs_measured_percent", "own c vs measured (%)", "pct"),
                           ("paper_eq21_at_our_vi_kpa", "Eq. 21 at our V_i", ".4g"),
                           ("strain_at_peak", "strain at peak", ".3g"), ("quasi_static", "quasi-static", None)])}
 <h2>Table 3: micro parameters</h2>
@@ -1346,7 +1506,9 @@ the calibration scales.</p>
         ("strength_scale", "S scale (Sn, Ss)", ".4g"), ("shear_strength_scale", "Ss scale", ".4g"),
         ("strength_mpa", "sigma_c (MPa)", ".4g"),
         ("strength_error_percent", "sigma_c error (%)", "pct"), ("strength_runs", "strength runs", "d"),
-        ("poisson_ratio", "nu lattice", ".3f"), ("target_poisson_ratio", "nu target", ".3g")])
+        ("poisson_ratio", "nu lattice", ".3f"), ("target_poisson_ratio", "nu target", ".3g"),
+        ("shear_modulus_mpa", "G lattice (MPa)", ".4g"), ("target_shear_modulus_mpa", "G = E/(2(1+nu)), Table 2 (MPa)", ".4g"),
+        ("matched", "matched", None)])
  if result['calibration'] else "<p class='na'>calibration off</p>"}
 <h2>Matrix moduli E*_AM per frequency</h2>
 <p>1 Hz: Table 2. 5 and 25 Hz: not in the paper; back-calculated so that Eq. 18 at V_o = 0.59

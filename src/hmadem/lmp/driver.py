@@ -472,6 +472,7 @@ def run_protocol(
         if resume and restart_from is not None:
             step0 = restart_from[1]
             _truncate_after(run_dir / "timeseries.txt", step0, "series")
+            _truncate_after(run_dir / "instant.txt", step0, "series")
             _truncate_after(run_dir / "broken_bonds.txt", step0, "broken")
             _truncate_after(run_dir / "particles.lammpstrj", step0, "dump")
             _truncate_after(run_dir / "bonds.dump", step0, "dump")

@@ -26,28 +26,140 @@ def _settings(settings, overrides: Mapping[str, Any]):
     return replace(settings, **overrides) if overrides else settings
 
 
+#: the largest number of runs the adaptive default rate makes (see run_and_record)
+MAX_RATE_ATTEMPTS = 3
+#: a rerun aims at this fraction of the imbalance limit (the imbalance is ~ linear in
+#: the plate speed: the force that accelerates the specimen, and the dashpot forces,
+#: scale with it)
+RATE_TARGET_FRACTION = 0.7
+
+
+def _static_check(model_dir, coeffs, strain: float) -> dict[str, Any] | None:
+    """The linear static plate test of the model (None when the model has no plates or
+    the solve fails: IDT disks, floating parts)."""
+    from .static import static_plate_test
+
+    try:
+        return static_plate_test(model_dir, strain=strain, coeffs=coeffs)
+    except (InputError, ValueError, RuntimeError, MemoryError):
+        return None
+
+
+def _figure(result: R.TestResult) -> float | None:
+    """The imbalance the run was judged on."""
+    if result.imbalance_instant_max is not None:
+        return result.imbalance_instant_max
+    return result.imbalance_at_peak
+
+
 def run_and_record(protocol: str, analyse: Callable[..., dict[str, Any]], model_dir, run_dir,
                    settings, *, resume: bool, overwrite: bool, coeffs, extra_vars,
                    overrides: Mapping[str, Any], analyse_kw: Mapping[str, Any] | None = None,
-                   ) -> R.TestResult:
-    from ..io import write_json
-    from ..lmp.driver import mpi_rank, run_protocol
+                   adapt_rate: bool = True) -> R.TestResult:
+    """Run ``protocol``, analyse it, write results.json.
+
+    The plate speed: a given ``rate_m_s`` is used as it is. Otherwise the run starts at
+    the driver's default (DEFAULT_RATE_M_S) and, when ``adapt_rate`` and the run fails
+    its quasi-static check, is run again at the speed that brings the imbalance it was
+    judged on to RATE_TARGET_FRACTION of the limit (the imbalance is about linear in the
+    speed; at least halved, at most MAX_RATE_ATTEMPTS runs). run.json's ``rate_choice``
+    records every attempt, with the model's wave speed and fundamental period from the
+    linear static solve (how often the instantaneous forces were sampled per period).
+    """
+    from ..lmp.driver import DEFAULT_RATE_M_S
 
     s = _settings(settings, overrides)
+    static = None
+    if protocol in ("uniaxial", "modulus") and not resume:
+        static = _static_check(model_dir, coeffs, s.target_strain if protocol == "modulus" else 1e-4)
+    given = s.rate_m_s is not None
+    choice: dict[str, Any] = {
+        "fixed_default_m_s": DEFAULT_RATE_M_S[protocol],
+        "how": "given by the user" if given else "the fixed default, adapted when it fails the check",
+        "wave_speed_m_s": (static or {}).get("wave_speed_m_s"),
+        "fundamental_period_s": (static or {}).get("fundamental_period_s"),
+        "attempts": [],
+    }
+    rate = s.rate_m_s or DEFAULT_RATE_M_S[protocol]
+    attempts = 1 if (given or resume or not adapt_rate) else MAX_RATE_ATTEMPTS
+    for n in range(attempts):
+        result = _run_once(protocol, analyse, model_dir, run_dir, replace(s, rate_m_s=rate),
+                           resume=resume, overwrite=overwrite or n > 0, coeffs=coeffs,
+                           extra_vars=extra_vars, analyse_kw=analyse_kw, static=static,
+                           choice=choice)
+        fig = _figure(result)
+        choice["attempts"].append({"rate_m_s": rate, "imbalance": fig,
+                                   "quasi_static": result.quasi_static,
+                                   "basis": result.quasi_static_basis,
+                                   "modulus_pa": result.modulus_pa,
+                                   "peak_stress_pa": result.peak_stress_pa})
+        if result.quasi_static or result.quasi_static is None or fig is None or n + 1 == attempts:
+            break
+        # keep the rejected run beside the new one (evidence of the rate choice)
+        from ..lmp.driver import mpi_rank
+
+        kept = Path(f"{Path(run_dir).resolve()}.rejected-{n + 1}")
+        if mpi_rank() == 0:
+            import shutil
+
+            shutil.rmtree(kept, ignore_errors=True)
+            Path(run_dir).resolve().rename(kept)
+        choice["attempts"][-1]["run_dir"] = str(kept)
+        rate = float(f"{rate * min(0.5, RATE_TARGET_FRACTION * R.MAX_IMBALANCE / fig):.3g}")
+    choice["rate_m_s"] = rate
+    if len(choice["attempts"]) > 1:
+        choice["how"] = (f"the fixed default {DEFAULT_RATE_M_S[protocol]:g} m/s failed the "
+                         f"quasi-static check; adapted to {rate:g} m/s in "
+                         f"{len(choice['attempts'])} runs")
+    return _finish(protocol, run_dir, result, choice)
+
+
+def _finish(protocol: str, run_dir, result: R.TestResult, choice: Mapping[str, Any]) -> R.TestResult:
+    import json
+
+    from ..io import write_json
+    from ..lmp.driver import mpi_rank
+
+    if mpi_rank() != 0:
+        return result
+    rj = Path(run_dir) / "run.json"
+    record = json.loads(rj.read_text()) if rj.is_file() else {}
+    record["rate_choice"] = dict(choice)
+    write_json(rj, record)
+    extra = dict(result.extra)
+    extra["rate_choice"] = dict(choice)
+    result = replace(result, extra=extra)
+    write_json(Path(run_dir) / "results.json", result.to_dict())
+    return result
+
+
+def _run_once(protocol, analyse, model_dir, run_dir, s, *, resume, overwrite, coeffs,
+              extra_vars, analyse_kw, static, choice) -> R.TestResult:
+    from ..lmp.driver import mpi_rank, run_protocol
+
     rec = run_protocol(protocol, model_dir, run_dir, s, resume=resume, overwrite=overwrite,
                        coeffs=coeffs, extra_vars=extra_vars)
     if mpi_rank() != 0:  # rank 0 reads the series and analyses it (see RunRecord)
         return R.TestResult(protocol=protocol, run_dir=str(Path(run_dir).resolve()),
                             **R.run_facts(rec.info))
-    values = analyse(rec.timeseries, rec.info, **(analyse_kw or {}))
+    kw = dict(analyse_kw or {})
+    kw["instant"] = R.read_instant(Path(run_dir) / "instant.txt")
+    values = analyse(rec.timeseries, rec.info, **kw)
     extra = dict(values.pop("extra", {}))
     extra["timestep"] = rec.info.get("timestep")
     extra["deck"] = rec.info.get("deck")
-    result = R.TestResult(protocol=protocol, run_dir=str(Path(run_dir).resolve()),
-                          **values, **R.run_facts(rec.info), extra=extra)
-    if mpi_rank() == 0:
-        write_json(Path(run_dir) / "results.json", result.to_dict())
-    return result
+    period = choice.get("fundamental_period_s")
+    dt, nev, nout = rec.info.get("dt_s"), rec.info.get("nevery"), rec.info.get("nout")
+    if period and dt and nev:
+        values["samples_per_period"] = period / (dt * nev)
+        extra["row_fraction_of_period"] = dt * (nout or 0) / period
+    if protocol == "modulus" and static is not None:
+        extra["static"] = {k: v for k, v in static.items() if k != "model_dir"}
+        values["static_modulus_pa"] = static["modulus_pa"]
+        if values.get("modulus_pa"):
+            values["static_difference_percent"] = 100.0 * (values["modulus_pa"] / static["modulus_pa"] - 1.0)
+    return R.TestResult(protocol=protocol, run_dir=str(Path(run_dir).resolve()),
+                        **values, **R.run_facts(rec.info), extra=extra)
 
 
 def model_geometry(model_dir: str | os.PathLike) -> dict[str, Any]:

@@ -22,7 +22,7 @@ FIT_WINDOW = (0.05, 0.5)
 
 def analyse_idt(df, info: Mapping[str, Any], *, diameter_m: float, strip_width_m: float,
                 thickness_m: float, gauge_m: float, max_imbalance: float = R.MAX_IMBALANCE,
-                window: tuple[float, float] = FIT_WINDOW) -> dict[str, Any]:
+                window: tuple[float, float] = FIT_WINDOW, instant=None) -> dict[str, Any]:
     """ITS, ICS, E (Eq. 1) and nu of an IDT series (load = mean of the strip forces).
 
     E and nu come from the slopes of D_V and D_H against the load on the loading
@@ -66,7 +66,8 @@ def analyse_idt(df, info: Mapping[str, Any], *, diameter_m: float, strip_width_m
         warnings.append("fewer than 3 rows on the loading branch: no Eq. 1 modulus")
     out["idt_modulus_pa"] = e
     out["idt_poisson_ratio"] = nu
-    out.update(R.quasi_static_metrics(df, peak=i, column="load_n", max_imbalance=max_imbalance))
+    out.update(R.quasi_static_metrics(df, peak=i, column="load_n", max_imbalance=max_imbalance,
+                                      instant=instant))
     if not out["quasi_static"]:
         warnings.append(
             f"imbalance at the peak {100 * (out['imbalance_at_peak'] or float('nan')):.3g} % > "

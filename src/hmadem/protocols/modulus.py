@@ -16,7 +16,7 @@ FIT_WINDOW = (0.2, 0.8)
 
 
 def analyse_modulus(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX_IMBALANCE,
-                    window: tuple[float, float] = FIT_WINDOW) -> dict[str, Any]:
+                    window: tuple[float, float] = FIT_WINDOW, instant=None) -> dict[str, Any]:
     """Loading- and unloading-branch moduli of a cycle series.
 
     The loading branch is the rows before the reversal (``info['deck']['t_reverse_s']``;
@@ -51,18 +51,32 @@ def analyse_modulus(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX
         "broken_bonds": dict(info.get("broken_bonds_end") or R.broken_counts(df, len(df) - 1)),
         "broken_bonds_at_peak": R.broken_counts(df, ip),
     }
-    # quasi-static checks over the loading branch, at the top of the cycle
-    out.update(R.quasi_static_metrics(df, peak=ip, max_imbalance=max_imbalance))
+    # quasi-static checks: rows at the top of the cycle (second figure); the run is
+    # judged on the instantaneous imbalance over the fitted window (the plate moves
+    # there; at the reversal it is at rest)
+    win = None
+    if len(rows) >= 2:
+        tr = rows["time_s"].to_numpy()
+        half = 0.5 * float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+        win = (float(tr[0]) - half, float(tr[-1]) + half)
+    out.update(R.quasi_static_metrics(df, peak=ip, max_imbalance=max_imbalance,
+                                      instant=instant, window_s=win))
     warnings = []
     if not out["quasi_static"]:
+        fig = out.get("imbalance_instant_max")
+        what = ("largest instantaneous imbalance over the fitted window" if fig is not None
+                else "imbalance at the peak")
+        fig = fig if fig is not None else out["imbalance_at_peak"]
         warnings.append(
-            f"imbalance at the peak {100 * (out['imbalance_at_peak'] or float('nan')):.3g} % > "
+            f"{what} {100 * (fig if fig is not None else float('nan')):.3g} % > "
             f"{100 * max_imbalance:g} %: not quasi-static; lower rate_m_s")
     if fit is None:
         warnings.append("fewer than 3 rows on the loading branch: no modulus")
-    if out["broken_bonds"].get("total", 0):
-        warnings.append(f"{out['broken_bonds']['total']} bond(s) broke during the cycle: the "
-                        "modulus is not purely elastic")
+    out["elastic"] = not out["broken_bonds"].get("total", 0)
+    if not out["elastic"]:
+        warnings.append(f"{out['broken_bonds']['total']} bond(s) broke during the cycle "
+                        f"({', '.join(f'{k} {v}' for k, v in out['broken_bonds'].items() if k != 'total')}): "
+                        "the modulus is not elastic")
     out["warnings"] = tuple(warnings)
     out["extra"] = {"fit_window_fraction_of_peak_strain": list(window),
                     "loading_rows": int(len(rows)), "unloading_rows": int(len(unload)),

@@ -12,6 +12,14 @@ Quasi-static checks (:func:`quasi_static_metrics`):
   stress exceeds ``loaded_fraction`` of the peak: below that the ratio of two small
   forces means nothing). A run is flagged when the imbalance at the peak exceeds
   ``max_imbalance`` (default 2 %).
+- the *instantaneous* imbalance (``instant.txt``, the plate forces sampled every
+  ``inst_every`` steps with no averaging; the rows are window averages of about half
+  the specimen's fundamental period, which can halve an oscillation): its maximum
+  over the rows that matter (``imbalance_instant_max``) is the figure the run is
+  judged on when the file exists -- over the fitted window for the modulus test,
+  over the loaded part of the loading branch up to the peak for a compression
+  (``quasi_static_basis`` says which figure decided). The row figures stay as
+  second figures.
 - ``ke_ratio`` = kinetic energy / stored energy, with the stored energy estimated as
   F_top d / 2 (exact for a linear elastic specimen with its plate contacts, and for
   one damaged by bond breaking, which unloads to the origin).
@@ -64,6 +72,13 @@ class TestResult:
     imbalance_at_peak: float | None = None
     imbalance_mean: float | None = None
     imbalance_max: float | None = None
+    imbalance_instant_max: float | None = None
+    imbalance_instant_samples: int | None = None
+    samples_per_period: float | None = None
+    quasi_static_basis: str | None = None
+    static_modulus_pa: float | None = None
+    static_difference_percent: float | None = None
+    elastic: bool | None = None
     ke_ratio_at_peak: float | None = None
     ke_ratio_max: float | None = None
     quasi_static: bool | None = None
@@ -135,10 +150,55 @@ def peak_row(df, column: str = "stress_pa") -> int:
     return int(np.nanargmax(df[column].to_numpy()))
 
 
+INSTANT_COLUMNS = ("step", "time_s", "strain_plate", "force_top_n", "force_bottom_n",
+                   "stress_pa", "ke_j")
+
+
+def read_instant(path) -> Any:
+    """instant.txt of a run (lammps_inputs/output.in) as a DataFrame with ``imbalance``;
+    None when the file is missing or empty (runs of older decks)."""
+    import pandas as pd
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.is_file() or p.stat().st_size == 0:
+        return None
+    df = pd.read_csv(p, sep=r"\s+", comment="#", header=None, names=list(INSTANT_COLUMNS),
+                     engine="python")
+    if not len(df):
+        return None
+    df = df.drop_duplicates(subset="step", keep="last").sort_values("step").reset_index(drop=True)
+    mean = 0.5 * (df["force_top_n"] + df["force_bottom_n"])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        df["imbalance"] = np.where(mean.abs() > 0,
+                                   (df["force_top_n"] - df["force_bottom_n"]).abs() / mean.abs(),
+                                   np.nan)
+    return df
+
+
+def instant_imbalance(inst, t0: float, t1: float, *, min_stress: float = 0.0) -> tuple[float | None, int]:
+    """(max instantaneous imbalance, samples) of the samples with t0 <= time <= t1 and
+    stress >= ``min_stress`` (below a fraction of the load the ratio of two small forces
+    means nothing)."""
+    if inst is None:
+        return None, 0
+    t = inst["time_s"].to_numpy()
+    sel = (t >= t0) & (t <= t1) & (inst["stress_pa"].to_numpy() >= min_stress)
+    v = inst["imbalance"].to_numpy()[sel]
+    v = v[np.isfinite(v)]
+    return (float(v.max()) if len(v) else None), int(len(v))
+
+
 def quasi_static_metrics(df, *, peak: int | None = None, column: str = "stress_pa",
                          loaded_fraction: float = LOADED_FRACTION,
-                         max_imbalance: float = MAX_IMBALANCE) -> dict[str, Any]:
-    """Imbalance and kinetic/stored energy at the peak and over the loaded rows."""
+                         max_imbalance: float = MAX_IMBALANCE, instant=None,
+                         window_s: tuple[float, float] | None = None) -> dict[str, Any]:
+    """Imbalance and kinetic/stored energy at the peak and over the loaded rows.
+
+    With ``instant`` (:func:`read_instant`), the run is judged on the largest
+    instantaneous imbalance over ``window_s`` (t0, t1) -- by default the loaded part of
+    the loading branch up to the peak (stress >= ``loaded_fraction`` x peak); else on the
+    row average at the peak."""
     i = peak_row(df, column) if peak is None else peak
     s = df[column].to_numpy()
     rows = np.arange(len(df)) <= i
@@ -159,6 +219,24 @@ def quasi_static_metrics(df, *, peak: int | None = None, column: str = "stress_p
     }
     out["quasi_static"] = bool(out["imbalance_at_peak"] is not None
                                and out["imbalance_at_peak"] <= max_imbalance)
+    out["quasi_static_basis"] = "row average at the peak"
+    if instant is not None:
+        t = df["time_s"].to_numpy()
+        if window_s is None:
+            first = np.flatnonzero(loaded)
+            # a row averages the window ending at its time: start one row earlier
+            t_lo = float(t[first[0] - 1]) if len(first) and first[0] > 0 else float(t[0])
+            # instant.txt carries stress_pa whatever ``column`` is
+            window_s = (t_lo, float(t[i]))
+            min_stress = loaded_fraction * float(df["stress_pa"].iloc[i])
+        else:
+            min_stress = 0.0
+        m, n = instant_imbalance(instant, *window_s, min_stress=min_stress)
+        out["imbalance_instant_max"], out["imbalance_instant_samples"] = m, n
+        if m is not None:
+            out["quasi_static"] = bool(m <= max_imbalance)
+            out["quasi_static_basis"] = ("max instantaneous imbalance over "
+                                         f"t = {window_s[0]:.6g}..{window_s[1]:.6g} s ({n} samples)")
     return out
 
 

@@ -98,6 +98,11 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
     e_ax = -(uy[hi].mean() - uy[lo].mean()) / lv0
     e_lat = (ux[right].mean() - ux[left].mean()) / lh0
     stress = 0.5 * (abs(f_top) + abs(f_bot)) / (width * md.thickness_m)
+    util = bond_utilisation(m, springs, u)
+    mass = float(m.masses[spec].sum())
+    rho = mass / (width * h0 * md.thickness_m)
+    e_plate = stress / strain
+    wave = math.sqrt(e_plate / rho) if e_plate > 0 and rho > 0 else None
     return {
         "modulus_pa": stress / e_ax,
         "modulus_plate_pa": stress / strain,
@@ -112,4 +117,53 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
         "strain_lateral": e_lat,
         "n_pins": int(len(pins)),
         "model_dir": str(Path(model_dir).resolve()),
+        # the bonds' break criterion on the linear solution (None: unknown bond style)
+        "bonds_past_threshold": util["past"],
+        "max_break_index": util["max"],
+        "first_break_strain": (strain / util["max"]) if util["max"] else None,
+        # the specimen as a bar between two held plates: c = sqrt(E_plate / rho),
+        # fundamental axial period 2 H / c
+        "density_kg_m3": rho,
+        "wave_speed_m_s": wave,
+        "fundamental_period_s": (2.0 * h0 / wave) if wave else None,
     }
+
+
+#: bond types of hmadem models
+_BOND_NAMES = {1: "aggregate", 2: "matrix", 3: "interface"}
+
+
+def bond_utilisation(m, springs, u: np.ndarray) -> dict[str, Any]:
+    """How close each bond of the linear solution ``u`` is to breaking.
+
+    For LAMMPS's bpm/rotational (bond_coeff with fcr, fcs, tcb): the break index is
+    Fr / Fcr + |Fs| / Fcs + |Tb| / Tcb with Fr signed (tension positive), the linear sum
+    the bond style breaks on at 1. The linear solution scales with the imposed strain,
+    so the strain of the first break is strain / max index. Returns ``past`` (bonds
+    with index > 1, by type name, and ``total``) and ``max`` (the largest index); both
+    None when the coefficients carry no strengths (another bond style)."""
+    bonds = np.sort(np.asarray(m.bonds, dtype=np.int64).reshape(-1, 2), axis=1)
+    if not len(bonds):
+        return {"past": {}, "max": None}
+    fcr, fcs, tcb = (np.full(len(bonds), np.nan) for _ in range(3))
+    kr, ks, kb = (np.zeros(len(bonds)) for _ in range(3))
+    for t in np.unique(m.bond_types):
+        c = springs.bond.get(int(t), {})
+        if not all(k in c for k in ("fcr", "fcs", "tcb")):
+            return {"past": None, "max": None}
+        sel = m.bond_types == t
+        fcr[sel], fcs[sel], tcb[sel] = c["fcr"], c["fcs"], c["tcb"]
+        kr[sel], ks[sel], kb[sel] = c["kr"], c["ks"], c.get("kb", 0.0)
+    a, b = bonds[:, 0], bonds[:, 1]
+    d = m.positions[a] - m.positions[b]
+    length = np.linalg.norm(d, axis=1)
+    nx, ny = d[:, 0] / length, d[:, 1] / length
+    ua, ub = u.reshape(-1, 3)[a], u.reshape(-1, 3)[b]
+    du = ua - ub
+    elong = nx * du[:, 0] + ny * du[:, 1]
+    slip = -ny * du[:, 0] + nx * du[:, 1] - m.radii[a] * ua[:, 2] - m.radii[b] * ub[:, 2]
+    bend = ua[:, 2] - ub[:, 2]
+    index = kr * elong / fcr + np.abs(ks * slip) / fcs + np.abs(kb * bend) / tcb
+    past = {name: int(np.sum((index > 1.0) & (m.bond_types == t))) for t, name in _BOND_NAMES.items()}
+    past["total"] = int(sum(past.values()))
+    return {"past": past, "max": float(index.max())}

@@ -13,7 +13,7 @@ MODULUS_WINDOW = (0.1, 0.5)
 
 
 def analyse_uniaxial(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX_IMBALANCE,
-                     window: tuple[float, float] = MODULUS_WINDOW) -> dict[str, Any]:
+                     window: tuple[float, float] = MODULUS_WINDOW, instant=None) -> dict[str, Any]:
     """Peak stress, strain at peak, tangent modulus and Poisson's ratio of the
     loading branch (rows before the peak with stress in ``window`` x peak and fewer than
     1 % of the bonds broken), and the quasi-static checks, from a uniaxial time series."""
@@ -34,11 +34,15 @@ def analyse_uniaxial(df, info: Mapping[str, Any], *, max_imbalance: float = R.MA
     out["modulus_pa"] = fit[0] if fit else None
     out["modulus_plate_pa"] = fit_p[0] if fit_p else None
     out["poisson_ratio"] = nu[0] if nu else None
-    out.update(R.quasi_static_metrics(df, peak=i, max_imbalance=max_imbalance))
+    out.update(R.quasi_static_metrics(df, peak=i, max_imbalance=max_imbalance, instant=instant))
     warnings = []
     if not out["quasi_static"]:
+        fig = out.get("imbalance_instant_max")
+        what = ("largest instantaneous imbalance up to the peak" if fig is not None
+                else "imbalance at the peak")
+        fig = fig if fig is not None else out["imbalance_at_peak"]
         warnings.append(
-            f"imbalance at the peak {100 * (out['imbalance_at_peak'] or float('nan')):.3g} % > "
+            f"{what} {100 * (fig if fig is not None else float('nan')):.3g} % > "
             f"{100 * max_imbalance:g} %: not quasi-static; lower rate_m_s")
     if fit is None:
         warnings.append("fewer than 3 rows on the loading branch: no modulus (lower row_strain)")
