@@ -31,12 +31,14 @@ RATES = {"limestone": (0.05, 0.2)}
 STRENGTH = ("ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5")
 
 
-def options_for(name: str, particles: int, radius_m: float = 0.25e-3, max_iterations: int = 6):
+def options_for(name: str, particles: int, radius_m: float = 0.25e-3, max_iterations: int = 6,
+                modulus_method: str = "static", match: str = "E"):
     from hmadem.calibrate import CalibrationOptions
 
     rates = RATES.get(name)
     return CalibrationOptions(
         n_particles=particles, radius=radius_m, max_iterations=max_iterations,
+        modulus_method=modulus_method, match=match,
         calibrate_strength=name in STRENGTH,
         modulus_settings={"rate_m_s": rates[0]} if rates else {},
         strength_settings={"rate_m_s": rates[1]} if rates else {})
@@ -54,6 +56,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--radius-mm", type=float, default=0.5,
                     help="disk radius, mm (default 0.5: the reproduction's models)")
     ap.add_argument("--max-iterations", type=int, default=6)
+    ap.add_argument("--modulus-method", choices=("static", "dem"), default="static",
+                    help="iterate the stiffness on the static solve (then one DEM check run) "
+                         "or on DEM runs")
+    ap.add_argument("--match", choices=("E", "G", "compromise"), default="E",
+                    help="what the stiffness matches (hmadem.calibrate.CalibrationOptions)")
     ap.add_argument("--materials", nargs="+", default=list(MATERIALS))
     ap.add_argument("--write", action="store_true",
                     help="write src/hmadem/data/calibrations.json from the results")
@@ -63,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.materials:
         t0 = time.perf_counter()
         cals[name] = calibrate(name, args.cache, options=options_for(name, args.particles, args.radius_mm * 1e-3,
-                                                   args.max_iterations),
+                                                   args.max_iterations, args.modulus_method,
+                                                   args.match),
                                log=lambda line: print(line, flush=True), progress=False)
         times[name] = time.perf_counter() - t0
     print(f"\n{'material':<12} {'k scale':>8} {'S scale':>8} {'Ss scale':>8} {'E err %':>8} "
@@ -92,7 +100,8 @@ def main(argv: list[str] | None = None) -> int:
             "date": datetime.date.today().isoformat(),
             "command": "python workflows/calibrate_presets.py --write "
                        f"--particles {args.particles} --radius-mm {args.radius_mm:g} "
-                       f"--max-iterations {args.max_iterations}",
+                       f"--max-iterations {args.max_iterations} --modulus-method "
+                       f"{args.modulus_method} --match {args.match}",
             "calibrations": data,
         })
         print(f"wrote {out}")

@@ -93,6 +93,10 @@ class CalibrationOptions:
     matrices), "G" (the lattice's G is the material's, its E (1 + nu_lattice) / (1 + nu)
     times the material's, 0.8x), or "compromise" (the geometric mean of the two targets:
     both off by the same factor, about 1.12).
+    modulus_method: "dem" iterates the stiffness scale on DEM modulus runs; "static" on
+    the exact linear static plate test of the same specimen (seconds; a quasi-static
+    DEM run equals it within 0.2 %), followed, with ``dem_check``, by one DEM modulus
+    run at the final scale, recorded with its difference from the static solution.
     """
 
     n_particles: int = 5000
@@ -105,8 +109,13 @@ class CalibrationOptions:
     modulus_settings: Mapping[str, Any] = field(default_factory=dict)
     strength_settings: Mapping[str, Any] = field(default_factory=dict)
     match: str = "E"
+    modulus_method: str = "dem"
+    dem_check: bool = True
 
     def __post_init__(self) -> None:
+        if self.modulus_method not in ("dem", "static"):
+            raise InputError(f"CalibrationOptions(): modulus_method must be 'dem' or 'static', "
+                             f"got {self.modulus_method!r}")
         if self.match not in MATCH_CHOICES:
             raise InputError(f"CalibrationOptions(): match must be one of {MATCH_CHOICES}, got {self.match!r}")
         if not (isinstance(self.n_particles, int) and self.n_particles >= 50):
@@ -271,7 +280,30 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
     k, e, nu = 1.0, math.nan, None
     modulus_ok = False
     accepted = None
-    for n in range(options.max_iterations):
+    if options.modulus_method == "static":
+        from .protocols.static import static_plate_test
+
+        for n in range(options.max_iterations):
+            model_dir = folder / f"model-static-{n}"
+            shutil.rmtree(model_dir, ignore_errors=True)
+            _write(model_dir, assembly, scaled(micro0, stiffness=k), mixture)
+            st = static_plate_test(model_dir)
+            e, nu = float(st["modulus_pa"]), float(st["poisson_ratio"])
+            target_e = modulus_target(material.elastic_modulus, material.poisson_ratio, nu, options.match)
+            err = e / target_e - 1.0
+            iterations.append({"target": "modulus", "method": "static", "stiffness_scale": k,
+                               "strength_scale": 1.0, "shear_strength_scale": 1.0,
+                               "modulus_pa": e, "error": err, "poisson_ratio": nu})
+            say(f"{material.name}: static modulus {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
+                f"({100 * err:+.2f} %)")
+            accepted = (k, e, nu)
+            if abs(err) <= 0.1 * options.modulus_tol:
+                modulus_ok = True
+                break
+            k *= target_e / e  # E is linear in k: one step is exact
+    dem_runs = range(options.max_iterations) if options.modulus_method == "dem" else (
+        range(1) if options.dem_check else range(0))
+    for n in dem_runs:
         res, rejected = run("modulus", k, 1.0, n)
         e, nu = float(res.modulus_pa), res.poisson_ratio
         target_e = modulus_target(material.elastic_modulus, material.poisson_ratio, nu, options.match)
@@ -291,6 +323,10 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
             f"({100 * err:+.2f} %)" + ("" if ok else " REJECTED (not quasi-static or a bond broke)"))
         if not ok:
             continue
+        if options.modulus_method == "static":  # the check run: recorded, k stays
+            modulus_ok = modulus_ok and abs(err) <= options.modulus_tol
+            accepted = (k, e, nu)
+            break
         accepted = (k, e, nu)
         if abs(err) <= options.modulus_tol:
             modulus_ok = True

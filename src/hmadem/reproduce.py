@@ -93,10 +93,13 @@ class ReproduceOptions:
 
     radius_m: disk radius (paper 0.127 mm; 0.5 mm keeps the whole run near 20 minutes
     on 2 cores). calibrate: apply single-phase calibrations; calibration_source:
-    "bundled" by default (hmadem's own, made at the paper's 5,000-disk specimens by
-    workflows/calibrate_presets.py: about 40 minutes on 2 cores, so not redone here);
-    None runs them here (cached in calibration_dir, default OUTDIR/calibration) with
-    calibration_particles disks of radius_m, at most calibration_max_iterations runs
+    "bundled" by default (hmadem's own, made by workflows/calibrate_presets.py at the
+    models' R = 0.5 mm and about their disk count, 1,459: the strength of a regular
+    lattice depends on its size in disks; the stiffness is iterated on the static solve
+    and checked by one DEM run); None runs them here (cached in calibration_dir, default
+    OUTDIR/calibration) with
+    calibration_particles disks of radius_m (1,459: the default section's count at
+    0.5 mm), at most calibration_max_iterations runs
     per target; "bundled" (hmadem's own, src/hmadem/data/calibrations.json) or a folder
     of finished calibrations (hmadem calibrate --cache DIR) applies those instead, as
     they are (whatever R they were made at); the strength is
@@ -136,7 +139,7 @@ class ReproduceOptions:
     calibrate: bool = True
     calibration_source: str | None = "bundled"
     calibration_dir: str | None = None
-    calibration_particles: int = 1000
+    calibration_particles: int = 1459
     calibration_max_iterations: int = 3
     calibrate_strength_kinds: tuple[str, ...] = ("matrix",)
     strength_tests: bool = True
@@ -564,6 +567,8 @@ def applied_calibration(cal) -> dict[str, Any]:
     # modulus run) is never applied
     its = [i for i in cal.iterations if "error" in i and not i.get("rejected")]
     mod = [i for i in its if i.get("target") == "modulus"]
+    # a DEM modulus run (the check of a static calibration) reports what the runs give
+    mod = [i for i in mod if i.get("method") != "static"] or mod
     strg = [i for i in its if i.get("target") == "compressive_strength"]
     bm = min(mod, key=lambda i: abs(i["error"])) if mod else None
     bs = min(strg, key=lambda i: abs(i["error"])) if strg else None
@@ -937,6 +942,7 @@ def _calibrations(mixes, cal_dir: Path, options: ReproduceOptions, say,
         materials = {}
     for name, material in materials.items():
         opts = CalibrationOptions(n_particles=options.calibration_particles, radius=options.radius_m,
+                                  modulus_method="static",
                                   max_iterations=options.calibration_max_iterations,
                                   calibrate_strength=material.kind in options.calibrate_strength_kinds)
         cached = (cal_dir / f"{name}-{calibration_key(material, opts)}" / "calibration.json").is_file()

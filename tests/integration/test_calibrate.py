@@ -104,3 +104,23 @@ def test_load_calibrations_from_a_cache_and_bundled(tmp_path):
         assert all("run_dir" not in it for it in c.iterations)
     scales = calibrated_scales(bundled, load_library().mixture("ac5_cnf1_5"))
     assert scales["matrix"] == bundled["ac5_cnf1_5"].scales
+
+
+def test_static_calibration_with_dem_check_and_rejection(tmp_path):
+    """Issue 14: the stiffness iterated on the static solve lands in one step; the DEM
+    check run is elastic and within 1 % of static; a run failing the quasi-static check
+    (a plate far too fast) is rejected and run again slower, never applied."""
+    opts = CalibrationOptions(n_particles=150, calibrate_strength=False, max_iterations=3,
+                              modulus_method="static", modulus_settings={"rate_m_s": 0.2})
+    cal = calibrate("ac5_neat", tmp_path, options=opts, progress=False)
+    static = [i for i in cal.iterations if i.get("method") == "static"]
+    dem = [i for i in cal.iterations if i.get("method") != "static"]
+    assert len(static) == 2 and abs(static[-1]["error"]) < 1e-3
+    (check,) = dem
+    assert check["rejected_runs"], "0.2 m/s must fail the quasi-static check"
+    assert all(rr["rate_m_s"] >= 0.1 for rr in check["rejected_runs"])
+    assert check["rate_m_s"] < 0.2
+    assert check["elastic"] and check["broken_bonds"]["total"] == 0
+    if not check["rejected"]:
+        assert abs(check["static_difference_percent"]) < 1.0
+        assert cal.modulus_pa == check["modulus_pa"]

@@ -345,3 +345,28 @@ def test_finished_calibrations_are_applied_as_they_are(quick, tmp_path):
     assert all(c["from_cache"] for c in r2["calibration"]) and not (tmp_path / "o2/calibration").exists()
     # same model, same coefficients: the same modulus
     assert r2["modulus_runs"][0]["modulus_pa"] == pytest.approx(r["modulus_runs"][0]["modulus_pa"], rel=1e-6)
+
+
+def test_moduli_are_elastic_checked_against_static_and_sourced(quick):
+    """Issue 14: every modulus run reports broken bonds by type (none: the bonds cannot
+    break), its static solution and the difference (within 1 %), its instantaneous
+    quasi-static figure; Table 4 says where E*_AM came from; run.json how the rate was
+    chosen."""
+    out, r, _ = quick
+    (run,) = r["modulus_runs"]
+    assert run["unbreakable_bonds"] and run["elastic"] is True
+    assert set(run["broken_bonds"]) == {"aggregate", "matrix", "interface", "total"}
+    assert run["broken_total"] == 0
+    assert abs(run["static_difference_percent"]) < 1.0
+    assert run["static_modulus_pa"] == pytest.approx(run["modulus_pa"], rel=0.01)
+    assert run["imbalance_instant_max"] is not None and run["quasi_static"]
+    (row,) = r["table4"]
+    assert row["e_am_source"] == "back-calculated" and row["elastic"] is True
+    assert "e_am_source" in pd.read_csv(out / "table4.csv").columns
+    # the headline counts measured-input rows only: none on the quick route
+    t = r["targets"]["modulus_mean_abs_difference"]
+    assert t["n"] == 0 and t["value_percent"] is None
+    assert t["comparison_with_paper_dem"]["n"] == 1
+    rc = json.loads((out / "mixtures" / "ac5_neat" / "modulus" / "f_25Hz" / "run.json").read_text())
+    assert rc["rate_choice"]["attempts"][-1]["quasi_static"] is True
+    assert rc["rate_choice"]["wave_speed_m_s"] > 100

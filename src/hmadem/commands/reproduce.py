@@ -67,7 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "paper's 5,000-disk specimens; the default), a folder of hmadem calibrate "
                    "--cache DIR, or 'run' to run them here (--calibration-particles ...)")
     p.add_argument("--no-calibration", action="store_true", help="Eqs. 9-17 as they are")
-    p.add_argument("--calibration-particles", type=int, help="disks of a calibration specimen [1000]")
+    p.add_argument("--calibration-particles", type=int, help="disks of a calibration specimen [1459: the default section at R = 0.5 mm]")
     p.add_argument("--calibration-iterations", type=int, help="runs per calibration target at most [3]")
     p.add_argument("--calibrate-strength-of", nargs="*", choices=("matrix", "aggregate"),
                    help="phases whose strength is calibrated [matrix]; none: give the flag alone")

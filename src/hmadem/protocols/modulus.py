@@ -13,6 +13,13 @@ from ._run import run_and_record
 
 #: fit window on each branch, fractions of the peak plate strain
 FIT_WINDOW = (0.2, 0.8)
+#: plate strain of the cycle's smooth start, fraction of the target strain (deck
+#: variable cycle_ramp_strain; the deck's own default is 1/8). With 1/8 the start lasts
+#: ~3.7 fundamental periods of the reproduction's 25 x 50 mm models at 0.005 m/s and
+#: leaves an oscillation of 5.4 % plate-force imbalance inside the fitted window; with
+#: 1/3 (~10 periods) 0.39 %, at the same speed and the same modulus (-0.16 % from the
+#: static solution). It must stay below 1 / 2.27 (motion_cycle.in).
+CYCLE_RAMP_FRACTION = 1.0 / 3.0
 
 
 def analyse_modulus(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX_IMBALANCE,
@@ -90,6 +97,11 @@ def modulus(model_dir: str | os.PathLike, run_dir: str | os.PathLike, settings=N
     """Load the specimen of ``model_dir`` to ``target_strain`` (default 150e-6) and
     unload it; the modulus is the slope of the loading branch (see
     :func:`analyse_modulus`). Other arguments as :func:`hmadem.protocols.uniaxial`."""
+    from ._run import _settings
+
+    target = _settings(settings, overrides).target_strain
+    extra_vars = dict(extra_vars or {})
+    extra_vars.setdefault("cycle_ramp_strain", float(f"{CYCLE_RAMP_FRACTION * target:.6g}"))
     return run_and_record("modulus", analyse_modulus, model_dir, run_dir, settings,
                           resume=resume, overwrite=overwrite, coeffs=coeffs,
                           extra_vars=extra_vars, overrides=overrides)
