@@ -102,6 +102,9 @@ def run_and_record(protocol: str, analyse: Callable[..., dict[str, Any]], model_
         if mpi_rank() == 0:
             import shutil
 
+            from ..io import write_json
+
+            write_json(Path(run_dir) / "results.json", result.to_dict())
             shutil.rmtree(kept, ignore_errors=True)
             Path(run_dir).resolve().rename(kept)
         choice["attempts"][-1]["run_dir"] = str(kept)
