@@ -305,10 +305,11 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         range(1) if options.dem_check else range(0))
     for n in dem_runs:
         res, rejected = run("modulus", k, 1.0, n)
-        e, nu = float(res.modulus_pa), res.poisson_ratio
+        e = float(res.modulus_pa) if res.modulus_pa else math.nan  # None: too few rows to fit
+        nu = res.poisson_ratio
         target_e = modulus_target(material.elastic_modulus, material.poisson_ratio, nu, options.match)
         err = e / target_e - 1.0
-        ok = res.quasi_static is not False and res.elastic is not False
+        ok = res.quasi_static is not False and res.elastic is not False and math.isfinite(e)
         iterations.append({"target": "modulus", "stiffness_scale": k, "strength_scale": 1.0,
                            "shear_strength_scale": 1.0,
                            "modulus_pa": e, "error": err, "poisson_ratio": nu,

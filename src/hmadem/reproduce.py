@@ -566,13 +566,13 @@ def applied_calibration(cal) -> dict[str, Any]:
     # a failed run has no error; a rejected one (not quasi-static, or a bond broke in a
     # modulus run) is never applied
     its = [i for i in cal.iterations if "error" in i and not i.get("rejected")]
-    mod = [i for i in its if i.get("target") == "modulus"]
+    mod_all = [i for i in its if i.get("target") == "modulus"]
     # a DEM modulus run (the check of a static calibration) reports what the runs give
-    mod = [i for i in mod if i.get("method") != "static"] or mod
+    mod = [i for i in mod_all if i.get("method") != "static"] or mod_all
     strg = [i for i in its if i.get("target") == "compressive_strength"]
     bm = min(mod, key=lambda i: abs(i["error"])) if mod else None
     bs = min(strg, key=lambda i: abs(i["error"])) if strg else None
-    first = mod[0] if mod else None
+    first = mod_all[0] if mod_all else None  # Eqs. 9-17 as they are (scale 1)
     return {
         "material": cal.material, "kind": cal.kind,
         "stiffness_scale": float(bm["stiffness_scale"]) if bm else 1.0,
@@ -1146,6 +1146,21 @@ def _differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[s
         notes.append(f"the calibrations applied were made at R = {', '.join(f'{r / MM:g}' for r in other_r)} "
                      f"mm and are applied at R = {options.radius_m / MM:g} mm: the stiffness scale is a "
                      "property of the lattice geometry (R-independent), the strength scales need not be.")
+    notes.append("the interface has no calibration of its own: it takes the matrix's stiffness and "
+                 "common strength factors, untested (no virtual bond test yet).")
+    runs = list(result.get("modulus_runs", [])) + list(result.get("fraction_sweep_runs", []))
+    if runs:
+        past = [r.get("static_bonds_past_threshold_breakable") or {} for r in runs]
+        tot = [p.get("total", 0) for p in past if p]
+        diffs = [r["static_difference_percent"] for r in runs if r.get("static_difference_percent") is not None]
+        notes.append(
+            "modulus runs: bonds that cannot break (the lab's cyclic test is non-destructive; "
+            + (f"with breakable bonds the static solution puts {min(tot)}-{max(tot)} bonds past their "
+               "threshold at 150 microstrain" if tot else "")
+            + "); "
+            + (f"DEM vs static solution {min(diffs):+.2f} to {max(diffs):+.2f} %" if diffs else "")
+            + f"; {sum(1 for r in runs if r.get('elastic') is False)} run(s) with a broken bond, "
+            f"{sum(1 for r in runs if r.get('quasi_static') is False)} not quasi-static.")
     notes.append(f"resolution: R = {options.radius_m / MM:g} mm disks (the paper's 0.127 mm: "
                  f"{(options.radius_m / (0.127 * MM)) ** 2:.0f}x fewer disks), one section per "
                  "mixture (the paper: 2 images of 3 specimens each); the paper's SDs are not "

@@ -46,6 +46,14 @@ def test_strength_calibration_reports_what_it_reached(tmp_path):
     cal = calibrate("ac5_neat", tmp_path, options=opts, progress=False)
     runs = [it for it in cal.iterations if it["target"] == "compressive_strength"]
     assert 1 <= len(runs) <= 3
+    if any(r.get("rejected") for r in runs):
+        # issue 14: a run failing the instantaneous quasi-static check (this small lattice
+        # breaks whole rows at once) ends the strength calibration; it is never applied
+        applied = [r for r in runs if not r.get("rejected") and "strength_pa" in r]
+        assert runs[-1]["rejected"] and runs[-1]["quasi_static"] is False
+        best = min(applied, key=lambda r: abs(r["error"]))
+        assert cal.strength_pa == best["strength_pa"] and cal.strength_converged is False
+        return
     assert cal.scales == (cal.stiffness_scale, cal.strength_scale, cal.shear_strength_scale)
     # Eq. 13's bonds make this small lattice far too strong in compression (~12 MPa vs
     # 3.1), and the common strength scale hardly moves it (compression-shear failure):
@@ -99,7 +107,8 @@ def test_load_calibrations_from_a_cache_and_bundled(tmp_path):
     bundled = load_calibrations("bundled")
     assert set(bundled) == {"limestone", "ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5"}
     for c in bundled.values():
-        assert c.options["n_particles"] == 5000 and c.options["radius_m"] == 0.25e-3
+        # made at the reproduction's models: R = 0.5 mm, 1,459 disks (issue 14)
+        assert c.options["n_particles"] == 1459 and c.options["radius_m"] == 0.5e-3
         assert c.modulus_converged and abs(c.modulus_error) <= 0.02
         assert all("run_dir" not in it for it in c.iterations)
     scales = calibrated_scales(bundled, load_library().mixture("ac5_cnf1_5"))

@@ -17,9 +17,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("materials", nargs="+", metavar="MATERIAL")
     p.add_argument("--cache", default="hmadem-calibration", help="cache folder [hmadem-calibration]")
     p.add_argument("--materials-file", action="append", default=[], metavar="TOML")
-    p.add_argument("--particles", type=int, default=5000, help="disks in the specimen [5000]")
-    p.add_argument("--radius-mm", type=float, default=0.25, help="disk radius, mm [0.25]")
+    p.add_argument("--particles", type=int, default=1459,
+                   help="disks in the specimen: about the models' [1459: 25 x 50 mm at R = 0.5 mm; "
+                        "the paper: 5000]")
+    p.add_argument("--radius-mm", type=float, default=0.5,
+                   help="disk radius, mm: the models' [0.5; the paper's calibration: 0.25]")
     p.add_argument("--max-iterations", type=int, default=5)
+    p.add_argument("--match", choices=("E", "G", "compromise"), default="E",
+                   help="what the stiffness matches: the lattice's nu is fixed (0.2), so E and "
+                        "G = E / (2 (1 + nu)) cannot both be matched [E]")
+    p.add_argument("--modulus-method", choices=("static", "dem"), default="static",
+                   help="iterate the stiffness on the static solve, then one DEM check run "
+                        "[static], or on DEM runs")
     p.add_argument("--modulus-only", action="store_true", help="skip the strength calibration")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
@@ -34,7 +43,8 @@ def run(args: argparse.Namespace) -> int:
     lib = load_library(*args.materials_file)
     opts = CalibrationOptions(n_particles=args.particles, radius=args.radius_mm * MM,
                               max_iterations=args.max_iterations,
-                              calibrate_strength=not args.modulus_only)
+                              calibrate_strength=not args.modulus_only, match=args.match,
+                              modulus_method=args.modulus_method)
     say = (lambda s: None) if args.json else print
     out = {}
     for name in args.materials:
