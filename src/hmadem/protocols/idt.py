@@ -94,7 +94,7 @@ def idt(model_dir: str | os.PathLike, run_dir: str | os.PathLike, settings=None,
         raise InputError(f"idt(): the model in {model_dir} is a {geo.get('shape')!r} specimen; "
                          "the IDT needs a disk (hmadem build --shape disk)")
 
-    def analyse(df, info):
+    def analyse(df, info, instant=None):
         deck = info.get("deck", {}) or {}
         d = geo.get("diameter_m") or deck.get("D")
         strip = geo.get("strip_width_m")
@@ -102,7 +102,8 @@ def idt(model_dir: str | os.PathLike, run_dir: str | os.PathLike, settings=None,
             raise InputError(f"idt(): {model_dir}/model.json gives no strip_width_m")
         gauge = deck.get("GL") or (50.8 / 150.0) * d
         return analyse_idt(df, info, diameter_m=float(d), strip_width_m=float(strip),
-                           thickness_m=float(geo["thickness_m"]), gauge_m=float(gauge))
+                           thickness_m=float(geo["thickness_m"]), gauge_m=float(gauge),
+                           instant=instant)
 
     return run_and_record("idt", analyse, model_dir, run_dir, settings, resume=resume,
                           overwrite=overwrite, coeffs=coeffs, extra_vars=extra_vars,
