@@ -13,10 +13,17 @@ from ._run import run_and_record
 
 #: fit window on each branch, fractions of the peak plate strain
 FIT_WINDOW = (0.2, 0.8)
+#: plate strain of the cycle's smooth start, fraction of the target strain (deck
+#: variable cycle_ramp_strain; the deck's own default is 1/8). With 1/8 the start lasts
+#: ~3.7 fundamental periods of the reproduction's 25 x 50 mm models at 0.005 m/s and
+#: leaves an oscillation of 5.4 % plate-force imbalance inside the fitted window; with
+#: 1/3 (~10 periods) 0.39 %, at the same speed and the same modulus (-0.16 % from the
+#: static solution). It must stay below 1 / 2.27 (motion_cycle.in).
+CYCLE_RAMP_FRACTION = 1.0 / 3.0
 
 
 def analyse_modulus(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX_IMBALANCE,
-                    window: tuple[float, float] = FIT_WINDOW) -> dict[str, Any]:
+                    window: tuple[float, float] = FIT_WINDOW, instant=None) -> dict[str, Any]:
     """Loading- and unloading-branch moduli of a cycle series.
 
     The loading branch is the rows before the reversal (``info['deck']['t_reverse_s']``;
@@ -51,18 +58,32 @@ def analyse_modulus(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX
         "broken_bonds": dict(info.get("broken_bonds_end") or R.broken_counts(df, len(df) - 1)),
         "broken_bonds_at_peak": R.broken_counts(df, ip),
     }
-    # quasi-static checks over the loading branch, at the top of the cycle
-    out.update(R.quasi_static_metrics(df, peak=ip, max_imbalance=max_imbalance))
+    # quasi-static checks: rows at the top of the cycle (second figure); the run is
+    # judged on the instantaneous imbalance over the fitted window (the plate moves
+    # there; at the reversal it is at rest)
+    win = None
+    if len(rows) >= 2:
+        tr = rows["time_s"].to_numpy()
+        half = 0.5 * float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+        win = (float(tr[0]) - half, float(tr[-1]) + half)
+    out.update(R.quasi_static_metrics(df, peak=ip, max_imbalance=max_imbalance,
+                                      instant=instant, window_s=win))
     warnings = []
     if not out["quasi_static"]:
+        fig = out.get("imbalance_instant_max")
+        what = ("largest instantaneous imbalance over the fitted window" if fig is not None
+                else "imbalance at the peak")
+        fig = fig if fig is not None else out["imbalance_at_peak"]
         warnings.append(
-            f"imbalance at the peak {100 * (out['imbalance_at_peak'] or float('nan')):.3g} % > "
+            f"{what} {100 * (fig if fig is not None else float('nan')):.3g} % > "
             f"{100 * max_imbalance:g} %: not quasi-static; lower rate_m_s")
     if fit is None:
         warnings.append("fewer than 3 rows on the loading branch: no modulus")
-    if out["broken_bonds"].get("total", 0):
-        warnings.append(f"{out['broken_bonds']['total']} bond(s) broke during the cycle: the "
-                        "modulus is not purely elastic")
+    out["elastic"] = not out["broken_bonds"].get("total", 0)
+    if not out["elastic"]:
+        warnings.append(f"{out['broken_bonds']['total']} bond(s) broke during the cycle "
+                        f"({', '.join(f'{k} {v}' for k, v in out['broken_bonds'].items() if k != 'total')}): "
+                        "the modulus is not elastic")
     out["warnings"] = tuple(warnings)
     out["extra"] = {"fit_window_fraction_of_peak_strain": list(window),
                     "loading_rows": int(len(rows)), "unloading_rows": int(len(unload)),
@@ -76,6 +97,11 @@ def modulus(model_dir: str | os.PathLike, run_dir: str | os.PathLike, settings=N
     """Load the specimen of ``model_dir`` to ``target_strain`` (default 150e-6) and
     unload it; the modulus is the slope of the loading branch (see
     :func:`analyse_modulus`). Other arguments as :func:`hmadem.protocols.uniaxial`."""
+    from ._run import _settings
+
+    target = _settings(settings, overrides).target_strain
+    extra_vars = dict(extra_vars or {})
+    extra_vars.setdefault("cycle_ramp_strain", float(f"{CYCLE_RAMP_FRACTION * target:.6g}"))
     return run_and_record("modulus", analyse_modulus, model_dir, run_dir, settings,
                           resume=resume, overwrite=overwrite, coeffs=coeffs,
                           extra_vars=extra_vars, overrides=overrides)
