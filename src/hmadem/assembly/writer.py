@@ -91,6 +91,10 @@ def model_sidecar(assembly: Assembly, micro, coeff_data: Mapping[str, Any],
         "assembly_meta": _plain(meta),
         "micro": micro.to_dict(),
         "bond_model": coeff_data.get("bond_model", "bpm"),
+        "aggregate": meta.get("aggregate", "bonded"),
+        **({"rigid_bodies": {k: meta[k] for k in ("rigid_bodies", "rigid_body_disks",
+                                                   "rigid_body_extent_max_m", "rigid_bonds_removed")}}
+           if meta.get("aggregate") == "rigid" else {}),
         "coefficients": _plain(coeff_data),
         "lammps": {"data_file": _plain(data_summary or {}),
                    "expects": dict(coeff_data.get("expects", {}))},
@@ -113,13 +117,16 @@ def write_model(
     coeff_options=None,
     figure: bool = True,
     overwrite: bool = False,
+    aggregate: str = "bonded",
 ) -> dict[str, Any]:
     """Write the model folder ``directory`` (see the module docstring); returns the
     sidecar dict. ``micro`` is the :class:`~hmadem.micro.MixtureMicro` for the
     assembly's R and t; ``mixture`` (optional) adds the macro properties to the
     sidecar; ``coeff_options`` is a :class:`~hmadem.lmp.coeffs.CoeffOptions`. The
     folder is built beside ``directory`` and renamed into place only when every file
-    is written; an existing folder is an error unless ``overwrite``."""
+    is written; an existing folder is an error unless ``overwrite``. ``aggregate``:
+    "bonded" (aggregate disks bonded like the rest) or "rigid" (each aggregate particle
+    one rigid body, its internal bonds dropped: :mod:`hmadem.assembly.rigid`)."""
     from ..io import atomic_dir, write_json
     from ..lmp.coeffs import CoeffOptions, write_coefficients
     from ..lmp.datafile import write_data
@@ -127,6 +134,9 @@ def write_model(
 
     if not isinstance(assembly, Assembly):
         raise InputError(f"write_model(): assembly must be an Assembly, got {type(assembly).__name__}")
+    from .rigid import check_mode, rigid_assembly
+
+    check_mode(aggregate, "write_model()")
     final = Path(check_path(directory, "model folder"))
     r = float(assembly.radii.max())
     if abs(r - micro.options.radius) > 1e-9 * r or abs(assembly.thickness - micro.options.thickness) > 1e-9:
@@ -135,9 +145,12 @@ def write_model(
             f"parameters (R = {micro.options.radius:g} m, t = {micro.options.thickness:g} m) "
             "differ; compute mixture_micro with MicroOptions(radius=R, thickness=t)"
         )
+    bodies = None
+    if aggregate == "rigid":
+        assembly, bodies = rigid_assembly(assembly)
     with atomic_dir(final, overwrite=overwrite) as tmp:
         summary = write_data(assembly, tmp / DATA_FILE,
-                             title=f"hmadem model {micro.name}")
+                             title=f"hmadem model {micro.name}", bodies=bodies)
         coeff = write_coefficients(tmp / COEFF_FILE, micro, radius=r, thickness=assembly.thickness,
                                    density={int(k): float(v) for k, v in assembly.density.items()},
                                    options=coeff_options or CoeffOptions())

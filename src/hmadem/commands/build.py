@@ -59,6 +59,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     mod.add_argument("--bond-model", choices=("bpm", "pfc"), default="bpm",
                      help="bond style: bpm (LAMMPS bpm/rotational) or pfc (hmadem's plugin "
                           "hmadem/pfc, PFC2D's contact and parallel bonds; docs/pfc-bond.md)")
+    mod.add_argument("--aggregate", choices=("rigid", "bonded"), default="bonded",
+                     help="aggregate particles as rigid bodies (fix rigid/small; the matrix "
+                          "sets the time step; docs/speed.md) or as bonded disks (default bonded)")
     mod.add_argument("--damping-ratio", type=float, default=0.1,
                      help="fraction of critical damping of contacts and bonds (default 0.1)")
     mod.add_argument("--friction-method", default="angle", choices=("angle", "mohr_coulomb", "griffith"))
@@ -116,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
     prov["mixture"] = mixture.name
     prov["command"] = "hmadem build"
     side = write_model(args.output, asm, micro, prov, mixture=mixture, coeff_options=coeff_opts,
-                       figure=not args.no_figure, overwrite=args.overwrite)
+                       figure=not args.no_figure, overwrite=args.overwrite,
+                       aggregate=args.aggregate)
     elapsed = time.perf_counter() - t0
     counts = side["counts"]
     summary = {
@@ -124,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
         "files": side["files"],
         "shape": asm.meta.get("shape"),
         "bond_model": side["bond_model"],
+        "aggregate": side["aggregate"],
         "radius_m": side["radius_m"],
         "thickness_m": side["thickness_m"],
         "aggregate_fraction": side["aggregate_fraction"],

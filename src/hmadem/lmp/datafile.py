@@ -83,10 +83,13 @@ def atom_density(assembly: Assembly) -> np.ndarray:
     return lut[assembly.types]
 
 
-def _molecules(types: np.ndarray) -> np.ndarray:
+def _molecules(types: np.ndarray, bodies: np.ndarray | None = None) -> np.ndarray:
     mol = np.full(types.shape, MOLECULE_SPECIMEN, dtype=np.int64)
     mol[types == PLATE_BOTTOM] = MOLECULE_PLATE_BOTTOM
     mol[types == PLATE_TOP] = MOLECULE_PLATE_TOP
+    if bodies is not None:
+        # rigid aggregates (hmadem.assembly.rigid): body k -> molecule ID 3 + k
+        mol[bodies > 0] = MOLECULE_PLATE_TOP + bodies[bodies > 0]
     return mol
 
 
@@ -131,14 +134,24 @@ def write_data(
     title: str | None = None,
     extra_bonds_per_atom: int = 0,
     extra_special_per_atom: int = 0,
+    bodies: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Write ``assembly`` as a LAMMPS data file for ``atom_style bpm/sphere`` (2D).
 
     ``path_or_file``: a path (validated with :func:`hmadem.safety.check_path`, since a
     deck will hand it to read_data; written atomically) or an open text file. Returns
-    a summary dict (counts, box, the density convention).
+    a summary dict (counts, box, the density convention). ``bodies`` (N,) ints: rigid
+    aggregate bodies (:func:`hmadem.assembly.rigid.aggregate_bodies`; 0 = none), written
+    as molecule IDs 4, 5, ... (the decks make each one rigid body).
     """
     _check(assembly)
+    if bodies is not None:
+        bodies = np.asarray(bodies)
+        if bodies.shape != (assembly.n_atoms,) or not np.issubdtype(bodies.dtype, np.integer) \
+                or (len(bodies) and bodies.min() < 0):
+            raise InputError(f"write_data(): bodies must be ({assembly.n_atoms},) integers >= 0")
+        if np.any(bodies[np.isin(assembly.types, (PLATE_BOTTOM, PLATE_TOP))] > 0):
+            raise InputError("write_data(): plate disks cannot belong to a rigid aggregate body")
     for name, v in (("extra_bonds_per_atom", extra_bonds_per_atom),
                     ("extra_special_per_atom", extra_special_per_atom)):
         if not isinstance(v, (int, np.integer)) or v < 0:
@@ -154,14 +167,14 @@ def write_data(
 
     if hasattr(path_or_file, "write"):
         _write(path_or_file, assembly, rho_eq, zhalf, title, extra_bonds_per_atom,
-               extra_special_per_atom)
+               extra_special_per_atom, bodies)
     else:
         from ..io import atomic_file
 
         path = check_path(path_or_file, "LAMMPS data file path")
         with atomic_file(path) as fh:
             _write(fh, assembly, rho_eq, zhalf, title, extra_bonds_per_atom,
-                   extra_special_per_atom)
+                   extra_special_per_atom, bodies)
     return {
         "atoms": n,
         "bonds": m,
@@ -173,12 +186,15 @@ def write_data(
         "density_column": "equivalent sphere density 3 rho t / (4 r), kg/m^3, so that "
                           "read_data's sphere mass equals the disk mass rho pi r^2 t",
         "molecule_ids": {"specimen": MOLECULE_SPECIMEN, "plate_bottom": MOLECULE_PLATE_BOTTOM,
-                         "plate_top": MOLECULE_PLATE_TOP},
+                         "plate_top": MOLECULE_PLATE_TOP,
+                         **({"rigid_bodies": f"{MOLECULE_PLATE_TOP + 1}.."
+                             f"{MOLECULE_PLATE_TOP + int(bodies.max())}"}
+                            if bodies is not None and len(bodies) and bodies.max() > 0 else {})},
     }
 
 
 def _write(fh: IO[str], asm: Assembly, rho_eq: np.ndarray, zhalf: float, title: str | None,
-           extra_bonds: int, extra_special: int) -> None:
+           extra_bonds: int, extra_special: int, bodies: np.ndarray | None = None) -> None:
     n, m = asm.n_atoms, asm.n_bonds
     xlo, xhi, ylo, yhi = asm.box
     g = ".17g"
@@ -189,7 +205,9 @@ def _write(fh: IO[str], asm: Assembly, rho_eq: np.ndarray, zhalf: float, title: 
                "(equivalent sphere density: read_data's sphere mass = disk mass rho pi r^2 t)\n")
     head.write("# atom types: " + ", ".join(f"{t} {nm}" for t, nm in ATOM_TYPE_NAMES.items()) + "\n")
     head.write("# bond types: " + ", ".join(f"{t} {nm}" for t, nm in BOND_TYPE_NAMES.items()) + "\n")
-    head.write("# molecule IDs: 1 specimen, 2 bottom plate, 3 top plate\n")
+    head.write("# molecule IDs: 1 specimen, 2 bottom plate, 3 top plate"
+               + (", 4.. rigid aggregate bodies" if bodies is not None and np.any(bodies > 0) else "")
+               + "\n")
     head.write("# material density rho (kg/m^3) by type: " + ", ".join(
         f"{t} {float(v):{g}}" for t, v in sorted(asm.density.items())) + "\n\n")
     head.write(f"{n} atoms\n{m} bonds\n{N_ATOM_TYPES} atom types\n{N_BOND_TYPES} bond types\n")
@@ -203,7 +221,7 @@ def _write(fh: IO[str], asm: Assembly, rho_eq: np.ndarray, zhalf: float, title: 
     fh.write(head.getvalue())
     ids = np.arange(1, n + 1, dtype=np.int64)
     _write_rows(fh, "%d %d %d %.17g %.17g %.17g %.17g 0\n",
-                [ids, _molecules(asm.types), asm.types.astype(np.int64), 2.0 * asm.radii,
+                [ids, _molecules(asm.types, bodies), asm.types.astype(np.int64), 2.0 * asm.radii,
                  rho_eq, asm.positions[:, 0], asm.positions[:, 1]])
     if m:
         fh.write("\nBonds\n\n")

@@ -65,6 +65,10 @@ BOND_ARGS = ("kr", "ks", "kt", "kb", "fcr", "fcs", "tct", "tcb",
 PFC_BOND_ARGS = ("kn", "ks", "sn", "ss", "mu", "lambda", "kpn", "kps", "sigma_pt", "tau_po",
                  "gamma_n", "gamma_s", "gamma_r")
 DEFAULT_SAFETY = 0.7
+#: molecule IDs from this one on are rigid aggregate bodies (hmadem.assembly.rigid)
+RIGID_MOLECULE0 = 4
+#: moment of inertia factor fix rigid/small gives a finite-size atom (a sphere's 2/5)
+RIGID_ATOM_INERTIA = 0.4
 
 
 # ----------------------------------------------------------------------------- model data
@@ -83,6 +87,8 @@ class ModelArrays:
     ids: np.ndarray
     bonds: np.ndarray
     bond_types: np.ndarray
+    #: (N,) rigid body number per disk (0: none; molecule ID - 3 for IDs >= 4), or None
+    bodies: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.radii)
@@ -165,8 +171,10 @@ def read_data_file(path: str | os.PathLike) -> ModelArrays:
             raise InputError(f"read_data_file(): {p}: a bond names atom {exc} that does not exist") from exc
     if "atoms" in header and header["atoms"] != len(ids):
         raise InputError(f"read_data_file(): {p} declares {header['atoms']} atoms but lists {len(ids)}")
+    mol = atoms[:, 1].astype(np.int64)
+    bodies = np.where(mol >= RIGID_MOLECULE0, mol - RIGID_MOLECULE0 + 1, 0)
     return ModelArrays(atoms[:, 5:7].copy(), radii, masses, atoms[:, 2].astype(np.int64), ids,
-                       bonds, btypes)
+                       bonds, btypes, bodies if np.any(bodies) else None)
 
 
 # ----------------------------------------------------------------------------- coefficients
@@ -495,20 +503,70 @@ def _local_times(model: ModelArrays, s: dict[str, np.ndarray], masses: np.ndarra
     return tau, tau_r
 
 
+def rigid_reduction(model: ModelArrays, masses: np.ndarray):
+    """For a model with rigid bodies: the (3N, n_red) sparse map T from the reduced
+    DOFs to every disk's (x, y, theta), and the reduced diagonal mass (n_red,).
+
+    Reduced DOFs: (x, y, theta) of every free mobile disk, and (x_cm, y_cm, theta) of
+    every body about its centre of mass, where a disk at offset (dx, dy) from it moves
+    by (U - theta dy, V + theta dx) and turns by theta. About the centre of mass the
+    body's mass matrix is diagonal: M, M and I = sum(m_i (dx^2 + dy^2) + 0.4 m_i r_i^2)
+    (fix rigid/small's inertia of a finite-size atom). Plates are left out (fixed)."""
+    import scipy.sparse as sp
+
+    bodies = model.bodies if model.bodies is not None else np.zeros(model.n_atoms, np.int64)
+    mob = model.mobile
+    free = np.flatnonzero(mob & (bodies == 0))
+    nb = int(bodies.max()) if len(bodies) else 0
+    rows, cols, vals = [], [], []
+    nf = len(free)
+    for k in range(3):
+        rows.append(3 * free + k)
+        cols.append(3 * np.arange(nf) + k)
+        vals.append(np.ones(nf))
+    inertia_free = 0.5 * masses[free] * model.radii[free] ** 2
+    mred = [np.stack([masses[free], masses[free], inertia_free], axis=1).ravel()]
+    if nb:
+        sel = np.flatnonzero(bodies > 0)
+        k = bodies[sel] - 1
+        m = masses[sel]
+        mb = np.bincount(k, m, nb)
+        cx = np.bincount(k, m * model.positions[sel, 0], nb) / mb
+        cy = np.bincount(k, m * model.positions[sel, 1], nb) / mb
+        dx, dy = model.positions[sel, 0] - cx[k], model.positions[sel, 1] - cy[k]
+        ib = np.bincount(k, m * (dx * dx + dy * dy) + RIGID_ATOM_INERTIA * m * model.radii[sel] ** 2, nb)
+        base = 3 * nf + 3 * k
+        one = np.ones(len(sel))
+        rows += [3 * sel, 3 * sel, 3 * sel + 1, 3 * sel + 1, 3 * sel + 2]
+        cols += [base, base + 2, base + 1, base + 2, base + 2]
+        vals += [one, -dy, one, dx, one]
+        mred.append(np.stack([mb, mb, ib], axis=1).ravel())
+    n_red = 3 * (nf + nb)
+    T = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(3 * model.n_atoms, n_red))
+    return T, np.concatenate(mred)
+
+
 def _lam_max(model: ModelArrays, X, masses: np.ndarray,
              tol: float = 1e-4) -> tuple[float, float, str]:
-    """Largest eigenvalue of M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed),
-    its Gershgorin bound, and the method ("lanczos", "dense" or "gershgorin")."""
+    """Largest eigenvalue of M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed;
+    rigid bodies by their own 3 DOFs, :func:`rigid_reduction`), its Gershgorin bound,
+    and the method ("lanczos", "dense" or "gershgorin")."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spl
 
     mob = np.flatnonzero(model.mobile)
     if len(mob) == 0:
         raise InputError("critical_timestep(): the model has no mobile disk")
-    dof = np.stack([3 * mob, 3 * mob + 1, 3 * mob + 2], axis=1).ravel()
-    Xm = X[dof][:, dof]
-    inertia = 0.5 * masses[mob] * model.radii[mob] ** 2
-    minv = np.stack([1 / masses[mob], 1 / masses[mob], 1 / inertia], axis=1).ravel()
+    if model.bodies is not None and np.any(model.bodies > 0):
+        T, mred = rigid_reduction(model, masses)
+        Xm = (T.T @ X @ T).tocsr()
+        minv = 1.0 / mred
+    else:
+        dof = np.stack([3 * mob, 3 * mob + 1, 3 * mob + 2], axis=1).ravel()
+        Xm = X[dof][:, dof]
+        inertia = 0.5 * masses[mob] * model.radii[mob] ** 2
+        minv = np.stack([1 / masses[mob], 1 / masses[mob], 1 / inertia], axis=1).ravel()
     d = sp.diags(np.sqrt(minv))
     A = (d @ Xm @ d).tocsr()
     gersh = float(np.max(np.asarray(abs(A).sum(axis=1)).ravel())) if A.nnz else 0.0
