@@ -13,11 +13,13 @@ spring, so the step stays stable after the bond breaks and the contact takes ove
 
 Figures reported (:class:`TimestepReport`):
 
-- ``dt_critical_s``: the stable step with the bond and contact dashpots, from
-  omega_max and the largest damping rate beta_max (largest eigenvalue of
-  M^-1/2 C M^-1/2): (-beta + sqrt(beta^2 + 4 omega^2)) / omega^2, the limit of
-  velocity Verlet with damping forces taken from the half-step velocities (what
-  LAMMPS does); conservative, since it pairs the largest omega with the largest beta;
+- ``dt_critical_s``: the stable step with the bond and contact dashpots: for each of
+  the highest modes (omega_k, its own damping rate beta_k = v_k' M^-1/2 C M^-1/2 v_k)
+  the limit (-beta + sqrt(beta^2 + 4 omega^2)) / omega^2 of velocity Verlet with
+  damping forces taken from the half-step velocities (what LAMMPS does), the smallest
+  of them (:func:`modal_damped_limit`; docs/speed.md);
+- ``dt_conservative_s``: the same limit pairing omega_max with the largest damping
+  rate beta_max (largest eigenvalue of M^-1/2 C M^-1/2), the figure used before;
 - ``dt_undamped_s`` = 2 / omega_max; ``dt_gershgorin_s``: the same bound with
   Gershgorin's estimates of both eigenvalues (rigorous, ~25 % lower; used when
   Lanczos does not converge);
@@ -465,6 +467,9 @@ class TimestepReport:
     wave_speed_m_s: float | None = None
     dt_undamped_s: float | None = None  #: 2 / omega_max (no dashpots)
     damping_rate_max_s: float | None = None  #: largest eigenvalue of M^-1/2 C M^-1/2, 1/s
+    #: the damped limit pairing omega_max with beta_max (dt_critical_s before modal)
+    dt_conservative_s: float | None = None
+    zeta_top_mode: float | None = None  #: damping ratio of the highest mode (modal analysis)
 
     def to_dict(self) -> dict[str, Any]:
         f = self.mass_factors
@@ -482,6 +487,8 @@ class TimestepReport:
             "wave_speed_m_s": self.wave_speed_m_s,
             "dt_undamped_s": self.dt_undamped_s,
             "damping_rate_max_s": self.damping_rate_max_s,
+            "dt_conservative_s": self.dt_conservative_s,
+            "zeta_top_mode": self.zeta_top_mode,
             "mass_factor_max": float(f.max()) if len(f) else 1.0,
             "mass_factor_mean": float(f.mean()) if len(f) else 1.0,
             "scaled_fraction": float(np.mean(f > 1.0 + 1e-12)) if len(f) else 0.0,
@@ -547,13 +554,10 @@ def rigid_reduction(model: ModelArrays, masses: np.ndarray):
     return T, np.concatenate(mred)
 
 
-def _lam_max(model: ModelArrays, X, masses: np.ndarray,
-             tol: float = 1e-4) -> tuple[float, float, str]:
-    """Largest eigenvalue of M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed;
-    rigid bodies by their own 3 DOFs, :func:`rigid_reduction`), its Gershgorin bound,
-    and the method ("lanczos", "dense" or "gershgorin")."""
+def _reduced(model: ModelArrays, X, masses: np.ndarray):
+    """M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed; rigid bodies by their
+    own 3 DOFs, :func:`rigid_reduction`), CSR."""
     import scipy.sparse as sp
-    import scipy.sparse.linalg as spl
 
     mob = np.flatnonzero(model.mobile)
     if len(mob) == 0:
@@ -568,7 +572,54 @@ def _lam_max(model: ModelArrays, X, masses: np.ndarray,
         inertia = 0.5 * masses[mob] * model.radii[mob] ** 2
         minv = np.stack([1 / masses[mob], 1 / masses[mob], 1 / inertia], axis=1).ravel()
     d = sp.diags(np.sqrt(minv))
-    A = (d @ Xm @ d).tocsr()
+    return (d @ Xm @ d).tocsr()
+
+
+#: highest modes whose own damping rates set the modal damped step
+N_MODES = 16
+
+
+def modal_damped_limit(model: ModelArrays, K, C, masses: np.ndarray, beta_max: float,
+                       n_modes: int = N_MODES) -> tuple[float, float]:
+    """The damped stable step from the modes themselves: for the ``n_modes`` highest
+    modes of M^-1/2 K M^-1/2 (omega_k, eigenvector v_k), their damping rate
+    beta_k = v_k' M^-1/2 C M^-1/2 v_k, and the step min_k of the damped limit of
+    (omega_k, beta_k); every lower mode is bounded by (omega_n, beta_max). Returns the
+    step (s) and the damping ratio beta / (2 omega) of the highest mode. Exact for
+    damping that the modes diagonalise, a close estimate for light damping (zeta ~ 0.1)
+    otherwise; the conservative pairing of omega_max with beta_max it replaces cut
+    the step 1.7x on bonded-aggregate models whose top modes (aggregate spins) have
+    zeta ~ 0.5 (docs/speed.md)."""
+    import scipy.sparse.linalg as spl
+
+    A = _reduced(model, K, masses)
+    n = A.shape[0]
+    if n <= n_modes + 2:
+        lam, V = np.linalg.eigh(A.toarray())
+    else:
+        v0 = np.cos(np.arange(n) * 0.7) + 1.5
+        lam, V = spl.eigsh(A, k=n_modes, which="LA", tol=1e-6, v0=v0, maxiter=20000)
+    B = _reduced(model, C, masses)
+    beta = np.einsum("ij,ij->j", V, B @ V)
+    lam = np.maximum(lam, 0.0)
+    w = np.sqrt(lam)
+    top = int(np.argmax(w))
+    limits = [_damped_limit(float(a), float(b)) for a, b in zip(w, beta)]
+    if n > n_modes + 2:
+        limits.append(_damped_limit(float(w.min()), beta_max))
+    zeta_top = float(beta[top] / (2.0 * w[top])) if w[top] > 0 else 0.0
+    return float(min(limits)), zeta_top
+
+
+def _lam_max(model: ModelArrays, X, masses: np.ndarray,
+             tol: float = 1e-4) -> tuple[float, float, str]:
+    """Largest eigenvalue of M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed;
+    rigid bodies by their own 3 DOFs, :func:`rigid_reduction`), its Gershgorin bound,
+    and the method ("lanczos", "dense" or "gershgorin")."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spl
+
+    A = _reduced(model, X, masses)
     gersh = float(np.max(np.asarray(abs(A).sum(axis=1)).ravel())) if A.nnz else 0.0
     if A.nnz == 0:
         return 0.0, 0.0, "dense"
@@ -620,8 +671,12 @@ def mass_scaling_factors(model: ModelArrays, springs: Springs | dict[str, np.nda
 
 def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = DEFAULT_SAFETY,
                       density_scaling: bool = False, tau_target: float | None = None,
-                      max_factor: float = math.inf) -> TimestepReport:
+                      max_factor: float = math.inf, modal: bool = True) -> TimestepReport:
     """The stable step of ``model`` with ``springs`` (see the module docstring).
+
+    ``modal`` (default): the damped limit from the highest modes' own damping rates
+    (:func:`modal_damped_limit`), not the pairing of omega_max with beta_max, which
+    is kept as ``dt_conservative_s``.
 
     dt_critical_s accounts for the dashpots: with omega_max the highest frequency and
     beta_max the largest damping rate (largest eigenvalue of M^-1/2 C M^-1/2, taken
@@ -662,14 +717,23 @@ def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = D
     w = math.sqrt(lam)
     tau, tau_r = _local_times(model, s, masses)
     dt_local = float(min(np.min(tau[mob0]), np.min(tau_r[mob0])))
-    dt_crit = _damped_limit(w, beta)
+    dt_conservative = _damped_limit(w, beta)
+    dt_crit, zeta_top = dt_conservative, None
+    if modal and beta > 0 and method != "gershgorin":
+        try:
+            dt_modal, zeta_top = modal_damped_limit(scaled, K, damping_matrix(scaled, s_scaled),
+                                                    masses, beta)
+            # never above the undamped limit, never below the conservative one
+            dt_crit = min(max(dt_modal, dt_conservative), 2.0 / w)
+        except Exception:  # ArpackNoConvergence: keep the conservative pairing
+            zeta_top = None
     return TimestepReport(
         dt_s=safety * dt_crit, dt_critical_s=dt_crit, dt_local_s=dt_local,
         dt_gershgorin_s=_damped_limit(math.sqrt(lam_g), beta_g), safety=float(safety),
         method=method, omega_max_rad_s=w, density_scaling=bool(density_scaling),
         mass_factors=factors, tau_target_s=target, dt_critical_unscaled_s=dt_unscaled,
         wave_speed_m_s=wave, dt_undamped_s=2.0 / w if w > 0 else math.inf,
-        damping_rate_max_s=beta,
+        damping_rate_max_s=beta, dt_conservative_s=dt_conservative, zeta_top_mode=zeta_top,
     )
 
 

@@ -141,3 +141,26 @@ def test_rigid_small_turns_the_disks_quat_theta_equals_omega_t(tmp_path):
     far = np.argmax(np.hypot(*d0.T))
     ang = np.arctan2(d1[far, 1], d1[far, 0]) - np.arctan2(d0[far, 1], d0[far, 0])
     assert math.remainder(ang - omega * steps * dt, 2 * math.pi) == pytest.approx(0.0, abs=1e-6)
+
+
+# ------------------------------------------------------------------ modal damped step
+def test_modal_damped_limit_closed_form():
+    """Two disks, each held by its own normal spring and dashpot to a fixed plate disk
+    (two uncoupled oscillators): the stable step is the smaller of their own damped
+    limits, while the conservative pairing puts the stiff spring with the strong
+    dashpot and gives less."""
+    xy = np.array([[0.0, 0.0], [2 * R, 0.0], [0.0, 0.01], [2 * R, 0.01]])
+    m = np.full(4, 1.0e-3)
+    arrays = ts.ModelArrays(xy, np.full(4, R), m, np.array([4, 2, 4, 2]), np.arange(1, 5),
+                            np.array([[0, 1], [2, 3]]), np.array([1, 2]))
+    ka, kb, ca, cb = 4.0e6, 2.5e5, 0.2, 60.0        # N/m, N s/m
+    springs = ts.Springs(bond={1: {"kr": ka, "ks": 1e-12, "kb": 0.0, "gamma_n": ca},
+                               2: {"kr": kb, "ks": 1e-12, "kb": 0.0, "gamma_n": cb}})
+    wa, wb, ba, bb = math.sqrt(ka / m[1]), math.sqrt(kb / m[3]), ca / m[1], cb / m[3]
+    expect = min(ts._damped_limit(wa, ba), ts._damped_limit(wb, bb))
+    conservative = ts._damped_limit(wa, bb)
+    assert conservative < 0.8 * expect
+    rep = ts.critical_timestep(arrays, springs)
+    assert rep.dt_critical_s == pytest.approx(expect, rel=1e-6)
+    assert rep.dt_conservative_s == pytest.approx(conservative, rel=1e-6)
+    assert ts.critical_timestep(arrays, springs, modal=False).dt_critical_s == pytest.approx(conservative, rel=1e-6)
