@@ -47,8 +47,10 @@ def test_model_folder_records_the_bodies_and_the_step_grows(models):
     assert side["aggregate"] == "rigid" and bonded["aggregate"] == "bonded"
     rb = side["rigid_bodies"]
     assert rb["rigid_bodies"] >= 2
-    assert side["counts"]["bonds_aggregate"] == 0
-    assert bonded["counts"]["bonds_aggregate"] == rb["rigid_bonds_removed"] > 0
+    # the bonds inside bodies are gone; those of hinge chains stay (hmadem.assembly.rigid)
+    assert side["counts"]["bonds_aggregate"] < 0.1 * bonded["counts"]["bonds_aggregate"]
+    assert side["counts"]["bonds_aggregate"] + rb["rigid_bonds_removed"] == bonded["counts"]["bonds_aggregate"]
+    assert rb["rigid_bonds_removed"] > 0
     assert side["counts"]["bonds_interface"] == bonded["counts"]["bonds_interface"]
     assert model_timestep(models["rigid"]).dt_critical_s > 2.0 * model_timestep(models["bonded"]).dt_critical_s
 

@@ -46,13 +46,20 @@ def two_stones() -> Assembly:
 
 
 # ------------------------------------------------------------------ assembly and data file
-def test_bodies_are_the_connected_aggregate_regions():
+def test_bodies_are_the_triangulated_aggregate_regions():
+    """Columns 0-1 form a triangulated stone (one body); column 5 is a one-disk-wide
+    zigzag chain (bonds in no triangle: a hinge chain, no body by default, one body
+    under rule="connected")."""
     asm = two_stones()
-    bodies = aggregate_bodies(asm)
     col = np.tile(np.arange(6), 4)
-    assert set(np.unique(bodies[col <= 1])) == {1} and set(np.unique(bodies[col == 5])) == {2}
-    assert np.all(bodies[(col >= 2) & (col <= 4)] == 0)
-    out, b2 = rigid_assembly(asm)
+    conn = aggregate_bodies(asm, "connected")
+    assert set(np.unique(conn[col <= 1])) == {1} and set(np.unique(conn[col == 5])) == {2}
+    bodies = aggregate_bodies(asm)
+    assert set(np.unique(bodies[col <= 1])) == {1} and np.all(bodies[col >= 2] == 0)
+    with pytest.raises(InputError, match="rule must be"):
+        aggregate_bodies(asm, "blobs")
+    out, b2 = rigid_assembly(asm, "connected")
+    bodies = conn
     assert np.array_equal(b2, bodies)
     n_inside = int(np.sum((bodies[asm.bonds[:, 0]] > 0) & (bodies[asm.bonds[:, 0]] == bodies[asm.bonds[:, 1]])))
     assert n_inside == int(np.sum(asm.bond_types == 1)) > 0
@@ -66,7 +73,7 @@ def test_bodies_are_the_connected_aggregate_regions():
 
 
 def test_data_file_molecules_and_timestep_reader(tmp_path):
-    asm, bodies = rigid_assembly(two_stones())
+    asm, bodies = rigid_assembly(two_stones(), "connected")
     write_data(asm, tmp_path / "m.data", bodies=bodies)
     arrays = ts.read_data_file(tmp_path / "m.data")
     assert np.array_equal(arrays.bodies, bodies)
