@@ -44,10 +44,14 @@ def main() -> int:
     ap.add_argument("--mixtures", nargs="+", default=["ac5_neat", "ac5_cnf6_5"])
     ap.add_argument("--tests", nargs="+", default=["modulus", "uniaxial"])
     ap.add_argument("--json", default=None)
+    ap.add_argument("--aggregates", nargs="+", default=["rigid", "bonded"])
+    ap.add_argument("--reuse", default=None,
+                    help="a --json file of an earlier run: its rows of the aggregates not "
+                         "run now are reused (same sections and settings)")
     a = ap.parse_args()
     w, h = (float(v) for v in a.size.split("x"))
     jobs = [(m, s, agg, t, w, h, a.radius_mm) for m in a.mixtures for s in a.seeds
-            for t in a.tests for agg in ("rigid", "bonded")]
+            for t in a.tests for agg in a.aggregates]
     for j in jobs:   # build serially (cached)
         build(seed=j[1], mixture=j[0], radius_mm=j[6], aggregate=j[2], width_mm=w, height_mm=h)
     u0 = unit()
@@ -55,6 +59,14 @@ def main() -> int:
         rows = list(ex.map(one, jobs))
     u1 = unit()
     U = 0.5 * (u0 + u1)
+    if a.reuse:
+        old = json.loads(Path(a.reuse).read_text())
+        print(f"reusing the {sorted({r['aggregate'] for r in old['rows']} - set(a.aggregates))} rows "
+              f"of {a.reuse} (U = {old['U_s']:.1f} s then; their U column uses it)")
+        for r_ in old["rows"]:
+            if r_["aggregate"] not in a.aggregates:
+                r_["U_s"] = old["U_s"]
+                rows.append(r_)
     print(f"U = {U:.1f} s (before {u0:.1f}, after {u1:.1f}); {a.jobs} runs at a time; "
           f"sections {a.size} mm, R = {a.radius_mm} mm, pfc bonds")
     print(f"{'mixture':12s} {'seed':>4s} {'test':8s} {'agg':6s} {'E MPa':>8s} {'S MPa':>8s} "
@@ -65,7 +77,7 @@ def main() -> int:
         print(f"{r_['mixture']:12s} {r_['seed']:4d} {r_['test']:8s} {r_['aggregate']:6s} "
               f"{e / 1e6:8.1f} {s / 1e6:8.3f} {str(r_['quasi_static'])[0]:>3s} "
               f"{100 * (r_['imbalance_at_peak'] or 0):5.2f} {r_['dt_s'] * 1e9:6.1f} {r_['steps']:7d} "
-              f"{r_['run_time_s']:7.1f} {r_['run_time_s'] / U:5.2f}")
+              f"{r_['run_time_s']:7.1f} {r_['run_time_s'] / r_.get('U_s', U):5.2f}")
     print("\nrigid / bonded - 1:")
     key = lambda r_: (r_["mixture"], r_["seed"], r_["test"])  # noqa: E731
     by = {}
