@@ -13,13 +13,12 @@ spring, so the step stays stable after the bond breaks and the contact takes ove
 
 Figures reported (:class:`TimestepReport`):
 
-- ``dt_critical_s``: the stable step with the bond and contact dashpots: for each of
-  the highest modes (omega_k, its own damping rate beta_k = v_k' M^-1/2 C M^-1/2 v_k)
-  the limit (-beta + sqrt(beta^2 + 4 omega^2)) / omega^2 of velocity Verlet with
-  damping forces taken from the half-step velocities (what LAMMPS does), the smallest
-  of them (:func:`modal_damped_limit`; docs/speed.md);
-- ``dt_conservative_s``: the same limit pairing omega_max with the largest damping
-  rate beta_max (largest eigenvalue of M^-1/2 C M^-1/2), the figure used before;
+- ``dt_critical_s``: the stable step with the bond and contact dashpots, the limit
+  (-beta + sqrt(beta^2 + 4 omega^2)) / omega^2 of velocity Verlet with damping forces
+  taken from the half-step velocities (what LAMMPS does), with omega_max and the
+  largest damping rate beta_max (largest eigenvalue of M^-1/2 C M^-1/2); for models
+  with rigid bodies, from the highest modes' own (omega_k, beta_k) instead
+  (:func:`modal_damped_limit`; docs/speed.md); ``dt_conservative_s`` is the former;
 - ``dt_undamped_s`` = 2 / omega_max; ``dt_gershgorin_s``: the same bound with
   Gershgorin's estimates of both eigenvalues (rigorous, ~25 % lower; used when
   Lanczos does not converge);
@@ -671,12 +670,15 @@ def mass_scaling_factors(model: ModelArrays, springs: Springs | dict[str, np.nda
 
 def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = DEFAULT_SAFETY,
                       density_scaling: bool = False, tau_target: float | None = None,
-                      max_factor: float = math.inf, modal: bool = True) -> TimestepReport:
+                      max_factor: float = math.inf, modal: bool | None = None) -> TimestepReport:
     """The stable step of ``model`` with ``springs`` (see the module docstring).
 
-    ``modal`` (default): the damped limit from the highest modes' own damping rates
-    (:func:`modal_damped_limit`), not the pairing of omega_max with beta_max, which
-    is kept as ``dt_conservative_s``.
+    ``modal``: the damped limit from the highest modes' own damping rates
+    (:func:`modal_damped_limit`) instead of the pairing of omega_max with beta_max
+    (kept as ``dt_conservative_s``). None (default): modal for models with rigid
+    aggregate bodies, where it gains ~3 %; bonded models keep the step they had
+    (their top modes are heavily damped: the two agree on hmadem's sections, and
+    other tests compare runs at that step to 1e-6).
 
     dt_critical_s accounts for the dashpots: with omega_max the highest frequency and
     beta_max the largest damping rate (largest eigenvalue of M^-1/2 C M^-1/2, taken
@@ -719,6 +721,8 @@ def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = D
     dt_local = float(min(np.min(tau[mob0]), np.min(tau_r[mob0])))
     dt_conservative = _damped_limit(w, beta)
     dt_crit, zeta_top = dt_conservative, None
+    if modal is None:
+        modal = model.bodies is not None and bool(np.any(model.bodies > 0))
     if modal and beta > 0 and method != "gershgorin":
         try:
             dt_modal, zeta_top = modal_damped_limit(scaled, K, damping_matrix(scaled, s_scaled),

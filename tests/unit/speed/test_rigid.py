@@ -167,7 +167,8 @@ def test_modal_damped_limit_closed_form():
     expect = min(ts._damped_limit(wa, ba), ts._damped_limit(wb, bb))
     conservative = ts._damped_limit(wa, bb)
     assert conservative < 0.8 * expect
-    rep = ts.critical_timestep(arrays, springs)
+    rep = ts.critical_timestep(arrays, springs, modal=True)
     assert rep.dt_critical_s == pytest.approx(expect, rel=1e-6)
     assert rep.dt_conservative_s == pytest.approx(conservative, rel=1e-6)
-    assert ts.critical_timestep(arrays, springs, modal=False).dt_critical_s == pytest.approx(conservative, rel=1e-6)
+    # default: modal only for models with rigid bodies (none here)
+    assert ts.critical_timestep(arrays, springs).dt_critical_s == pytest.approx(conservative, rel=1e-6)
