@@ -13,11 +13,12 @@ spring, so the step stays stable after the bond breaks and the contact takes ove
 
 Figures reported (:class:`TimestepReport`):
 
-- ``dt_critical_s``: the stable step with the bond and contact dashpots, from
-  omega_max and the largest damping rate beta_max (largest eigenvalue of
-  M^-1/2 C M^-1/2): (-beta + sqrt(beta^2 + 4 omega^2)) / omega^2, the limit of
-  velocity Verlet with damping forces taken from the half-step velocities (what
-  LAMMPS does); conservative, since it pairs the largest omega with the largest beta;
+- ``dt_critical_s``: the stable step with the bond and contact dashpots, the limit
+  (-beta + sqrt(beta^2 + 4 omega^2)) / omega^2 of velocity Verlet with damping forces
+  taken from the half-step velocities (what LAMMPS does), with omega_max and the
+  largest damping rate beta_max (largest eigenvalue of M^-1/2 C M^-1/2); for models
+  with rigid bodies, from the highest modes' own (omega_k, beta_k) instead
+  (:func:`modal_damped_limit`; docs/speed.md); ``dt_conservative_s`` is the former;
 - ``dt_undamped_s`` = 2 / omega_max; ``dt_gershgorin_s``: the same bound with
   Gershgorin's estimates of both eigenvalues (rigorous, ~25 % lower; used when
   Lanczos does not converge);
@@ -60,6 +61,10 @@ from .coeffs import BOND_ARGS, PFC_BOND_ARGS  # bond_coeff argument orders (bpm,
 #: atom types of the plates (held fixed in the stability analysis)
 PLATE_TYPES = (4, 5)
 DEFAULT_SAFETY = 0.7
+#: molecule IDs from this one on are rigid aggregate bodies (hmadem.assembly.rigid)
+RIGID_MOLECULE0 = 4
+#: moment of inertia factor fix rigid/small gives a finite-size atom (a sphere's 2/5)
+RIGID_ATOM_INERTIA = 0.4
 
 
 # ----------------------------------------------------------------------------- model data
@@ -78,6 +83,8 @@ class ModelArrays:
     ids: np.ndarray
     bonds: np.ndarray
     bond_types: np.ndarray
+    #: (N,) rigid body number per disk (0: none; molecule ID - 3 for IDs >= 4), or None
+    bodies: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.radii)
@@ -160,8 +167,10 @@ def read_data_file(path: str | os.PathLike) -> ModelArrays:
             raise InputError(f"read_data_file(): {p}: a bond names atom {exc} that does not exist") from exc
     if "atoms" in header and header["atoms"] != len(ids):
         raise InputError(f"read_data_file(): {p} declares {header['atoms']} atoms but lists {len(ids)}")
+    mol = atoms[:, 1].astype(np.int64)
+    bodies = np.where(mol >= RIGID_MOLECULE0, mol - RIGID_MOLECULE0 + 1, 0)
     return ModelArrays(atoms[:, 5:7].copy(), radii, masses, atoms[:, 2].astype(np.int64), ids,
-                       bonds, btypes)
+                       bonds, btypes, bodies if np.any(bodies) else None)
 
 
 # ----------------------------------------------------------------------------- coefficients
@@ -452,6 +461,9 @@ class TimestepReport:
     wave_speed_m_s: float | None = None
     dt_undamped_s: float | None = None  #: 2 / omega_max (no dashpots)
     damping_rate_max_s: float | None = None  #: largest eigenvalue of M^-1/2 C M^-1/2, 1/s
+    #: the damped limit pairing omega_max with beta_max (dt_critical_s before modal)
+    dt_conservative_s: float | None = None
+    zeta_top_mode: float | None = None  #: damping ratio of the highest mode (modal analysis)
 
     def to_dict(self) -> dict[str, Any]:
         f = self.mass_factors
@@ -469,6 +481,8 @@ class TimestepReport:
             "wave_speed_m_s": self.wave_speed_m_s,
             "dt_undamped_s": self.dt_undamped_s,
             "damping_rate_max_s": self.damping_rate_max_s,
+            "dt_conservative_s": self.dt_conservative_s,
+            "zeta_top_mode": self.zeta_top_mode,
             "mass_factor_max": float(f.max()) if len(f) else 1.0,
             "mass_factor_mean": float(f.mean()) if len(f) else 1.0,
             "scaled_fraction": float(np.mean(f > 1.0 + 1e-12)) if len(f) else 0.0,
@@ -490,22 +504,116 @@ def _local_times(model: ModelArrays, s: dict[str, np.ndarray], masses: np.ndarra
     return tau, tau_r
 
 
-def _lam_max(model: ModelArrays, X, masses: np.ndarray,
-             tol: float = 1e-4) -> tuple[float, float, str]:
-    """Largest eigenvalue of M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed),
-    its Gershgorin bound, and the method ("lanczos", "dense" or "gershgorin")."""
+def rigid_reduction(model: ModelArrays, masses: np.ndarray):
+    """For a model with rigid bodies: the (3N, n_red) sparse map T from the reduced
+    DOFs to every disk's (x, y, theta), and the reduced diagonal mass (n_red,).
+
+    Reduced DOFs: (x, y, theta) of every free mobile disk, and (x_cm, y_cm, theta) of
+    every body about its centre of mass, where a disk at offset (dx, dy) from it moves
+    by (U - theta dy, V + theta dx) and turns by theta. About the centre of mass the
+    body's mass matrix is diagonal: M, M and I = sum(m_i (dx^2 + dy^2) + 0.4 m_i r_i^2)
+    (fix rigid/small's inertia of a finite-size atom). Plates are left out (fixed)."""
     import scipy.sparse as sp
-    import scipy.sparse.linalg as spl
+
+    bodies = model.bodies if model.bodies is not None else np.zeros(model.n_atoms, np.int64)
+    mob = model.mobile
+    free = np.flatnonzero(mob & (bodies == 0))
+    nb = int(bodies.max()) if len(bodies) else 0
+    rows, cols, vals = [], [], []
+    nf = len(free)
+    for k in range(3):
+        rows.append(3 * free + k)
+        cols.append(3 * np.arange(nf) + k)
+        vals.append(np.ones(nf))
+    inertia_free = 0.5 * masses[free] * model.radii[free] ** 2
+    mred = [np.stack([masses[free], masses[free], inertia_free], axis=1).ravel()]
+    if nb:
+        sel = np.flatnonzero(bodies > 0)
+        k = bodies[sel] - 1
+        m = masses[sel]
+        mb = np.bincount(k, m, nb)
+        cx = np.bincount(k, m * model.positions[sel, 0], nb) / mb
+        cy = np.bincount(k, m * model.positions[sel, 1], nb) / mb
+        dx, dy = model.positions[sel, 0] - cx[k], model.positions[sel, 1] - cy[k]
+        ib = np.bincount(k, m * (dx * dx + dy * dy) + RIGID_ATOM_INERTIA * m * model.radii[sel] ** 2, nb)
+        base = 3 * nf + 3 * k
+        one = np.ones(len(sel))
+        rows += [3 * sel, 3 * sel, 3 * sel + 1, 3 * sel + 1, 3 * sel + 2]
+        cols += [base, base + 2, base + 1, base + 2, base + 2]
+        vals += [one, -dy, one, dx, one]
+        mred.append(np.stack([mb, mb, ib], axis=1).ravel())
+    n_red = 3 * (nf + nb)
+    T = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(3 * model.n_atoms, n_red))
+    return T, np.concatenate(mred)
+
+
+def _reduced(model: ModelArrays, X, masses: np.ndarray):
+    """M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed; rigid bodies by their
+    own 3 DOFs, :func:`rigid_reduction`), CSR."""
+    import scipy.sparse as sp
 
     mob = np.flatnonzero(model.mobile)
     if len(mob) == 0:
         raise InputError("critical_timestep(): the model has no mobile disk")
-    dof = np.stack([3 * mob, 3 * mob + 1, 3 * mob + 2], axis=1).ravel()
-    Xm = X[dof][:, dof]
-    inertia = 0.5 * masses[mob] * model.radii[mob] ** 2
-    minv = np.stack([1 / masses[mob], 1 / masses[mob], 1 / inertia], axis=1).ravel()
+    if model.bodies is not None and np.any(model.bodies > 0):
+        T, mred = rigid_reduction(model, masses)
+        Xm = (T.T @ X @ T).tocsr()
+        minv = 1.0 / mred
+    else:
+        dof = np.stack([3 * mob, 3 * mob + 1, 3 * mob + 2], axis=1).ravel()
+        Xm = X[dof][:, dof]
+        inertia = 0.5 * masses[mob] * model.radii[mob] ** 2
+        minv = np.stack([1 / masses[mob], 1 / masses[mob], 1 / inertia], axis=1).ravel()
     d = sp.diags(np.sqrt(minv))
-    A = (d @ Xm @ d).tocsr()
+    return (d @ Xm @ d).tocsr()
+
+
+#: highest modes whose own damping rates set the modal damped step
+N_MODES = 16
+
+
+def modal_damped_limit(model: ModelArrays, K, C, masses: np.ndarray, beta_max: float,
+                       n_modes: int = N_MODES) -> tuple[float, float]:
+    """The damped stable step from the modes themselves: for the ``n_modes`` highest
+    modes of M^-1/2 K M^-1/2 (omega_k, eigenvector v_k), their damping rate
+    beta_k = v_k' M^-1/2 C M^-1/2 v_k, and the step min_k of the damped limit of
+    (omega_k, beta_k); every lower mode is bounded by (omega_n, beta_max). Returns the
+    step (s) and the damping ratio beta / (2 omega) of the highest mode. Exact for
+    damping that the modes diagonalise, a close estimate for light damping (zeta ~ 0.1)
+    otherwise; the conservative pairing of omega_max with beta_max it replaces cut
+    the step 1.7x on bonded-aggregate models whose top modes (aggregate spins) have
+    zeta ~ 0.5 (docs/speed.md)."""
+    import scipy.sparse.linalg as spl
+
+    A = _reduced(model, K, masses)
+    n = A.shape[0]
+    if n <= n_modes + 2:
+        lam, V = np.linalg.eigh(A.toarray())
+    else:
+        v0 = np.cos(np.arange(n) * 0.7) + 1.5
+        lam, V = spl.eigsh(A, k=n_modes, which="LA", tol=1e-6, v0=v0, maxiter=20000)
+    B = _reduced(model, C, masses)
+    beta = np.einsum("ij,ij->j", V, B @ V)
+    lam = np.maximum(lam, 0.0)
+    w = np.sqrt(lam)
+    top = int(np.argmax(w))
+    limits = [_damped_limit(float(a), float(b)) for a, b in zip(w, beta)]
+    if n > n_modes + 2:
+        limits.append(_damped_limit(float(w.min()), beta_max))
+    zeta_top = float(beta[top] / (2.0 * w[top])) if w[top] > 0 else 0.0
+    return float(min(limits)), zeta_top
+
+
+def _lam_max(model: ModelArrays, X, masses: np.ndarray,
+             tol: float = 1e-4) -> tuple[float, float, str]:
+    """Largest eigenvalue of M^-1/2 X M^-1/2 over the mobile DOFs (plates held fixed;
+    rigid bodies by their own 3 DOFs, :func:`rigid_reduction`), its Gershgorin bound,
+    and the method ("lanczos", "dense" or "gershgorin")."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spl
+
+    A = _reduced(model, X, masses)
     gersh = float(np.max(np.asarray(abs(A).sum(axis=1)).ravel())) if A.nnz else 0.0
     if A.nnz == 0:
         return 0.0, 0.0, "dense"
@@ -557,8 +665,15 @@ def mass_scaling_factors(model: ModelArrays, springs: Springs | dict[str, np.nda
 
 def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = DEFAULT_SAFETY,
                       density_scaling: bool = False, tau_target: float | None = None,
-                      max_factor: float = math.inf) -> TimestepReport:
+                      max_factor: float = math.inf, modal: bool | None = None) -> TimestepReport:
     """The stable step of ``model`` with ``springs`` (see the module docstring).
+
+    ``modal``: the damped limit from the highest modes' own damping rates
+    (:func:`modal_damped_limit`) instead of the pairing of omega_max with beta_max
+    (kept as ``dt_conservative_s``). None (default): modal for models with rigid
+    aggregate bodies, where it gains ~3 %; bonded models keep the step they had
+    (their top modes are heavily damped: the two agree on hmadem's sections, and
+    other tests compare runs at that step to 1e-6).
 
     dt_critical_s accounts for the dashpots: with omega_max the highest frequency and
     beta_max the largest damping rate (largest eigenvalue of M^-1/2 C M^-1/2, taken
@@ -599,14 +714,25 @@ def critical_timestep(model: ModelArrays, springs: Springs, *, safety: float = D
     w = math.sqrt(lam)
     tau, tau_r = _local_times(model, s, masses)
     dt_local = float(min(np.min(tau[mob0]), np.min(tau_r[mob0])))
-    dt_crit = _damped_limit(w, beta)
+    dt_conservative = _damped_limit(w, beta)
+    dt_crit, zeta_top = dt_conservative, None
+    if modal is None:
+        modal = model.bodies is not None and bool(np.any(model.bodies > 0))
+    if modal and beta > 0 and method != "gershgorin":
+        try:
+            dt_modal, zeta_top = modal_damped_limit(scaled, K, damping_matrix(scaled, s_scaled),
+                                                    masses, beta)
+            # never above the undamped limit, never below the conservative one
+            dt_crit = min(max(dt_modal, dt_conservative), 2.0 / w)
+        except Exception:  # ArpackNoConvergence: keep the conservative pairing
+            zeta_top = None
     return TimestepReport(
         dt_s=safety * dt_crit, dt_critical_s=dt_crit, dt_local_s=dt_local,
         dt_gershgorin_s=_damped_limit(math.sqrt(lam_g), beta_g), safety=float(safety),
         method=method, omega_max_rad_s=w, density_scaling=bool(density_scaling),
         mass_factors=factors, tau_target_s=target, dt_critical_unscaled_s=dt_unscaled,
         wave_speed_m_s=wave, dt_undamped_s=2.0 / w if w > 0 else math.inf,
-        damping_rate_max_s=beta,
+        damping_rate_max_s=beta, dt_conservative_s=dt_conservative, zeta_top_mode=zeta_top,
     )
 
 
