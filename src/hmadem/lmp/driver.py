@@ -339,7 +339,7 @@ LOCK_FILE = ".hmadem-run.lock"
 #: the start-geometry files a resumed run includes: their only lines
 _GEOMETRY_FILES = {
     "geometry0.in": ("R", "x_min0", "x_max0", "y_min0", "y_max0", "n_spec",
-                     "bonds1_0", "bonds2_0", "bonds3_0"),
+                     "bonds1_0", "bonds2_0", "bonds3_0", "body_extent_m"),
     "gauge0.in": ("L_v0", "L_h0"),
 }
 
@@ -378,10 +378,11 @@ def _publish_restart(run_dir: Path, step: int) -> bool:
     return True
 
 
-def _probe_restart(path: Path) -> str | None:
+def _probe_restart(path: Path, plugin: Path | None = None) -> str | None:
     """None if serial LAMMPS reads the restart ``path``, else its error line. Runs
     ``lmp`` in a child process without the MPI launcher's environment, so every rank
-    of an MPI run gets the same answer and a bad file cannot hang the ranks."""
+    of an MPI run gets the same answer and a bad file cannot hang the ranks. A run of
+    the hmadem/pfc bond style names it in its restarts: ``plugin`` is loaded first."""
     import subprocess
 
     from .engine import lmp_executable
@@ -390,7 +391,9 @@ def _probe_restart(path: Path) -> str | None:
            if not k.startswith(("PMI_", "PMIX_", "HYDRA_", "MPIR_", "OMPI_", "MPI_LOCAL"))}
     try:
         proc = subprocess.run([lmp_executable(), "-nocite", "-log", "none"],
-                              input=f"read_restart {check_path(str(path), 'restart file')}\n",
+                              input=(f"plugin load {check_path(str(plugin), 'plugin path')}\n"
+                                     if plugin else "")
+                              + f"read_restart {check_path(str(path), 'restart file')}\n",
                               capture_output=True, text=True, env=env, timeout=600)
     except (OSError, subprocess.SubprocessError) as exc:
         return f"cannot run lmp to read it: {exc}"
@@ -400,13 +403,14 @@ def _probe_restart(path: Path) -> str | None:
     return lines[0].strip() if lines else f"lmp exited with code {proc.returncode}"
 
 
-def _good_restart(run_dir: Path, rank0: bool) -> tuple[tuple[Path, int] | None, list[str]]:
+def _good_restart(run_dir: Path, rank0: bool, plugin: Path | None = None
+                  ) -> tuple[tuple[Path, int] | None, list[str]]:
     """The newest restart LAMMPS can read, and what was wrong with the newer ones
     (those are renamed ``.corrupt-restart.<step>`` by rank 0, so no later resume tries
     them again)."""
     skipped = []
     for path, step in _restarts(run_dir):
-        why = _probe_restart(path)
+        why = _probe_restart(path, plugin)
         if why is None:
             return (path, step), skipped
         skipped.append(f"{path.name}: {why}")
@@ -701,7 +705,12 @@ def _run_locked(protocol: str, model: ModelDir, checked, run_dir: Path, settings
     decks = decks_dir()
     restart_from: tuple[Path, int] | None = None
     if resume:
-        restart_from, skipped = _good_restart(run_dir, rank0)
+        plugin = None
+        if _bond_model(model) == "pfc":
+            from .plugin import ensure_plugin
+
+            plugin = ensure_plugin()
+        restart_from, skipped = _good_restart(run_dir, rank0, plugin)
         if restart_from is None:
             raise InputError(f"resume: no restart in {run_dir} can be read "
                              f"({'; '.join(skipped)}); start the run again")
