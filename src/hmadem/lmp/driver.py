@@ -79,6 +79,17 @@ def decks_dir() -> Path:
     raise InputError("cannot find the lammps_inputs decks; set HMADEM_DECKS to their folder")
 
 
+def mpi_size() -> int:
+    """The number of MPI ranks from the launcher's environment (1 without MPI)."""
+    for key in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS"):
+        if key in os.environ:
+            try:
+                return max(1, int(os.environ[key]))
+            except ValueError:
+                pass
+    return 1
+
+
 def mpi_rank() -> int:
     """This process's MPI rank from the launcher's environment (0 without MPI)."""
     for key in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "MPI_LOCALRANKID"):

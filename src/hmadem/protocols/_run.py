@@ -66,7 +66,7 @@ def run_and_record(protocol: str, analyse: Callable[..., dict[str, Any]], model_
     records every attempt, with the model's wave speed and fundamental period from the
     linear static solve (how often the instantaneous forces were sampled per period).
     """
-    from ..lmp.driver import DEFAULT_RATE_M_S
+    from ..lmp.driver import DEFAULT_RATE_M_S, mpi_size
 
     s = _settings(settings, overrides)
     static = None
@@ -81,7 +81,12 @@ def run_and_record(protocol: str, analyse: Callable[..., dict[str, Any]], model_
         "attempts": [],
     }
     rate = s.rate_m_s or DEFAULT_RATE_M_S[protocol]
-    attempts = 1 if (given or resume or not adapt_rate) else MAX_RATE_ATTEMPTS
+    # under MPI only rank 0 analyses the run, so the ranks could not agree on a rerun
+    # (the others would leave while rank 0 starts one, and it would hang): run once
+    parallel = mpi_size() > 1
+    if parallel and not given:
+        choice["how"] = "the fixed default, not adapted under MPI (give rate_m_s)"
+    attempts = 1 if (given or resume or not adapt_rate or parallel) else MAX_RATE_ATTEMPTS
     for n in range(attempts):
         result = _run_once(protocol, analyse, model_dir, run_dir, replace(s, rate_m_s=rate),
                            resume=resume, overwrite=overwrite or n > 0, coeffs=coeffs,
