@@ -677,8 +677,8 @@ def run_protocol(
         model_dir = prior["model_dir"]
         coeffs = _resume_coeffs(run_dir, prior, coeffs)
         extra_vars = prior.get("extra_vars") or extra_vars
-    elif (run_dir.is_dir() and any(f.name != LOCK_FILE for f in run_dir.iterdir())
-          and not overwrite):
+    elif (mpi_rank() == 0 and run_dir.is_dir()  # the other ranks would see rank 0's files
+          and any(f.name != LOCK_FILE for f in run_dir.iterdir()) and not overwrite):
         raise InputError(f"run folder {run_dir} exists and is not empty; choose another, "
                          "pass overwrite, or resume")
     extra_vars = _check_extra_vars(extra_vars, _DRIVER_VARIABLES,
