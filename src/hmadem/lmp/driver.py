@@ -985,17 +985,21 @@ def _recalled_work(run_dir: Path, step: int) -> float:
 def _bond_model(model: "ModelDir") -> str:
     """The model's bond model (model.json ``bond_model``; models older than the choice:
     bpm)."""
+    from .coeffs import BOND_MODELS
+
     name = model.get("bond_model", "bpm")
-    if name not in ("bpm", "pfc"):
-        raise InputError(f"{model.path}/model.json: bond_model must be 'bpm' or 'pfc', got {name!r}")
+    if name not in BOND_MODELS:
+        raise InputError(f"{model.path}/model.json: bond_model must be one of "
+                         f"{sorted(BOND_MODELS)}, got {name!r}")
     return name
 
 
 def _pfc_modes(engine) -> dict[str, dict[str, int]]:
     """Broken hmadem/pfc bonds by bond type and mode (the style's own count)."""
+    from .plugin import BREAK_MODES
+
     vec = engine.lmp.extract_compute("pfc_bonds", 0, 1)
-    return {name: {mode: int(round(vec[4 * t + k])) for k, mode in
-                   ((1, "tension"), (2, "shear"), (3, "bending"))}
+    return {name: {mode: int(round(vec[4 * t + k])) for k, mode in enumerate(BREAK_MODES, 1)}
             for t, name in enumerate(("aggregate", "matrix", "interface"))}
 
 
