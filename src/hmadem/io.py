@@ -1,15 +1,27 @@
-"""Atomic output: a failed command leaves no half-written files."""
+"""Atomic output (a failed command leaves no half-written files), JSON and file hashes.
+
+The one owner of: writing a folder or a file atomically (:func:`atomic_dir`,
+:func:`atomic_file`), turning results into plain JSON values (:func:`plain`,
+:func:`finite_or_none`, :func:`write_json`) and hashing a file (:func:`file_sha256`).
+"""
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
+import math
 import os
+import secrets
 import shutil
-import tempfile
-import threading
-from pathlib import Path
+from collections.abc import Mapping
+from pathlib import Path, PurePath
 from typing import Any, Iterator
+
+from .errors import InputError
+
+__all__ = ["atomic_dir", "atomic_file", "file_sha256", "finite_or_none", "plain",
+           "write_json"]
 
 
 @contextlib.contextmanager
@@ -19,8 +31,6 @@ def atomic_dir(final: str | os.PathLike, *, overwrite: bool = False) -> Iterator
     On any exception the temporary folder is removed and ``final`` is untouched.
     With ``overwrite`` an existing ``final`` is replaced only after success.
     """
-    from .errors import InputError
-
     given = final
     final = Path(final).resolve()
     cwd = Path.cwd().resolve()
@@ -35,15 +45,14 @@ def atomic_dir(final: str | os.PathLike, *, overwrite: bool = False) -> Iterator
         raise InputError(f"output folder {final} exists; choose another or pass overwrite")
     made = _make_parents(final)
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
+        tmp = _temp_dir(final.parent, f".{final.name}.")
     except BaseException:
         _remove_empty(made)
         raise
     try:
-        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it 0700; give it the usual mode
         yield tmp
         if final.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old.", dir=final.parent))
+            old = _temp_dir(final.parent, f".{final.name}.old.")
             os.rmdir(old)
             final.rename(old)
             try:
@@ -89,12 +98,11 @@ def atomic_file(final: str | os.PathLike, mode: str = "w") -> Iterator[Any]:
     final = Path(final)
     made = _make_parents(final)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{final.name}.", dir=final.parent)
+        fd, tmp = _temp_file(final.parent, f".{final.name}.")
     except BaseException:
         _remove_empty(made)
         raise
     try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it 0600; give it the usual mode
         with os.fdopen(fd, mode) as fh:
             yield fh
         os.replace(tmp, final)
@@ -105,59 +113,81 @@ def atomic_file(final: str | os.PathLike, mode: str = "w") -> Iterator[Any]:
         raise
 
 
-_UMASK_LOCK = threading.Lock()
+# Temporary names made here rather than with tempfile.mkdtemp/mkstemp: those create
+# 0700/0600 entries, and restoring the usual mode needs the umask, which Python can
+# only read by setting it, racing with other threads (the sweep's pool) that create
+# files meanwhile. Created with the usual mode, the kernel applies the umask itself.
+_TRIES = 100
 
 
-def _umask() -> int:
-    """The process's umask, read without changing it (Linux: /proc/self/status), so
-    that another thread creating a file meanwhile never sees a umask of 0."""
-    try:
-        with open("/proc/self/status", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("Umask:"):
-                    return int(line.split()[1], 8)
-    except (OSError, ValueError, IndexError):
-        pass
-    with _UMASK_LOCK:  # elsewhere: set and restore, one thread at a time
-        mask = os.umask(0o022)
-        os.umask(mask)
-    return mask
+def _temp_dir(parent: Path, prefix: str) -> Path:
+    """A new empty folder ``parent/prefix<random>``, mode 0777 less the umask."""
+    for _ in range(_TRIES):
+        path = parent / f"{prefix}{secrets.token_hex(4)}"
+        try:
+            os.mkdir(path, 0o777)
+        except FileExistsError:
+            continue
+        return path
+    raise FileExistsError(f"no free temporary name {prefix}* in {parent}")
+
+
+def _temp_file(parent: Path, prefix: str) -> tuple[int, Path]:
+    """(fd, path) of a new empty file ``parent/prefix<random>``, mode 0666 less the umask."""
+    flags = os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    for _ in range(_TRIES):
+        path = parent / f"{prefix}{secrets.token_hex(4)}"
+        try:
+            return os.open(path, flags, 0o666), path
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary name {prefix}* in {parent}")
+
+
+def plain(obj: Any) -> Any:
+    """A JSON-able copy of ``obj``: mappings become dicts with str keys, lists and
+    tuples lists, numpy arrays and scalars Python values, paths strings, -0.0 0.0."""
+    if isinstance(obj, Mapping):
+        return {str(k): plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [plain(v) for v in obj]
+    if type(obj).__module__ == "numpy" and hasattr(obj, "tolist"):
+        return plain(obj.tolist())
+    if isinstance(obj, PurePath):
+        return str(obj)
+    if isinstance(obj, float) and obj == 0.0:
+        return 0.0  # -0.0 and 0.0 are one value
+    return obj
 
 
 def finite_or_none(obj: Any) -> Any:
-    """``obj`` with every NaN or infinite float (also numpy's) replaced by None: strict
+    """:func:`plain` ``obj`` with every NaN or infinite float replaced by None: strict
     JSON has no NaN or Infinity, and a reader must not take them for numbers."""
-    import math
-
+    obj = plain(obj)
     if isinstance(obj, dict):
         return {k: finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
+    if isinstance(obj, list):
         return [finite_or_none(v) for v in obj]
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
-    if type(obj).__module__ == "numpy":
-        return finite_or_none(_default(obj))
     return obj
 
 
 def write_json(path: str | os.PathLike, data: Any) -> None:
     """Write ``data`` as indented JSON, atomically. Non-finite numbers are written as
     null (never as the NaN / Infinity tokens that strict JSON readers refuse)."""
-    text = json.dumps(finite_or_none(data), indent=2, sort_keys=False, default=_default,
-                      allow_nan=False)
+    text = json.dumps(finite_or_none(data), indent=2, allow_nan=False)
     with atomic_file(path) as fh:
         fh.write(text + "\n")
 
 
-def _default(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.floating):
-        return float(obj)
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"cannot serialise {type(obj).__name__} to JSON")
+def file_sha256(path: str | os.PathLike) -> str:
+    """Hex SHA-256 of a file's bytes (to record which image or model a result came from)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"file_sha256(): {path} is not a file")
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()

@@ -23,6 +23,7 @@ from typing import Any, Mapping
 
 from .errors import MaterialError
 from .safety import check_token
+from .validate import finite_number, positive_number
 
 _PRESSURE_UNITS = {"pa": 1.0, "kpa": 1e3, "mpa": 1e6, "gpa": 1e9}
 
@@ -59,7 +60,8 @@ class Material:
         """Copy with another E (Pa), e.g. the matrix E*_AM at another frequency."""
         from dataclasses import replace
 
-        _positive(f"material {self.name!r}", "elastic_modulus", elastic_modulus)
+        positive_number(elastic_modulus, f"material {self.name!r}: elastic_modulus", "Pa",
+                        error=MaterialError)
         if not float(elastic_modulus) <= MAX_PRESSURE_PA:
             raise MaterialError(f"material {self.name!r}: elastic_modulus must be at most "
                                 f"{MAX_PRESSURE_PA:.0e} Pa, got {elastic_modulus!r}")
@@ -243,17 +245,7 @@ MAX_PRESSURE_PA = 1e15
 
 
 def _number(value: Any, where: str, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise MaterialError(f"{where}: {key} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise MaterialError(f"{where}: {key} must be finite, got {value!r}")
-    return value
-
-
-def _positive(where: str, key: str, value: float | None) -> None:
-    if value is not None and not value > 0:
-        raise MaterialError(f"{where}: {key} must be positive, got {value!r}")
+    return finite_number(value, f"{where}: {key}", error=MaterialError)
 
 
 _MATERIAL_KEYS = {"kind", "poisson_ratio", "friction_angle_deg", "density_kg_m3",
@@ -279,7 +271,8 @@ def _material(name: str, t: Mapping[str, Any], origin: str) -> Material:
     ss = _pressure(t, "shear_strength", where, required=False)
     for key, v in (("elastic_modulus", E), ("tensile_strength", st),
                    ("compressive_strength", sc), ("shear_strength", ss)):
-        _positive(where, key, v)
+        if v is not None:
+            positive_number(v, f"{where}: {key}", "Pa", error=MaterialError)
     if "poisson_ratio" not in t:
         raise MaterialError(f"{where}: missing field poisson_ratio")
     nu = _number(t["poisson_ratio"], where, "poisson_ratio")
@@ -288,7 +281,7 @@ def _material(name: str, t: Mapping[str, Any], origin: str) -> Material:
     if "density_kg_m3" not in t:
         raise MaterialError(f"{where}: missing field density_kg_m3")
     rho = _number(t["density_kg_m3"], where, "density_kg_m3")
-    _positive(where, "density_kg_m3", rho)
+    positive_number(rho, f"{where}: density_kg_m3", error=MaterialError)
     phi = None
     if "friction_angle_deg" in t:
         phi = _number(t["friction_angle_deg"], where, "friction_angle_deg")
@@ -308,5 +301,5 @@ def _interface(name: str, t: Mapping[str, Any], origin: str) -> Interface:
         if key not in t:
             raise MaterialError(f"{where}: missing field {key}")
     sb = _pressure(t, "bond_strength", where, required=True)
-    _positive(where, "bond_strength", sb)
+    positive_number(sb, f"{where}: bond_strength", "Pa", error=MaterialError)
     return Interface(name, str(t["aggregate"]), str(t["matrix"]), sb, str(t.get("source", "")))

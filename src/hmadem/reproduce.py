@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from .errors import InputError
+from .validate import positive_number as _positive
 from .paper import MIXTURE_LABELS, TABLE3, TABLE4, TABLE4_SPREAD, TABLE5, TABLE5_SPREAD
 from .units import KPA, MM, MPA
 
@@ -245,12 +246,6 @@ class ReproduceOptions:
             if isinstance(v, tuple):
                 d[k] = list(v)
         return d
-
-
-def _positive(v: Any, what: str) -> float:
-    if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-        raise InputError(f"{what} must be a positive number, got {v!r}")
-    return float(v)
 
 
 def _frequency(f: Any, what: str) -> float:

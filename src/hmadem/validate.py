@@ -8,10 +8,14 @@ be a positive number (m), got 'abc'``.
 from __future__ import annotations
 
 import math
+import numbers
 import re
 from typing import Any
 
 from .errors import InputError
+
+__all__ = ["NUMBER_TEXT", "number_text", "is_number", "finite_number", "positive_number",
+           "all_finite"]
 
 
 #: a plain decimal number as hmadem writes them (no nan, inf, hex, or underscores)
@@ -27,23 +31,27 @@ def number_text(text: Any) -> float | None:
 
 
 def is_number(value: Any) -> bool:
-    """A real int or float (not a bool, not a string), finite."""
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+    """A real number (int, float or a numpy integer or float; not a bool, not a
+    string), finite."""
+    return (isinstance(value, numbers.Real) and not isinstance(value, bool)
             and math.isfinite(value))
 
 
-def finite_number(value: Any, what: str) -> float:
-    """``value`` as a float if it is a finite int or float; InputError otherwise."""
+def finite_number(value: Any, what: str, *, error: type[InputError] = InputError) -> float:
+    """``value`` as a float if it is a finite real number; ``error`` (an InputError)
+    otherwise, e.g. ``what must be a finite number, got 'abc'``."""
     if not is_number(value):
-        raise InputError(f"{what} must be a finite number, got {value!r}")
+        raise error(f"{what} must be a finite number, got {value!r}")
     return float(value)
 
 
-def positive_number(value: Any, what: str, unit: str = "") -> float:
-    """``value`` as a float if it is a finite number > 0; InputError otherwise."""
+def positive_number(value: Any, what: str, unit: str = "", *,
+                    error: type[InputError] = InputError) -> float:
+    """``value`` as a float if it is a finite real number > 0; ``error`` (an
+    InputError) otherwise, e.g. ``what must be a positive number (m), got -1``."""
     if not (is_number(value) and value > 0):
-        raise InputError(f"{what} must be a positive number{f' ({unit})' if unit else ''}, "
-                         f"got {value!r}")
+        raise error(f"{what} must be a positive number{f' ({unit})' if unit else ''}, "
+                    f"got {value!r}")
     return float(value)
 
 

@@ -131,15 +131,14 @@ def test_json_never_holds_nan_or_infinity(tmp_path, value):
     assert d["e"] == [None, 1.0]
 
 
-def test_the_umask_is_read_without_being_changed(tmp_path):
+def test_the_umask_is_never_changed(tmp_path):
     import os
     import threading
 
-    from hmadem.io import _umask, atomic_file
+    from hmadem.io import atomic_file
 
     old = os.umask(0o027)
     try:
-        assert _umask() == 0o027
         errors = []
 
         def make(i):  # files made by other threads meanwhile keep the process umask
@@ -159,5 +158,6 @@ def test_the_umask_is_read_without_being_changed(tmp_path):
             t.join()
         assert not errors
         assert (tmp_path / "a0").stat().st_mode & 0o777 == 0o640
+        assert os.umask(0o027) == 0o027
     finally:
         os.umask(old)

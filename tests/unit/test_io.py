@@ -51,3 +51,51 @@ def test_atomic_file_and_json(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert stat.S_IMODE((tmp_path / "r.json").stat().st_mode) == 0o666 & ~mask
+
+
+def test_atomic_output_takes_the_umask_without_setting_it(tmp_path, monkeypatch):
+    """The usual modes come from the kernel applying the umask at creation: hmadem
+    never calls os.umask, which would race with threads creating files meanwhile."""
+    calls = []
+    real = os.umask
+    old = real(0o027)
+    try:
+        monkeypatch.setattr(os, "umask", lambda m: calls.append(m) or real(m))
+        with atomic_dir(tmp_path / "d") as tmp:
+            (tmp / "x").write_text("1")
+        write_json(tmp_path / "d" / "r.json", {"a": 1})
+        with atomic_dir(tmp_path / "d", overwrite=True):
+            pass
+    finally:
+        real(old)
+    assert calls == []
+    assert stat.S_IMODE((tmp_path / "d").stat().st_mode) == 0o750
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d"]
+
+
+def test_plain_makes_json_values_and_finite_or_none_drops_nan(tmp_path):
+    import json
+    import math
+    from pathlib import Path
+    from types import MappingProxyType
+
+    import numpy as np
+
+    from hmadem.io import file_sha256, finite_or_none, plain
+
+    got = plain(MappingProxyType({1: (np.float32(0.5), np.int64(2)), "p": Path("/a/b"),
+                                  "z": -0.0, "arr": np.arange(3), "b": np.bool_(True)}))
+    assert got == {"1": [0.5, 2], "p": "/a/b", "z": 0.0, "arr": [0, 1, 2], "b": True}
+    assert math.copysign(1.0, got["z"]) == 1.0
+    assert type(got["1"][1]) is int and type(got["b"]) is bool
+    assert finite_or_none({"a": [np.nan, 1.0], "b": np.array([np.inf])}) == {"a": [None, 1.0],
+                                                                            "b": [None]}
+    f = tmp_path / "f.bin"
+    f.write_bytes(b"abc")
+    assert file_sha256(f) == ("ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad")
+    with pytest.raises(ValueError, match="not a file"):
+        file_sha256(tmp_path)
+    with pytest.raises(TypeError):
+        write_json(tmp_path / "bad.json", {"x": object()})
+    assert not (tmp_path / "bad.json").exists()
+    assert json.loads(json.dumps(got)) == got

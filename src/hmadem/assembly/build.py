@@ -44,6 +44,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import InputError
+from ..validate import finite_number, positive_number
 from ..units import MM
 from . import lattice
 from .model import (AGGREGATE, ATOM_TYPE_NAMES, BOND_AGGREGATE, BOND_INTERFACE, BOND_MATRIX,
@@ -126,14 +127,8 @@ def resolve_density(density: Mapping[Any, float] | None) -> dict[int, float]:
 
 # ----------------------------------------------------------------------------- checks
 def _number(value: Any, name: str, who: str, *, positive: bool = True) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = float("nan")
-    if not math.isfinite(v) or (positive and v <= 0):
-        rule = "a positive number" if positive else "a finite number"
-        raise InputError(f"{who}: {name} must be {rule}, got {value!r}")
-    return v
+    check = positive_number if positive else finite_number
+    return check(value, f"{who}: {name}")
 
 
 def _check_labels(labels: Any, who: str) -> np.ndarray:

@@ -21,20 +21,11 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from ..validate import positive_number
 
 SQRT3 = math.sqrt(3.0)
 #: relative slack when deciding whether a disk fits (floating-point guard)
 _FIT_EPS = 1e-9
-
-
-def _positive(value, name: str, who: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{who}: {name} must be a positive number (m), got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise InputError(f"{who}: {name} must be a positive number (m), got {value!r}")
-    return v
 
 
 def hex_rect(width: float, height: float, radius: float, *,
@@ -47,9 +38,9 @@ def hex_rect(width: float, height: float, radius: float, *,
     not even one disk fits.
     """
     who = "hex_rect()"
-    w = _positive(width, "width", who)
-    h = _positive(height, "height", who)
-    r = _positive(radius, "radius", who)
+    w = positive_number(width, f"{who}: width", "m")
+    h = positive_number(height, f"{who}: height", "m")
+    r = positive_number(radius, f"{who}: radius", "m")
     eps = _FIT_EPS * max(w, h)
     if 2 * r > min(w, h) + eps:
         raise InputError(f"{who}: a disk of radius {r:g} m does not fit in {w:g} x {h:g} m")
@@ -81,8 +72,8 @@ def hex_disk(diameter: float, radius: float, *,
     wholly inside the circle. Raises InputError when not even one disk fits.
     """
     who = "hex_disk()"
-    d = _positive(diameter, "diameter", who)
-    r = _positive(radius, "radius", who)
+    d = positive_number(diameter, f"{who}: diameter", "m")
+    r = positive_number(radius, f"{who}: radius", "m")
     rho = 0.5 * d - r
     eps = _FIT_EPS * d
     if rho < -eps:
@@ -109,7 +100,7 @@ def hex_row(x_from: float, x_to: float, y: float, radius: float, *, x_ref: float
     """Centres (N, 2), m, of a row of touching disks at height ``y`` covering
     ``[x_from, x_to]`` (m), on the grid ``x_ref + 2 R k`` (so a row can be aligned with
     a lattice row below or above it)."""
-    r = _positive(radius, "radius", "hex_row()")
+    r = positive_number(radius, "hex_row(): radius", "m")
     k_lo = math.ceil((x_from - x_ref) / (2 * r) - _FIT_EPS)
     k_hi = math.floor((x_to - x_ref) / (2 * r) + _FIT_EPS)
     k = np.arange(k_lo, k_hi + 1)
@@ -146,7 +137,7 @@ def hex_lattice_moduli(kn: float, ks: float, thickness: float) -> dict[str, floa
     """
     kn = float(kn)
     ks = float(ks)
-    t = _positive(thickness, "thickness", "hex_lattice_moduli()")
+    t = positive_number(thickness, "hex_lattice_moduli(): thickness", "m")
     if kn <= 0 or ks < 0:
         raise InputError(f"hex_lattice_moduli(): kn must be > 0 and ks >= 0, got {kn!r}, {ks!r}")
     lam = SQRT3 / 4.0 * (kn - ks) / t

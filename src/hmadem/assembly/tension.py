@@ -24,7 +24,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import InputError
-from .build import LABEL_AGGREGATE, LABEL_MATRIX, LABEL_OUTSIDE, _number, assemble
+from ..validate import positive_number
+from .build import LABEL_AGGREGATE, LABEL_MATRIX, LABEL_OUTSIDE, assemble
 from .model import PLATE_BOTTOM, PLATE_TOP, Assembly
 
 __all__ = ["GRIP_WIDTH_FACTOR", "dogbone_labels", "dogbone"]
@@ -48,9 +49,10 @@ def dogbone_labels(neck_width: float, m_per_px: float, *, grip_length: float | N
                    insert: bool = False) -> np.ndarray:
     """The dogbone's phase map (0 outside, 1 matrix, 2 aggregate block when ``insert``),
     top row first (image frame), ``m_per_px`` metres per pixel."""
-    w = _positive(neck_width, "neck_width (m)")
-    s = _positive(m_per_px, "m_per_px (m)")
-    grip = 0.5 * w if grip_length is None else _positive(grip_length, "grip_length (m)")
+    w = positive_number(neck_width, "dogbone(): neck_width", "m")
+    s = positive_number(m_per_px, "dogbone(): m_per_px", "m")
+    grip = (0.5 * w if grip_length is None
+            else positive_number(grip_length, "dogbone(): grip_length", "m"))
     length = 2 * (grip + w) + w
     wg = GRIP_WIDTH_FACTOR * w
     ny, nx = int(np.ceil(length / s)), int(np.ceil(wg / s))
@@ -74,12 +76,13 @@ def dogbone(neck_width: float, radius: float, *, insert: bool = False,
     bonded grips at both ends; ``insert`` casts an aggregate block across the neck (the
     interface bond test). ``meta`` records ``shape = "dogbone"`` and ``neck_width_m``,
     which :mod:`hmadem.lmp.driver` uses as the load-bearing width W."""
-    r = _positive(radius, "radius (m)")
-    w = _positive(neck_width, "neck_width (m)")
+    r = positive_number(radius, "dogbone(): radius", "m")
+    w = positive_number(neck_width, "dogbone(): neck_width", "m")
     if w < 6 * r:
         raise InputError(f"dogbone(): neck_width {w:g} m holds fewer than 3 disks of radius "
                          f"{r:g} m across; widen it to at least {6 * r:g} m")
-    grip = 0.5 * w if grip_length is None else _positive(grip_length, "grip_length (m)")
+    grip = (0.5 * w if grip_length is None
+            else positive_number(grip_length, "dogbone(): grip_length", "m"))
     if grip < 4 * r:
         raise InputError(f"dogbone(): grip_length {grip:g} m is under two rows of disks of "
                          f"radius {r:g} m; give at least {4 * r:g} m")
@@ -112,7 +115,3 @@ def _grips(asm: Assembly, grip: float, neck: float, insert: bool) -> Assembly:
     out = replace(asm, types=types, bonds=bonds, bond_types=bond_types)
     meta.update({"counts": out.counts(), "specimen_disks": int(np.count_nonzero(~grip_atom))})
     return replace(out, meta=meta)
-
-
-def _positive(value: Any, name: str) -> float:
-    return _number(value, name, "dogbone()")

@@ -13,13 +13,14 @@
 
 from __future__ import annotations
 
-import hashlib
 import os
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import InputError
+from ..io import file_sha256
+from ..io import plain as _plain
 from ..safety import check_path
 from .model import ATOM_TYPE_NAMES, BOND_TYPE_NAMES, Assembly
 
@@ -28,33 +29,6 @@ COEFF_FILE = "coeffs.in"
 SIDECAR_FILE = "model.json"
 FIGURE_FILE = "model.png"
 SIDECAR_VERSION = 1
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def _plain(obj: Any) -> Any:
-    """JSON-able copy (numpy scalars/arrays, tuples, Paths, int keys)."""
-    import numpy as np
-
-    if isinstance(obj, Mapping):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.floating):
-        return float(obj)
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
 
 
 def model_sidecar(assembly: Assembly, micro, coeff_data: Mapping[str, Any],
@@ -161,6 +135,6 @@ def write_model(
             plot_assembly(assembly, tmp / FIGURE_FILE)
             files["figure"] = FIGURE_FILE
         side["files"] = files
-        side["sha256"] = {DATA_FILE: _sha256(tmp / DATA_FILE), COEFF_FILE: _sha256(tmp / COEFF_FILE)}
+        side["sha256"] = {DATA_FILE: file_sha256(tmp / DATA_FILE), COEFF_FILE: file_sha256(tmp / COEFF_FILE)}
         write_json(tmp / SIDECAR_FILE, side)
     return side

@@ -6,10 +6,13 @@ import json
 import sys
 from typing import Any
 
+from ..io import finite_or_none
+
+__all__ = ["emit_json"]
+
 
 def emit_json(data: Any) -> None:
-    """Print ``data`` as JSON on stdout (numpy scalars allowed)."""
-    from ..io import _default
-
-    json.dump(data, sys.stdout, indent=2, default=_default)
+    """Print ``data`` as strict JSON on stdout (numpy values allowed; NaN and infinity
+    are printed as null)."""
+    json.dump(finite_or_none(data), sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")

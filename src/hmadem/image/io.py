@@ -7,7 +7,6 @@ corner of the image; x runs right along columns, y runs down along rows.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 from dataclasses import dataclass
@@ -17,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ImageError, InputError
+from ..io import file_sha256  # re-exported: hmadem.image.file_sha256
 from ..units import INCH, MM
 
 __all__ = [
@@ -353,18 +353,6 @@ def crop_window(
     if x1 - x0 < 1 or y1 - y0 < 1:
         raise ImageError(f"crop_window(): {desc} is smaller than one pixel ({mm_per_px:.5g} mm/px)")
     return image[y0:y1, x0:x1].copy()
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    """Hex SHA-256 of a file's bytes (to record which image a result came from)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"file_sha256(): {path} is not a file")
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def write_png(path: str | os.PathLike, array: np.ndarray) -> None:

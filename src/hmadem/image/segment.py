@@ -30,6 +30,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import ImageError
+from ..io import plain as _plain
 from ..units import MM
 
 __all__ = [
@@ -430,17 +431,6 @@ def register_method(name: str):
         return fn
 
     return deco
-
-
-def _plain(obj: Any) -> Any:
-    """numpy scalars -> Python numbers, recursively (for JSON)."""
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return obj.item()
-    return obj
 
 
 def _cleanup(agg: np.ndarray, spec: np.ndarray, params: SegmentParams, m_per_px: float,

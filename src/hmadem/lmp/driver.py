@@ -152,18 +152,10 @@ class RunSettings:
     height_m: float | None = None
 
     def __post_init__(self) -> None:
-        def positive(name: str, allow_none: bool = True) -> None:
-            v = getattr(self, name)
-            if v is None and allow_none:
-                return
-            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                    and v > 0):
-                raise InputError(f"RunSettings(): {name} must be a positive number, got {v!r}")
-
-        for name in ("rate_m_s", "gauge_m", "dt_s", "width_m", "height_m"):
-            positive(name)
-        for name in ("max_strain", "ramp_strain", "target_strain", "row_strain"):
-            positive(name, allow_none=False)
+        for name in ("rate_m_s", "gauge_m", "dt_s", "width_m", "height_m", "max_strain",
+                     "ramp_strain", "target_strain", "row_strain"):
+            if getattr(self, name) is not None or name.endswith("strain"):
+                positive_number(getattr(self, name), f"RunSettings(): {name}")
         if not (isinstance(self.stop_fraction, (int, float)) and 0 < self.stop_fraction < 1):
             raise InputError(f"RunSettings(): stop_fraction must be in (0, 1), got {self.stop_fraction!r}")
         if not (isinstance(self.safety, (int, float)) and 0 < self.safety <= 1):

@@ -61,6 +61,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from ..errors import HmademError, InputError, UnsafeStringError
+from ..io import plain as _plain
 from ..safety import check_path, check_token
 
 __all__ = [
@@ -114,17 +115,6 @@ def _frozen(d: Mapping[str, Any]) -> Mapping[str, Any]:
     return types.MappingProxyType({k: _frozen(v) if isinstance(v, Mapping) else
                                    (tuple(v) if isinstance(v, list) else v)
                                    for k, v in d.items()})
-
-
-def _plain(v: Any) -> Any:
-    """Frozen/immutable containers back to plain JSON values."""
-    if isinstance(v, Mapping):
-        return {k: _plain(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
-    if isinstance(v, float) and v == 0.0:
-        return 0.0  # -0.0 and 0.0 are one value
-    return v
 
 
 # ---------------------------------------------------------------- resolved configs

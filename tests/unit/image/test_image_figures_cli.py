@@ -101,6 +101,14 @@ def test_cli_synth_failures_leave_nothing(tmp_path, capsys, argv, message):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_cli_synth_output_that_cannot_be_made_is_one_line(capsys):
+    """Issue 13: ``-o /proc/x/out`` was a FileNotFoundError traceback."""
+    assert main(["synth", "--width-mm", "5", "--height-mm", "5", "--min-size-mm", "1",
+                 "-o", "/proc/hmadem-no-such/out"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["hmadem synth: error: /proc/hmadem-no-such: No such file or directory"]
+
+
 @pytest.fixture()
 def small_scan(tmp_path_factory):
     d = tmp_path_factory.mktemp("scan")
