@@ -23,9 +23,9 @@ from typing import Any, Mapping
 
 from .errors import MaterialError
 from .safety import check_token
+from .units import PRESSURE_UNITS, split_unit
 from .validate import finite_number, positive_number
 
-_PRESSURE_UNITS = {"pa": 1.0, "kpa": 1e3, "mpa": 1e6, "gpa": 1e9}
 
 
 @dataclass(frozen=True)
@@ -222,7 +222,7 @@ def _check_references(lib: Library) -> None:
 
 
 def _pressure(table: Mapping[str, Any], base: str, where: str, *, required: bool) -> float | None:
-    keys = [k for k in table if k.startswith(base + "_") and k[len(base) + 1 :] in _PRESSURE_UNITS]
+    keys = [k for k in table if (split_unit(k, PRESSURE_UNITS) or ("",))[0] == base]
     if len(keys) > 1:
         raise MaterialError(f"{where}: give {base} once, got {', '.join(sorted(keys))}")
     if not keys:
@@ -232,7 +232,7 @@ def _pressure(table: Mapping[str, Any], base: str, where: str, *, required: bool
             )
         return None
     key = keys[0]
-    value = _number(table[key], where, key) * _PRESSURE_UNITS[key[len(base) + 1 :]]
+    value = _number(table[key], where, key) * split_unit(key, PRESSURE_UNITS)[1]
     if not abs(value) <= MAX_PRESSURE_PA:
         raise MaterialError(f"{where}: {key} = {table[key]!r} is {value:.3g} Pa, beyond any "
                             f"material ({MAX_PRESSURE_PA:.0e} Pa at most)")
@@ -261,8 +261,7 @@ def _material(name: str, t: Mapping[str, Any], origin: str) -> Material:
     if kind not in ("aggregate", "matrix"):
         raise MaterialError(f"{where}: kind must be 'aggregate' or 'matrix', got {kind!r}")
     for key in t:
-        base_ok = any(key.startswith(b + "_") and key[len(b) + 1:] in _PRESSURE_UNITS
-                      for b in _MATERIAL_PRESSURES)
+        base_ok = (split_unit(key, PRESSURE_UNITS) or ("",))[0] in _MATERIAL_PRESSURES
         if not (base_ok or key in _MATERIAL_KEYS or key.startswith("paper_")):
             raise MaterialError(f"{where}: unknown field {key!r}")
     E = _pressure(t, "elastic_modulus", where, required=True)

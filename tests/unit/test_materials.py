@@ -128,3 +128,14 @@ def test_with_modulus_copies():
     hot = neat.with_modulus(1.2e9)
     assert hot.elastic_modulus == 1.2e9 and neat.elastic_modulus == 391e6
     assert math.isclose(hot.shear_modulus, 1.2e9 / 3)
+
+
+def test_unit_suffixes_are_parsed_in_one_place():
+    from hmadem.units import LENGTH_UNITS, PRESSURE_UNITS, split_unit
+
+    assert split_unit("elastic_modulus_mpa", PRESSURE_UNITS) == ("elastic_modulus", 1e6)
+    assert split_unit("tensile_strength_kpa", PRESSURE_UNITS) == ("tensile_strength", 1e3)
+    assert split_unit("dv_front_mm", LENGTH_UNITS) == ("dv_front", 1e-3)
+    assert split_unit("elastic_modulus", PRESSURE_UNITS) is None
+    assert split_unit("_mpa", PRESSURE_UNITS) is None
+    assert split_unit("elastic_modulus_MPa", PRESSURE_UNITS) is None  # suffixes are lower case

@@ -34,14 +34,12 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
-from ..units import MICROSTRAIN, MM, MPA
+from ..units import MM, MPA, STRAIN_UNITS
 
 #: bond type -> (name, colour) of crack maps and broken-bond curves
 BOND_STYLE = {1: ("aggregate", "#1f77b4"), 2: ("matrix", "#ff7f0e"), 3: ("interface", "#d62728")}
 #: atom type -> light fill colour of the specimen background of crack maps
 ATOM_FILL = {1: "#c9c9c9", 2: "#f1ede4", 3: "#e8dcc4", 4: "#7f7f7f", 5: "#7f7f7f"}
-_STRAIN_UNITS = {"%": (1e-2, "%"), "percent": (1e-2, "%"),
-                 "microstrain": (MICROSTRAIN, "microstrain"), "ue": (MICROSTRAIN, "microstrain")}
 
 
 def _figure(ax=None, figsize=(6.4, 4.4)):
@@ -56,9 +54,9 @@ def _figure(ax=None, figsize=(6.4, 4.4)):
 
 def _strain_scale(strain_unit: str) -> tuple[float, str]:
     try:
-        return _STRAIN_UNITS[strain_unit]
+        return STRAIN_UNITS[strain_unit]
     except KeyError:
-        raise InputError(f"strain_unit must be one of {', '.join(_STRAIN_UNITS)}, "
+        raise InputError(f"strain_unit must be one of {', '.join(STRAIN_UNITS)}, "
                          f"got {strain_unit!r}") from None
 
 
