@@ -10,6 +10,7 @@ import os
 import numpy as np
 
 from ..errors import ImageError
+from ..io import atomic_file
 from .segment import AGGREGATE, LOW_CONFIDENCE, MATRIX, VOID, PhaseMap
 
 __all__ = ["phase_map_rgb", "plot_phase_map", "PHASE_COLOURS"]
@@ -47,8 +48,6 @@ def plot_phase_map(
     import cv2
     import matplotlib.pyplot as plt
 
-    from ..io import atomic_file
-
     if not isinstance(phase_map, PhaseMap):
         raise ImageError(f"plot_phase_map(): expected a PhaseMap, got {type(phase_map).__name__}")
     labels = phase_map.labels
@@ -63,24 +62,8 @@ def plot_phase_map(
         base = _to_rgb8(image)
     else:
         base = phase_map_rgb(phase_map)
-    agg = labels == AGGREGATE
-    over = base.astype(np.float32)
-    tint = np.array([255, 140, 0], np.float32)
-    over[agg] = (1 - alpha) * over[agg] + alpha * tint
-    over[labels == 0] *= 0.35
-    edges = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)).astype(bool)
-    over[edges & agg] = (255, 60, 0)
-    spec = labels > 0
-    if not spec.all():  # the specimen's outline as found, in green
-        sedge = cv2.morphologyEx(spec.astype(np.uint8), cv2.MORPH_GRADIENT,
-                                 np.ones((3, 3), np.uint8)).astype(bool)
-        over[sedge & spec] = (40, 220, 90)
+    over = _overlay(base, labels, alpha)
     voids = labels == VOID
-    if voids.any():
-        vedge = cv2.morphologyEx(voids.astype(np.uint8), cv2.MORPH_GRADIENT,
-                                 np.ones((3, 3), np.uint8)).astype(bool)
-        over[vedge & voids] = (0, 200, 255)
-    over = np.clip(over, 0, 255).astype(np.uint8)
 
     mm = phase_map.mm_per_px
     extent = (0.0, w * mm, h * mm, 0.0)
@@ -99,17 +82,8 @@ def plot_phase_map(
     for ax in axes:
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
-    lines = [title] if title else []
+    lines = _caption(phase_map, title)
     conf = phase_map.confidence or {}
-    if phase_map.method:
-        how = f"method {phase_map.method}"
-        sc = (phase_map.scale or {}).get("feature_scale_mm")
-        if sc is not None:
-            how += f" at {sc:.3g} mm"
-        how += f", aggregate = {phase_map.polarity} phase"
-        if conf:
-            how += f", confidence {conf['figure']:.2f} (V_i spread {conf['vi_spread']:.3f})"
-        lines.append(how)
     low = bool(conf) and conf["figure"] < LOW_CONFIDENCE
     if lines:
         fig.suptitle("\n".join(lines), color="firebrick" if low else "black", fontsize=10)
@@ -128,6 +102,49 @@ def plot_phase_map(
             fig.savefig(fh, format="png", dpi=dpi)
     finally:
         plt.close(fig)
+
+
+def _overlay(base: np.ndarray, labels: np.ndarray, alpha: float) -> np.ndarray:
+    """``base`` (uint8 RGB) with the aggregate tinted and outlined in orange, the outside
+    shaded, the specimen's outline in green and air voids outlined in blue."""
+    import cv2
+
+    agg = labels == AGGREGATE
+    over = base.astype(np.float32)
+    tint = np.array([255, 140, 0], np.float32)
+    over[agg] = (1 - alpha) * over[agg] + alpha * tint
+    over[labels == 0] *= 0.35
+    edges = cv2.morphologyEx(agg.astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)).astype(bool)
+    over[edges & agg] = (255, 60, 0)
+    spec = labels > 0
+    if not spec.all():  # the specimen's outline as found, in green
+        sedge = cv2.morphologyEx(spec.astype(np.uint8), cv2.MORPH_GRADIENT,
+                                 np.ones((3, 3), np.uint8)).astype(bool)
+        over[sedge & spec] = (40, 220, 90)
+    voids = labels == VOID
+    if voids.any():
+        vedge = cv2.morphologyEx(voids.astype(np.uint8), cv2.MORPH_GRADIENT,
+                                 np.ones((3, 3), np.uint8)).astype(bool)
+        over[vedge & voids] = (0, 200, 255)
+    over = np.clip(over, 0, 255).astype(np.uint8)
+    return over
+
+
+def _caption(phase_map: PhaseMap, title: str | None) -> list[str]:
+    """The title lines: ``title`` and how the map was made (method, scale, polarity,
+    confidence)."""
+    lines = [title] if title else []
+    conf = phase_map.confidence or {}
+    if phase_map.method:
+        how = f"method {phase_map.method}"
+        sc = (phase_map.scale or {}).get("feature_scale_mm")
+        if sc is not None:
+            how += f" at {sc:.3g} mm"
+        how += f", aggregate = {phase_map.polarity} phase"
+        if conf:
+            how += f", confidence {conf['figure']:.2f} (V_i spread {conf['vi_spread']:.3f})"
+        lines.append(how)
+    return lines
 
 
 def _to_rgb8(image: np.ndarray) -> np.ndarray:

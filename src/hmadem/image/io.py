@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ImageError, InputError
-from ..io import file_sha256  # re-exported: hmadem.image.file_sha256
+from ..io import atomic_file, file_sha256  # file_sha256 re-exported: hmadem.image.file_sha256
 from ..units import INCH, MM
 
 __all__ = [
@@ -359,8 +359,6 @@ def write_png(path: str | os.PathLike, array: np.ndarray) -> None:
     """Write a grey ``(H, W)``, RGB ``(H, W, 3)`` or RGBA array (uint8/uint16) as PNG,
     atomically."""
     import cv2
-
-    from ..io import atomic_file
 
     arr = np.asarray(array)
     if arr.dtype == bool:
