@@ -2,8 +2,8 @@
 
 Each module in :mod:`hmadem.commands` defines ``register(subparsers)``, which adds its
 subcommand(s) with ``set_defaults(func=...)``; ``func(args)`` returns the exit code.
-Command modules import heavy libraries inside their functions only, so ``hmadem
---help`` stays fast. A :class:`~hmadem.errors.HmademError` becomes one line on stderr
+Command modules import heavy third-party libraries (LAMMPS, OpenCV, MDAnalysis,
+matplotlib, pandas) inside their functions only, so ``hmadem --help`` stays fast. A :class:`~hmadem.errors.HmademError` becomes one line on stderr
 and exit code 1 (``--debug`` shows the traceback).
 """
 
@@ -14,8 +14,10 @@ import importlib
 import pkgutil
 import sys
 
-from . import __version__
+from . import __version__, commands
 from .errors import HmademError
+
+__all__ = ["build_parser", "main", "Terminated"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -26,8 +28,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"hmadem {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    from . import commands
-
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
             continue

@@ -7,6 +7,9 @@ inherit the built-in exception they resemble, so callers can catch either
 
 from __future__ import annotations
 
+__all__ = ["HmademError", "InputError", "MaterialError", "ImageError", "UnsafeStringError",
+           "EngineError", "MissingStyleError", "RunError"]
+
 
 class HmademError(Exception):
     """Root of all errors raised by hmadem."""

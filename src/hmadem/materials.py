@@ -14,7 +14,6 @@ angles).
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import asdict, dataclass, field
 from importlib import resources
@@ -25,6 +24,9 @@ from .errors import MaterialError
 from .safety import check_token
 from .units import PRESSURE_UNITS, split_unit
 from .validate import finite_number, positive_number
+
+__all__ = ["Material", "Interface", "Mixture", "Library", "load_library", "parse_library",
+           "MAX_PRESSURE_PA"]
 
 
 

@@ -29,6 +29,11 @@ from .errors import InputError, MaterialError
 from .materials import Interface, Material, Mixture
 from .units import DEFAULT_THICKNESS_M, MM
 
+__all__ = ["FRICTION_METHODS", "MicroOptions", "PhaseMicro", "InterfaceMicro", "MixtureMicro",
+           "series", "particle_stiffness", "contact_bond_strengths", "friction_angle_tangent",
+           "friction_angle", "phase_micro", "interface_micro", "mixture_micro", "TABLE3_ROWS",
+           "table3", "scaled_phase", "scaled"]
+
 FRICTION_METHODS = ("angle", "mohr_coulomb", "griffith")
 
 

@@ -14,6 +14,8 @@ from pathlib import Path
 
 from .errors import UnsafeStringError
 
+__all__ = ["check_token", "check_path", "safe_path"]
+
 _TOKEN = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,63}$")
 # printable path characters without whitespace, quotes, $, &, ;, |, #, *, ?, <, >, `, {, }
 _PATH_CHARS = re.compile(r"^[A-Za-z0-9_./+\-=,:@%~]+$")

@@ -79,9 +79,8 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..materials import load_library
     from ..micro import MicroOptions, mixture_micro
-    from ..units import MM
-
     from ..safety import check_path
+    from ..units import MM
 
     t0 = time.perf_counter()
     check_path(args.output, "model folder (-o)")

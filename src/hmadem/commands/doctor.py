@@ -4,6 +4,14 @@ from __future__ import annotations
 
 import argparse
 
+from ..errors import EngineError
+from ..lmp.checks import two_disk_bond_check
+from ..lmp.engine import Engine, lmp_executable, preload_mpi
+from ..lmp.plugin import self_check
+from ._common import emit_json
+
+__all__ = ["register", "run"]
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -21,12 +29,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import sys
-
-    from ..errors import EngineError
-    from ..lmp.checks import two_disk_bond_check
-    from ..lmp.plugin import self_check
-    from ..lmp.engine import Engine, lmp_executable, preload_mpi
-    from ._common import emit_json
 
     report: dict = {"problems": []}
     try:

@@ -4,6 +4,13 @@ from __future__ import annotations
 
 import argparse
 
+from ..materials import load_library
+from ..micro import MicroOptions, mixture_micro, table3
+from ..units import MM
+from ._common import emit_json
+
+__all__ = ["register", "run"]
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -35,11 +42,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..materials import load_library
-    from ..micro import MicroOptions, mixture_micro, table3
-    from ..units import MM
-    from ._common import emit_json
-
     lib = load_library(*args.materials)
     names = args.mixtures or sorted(lib.mixtures)
     mixtures = [lib.mixture(n) for n in names]

@@ -15,14 +15,20 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from ..errors import InputError
+from ..post import figures as F
+from ..post import quantities as q
+from ..post import summary as S
+from ._common import add_run_options, lab_curve, open_runs, summaries
+
+__all__ = ["KINDS", "register", "run"]
+
 KINDS = ("curve", "force-chains", "cracks", "modulus-vs-fraction", "measured-vs-predicted",
          "bounds")
 _SINGLE = ("force-chains", "cracks")
 
 
 def register(subparsers: Any) -> None:
-    from .report import add_run_options
-
     p = subparsers.add_parser(
         "plot",
         help="one figure of runs: curve, force-chains, cracks, modulus-vs-fraction, "
@@ -53,12 +59,6 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
-
-    from ..errors import InputError
-    from ..post import figures as F
-    from ..post import quantities as q
-    from ..post import summary as S
-    from .report import lab_curve, open_runs, summaries
 
     out = Path(args.output) if args.output else Path(f"{args.kind}.png")
     if out.suffix.lower() not in (".png", ".svg"):
@@ -104,11 +104,6 @@ def run(args: argparse.Namespace) -> int:
 def _cracks(run, args):
     """Crack map and broken-bond count vs strain side by side."""
     from matplotlib.figure import Figure
-
-    from ..errors import InputError
-    from ..post import figures as F
-    from ..post import quantities as q
-    from ..post import summary as S
 
     if not run.has("broken"):
         raise InputError(f"plot cracks: run {run.path} has no broken-bond dump")

@@ -130,14 +130,12 @@ def _interrupted_message(args: argparse.Namespace) -> str:
 
 def run(args: argparse.Namespace) -> int:
     import json
-
-    from ..lmp.driver import mpi_rank
-    from ._common import emit_json
-
     import os
     import sys
 
     from ..errors import InputError
+    from ..lmp.driver import mpi_rank
+    from ._common import emit_json
 
     if args.np < 1:
         raise InputError(f"--np must be an integer >= 1 (MPI ranks), got {args.np}")

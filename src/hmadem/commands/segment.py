@@ -4,7 +4,17 @@ from __future__ import annotations
 
 import argparse
 
+from ..errors import InputError
+from ..image.figures import phase_map_rgb, plot_phase_map
+from ..image.gradation import TABLE1_HMA, Gradation
+from ..image.io import Scale, crop_window, file_sha256, read_section, write_png
+from ..image.measure import measure
+from ..image.segment import SegmentParams, phase_map_from_mask, segment
+from ..io import atomic_dir, write_json
+from ..units import MM
 from ._common import emit_json
+
+__all__ = ["register", "run"]
 
 
 def _threshold(text: str):
@@ -92,15 +102,6 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
     from pathlib import Path
-
-    from ..errors import InputError
-    from ..image.figures import phase_map_rgb, plot_phase_map
-    from ..image.gradation import TABLE1_HMA, Gradation
-    from ..image.io import Scale, crop_window, file_sha256, read_section, write_png
-    from ..image.measure import measure
-    from ..image.segment import SegmentParams, phase_map_from_mask, segment
-    from ..io import atomic_dir, write_json
-    from ..units import MM
 
     if (args.aggregate_value is not None or args.outside_value is not None) and not args.mask:
         raise InputError("--aggregate-value/--outside-value need --mask")

@@ -4,6 +4,13 @@ from __future__ import annotations
 
 import argparse
 
+from ..sweep.execute import run_sweep
+from ..sweep.refit import refit
+from ..sweep.store import DRY_RUNNER, collect, status
+from ._common import emit_json
+
+__all__ = ["register", "run", "status_cmd", "collect_cmd", "refit_cmd"]
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -70,10 +77,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..sweep.execute import run_sweep
-    from ..sweep.store import DRY_RUNNER
-    from ._common import emit_json
-
     report = run_sweep(
         args.spec, args.output, workers=args.workers, ranks_per_run=args.ranks_per_run,
         scheduler=args.scheduler, dask_local=args.dask_local,
@@ -99,9 +102,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def status_cmd(args: argparse.Namespace) -> int:
-    from ..sweep.store import status
-    from ._common import emit_json
-
     rep = status(args.dir)
     if args.json:
         emit_json(rep.to_dict())
@@ -121,9 +121,6 @@ def status_cmd(args: argparse.Namespace) -> int:
 def collect_cmd(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from ..sweep.store import collect
-    from ._common import emit_json
-
     table = collect(args.dir, include_materials=args.materials)
     if args.json:
         emit_json(table.astype(object).where(table.notna(), None).to_dict("records"))
@@ -136,9 +133,6 @@ def collect_cmd(args: argparse.Namespace) -> int:
 
 
 def refit_cmd(args: argparse.Namespace) -> int:
-    from ..sweep.refit import refit
-    from ._common import emit_json
-
     rep = refit(args.dir, strength_column=args.strength_column,
                 quasi_static_only=args.quasi_static_only,
                 figure=None if args.no_figure else True)

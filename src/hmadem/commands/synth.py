@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import argparse
 
+from ..errors import InputError
+from ..image.gradation import TABLE1_HMA, Gradation
+from ..image.io import write_png
+from ..image.synth import SynthParams, make_scan_like, render_kind, synthesize
+from ..io import atomic_dir, write_json
 from ._common import emit_json
+
+__all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
@@ -48,12 +55,6 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..image.gradation import TABLE1_HMA, Gradation
-    from ..image.io import write_png
-    from ..errors import InputError
-    from ..image.synth import SynthParams, make_scan_like, render_kind, synthesize
-    from ..io import atomic_dir, write_json
-
     gradation = Gradation.from_table(args.gradation) if args.gradation else TABLE1_HMA
     params = SynthParams(
         width_mm=args.width_mm, height_mm=args.height_mm, diameter_mm=args.diameter_mm,
