@@ -17,8 +17,8 @@ from probes import one_line_error
 
 pytestmark = pytest.mark.robustness
 
-DATA = Path(__file__).parents[1] / "data"
-IMAGE = DATA / "image" / "tiny_section.png"
+from datafiles import DRY_PROBE_SPEC
+from datafiles import TINY_SECTION as IMAGE
 
 
 def _mount(path: Path, opts: str) -> bool:
@@ -79,7 +79,7 @@ def _commands(where: Path, tiny_model, run_dir):
         "segment": ["segment", str(IMAGE), "--mm-per-px", "0.25", "-o", str(out)],
         "run": ["run", "modulus", str(tiny_model), "-o", str(out), "--no-progress"],
         "report": ["report", str(run_dir), "-o", str(out / "report.html")],
-        "sweep": ["sweep", "run", str(Path(__file__).parent / "dry_probe.toml"), "-o", str(out),
+        "sweep": ["sweep", "run", str(DRY_PROBE_SPEC), "-o", str(out),
                   "--dry-run", "--no-progress"],
     }
 

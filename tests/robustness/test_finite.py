@@ -5,7 +5,6 @@ NaN / Infinity in model.json, rc 0)."""
 import json
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +17,7 @@ from probes import one_line_error
 
 pytestmark = pytest.mark.robustness
 
-LIBRARY = Path(__file__).parents[2] / "src" / "hmadem" / "data" / "materials.toml"
+from datafiles import MATERIALS_TOML as LIBRARY
 
 # (material, line of the library, replacement)
 HUGE = {

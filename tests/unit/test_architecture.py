@@ -103,3 +103,19 @@ def test_size_check_counts_functions_and_modules(tmp_path):
 def test_no_function_over_100_lines_and_no_module_over_700_lines():
     found = size_violations()
     assert not found, "\n".join(found)
+
+
+def test_every_test_data_file_is_named_in_datafiles():
+    """tests/datafiles.py names every file under tests/data (directly or by the run
+    folder that holds it), and every name it gives exists."""
+    import datafiles
+
+    named = {v for k, v in vars(datafiles).items() if k.isupper() and isinstance(v, Path)}
+    for path in named:
+        assert path.exists(), path
+    folders = {p for p in named if p.is_dir() and p != datafiles.DATA}
+    for f in sorted(datafiles.DATA.rglob("*")):
+        if f.is_dir() or f.name == "README.md" or "__pycache__" in f.parts:
+            continue
+        assert f in named or any(d in f.parents and d.parent != datafiles.DATA for d in folders), \
+            f"{f.relative_to(datafiles.DATA)} is not named in tests/datafiles.py"

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from datafiles import LAB_IDT_CYCLIC, LAB_ITS_RAMP
 
 from hmadem import lab
 from hmadem.cli import main
@@ -74,10 +75,10 @@ def make_ramp(peak_kn, t_peak, n, seed):
                          "dv_mm": np.round(dv, 6) + 0.0, "dh_mm": np.round(dh, 6)})
 
 
-def test_committed_records_are_reproducible(data_dir):
-    got = pd.read_csv(data_dir / "lab" / "idt_cyclic_5hz.csv")
+def test_committed_records_are_reproducible():
+    got = pd.read_csv(LAB_IDT_CYCLIC)
     pd.testing.assert_frame_equal(got, make_cyclic(**CYCLIC), check_exact=False, rtol=1e-9)
-    got = pd.read_csv(data_dir / "lab" / "its_ramp.csv", comment="#")
+    got = pd.read_csv(LAB_ITS_RAMP, comment="#")
     pd.testing.assert_frame_equal(got, make_ramp(**RAMP), check_exact=False, rtol=1e-9)
 
 
@@ -249,8 +250,8 @@ def test_read_record_missing_file_and_deformations(tmp_path):
         read_lab_record(p, require_deformations=True)
 
 
-def test_peak_load_of_ramp(data_dir):
-    rec = read_lab_record(data_dir / "lab" / "its_ramp.csv")
+def test_peak_load_of_ramp():
+    rec = read_lab_record(LAB_ITS_RAMP)
     pk = peak_load(rec)
     assert pk.load_n == pytest.approx(12.5e3) and pk.time_s == pytest.approx(2.0)
     assert pk.dv_m == pytest.approx(-1e-3) and pk.dh_m == pytest.approx(0.4e-3)
@@ -260,8 +261,8 @@ def test_peak_load_of_ramp(data_dir):
     assert pk.to_dict()["peak_load_n"] == pk.load_n
 
 
-def test_reduce_strength_record_its(data_dir):
-    res = reduce_strength_record(data_dir / "lab" / "its_ramp.csv", "its", diameter_m=0.150, thickness_m=0.032)
+def test_reduce_strength_record_its():
+    res = reduce_strength_record(LAB_ITS_RAMP, "its", diameter_m=0.150, thickness_m=0.032)
     assert res.strength_pa == pytest.approx(2 * 12.5e3 / (math.pi * 0.150 * 0.032))
     d = res.to_dict()
     assert d["its_pa"] == d["strength_pa"] == res.strength_pa and d["equation"] == "2"
@@ -290,8 +291,6 @@ def test_reduce_strength_kinds_and_errors():
 
 @pytest.fixture(scope="module")
 def cyclic_record():
-    from datafiles import LAB_IDT_CYCLIC
-
     return read_lab_record(LAB_IDT_CYCLIC)
 
 
@@ -379,8 +378,8 @@ def test_cli_its_summary_json(capsys):
     assert out["diameter_m"] == pytest.approx(0.15) and out["kind"] == "its"
 
 
-def test_cli_strength_record_human(capsys, data_dir):
-    rc = main(["lab", "strength", str(data_dir / "lab" / "its_ramp.csv"), "--kind", "ics",
+def test_cli_strength_record_human(capsys):
+    rc = main(["lab", "strength", str(LAB_ITS_RAMP), "--kind", "ics",
                "--diameter-mm", "150", "--thickness-mm", "32"])
     out = capsys.readouterr().out
     assert rc == 0 and "ics = 4973.6 kPa" in out and "P = 12.5 kN" in out
@@ -391,8 +390,8 @@ def test_cli_tensile_area(capsys):
     assert json.loads(capsys.readouterr().out)["tensile_strength_pa"] == pytest.approx(448e3, rel=1e-6)
 
 
-def test_cli_idt_modulus_record(capsys, data_dir):
-    record = str(data_dir / "lab" / "idt_cyclic_5hz.csv")
+def test_cli_idt_modulus_record(capsys):
+    record = str(LAB_IDT_CYCLIC)
     rc = main(["lab", "idt-modulus", record, "--thickness-mm", "32", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["modulus_pa"] == pytest.approx(2000e6, rel=5e-3)
@@ -413,10 +412,10 @@ def test_cli_idt_modulus_summary_and_other_geometry(capsys):
     assert out["coefficients"]["source"].startswith("computed")
 
 
-def test_cli_errors(capsys, data_dir):
+def test_cli_errors(capsys):
     rc = main(["lab", "its", "--load-kn", "10", "--diameter-mm", "150"])
     assert rc == 1 and "needs diameter_m and thickness_m" in capsys.readouterr().err
-    rc = main(["lab", "its", str(data_dir / "lab" / "its_ramp.csv"), "--load-kn", "10",
+    rc = main(["lab", "its", str(LAB_ITS_RAMP), "--load-kn", "10",
                "--diameter-mm", "150", "--thickness-mm", "32"])
     assert rc == 1 and "not both" in capsys.readouterr().err
     rc = main(["lab", "idt-modulus", "--load-kn", "1", "--dv-mm", "0.01", "--thickness-mm", "32"])

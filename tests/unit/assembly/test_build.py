@@ -1,4 +1,3 @@
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,13 +9,13 @@ from hmadem.assembly.model import (AGGREGATE, BOND_AGGREGATE, BOND_INTERFACE, BO
                                    INTERFACE, MATRIX, PLATE_BOTTOM, PLATE_TOP)
 from hmadem.errors import InputError
 
-DATA = Path(__file__).parents[2] / "data" / "assembly"
+from datafiles import BLOCK_6X10
 MM = 1e-3
 
 
 @pytest.fixture(scope="module")
 def block():
-    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    labels = np.loadtxt(BLOCK_6X10, dtype=np.uint8)
     assert labels.shape == (10, 6)
     return assemble(labels, 1 * MM, radius=0.5 * MM)
 

@@ -1,5 +1,4 @@
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +11,7 @@ from hmadem.errors import InputError, UnsafeStringError
 from hmadem.materials import load_library
 from hmadem.micro import MicroOptions, mixture_micro
 
-DATA = Path(__file__).parents[2] / "data" / "assembly"
+from datafiles import BLOCK_6X10
 MM = 1e-3
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -21,7 +20,7 @@ PNG = b"\x89PNG\r\n\x1a\n"
 def model():
     mix = load_library().mixture("ac5_neat")
     micro = mixture_micro(mix, MicroOptions(radius=0.5 * MM))
-    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    labels = np.loadtxt(BLOCK_6X10, dtype=np.uint8)
     asm = assemble(labels, 1 * MM, radius=0.5 * MM, density=density_from_micro(micro))
     return mix, micro, asm
 

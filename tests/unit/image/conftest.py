@@ -6,13 +6,13 @@ from pathlib import Path
 
 import pytest
 
-DATA = Path(__file__).resolve().parents[2] / "data" / "image"
+from datafiles import TINY_SECTION
 
 
 @pytest.fixture(scope="session")
 def tiny_path() -> Path:
     """The hand-made 64 x 48 px section (see tests/data/image/README.md)."""
-    return DATA / "tiny_section.png"
+    return TINY_SECTION
 
 
 @pytest.fixture(scope="session")

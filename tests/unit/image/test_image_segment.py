@@ -24,7 +24,7 @@ from hmadem.image.synth import make_scan_like
 from hmadem.units import MM
 
 TINY_MPP = 0.25 * MM
-TINY_FRACTION = 388 / 3072  # tests/data/image/README.md
+from datafiles import TINY_SECTION_FRACTION as TINY_FRACTION
 
 
 # ---------------------------------------------------------------------- exact cases

@@ -1,5 +1,4 @@
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +14,7 @@ from hmadem.materials import load_library
 from hmadem.micro import MicroOptions, mixture_micro
 
 R = 0.127e-3
-DATA = Path(__file__).parents[2] / "data" / "assembly"
+from datafiles import BLOCK_6X10
 SETUP = """
 units si
 dimension 2
@@ -122,7 +121,7 @@ def test_values_follow_table3_and_the_mapping(micro, coeff_file):
 
 @pytest.mark.lammps
 def test_file_loads_and_a_model_sits_still(micro, coeff_file, tmp_path):
-    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    labels = np.loadtxt(BLOCK_6X10, dtype=np.uint8)
     asm = assemble(labels, 0.6e-3, radius=R * 2.0, plates=True)
     m = mixture_micro(load_library().mixture("ac5_neat"), MicroOptions(radius=2 * R))
     coeffs = tmp_path / "c.in"

@@ -1,6 +1,5 @@
 import io
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +11,7 @@ from hmadem.lmp.datafile import (MDANALYSIS_ATOM_STYLE, disk_mass, equivalent_sp
                                  write_data)
 from hmadem.lmp.engine import Engine
 
-DATA = Path(__file__).parents[2] / "data" / "assembly"
+from datafiles import BLOCK_6X10
 MM = 1e-3
 
 READ = """
@@ -29,7 +28,7 @@ read_data {path}
 
 @pytest.fixture(scope="module")
 def block():
-    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    labels = np.loadtxt(BLOCK_6X10, dtype=np.uint8)
     return assemble(labels, 1 * MM, radius=0.5 * MM, thickness=0.02)
 
 

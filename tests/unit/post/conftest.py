@@ -12,10 +12,7 @@ from pathlib import Path
 
 import pytest
 
-POST_DATA = Path(__file__).parents[2] / "data" / "post"
-TINY_RUN = POST_DATA / "tiny_run"
-DRIVER_RUN = POST_DATA / "driver_run"
-TIMESERIES_HEAD = POST_DATA / "timeseries_head.txt"
+from datafiles import DRIVER_RUN, POST_DATA, TIMESERIES_HEAD, TINY_RUN  # noqa: F401
 
 
 @pytest.fixture(scope="session")

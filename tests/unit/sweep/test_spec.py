@@ -294,8 +294,9 @@ def test_user_material_file_is_used_and_its_values_enter_the_id(tmp_path):
 
 
 def test_the_example_specs_load():
-    root = Path(__file__).parents[3] / "workflows" / "sweeps"
-    sizes = {p.name: len(load_spec(p)) for p in sorted(root.glob("*.toml"))}
+    from datafiles import WORKFLOW_SWEEPS
+
+    sizes = {p.name: len(load_spec(p)) for p in sorted(WORKFLOW_SWEEPS.glob("*.toml"))}
     assert sizes == {"eq21_strength.toml": 18, "fig9_modulus.toml": 36, "refit_small.toml": 24,
                      "smoke.toml": 4}
 
