@@ -113,9 +113,11 @@ def test_every_test_data_file_is_named_in_datafiles():
     named = {v for k, v in vars(datafiles).items() if k.isupper() and isinstance(v, Path)}
     for path in named:
         assert path.exists(), path
-    folders = {p for p in named if p.is_dir() and p != datafiles.DATA}
+    # run folders named as a whole (tiny_run, driver_run), not a category (data/image)
+    folders = {p for p in named if p.is_dir() and datafiles.DATA in p.parents
+               and p.parent != datafiles.DATA}
     for f in sorted(datafiles.DATA.rglob("*")):
         if f.is_dir() or f.name == "README.md" or "__pycache__" in f.parts:
             continue
-        assert f in named or any(d in f.parents and d.parent != datafiles.DATA for d in folders), \
+        assert f in named or any(d in f.parents for d in folders), \
             f"{f.relative_to(datafiles.DATA)} is not named in tests/datafiles.py"
