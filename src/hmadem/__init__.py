@@ -15,3 +15,4 @@ Importing ``hmadem`` loads none of the heavy libraries (LAMMPS, OpenCV, MDAnalys
 """
 
 __version__ = "0.1.0"
+__all__ = ["__version__"]

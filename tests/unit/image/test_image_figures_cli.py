@@ -146,12 +146,10 @@ def test_cli_segment_failures_leave_nothing(tmp_path, capsys, small_scan):
 
 
 def test_cli_failure_while_writing_rolls_back(tmp_path, capsys, small_scan, monkeypatch):
-    import hmadem.image.figures as figures
-
     def broken(*args, **kwargs):
         raise ImageError("plotting failed on purpose")
 
-    monkeypatch.setattr(figures, "plot_phase_map", broken)
+    monkeypatch.setattr("hmadem.commands.segment.plot_phase_map", broken)
     out = tmp_path / "out"
     assert main(["segment", str(small_scan), "--mm-per-px", "0.1", "-o", str(out)]) == 1
     assert "plotting failed on purpose" in capsys.readouterr().err
