@@ -24,7 +24,7 @@ from pathlib import Path
 def main(argv: list[str] | None = None) -> int:
     from hmadem import protocols
     from hmadem.assembly.build import single_phase
-    from hmadem.assembly.writer import write_model
+    from hmadem.lmp.folder import write_model
     from hmadem.calibrate import load_calibrations, single_phase_mixture
     from hmadem.materials import load_library
     from hmadem.micro import MicroOptions, mixture_micro, scaled

@@ -32,7 +32,8 @@ import time
 from pathlib import Path
 
 from hmadem import protocols
-from hmadem.assembly import single_phase, write_model
+from hmadem.assembly import single_phase
+from hmadem.lmp.folder import write_model
 from hmadem.assembly.build import assemble, density_from_micro
 from hmadem.assembly.tension import dogbone
 from hmadem.calibrate import single_phase_mixture

@@ -59,6 +59,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from . import __version__
+from .calibration import BUNDLED, Calibration, calibrated_scales, load_calibrations  # noqa: F401
 from .errors import InputError, RunError
 from .materials import Interface, Library, Material, Mixture
 from .safety import check_path, check_token
@@ -135,51 +136,6 @@ class CalibrationOptions:
         return d
 
 
-@dataclass(frozen=True)
-class Calibration:
-    """A phase's calibrated scales and how well its virtual tests hit the targets."""
-
-    material: str
-    kind: str
-    stiffness_scale: float
-    strength_scale: float  #: on Sn and Ss (the first compressive-strength lever)
-    shear_strength_scale: float  #: on Ss alone (the second lever)
-    target_modulus_pa: float
-    modulus_pa: float
-    modulus_error: float
-    target_strength_pa: float
-    strength_pa: float | None
-    strength_error: float | None
-    target_poisson_ratio: float
-    poisson_ratio: float | None
-    modulus_converged: bool
-    strength_converged: bool | None
-    iterations: tuple[Mapping[str, Any], ...]
-    notes: tuple[str, ...]
-    options: Mapping[str, Any]
-    key: str
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["iterations"] = [dict(i) for i in self.iterations]
-        d["notes"] = list(self.notes)
-        return d
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "Calibration":
-        d = dict(d)
-        d.setdefault("shear_strength_scale", 1.0)  # caches written before the second lever
-        d["iterations"] = tuple(d["iterations"])
-        d["notes"] = tuple(d["notes"])
-        return cls(**d)
-
-    @property
-    def scales(self) -> tuple[float, float, float]:
-        """(stiffness, strength, shear_strength): what :func:`hmadem.micro.scaled` takes
-        per phase."""
-        return (self.stiffness_scale, self.strength_scale, self.shear_strength_scale)
-
-
 def single_phase_mixture(material: Material) -> Mixture:
     """A mixture made of one material only (the other slots hold the same material),
     so the coefficient writers can write a single-phase model."""
@@ -227,13 +183,11 @@ def calibrate(material: str | Material, cache_dir: str | os.PathLike, *,
 def _calibrate(material: Material, folder: Path, options: CalibrationOptions, key: str,
                progress: bool | None, say) -> Calibration:
     from . import protocols
-    from .assembly.build import single_phase_by_count
     from .micro import MicroOptions, mixture_micro, scaled
 
     mixture = single_phase_mixture(material)
     micro0 = mixture_micro(mixture, MicroOptions(radius=options.radius))
-    assembly = single_phase_by_count(options.n_particles, radius=options.radius,
-                                     aspect=options.aspect, kind=material.kind)
+    write = _model_writer(material, mixture, options)
     iterations: list[dict[str, Any]] = []
 
     from .protocols.quasi_elastic import UNBREAKABLE_SCALE
@@ -252,8 +206,8 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
             shutil.rmtree(model_dir, ignore_errors=True)
             shutil.rmtree(run_dir, ignore_errors=True)
             u = UNBREAKABLE_SCALE if protocol == "modulus" else 1.0
-            _write(model_dir, assembly, scaled(micro0, stiffness=k, matrix=(1.0, s * u, ss),
-                                                   aggregate=(1.0, s * u, ss)), mixture)
+            write(model_dir, scaled(micro0, stiffness=k, matrix=(1.0, s * u, ss),
+                                    aggregate=(1.0, s * u, ss)))
             fn = protocols.modulus if protocol == "modulus" else protocols.uniaxial
             overrides = dict(options.modulus_settings if protocol == "modulus" else options.strength_settings)
             if slow[protocol] != 1.0:
@@ -286,7 +240,7 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         for n in range(options.max_iterations):
             model_dir = folder / f"model-static-{n}"
             shutil.rmtree(model_dir, ignore_errors=True)
-            _write(model_dir, assembly, scaled(micro0, stiffness=k), mixture)
+            write(model_dir, scaled(micro0, stiffness=k))
             st = static_plate_test(model_dir)
             e, nu = float(st["modulus_pa"]), float(st["poisson_ratio"])
             target_e = modulus_target(material.elastic_modulus, material.poisson_ratio, nu, options.match)
@@ -476,51 +430,20 @@ def _strength_note(iterations: list[dict[str, Any]]) -> str:
     return f"compressive strength not matched in {len(runs)} runs: {tried}"
 
 
-def _write(model_dir: Path, assembly, micro, mixture: Mixture) -> None:
-    from .assembly.writer import write_model
+def _model_writer(material: Material, mixture: Mixture, options: CalibrationOptions):
+    """A function (model_dir, micro) -> model folder of the calibration specimen: about
+    ``options.n_particles`` disks of ``material``, through the one build chain
+    (:func:`hmadem.lmp.build.build_model`). The densities are the library's defaults,
+    as the bundled calibrations were made (plates of the aggregate's density)."""
+    from .assembly.build import AssembleOptions, default_density
+    from .lmp.build import BuildOptions, SinglePhase, build_model
 
-    write_model(model_dir, assembly, micro, {"calibration": True}, mixture=mixture,
-                figure=False)
+    source = SinglePhase(material.kind, count=options.n_particles, aspect=options.aspect)
+    build = BuildOptions(assembly=AssembleOptions(radius=options.radius, density=default_density()),
+                         figure=False)
 
+    def write(model_dir: Path, micro):
+        return build_model(model_dir, source, mixture, build, micro=micro,
+                           provenance={"calibration": True})
 
-def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture) -> dict[str, tuple[float, ...]]:
-    """Per-phase (stiffness, strength, shear_strength) scales of ``mixture`` for
-    :func:`hmadem.micro.scaled`."""
-    out = {}
-    for role in ("aggregate", "matrix"):
-        name = getattr(mixture, role).name
-        if name not in calibrations:
-            raise InputError(f"calibrated_scales(): no calibration for {role} {name!r}")
-        out[role] = calibrations[name].scales
-    return out
-
-
-#: the calibrations shipped with hmadem (src/hmadem/data/calibrations.json), made by
-#: ``python workflows/calibrate_presets.py`` at the paper's specimen (5,000 disks,
-#: R = 0.25 mm)
-BUNDLED = "bundled"
-
-
-def load_calibrations(source: str | os.PathLike = BUNDLED) -> dict[str, Calibration]:
-    """Finished calibrations by material name: ``"bundled"`` for hmadem's own, or a
-    cache folder of :func:`calibrate` (every ``*/calibration.json`` in it)."""
-    if str(source) == BUNDLED:
-        from importlib.resources import files
-
-        try:
-            data = json.loads(files("hmadem").joinpath("data/calibrations.json").read_text())
-        except (OSError, ValueError) as exc:
-            raise InputError(f"load_calibrations(): hmadem's bundled calibrations cannot be "
-                             f"read ({exc}); reinstall hmadem, or give a cache folder") from exc
-        return {name: Calibration.from_dict(d) for name, d in data["calibrations"].items()}
-    root = Path(source)
-    if not root.is_dir():
-        raise InputError(f"load_calibrations(): {root} is not a folder of calibrations "
-                         "(hmadem calibrate --cache DIR), nor 'bundled'")
-    out = {}
-    for f in sorted(root.glob("*/calibration.json")):
-        c = Calibration.from_dict(json.loads(f.read_text()))
-        out[c.material] = c
-    if not out:
-        raise InputError(f"load_calibrations(): no calibration.json under {root}")
-    return out
+    return write

@@ -60,13 +60,12 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
     """Run the demo into ``outdir`` (section/, model/, modulus/, uniaxial/, report.html)
     and return its headline numbers (SI, unit-carrying keys)."""
     from . import protocols
-    from .assembly.build import assemble
-    from .assembly.writer import write_model
+    from .calibration import mixture_scales
     from .correction import corrected_modulus, corrected_strength
-    from .image.synth import SynthParams, synthesize
+    from .image.synth import SynthParams
     from .io import write_json
+    from .lmp.build import BuildOptions, Section, build_model
     from .materials import load_library
-    from .micro import MicroOptions, mixture_micro, scaled
     from .post.report import write_report
     from .safety import check_path
 
@@ -79,27 +78,25 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
 
     say(f"1/5 synthetic section {options.width_mm:g} x {options.height_mm:g} mm, "
         f"target aggregate fraction {options.fraction:g}, seed {options.seed}")
-    section = synthesize(SynthParams(width_mm=options.width_mm, height_mm=options.height_mm,
-                                     target_fraction=options.fraction, seed=options.seed))
+    section = Section.synthetic(SynthParams(width_mm=options.width_mm, height_mm=options.height_mm,
+                                            target_fraction=options.fraction, seed=options.seed))
+    true_fraction = section.provenance["input"]["true_aggregate_fraction"]
 
     say(f"2/5 bonded-disk model, R = {options.radius / MM:g} mm, calibration: "
         f"{options.calibration or 'none (Eqs. 9-17 as they are)'}")
-    micro = mixture_micro(mixture, MicroOptions(radius=options.radius))
-    calibration = None
-    if options.calibration:
-        calibration = _calibrated(options.calibration, mixture)
-        micro = scaled(micro, aggregate=calibration["aggregate"], matrix=calibration["matrix"])
-    asm = assemble(section.labels, section.m_per_px, radius=options.radius, shape="rect")
+    calibration = mixture_scales(options.calibration, mixture) if options.calibration else None
     model_dir = out / "model"
-    sidecar = write_model(model_dir, asm, micro,
-                          {"source": "hmadem demo: seeded synthetic section",
-                           "synthetic": {"seed": options.seed,
-                                         "target_fraction": options.fraction,
-                                         "true_pixel_fraction": section.true_fraction},
-                           "calibration": calibration},
-                          mixture=mixture, overwrite=overwrite)
-    v_i = float(sidecar.get("aggregate_fraction", section.true_fraction))
-    say(f"    {asm.n_atoms:,} disks, {asm.n_bonds:,} bonds, V_i = {v_i:.3f}")
+    folder = build_model(model_dir, section, mixture,
+                         BuildOptions.of(radius_m=options.radius, shape="rect", overwrite=overwrite),
+                         calibration=calibration,
+                         provenance={"source": "hmadem demo: seeded synthetic section",
+                                     "synthetic": {"seed": options.seed,
+                                                   "target_fraction": options.fraction,
+                                                   "true_pixel_fraction": true_fraction},
+                                     "calibration": None})
+    v_i = float(folder.aggregate_fraction if folder.aggregate_fraction is not None else true_fraction)
+    n_disks = int(folder.counts["atoms_total"])
+    say(f"    {n_disks:,} disks, {folder.counts['bonds_total']:,} bonds, V_i = {v_i:.3f}")
 
     say("3/5 modulus test: load to 150 microstrain and unload")
     mod = protocols.modulus(model_dir, out / "modulus", overwrite=overwrite,
@@ -123,7 +120,7 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
         "quasi_static_modulus": mod.quasi_static,
         "quasi_static_uniaxial": uni.quasi_static,
         "imbalance_at_peak_uniaxial": uni.imbalance_at_peak,
-        "n_disks": asm.n_atoms,
+        "n_disks": n_disks,
         "calibrated": calibration is not None,
         "calibration_scales": None if calibration is None else
         {role: dict(zip(("stiffness", "strength", "shear_strength"), f))
@@ -136,10 +133,3 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
     write_json(out / "demo.json", results)
     return results
 
-
-def _calibrated(source: str, mixture) -> dict[str, tuple[float, ...]]:
-    """The calibrated scales of this mixture's phases (``source``: "bundled" or a
-    calibration cache folder)."""
-    from .calibrate import calibrated_scales, load_calibrations
-
-    return calibrated_scales(load_calibrations(source), mixture)

@@ -55,7 +55,7 @@ def test_pfc_dogbone_breaks_in_tension(tmp_path):
     across the neck: a narrow lattice is stronger; measured 1.33, 1.12 and 1.02 sigma_t
     at 6, 12 and 25 disks across)."""
     from hmadem import protocols
-    from hmadem.assembly import write_model
+    from hmadem.lmp.folder import write_model
     from hmadem.assembly.tension import dogbone
     from hmadem.calibrate import single_phase_mixture
     from hmadem.lmp.coeffs import CoeffOptions

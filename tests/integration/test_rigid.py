@@ -20,7 +20,8 @@ pytestmark = pytest.mark.lammps
 
 
 def _model(out: Path, aggregate: str, width_mm=6.0, height_mm=12.0) -> Path:
-    from hmadem.assembly import assemble, write_model
+    from hmadem.assembly import assemble
+    from hmadem.lmp.folder import write_model
     from hmadem.image.synth import SynthParams, synthesize
     from hmadem.lmp.coeffs import CoeffOptions
     from hmadem.materials import load_library

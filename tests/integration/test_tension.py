@@ -58,7 +58,7 @@ def test_bad_dogbones(kw, match):
 
 
 def _write(out, asm, strength=1.0):
-    from hmadem.assembly import write_model
+    from hmadem.lmp.folder import write_model
     from hmadem.calibrate import single_phase_mixture
     from hmadem.materials import load_library
     from hmadem.micro import MicroOptions, mixture_micro, scaled

@@ -24,7 +24,8 @@ def lattice_model(out: Path, width: float, height: float, *, strength: float = 1
                   mixture: str = "ac5_neat", **coeff_options) -> Path:
     """A single-phase matrix lattice (rows along x) with plates; ``strength``
     multiplies the contact-bond strengths (1e6: elastic, no bond breaks)."""
-    from hmadem.assembly import single_phase, write_model
+    from hmadem.assembly import single_phase
+    from hmadem.lmp.folder import write_model
     from hmadem.lmp.coeffs import CoeffOptions
     from hmadem.materials import load_library
 
@@ -39,7 +40,8 @@ def lattice_model(out: Path, width: float, height: float, *, strength: float = 1
 def hma_model(out: Path, width_mm: float = 6.0, height_mm: float = 12.0, *, seed: int = 3,
               shape: str = "rect", fraction: float = 0.5) -> Path:
     """A two-phase model from a seeded synthetic section."""
-    from hmadem.assembly import assemble, write_model
+    from hmadem.assembly import assemble
+    from hmadem.lmp.folder import write_model
     from hmadem.image.synth import SynthParams, synthesize
     from hmadem.materials import load_library
 
@@ -59,7 +61,8 @@ def hma_model(out: Path, width_mm: float = 6.0, height_mm: float = 12.0, *, seed
 
 def disk_model(out: Path, diameter: float) -> Path:
     """A single-phase matrix disk between two loading strips (IDT)."""
-    from hmadem.assembly import single_phase_disk, write_model
+    from hmadem.assembly import single_phase_disk
+    from hmadem.lmp.folder import write_model
     from hmadem.materials import load_library
 
     mix = load_library().mixture("ac5_neat")

@@ -239,15 +239,15 @@ def test_a_coefficient_path_that_is_not_a_file_is_refused(tmp_path, kind):
         os.mkfifo(f)
     with pytest.raises(InputError):
         if kind == "fifo":  # the driver checks is_file() before reading
-            from hmadem.lmp.driver import ModelDir
+            from hmadem.lmp.folder import ModelFolder
 
-            ModelDir.open(tmp_path, coeffs=f)
+            ModelFolder(tmp_path, coeffs=f)
         else:
             read_coefficient_file(f)
 
 
 def test_hmadem_files_parse_and_rebuild_to_the_same_springs(tiny_model):
-    from hmadem.lmp.timestep import parse_coefficients
+    from hmadem.lmp.springs import parse_coefficients
 
     cs = read_coefficient_file(tiny_model / "coeffs.in")
     a = parse_coefficients((tiny_model / "coeffs.in").read_text())

@@ -38,7 +38,7 @@ aggregate's unless given.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, fields, replace
 from typing import Any, Mapping
 
 import numpy as np
@@ -347,53 +347,84 @@ def _strip_width(strip_width: Any, diameter: float, radius: float, who: str) -> 
 
 
 # ----------------------------------------------------------------------------- public
-def assemble(
-    labels: np.ndarray,
-    m_per_px: float,
-    *,
-    radius: float = PAPER_RADIUS,
-    shape: str = "rect",
-    window: tuple[float, float, float, float] | None = None,
-    thickness: float = 1.0,
-    density: Mapping[Any, float] | None = None,
-    plates: bool = True,
-    strip_width: float | None = None,
-    plate_margin: float | None = None,
-    tol: float = 1e-6,
-    require_two_phases: bool = True,
-    keep_largest_cluster: bool = True,
-    min_disks_across: int = 3,
-    max_disks: int = 3_000_000,
-    box_pad: float | None = None,
-) -> Assembly:
+@dataclass(frozen=True)
+class AssembleOptions:
+    """How :func:`assemble` turns a phase map into disks (lengths in m).
+
+    radius: disk radius R (paper: 0.127 mm). shape: ``'rect'`` fills the window;
+    ``'disk'`` fills the largest circle centred in the window (IDT specimen). window:
+    ``(x, y, width, height)`` in the image frame (top-left origin, y down); None = the
+    whole image. thickness: disk thickness t. density: per-type densities, kg/m^3
+    (see :func:`resolve_density`). plates: add the loading plates (rect) or strips
+    (disk). strip_width: IDT strip width (default 19 mm x D/150 mm). plate_margin: how
+    far the plates reach past each side of a rectangle (default 10 % of its width).
+    tol: relative tolerance of the touching test. require_two_phases: refuse a map
+    whose disks find no aggregate or no matrix. keep_largest_cluster: drop floating
+    islands. min_disks_across, max_disks: the size limits. box_pad: free space around
+    everything in the LAMMPS box (default 10 % of the specimen size).
+    """
+
+    radius: float = PAPER_RADIUS
+    shape: str = "rect"
+    window: tuple[float, float, float, float] | None = None
+    thickness: float = 1.0
+    density: Mapping[Any, float] | None = None
+    plates: bool = True
+    strip_width: float | None = None
+    plate_margin: float | None = None
+    tol: float = 1e-6
+    require_two_phases: bool = True
+    keep_largest_cluster: bool = True
+    min_disks_across: int = 3
+    max_disks: int = 3_000_000
+    box_pad: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values, lengths with their unit in the key."""
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["density"] = None if self.density is None else {str(k): float(v) for k, v in self.density.items()}
+        d["window"] = None if self.window is None else [float(v) for v in self.window]
+        for name in ("radius", "thickness", "window", "strip_width", "plate_margin", "box_pad"):
+            d[f"{name}_m"] = d.pop(name)
+        return d
+
+    def with_overrides(self, who: str, **overrides: Any) -> "AssembleOptions":
+        """A copy with ``overrides`` (field names) replaced; InputError for other names."""
+        unknown = sorted(set(overrides) - {f.name for f in fields(self)})
+        if unknown:
+            raise InputError(f"{who}: unknown option(s) {', '.join(unknown)}; the options are "
+                             f"the fields of AssembleOptions")
+        return replace(self, **overrides) if overrides else self
+
+
+def assemble(labels: np.ndarray, m_per_px: float, options: AssembleOptions | None = None,
+             **overrides: Any) -> Assembly:
     """Build a two-phase disk assembly from a phase map.
 
-    labels: (H, W) integer array, 0 outside the specimen, 1 matrix, 2 aggregate (the
-    ``labels`` of :class:`hmadem.image.segment.PhaseMap`). m_per_px: scale, m per
-    pixel. radius: disk radius R, m (paper: 0.127 mm). shape: ``'rect'`` fills the
-    window; ``'disk'`` fills the largest circle centred in the window (IDT specimen).
-    window: ``(x, y, width, height)``, m, in the image frame (top-left origin, y
-    down); None = the whole image. thickness: disk thickness t, m. density: per-type
-    densities, kg/m^3 (see :func:`resolve_density`). plates: add the loading plates
-    (rect) or strips (disk). strip_width: IDT strip width, m (default 19 mm x D/150 mm).
-    plate_margin: how far the plates reach past each side of a rectangle, m (default
-    10 % of its width). tol: relative tolerance of the touching test. box_pad: free
-    space around everything in the LAMMPS box, m (default 10 % of the specimen size).
+    labels: (H, W) integer array, 0 outside the specimen, 1 matrix, 2 aggregate, 3 air
+    void (the ``labels`` of :class:`hmadem.image.segment.PhaseMap`). m_per_px: scale, m
+    per pixel. ``options``: an :class:`AssembleOptions` (default: its defaults); keyword
+    ``overrides`` replace its fields (``assemble(labels, s, radius=0.5e-3,
+    shape="disk")`` works as before the options class).
 
     Raises InputError when the radius is too large (fewer than ``min_disks_across``
     disks across) or gives more than ``max_disks``, the window lies outside the image,
     or (``require_two_phases``) the disks find no aggregate or no matrix.
     """
+    if options is not None and not isinstance(options, AssembleOptions):
+        raise InputError(f"assemble(): options must be an AssembleOptions, got {type(options).__name__}")
+    o = (options or AssembleOptions()).with_overrides("assemble()", **overrides)
+    shape, plates, plate_margin, strip_width = o.shape, o.plates, o.plate_margin, o.strip_width
+    min_disks_across, max_disks = o.min_disks_across, o.max_disks
     who = "assemble()"
     labels = _check_labels(labels, who)
     s = _number(m_per_px, "m_per_px", who)
-    r, t, tol = _check_common(radius, thickness, tol, who)
+    r, t, tol = _check_common(o.radius, o.thickness, o.tol, who)
     if shape not in ("rect", "disk"):
         raise InputError(f"{who}: shape must be 'rect' or 'disk', got {shape!r}")
     rows, cols = labels.shape
-    img_w, img_h = cols * s, rows * s
-    wx, wy, ww, wh = _check_window(window, img_w, img_h, s, who)
-    dens = resolve_density(density)
+    wx, wy, ww, wh = _check_window(o.window, cols * s, rows * s, s, who)
+    dens = resolve_density(o.density)
 
     if shape == "rect":
         width, height = ww, wh
@@ -421,10 +452,10 @@ def assemble(
     if len(positions) == 0:
         raise InputError(f"{who}: no disk lies over the specimen: all pixels under the lattice "
                          "are outside (label 0) or air void (label 3)")
-    spec = _specimen(positions, phase_types, r, tol, keep_largest_cluster)
+    spec = _specimen(positions, phase_types, r, tol, o.keep_largest_cluster)
     n_agg = int(np.count_nonzero(spec["types"] == AGGREGATE))
     n_mat = len(spec["types"]) - n_agg
-    if require_two_phases and (n_agg == 0 or n_mat == 0):
+    if o.require_two_phases and (n_agg == 0 or n_mat == 0):
         missing = "aggregate" if n_agg == 0 else "matrix"
         raise InputError(
             f"{who}: no {missing} disk: {n_agg} aggregate and {n_mat} matrix disks of radius "
@@ -445,15 +476,6 @@ def assemble(
             bottom, top = _strips_disk(full, r, 0.5 * width, sw)
             plate_info["strip_width_m"] = float(sw)
 
-    # the image's own aggregate fraction over the same region (pixels; for a disk, the
-    # pixels whose centres lie inside the circle)
-    r0, c0 = int(round(wy / s)), int(round(wx / s))
-    win = labels[r0:int(round((wy + wh) / s)), c0:int(round((wx + ww) / s))]
-    if shape == "disk":
-        yy = (np.arange(win.shape[0]) + r0 + 0.5) * s - (bottom_y - 0.5 * width)
-        xx = (np.arange(win.shape[1]) + c0 + 0.5) * s - (off_x + 0.5 * width)
-        win = np.where(yy[:, None] ** 2 + xx[None, :] ** 2 <= (0.5 * width) ** 2, win, LABEL_OUTSIDE)
-    n_spec_px = int(np.count_nonzero(win))
     meta = {
         "builder": "assemble",
         **geometry,
@@ -466,11 +488,26 @@ def assemble(
         "dropped_outside": dropped_outside,
         "dropped_void": dropped_void,
         "tol": tol,
-        "pixel_aggregate_fraction": (int(np.count_nonzero(win == LABEL_AGGREGATE)) / n_spec_px
-                                            if n_spec_px else 0.0),
+        "pixel_aggregate_fraction": _pixel_fraction(labels, s, (wx, wy, ww, wh), shape,
+                                                    width, off_x, bottom_y),
         **plate_info,
     }
-    return _finish(spec, r, t, dens, bottom, top, (width, height), box_pad, meta)
+    return _finish(spec, r, t, dens, bottom, top, (width, height), o.box_pad, meta)
+
+
+def _pixel_fraction(labels: np.ndarray, s: float, window, shape: str, width: float,
+                    off_x: float, bottom_y: float) -> float:
+    """The image's own aggregate fraction over the modelled region (pixels; for a disk,
+    the pixels whose centres lie inside the circle)."""
+    wx, wy, ww, wh = window
+    r0, c0 = int(round(wy / s)), int(round(wx / s))
+    win = labels[r0:int(round((wy + wh) / s)), c0:int(round((wx + ww) / s))]
+    if shape == "disk":
+        yy = (np.arange(win.shape[0]) + r0 + 0.5) * s - (bottom_y - 0.5 * width)
+        xx = (np.arange(win.shape[1]) + c0 + 0.5) * s - (off_x + 0.5 * width)
+        win = np.where(yy[:, None] ** 2 + xx[None, :] ** 2 <= (0.5 * width) ** 2, win, LABEL_OUTSIDE)
+    n_spec_px = int(np.count_nonzero(win))
+    return int(np.count_nonzero(win == LABEL_AGGREGATE)) / n_spec_px if n_spec_px else 0.0
 
 
 def _single_kind(kind: str, who: str) -> int:

@@ -77,11 +77,10 @@ def run(args: argparse.Namespace) -> int:
     import time
 
     from ..errors import InputError
+    from ..lmp.build import build_model
     from ..materials import load_library
-    from ..micro import MicroOptions, mixture_micro
-    from ..units import MM
-
     from ..safety import check_path
+    from ..units import MM
 
     t0 = time.perf_counter()
     check_path(args.output, "model folder (-o)")
@@ -96,43 +95,27 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("build: --diameter-mm makes a disk specimen; drop --shape rect")
     if args.image is None and (args.mm_per_px is not None or args.dpi is not None or args.window):
         raise InputError("build: --mm-per-px, --dpi and --window go with --image")
-
+    options = _options(args, radius, shape)
     if args.image:
-        asm, prov = _from_image(args, radius, shape)
+        source = _from_image(args)
     elif args.synthetic:
-        asm, prov = _from_synthetic(args, radius, shape)
+        source = _from_synthetic(args, shape)
     else:
-        asm, prov = _single(args, lib, mixture, radius, shape)
-
-    from dataclasses import replace
-
-    from ..assembly.build import density_from_micro
-    from ..assembly.writer import write_model
-    from ..lmp.coeffs import CoeffOptions
-
-    opts = MicroOptions(radius=radius, thickness=args.thickness_m,
-                        friction_method=args.friction_method,
-                        parallel_bond_radius_multiplier=args.parallel_bond_radius)
-    micro = mixture_micro(mixture, opts)
-    asm = replace(asm, density=density_from_micro(micro))
-    coeff_opts = CoeffOptions(damping_ratio=args.damping_ratio, plate_friction=args.plate_friction,
-                              bond_model=args.bond_model)
-    prov["mixture"] = mixture.name
-    prov["command"] = "hmadem build"
-    side = write_model(args.output, asm, micro, prov, mixture=mixture, coeff_options=coeff_opts,
-                       figure=not args.no_figure, overwrite=args.overwrite,
-                       aggregate=args.aggregate)
+        source = _single(args, lib, mixture)
+    folder = build_model(args.output, source, mixture, options,
+                         provenance={"command": "hmadem build"})
+    side = folder.meta
     elapsed = time.perf_counter() - t0
-    counts = side["counts"]
+    counts = dict(folder.counts)
     summary = {
         "model_dir": str(args.output),
-        "files": side["files"],
-        "shape": asm.meta.get("shape"),
-        "bond_model": side["bond_model"],
-        "aggregate": side["aggregate"],
-        "radius_m": side["radius_m"],
-        "thickness_m": side["thickness_m"],
-        "aggregate_fraction": side["aggregate_fraction"],
+        "files": dict(side["files"]),
+        "shape": folder.shape,
+        "bond_model": folder.bond_model,
+        "aggregate": folder.aggregate,
+        "radius_m": folder.radius_m,
+        "thickness_m": folder.thickness_m,
+        "aggregate_fraction": folder.aggregate_fraction,
         "pixel_aggregate_fraction": side["pixel_aggregate_fraction"],
         "atoms_total": counts["atoms_total"],
         "bonds_total": counts["bonds_total"],
@@ -150,19 +133,33 @@ def run(args: argparse.Namespace) -> int:
               f"{counts['atoms_interface']:,} interface, "
               f"{counts['atoms_plate_bottom'] + counts['atoms_plate_top']:,} plate), "
               f"{counts['bonds_total']:,} bonds, R = {radius / MM:g} mm, "
-              f"V_i = {side['aggregate_fraction']:.3f} ({elapsed:.1f} s)")
+              f"V_i = {folder.aggregate_fraction:.3f} ({elapsed:.1f} s)")
     return 0
 
 
-def _from_image(args, radius: float, shape: str):
-    from ..assembly.build import assemble
-    from ..image.io import file_sha256, read_section, resolve_scale
-    from ..image.segment import SegmentParams, segment
+def _options(args, radius: float, shape: str):
+    from ..assembly.build import AssembleOptions
+    from ..lmp.build import BuildOptions
+    from ..lmp.coeffs import CoeffOptions
     from ..units import MM
 
-    image = read_section(args.image)
-    m_per_px = resolve_scale(image.shape, mm_per_px=args.mm_per_px, dpi=args.dpi)
+    return BuildOptions(
+        assembly=AssembleOptions(radius=radius, thickness=args.thickness_m, shape=shape,
+                                 plates=not args.no_plates,
+                                 strip_width=None if args.strip_width_mm is None
+                                 else args.strip_width_mm * MM),
+        coefficients=CoeffOptions(damping_ratio=args.damping_ratio,
+                                  plate_friction=args.plate_friction, bond_model=args.bond_model),
+        friction_method=args.friction_method,
+        parallel_bond_radius_multiplier=args.parallel_bond_radius,
+        aggregate=args.aggregate, figure=not args.no_figure, overwrite=args.overwrite)
+
+
+def _from_image(args):
     from ..errors import InputError
+    from ..image.segment import SegmentParams
+    from ..lmp.build import Section
+    from ..units import MM
 
     try:
         thr = args.threshold if args.threshold == "otsu" else float(args.threshold)
@@ -172,28 +169,15 @@ def _from_image(args, radius: float, shape: str):
     params = SegmentParams(polarity=args.polarity, threshold=thr,
                            min_aggregate_size_mm=args.min_aggregate_mm,
                            specimen_mask=args.specimen_mask)
-    pm = segment(image, m_per_px, params)
     window = None if not args.window else tuple(v * MM for v in args.window)
-    asm = assemble(pm.labels, m_per_px, radius=radius, shape=shape, window=window,
-                   thickness=args.thickness_m, plates=not args.no_plates,
-                   strip_width=None if args.strip_width_mm is None else args.strip_width_mm * MM)
-    prov = {
-        "input": {"kind": "image", "path": str(args.image), "sha256": file_sha256(args.image),
-                  "shape_px": list(image.shape)},
-        "scale": {"m_per_px": m_per_px, "mm_per_px": m_per_px / MM,
-                  "source": "mm_per_px" if args.mm_per_px is not None else "dpi"},
-        "window_mm": list(args.window) if args.window else None,
-        "segmentation": params.to_dict(),
-        "phase_map": pm.to_dict(),
-    }
-    return asm, prov
+    return Section.from_image(args.image, mm_per_px=args.mm_per_px, dpi=args.dpi,
+                              params=params, window_m=window)
 
 
-def _from_synthetic(args, radius: float, shape: str):
-    from ..assembly.build import assemble
+def _from_synthetic(args, shape: str):
     from ..errors import InputError
-    from ..image.synth import SynthParams, synthesize
-    from ..units import MM
+    from ..image.synth import SynthParams
+    from ..lmp.build import Section
 
     if shape == "disk":
         if args.width_mm is not None or args.height_mm is not None:
@@ -204,26 +188,12 @@ def _from_synthetic(args, radius: float, shape: str):
         params = SynthParams(width_mm=args.width_mm or 25.0, height_mm=args.height_mm or 50.0,
                              target_fraction=args.fraction, seed=args.seed,
                              px_per_mm=args.px_per_mm)
-    sec = synthesize(params)
-    s = sec.m_per_px
-    window = None
-    if shape == "disk":
-        d = params.diameter_mm * MM
-        h, w = sec.labels.shape
-        window = (0.5 * (w * s - d), 0.5 * (h * s - d), d, d)
-    asm = assemble(sec.labels, s, radius=radius, shape=shape, window=window,
-                   thickness=args.thickness_m, plates=not args.no_plates,
-                   strip_width=None if args.strip_width_mm is None else args.strip_width_mm * MM)
-    prov = {"input": {"kind": "synthetic", "true_aggregate_fraction": sec.true_fraction,
-                      "n_aggregates": sec.n_stones},
-            "scale": {"m_per_px": s, "mm_per_px": s / MM, "source": "synthetic"},
-            "synthesis": params.to_dict()}
-    return asm, prov
+    return Section.synthetic(params)
 
 
-def _single(args, lib, mixture, radius: float, shape: str):
-    from ..assembly.build import single_phase, single_phase_by_count, single_phase_disk
+def _single(args, lib, mixture):
     from ..errors import InputError
+    from ..lmp.build import SinglePhase
     from ..units import MM
 
     material = lib.material(args.single_phase)
@@ -232,20 +202,10 @@ def _single(args, lib, mixture, radius: float, shape: str):
             f"build: material {material.name!r} is not in mixture {mixture.name!r} "
             f"({mixture.aggregate.name}, {mixture.matrix.name}); pass --mixture with it"
         )
-    kind = material.kind
-    plates = not args.no_plates
-    if shape == "disk":
-        d = (args.diameter_mm or 150.0) * MM
-        sw = None if args.strip_width_mm is None else args.strip_width_mm * MM
-        asm = single_phase_disk(kind, d, radius, thickness=args.thickness_m, plates=plates,
-                                strip_width=sw)
-    elif args.width_mm is not None or args.height_mm is not None:
-        if args.width_mm is None or args.height_mm is None:
-            raise InputError("build: give both --width-mm and --height-mm (or neither, for --count)")
-        asm = single_phase(kind, args.width_mm * MM, args.height_mm * MM, radius,
-                           thickness=args.thickness_m, plates=plates)
-    else:
-        asm = single_phase_by_count(args.count, radius, 2.0, kind=kind,
-                                    thickness=args.thickness_m, plates=plates)
-    prov = {"input": {"kind": "single_phase", "material": material.name, "phase": kind}}
-    return asm, prov
+    if (args.width_mm is None) != (args.height_mm is None):
+        raise InputError("build: give both --width-mm and --height-mm (or neither, for --count)")
+    mm = (lambda v: None if v is None else v * MM)
+    return SinglePhase(material.kind, width_m=mm(args.width_mm), height_m=mm(args.height_mm),
+                       diameter_m=mm(args.diameter_mm), count=args.count,
+                       provenance={"input": {"kind": "single_phase", "material": material.name,
+                                             "phase": material.kind}})

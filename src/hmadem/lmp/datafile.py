@@ -27,6 +27,9 @@ disk mass with no ``set ... density/disc`` afterwards. The moment of inertia is 
 stored: ``fix nve/bpm/sphere disc`` computes the disk's ``m r^2 / 2`` from the mass
 and radius. Do not apply ``set density`` or ``set density/disc`` to these atoms.
 
+:func:`read_data_file` reads such a file back (positions, radii, disk masses, types,
+bonds, rigid bodies) as :class:`ModelArrays`, without LAMMPS.
+
 No "extra bond/special per atom" headers are written by default: bonds only break in
 these models, and read_data builds the 1-2 special lists from the Bonds section
 (BPM bond styles need only 1-2 specials). Pass ``extra_bonds_per_atom`` /
@@ -38,6 +41,9 @@ from __future__ import annotations
 import io as _io
 import math
 import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
@@ -53,6 +59,11 @@ ATOM_COLUMNS = ("atom-ID", "molecule-ID", "atom-type", "diameter", "density", "x
 MDANALYSIS_ATOM_STYLE = "id resid type diameter density x y z"
 #: molecule IDs written
 MOLECULE_SPECIMEN, MOLECULE_PLATE_BOTTOM, MOLECULE_PLATE_TOP = 1, 2, 3
+
+#: atom types of the plates (held fixed in the stability analysis)
+PLATE_TYPES = (PLATE_BOTTOM, PLATE_TOP)
+#: molecule IDs from this one on are rigid aggregate bodies (hmadem.assembly.rigid)
+RIGID_MOLECULE0 = MOLECULE_PLATE_TOP + 1
 
 _CHUNK = 50_000
 
@@ -228,3 +239,109 @@ def _write(fh: IO[str], asm: Assembly, rho_eq: np.ndarray, zhalf: float, title: 
         _write_rows(fh, "%d %d %d %d\n",
                     [np.arange(1, m + 1, dtype=np.int64), asm.bond_types.astype(np.int64),
                      asm.bonds[:, 0].astype(np.int64) + 1, asm.bonds[:, 1].astype(np.int64) + 1])
+
+
+# ----------------------------------------------------------------------------- reading
+@dataclass(frozen=True, eq=False)
+class ModelArrays:
+    """The parts of a model the time step depends on (SI).
+
+    positions (N, 2) m; radii (N,) m; masses (N,) kg; types (N,) atom types;
+    ids (N,) LAMMPS atom IDs; bonds (M, 2) zero-based indices; bond_types (M,).
+    """
+
+    positions: np.ndarray
+    radii: np.ndarray
+    masses: np.ndarray
+    types: np.ndarray
+    ids: np.ndarray
+    bonds: np.ndarray
+    bond_types: np.ndarray
+    #: (N,) rigid body number per disk (0: none; molecule ID - 3 for IDs >= 4), or None
+    bodies: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n = len(self.radii)
+        if self.positions.shape != (n, 2) or self.masses.shape != (n,) or self.types.shape != (n,):
+            raise InputError("ModelArrays(): positions (N, 2), masses (N,) and types (N,) must "
+                             f"match radii ({n},)")
+        if n and (np.any(self.masses <= 0) or np.any(self.radii <= 0)
+                  or not np.all(np.isfinite(self.masses))):
+            raise InputError("ModelArrays(): masses and radii must be positive and finite")
+
+    @property
+    def n_atoms(self) -> int:
+        return len(self.radii)
+
+    @property
+    def mobile(self) -> np.ndarray:
+        """Mask of the disks that move under forces (not plates)."""
+        return ~np.isin(self.types, PLATE_TYPES)
+
+
+def read_data_file(path: str | os.PathLike) -> ModelArrays:
+    """Read the Atoms and Bonds sections of a bpm/sphere LAMMPS data file.
+
+    Atoms columns: ``id mol type diameter density x y z``; the mass is LAMMPS's,
+    ``density * 4/3 pi r^3`` (hmadem's data files store the equivalent sphere density
+    so that this is the disk's mass). Independent of LAMMPS (pure text parsing): a
+    second reading of the file besides LAMMPS's own, and not MDAnalysis's DATAParser
+    because that drops the diameter and density columns the time step needs
+    (hmadem.post reads the same file through MDAnalysis for ids, types and bonds).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise InputError(f"read_data_file(): cannot read {p}: {exc}") from exc
+    lines = text.splitlines()
+    sections: dict[str, list[str]] = {}
+    header = {}
+    current = None
+    known = {"Atoms", "Bonds", "Velocities", "Masses", "Pair Coeffs", "Bond Coeffs"}
+    for raw in lines[1:]:
+        line = raw.split("#", 1)[0].strip()
+        word = raw.strip().split("#", 1)[0].strip()
+        if word in known:
+            current = word
+            sections[current] = []
+            continue
+        if not line:
+            continue
+        if current is None:
+            m = re.match(r"^(\d+)\s+(atoms|bonds)$", line)
+            if m:
+                header[m.group(2)] = int(m.group(1))
+            continue
+        sections[current].append(line)
+    if "Atoms" not in sections:
+        raise InputError(f"read_data_file(): {p} has no Atoms section")
+    try:
+        atoms = np.array([s.split()[:8] for s in sections["Atoms"]], dtype=float)
+    except ValueError as exc:
+        raise InputError(f"read_data_file(): {p}: Atoms section is not 'id mol type diameter "
+                         f"density x y z': {exc}") from exc
+    if atoms.ndim != 2 or atoms.shape[1] < 8:
+        raise InputError(f"read_data_file(): {p}: Atoms rows need 8 columns (bpm/sphere)")
+    order = np.argsort(atoms[:, 0])
+    atoms = atoms[order]
+    ids = atoms[:, 0].astype(np.int64)
+    radii = 0.5 * atoms[:, 3]
+    masses = atoms[:, 4] * 4.0 / 3.0 * math.pi * radii ** 3
+    index = {int(i): k for k, i in enumerate(ids)}
+    bonds = np.zeros((0, 2), dtype=np.int64)
+    btypes = np.zeros(0, dtype=np.int64)
+    if sections.get("Bonds"):
+        b = np.array([s.split()[:4] for s in sections["Bonds"]], dtype=np.int64)
+        btypes = b[:, 1]
+        lut = np.vectorize(index.__getitem__, otypes=[np.int64])
+        try:
+            bonds = np.column_stack([lut(b[:, 2]), lut(b[:, 3])])
+        except KeyError as exc:
+            raise InputError(f"read_data_file(): {p}: a bond names atom {exc} that does not exist") from exc
+    if "atoms" in header and header["atoms"] != len(ids):
+        raise InputError(f"read_data_file(): {p} declares {header['atoms']} atoms but lists {len(ids)}")
+    mol = atoms[:, 1].astype(np.int64)
+    bodies = np.where(mol >= RIGID_MOLECULE0, mol - RIGID_MOLECULE0 + 1, 0)
+    return ModelArrays(atoms[:, 5:7].copy(), radii, masses, atoms[:, 2].astype(np.int64), ids,
+                       bonds, btypes, bodies if np.any(bodies) else None)

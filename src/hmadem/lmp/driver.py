@@ -39,6 +39,7 @@ from ..errors import EngineError, InputError, RunError
 from ..safety import check_path, check_token
 from ..validate import is_number, number_text, positive_number
 from . import timestep as ts
+from .folder import CHECKED_COEFF_FILE, ModelFolder, read_json_object
 
 PROTOCOLS = ("uniaxial", "modulus", "idt", "tension")
 
@@ -185,81 +186,6 @@ class RunSettings:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-
-# ----------------------------------------------------------------------------- model
-@dataclass(frozen=True)
-class ModelDir:
-    """A model folder: model.data, coeffs.in and (optionally) model.json."""
-
-    path: Path
-    data: Path
-    coeffs: Path
-    meta: Mapping[str, Any]
-    thickness_m: float
-    radius_m: float
-
-    @classmethod
-    def open(cls, path: str | os.PathLike, *, coeffs: str | os.PathLike | None = None) -> "ModelDir":
-        p = Path(path).resolve()
-        data = p / "model.data"
-        cpath = Path(coeffs).resolve() if coeffs is not None else p / "coeffs.in"
-        for f, what in ((data, "model.data"), (cpath, "coefficient file")):
-            if not f.is_file():
-                raise InputError(f"model folder {p}: {what} {f} is missing (hmadem build writes it)")
-        meta: dict[str, Any] = {}
-        js = p / "model.json"
-        if js.is_file():
-            meta = read_json_object(js, "model sidecar")
-        flat = _flatten(meta)
-        thickness = flat.get("thickness_m")
-        if thickness is None:
-            with open(data, errors="replace") as fh:
-                m = re.search(r"thickness t = ([0-9.eE+-]+) m", fh.read(2000))
-            try:
-                thickness = float(m.group(1)) if m else 1.0
-            except ValueError:
-                thickness = None
-        thickness = positive_number(thickness, f"{js}: thickness_m", "m")
-        radius = flat.get("radius_m")
-        if radius is None:
-            radius = float(ts.read_data_file(data).radii.max())
-        radius = positive_number(radius, f"{js}: radius_m", "m")
-        return cls(p, data, cpath, meta, thickness, radius)
-
-    def get(self, key: str, default: Any = None) -> Any:
-        return _flatten(self.meta).get(key, default)
-
-
-def read_json_object(path: Path, what: str) -> dict[str, Any]:
-    """The JSON object in ``path``; InputError (naming ``what`` and the file) if it
-    cannot be read, is not JSON, holds NaN/Infinity or is not an object."""
-    def no_constant(name: str) -> float:
-        raise ValueError(f"{name} is not a number JSON allows")
-
-    try:
-        data = json.loads(Path(path).read_text("utf-8"), parse_constant=no_constant)
-    except OSError as exc:
-        raise InputError(f"{what} {path}: cannot read it: {exc.strerror or exc}") from exc
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise InputError(f"{what} {path} is not valid JSON: {exc}") from exc
-    if not isinstance(data, dict):
-        raise InputError(f"{what} {path} must hold a JSON object, got {type(data).__name__}")
-    return data
-
-
-def _flatten(d: Mapping[str, Any], out: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Keys of nested dicts, outermost first (the first occurrence of a key wins)."""
-    out = {} if out is None else out
-    nested = []
-    for k, v in d.items():
-        if isinstance(v, Mapping):
-            nested.append(v)
-        else:
-            out.setdefault(k, v)
-    for v in nested:
-        _flatten(v, out)
-    return out
 
 
 # ----------------------------------------------------------------------------- records
@@ -651,8 +577,6 @@ def run_protocol(
     is locked while the run writes there; run.json's ``status`` says ``running``,
     ``done``, ``failed`` or ``interrupted``.
     """
-    from .coeffs import read_coefficient_file
-
     if protocol not in PROTOCOLS:
         raise InputError(f"run_protocol(): protocol must be one of {PROTOCOLS}, got {protocol!r}")
     if not isinstance(settings, RunSettings):
@@ -683,8 +607,8 @@ def run_protocol(
                          "pass overwrite, or resume")
     extra_vars = _check_extra_vars(extra_vars, _DRIVER_VARIABLES,
                                    "resume: run.json extra_vars" if resume else "extra_vars")
-    model = ModelDir.open(model_dir, coeffs=coeffs)
-    checked = read_coefficient_file(model.coeffs, bond_model=_bond_model(model))  # before anything is written
+    model = ModelFolder(model_dir, coeffs=coeffs)
+    checked = model.checked_coefficients()  # before anything is written
     made = not run_dir.exists()
     run_dir.mkdir(parents=True, exist_ok=True)
     lock = None
@@ -704,7 +628,7 @@ def run_protocol(
             lock.release()
 
 
-def _run_locked(protocol: str, model: ModelDir, checked, run_dir: Path, settings: RunSettings,
+def _run_locked(protocol: str, model: ModelFolder, checked, run_dir: Path, settings: RunSettings,
                 *, resume: bool, overwrite: bool, prior: Mapping[str, Any],
                 extra_vars: Mapping[str, str], coeffs_override, on_chunk, t_start: float
                 ) -> RunRecord:
@@ -717,7 +641,7 @@ def _run_locked(protocol: str, model: ModelDir, checked, run_dir: Path, settings
     restart_from: tuple[Path, int] | None = None
     if resume:
         plugin = None
-        if _bond_model(model) == "pfc":
+        if model.bond_model == "pfc":
             from .plugin import ensure_plugin
 
             plugin = ensure_plugin()
@@ -734,8 +658,8 @@ def _run_locked(protocol: str, model: ModelDir, checked, run_dir: Path, settings
         _clear_run_files(run_dir)
 
     # ---- time step (identical on every rank: deterministic Lanczos start vector)
-    arrays = ts.read_data_file(model.data)
-    springs = ts.parse_coefficients(checked.text(), model.thickness_m)
+    arrays = model.arrays()
+    springs = model.springs(checked.text())
     if resume:
         try:
             rep = ts.TimestepReport(**{k: v for k, v in prior["timestep_report"].items()
@@ -773,9 +697,9 @@ def _run_locked(protocol: str, model: ModelDir, checked, run_dir: Path, settings
     nchunk = nout * chunk_rows
     restart_every = nchunk * settings.restart_every_chunks
     mass_file = run_dir / "mass_factors.txt"
-    coeffs_file = run_dir / "coeffs.checked.in"
+    coeffs_file = run_dir / CHECKED_COEFF_FILE
     variables: dict[str, Any] = {
-        "data": model.data, "coeffs": coeffs_file, "out": run_dir, "dt": dt,
+        "data": model.data_path, "coeffs": coeffs_file, "out": run_dir, "dt": dt,
         "decks": decks, "thickness": model.thickness_m,
         "width": settings.width_m or _load_width(protocol, model), "height": settings.height_m or 0,
         "nout": nout, "nevery": nevery, "nchunk": nchunk,
@@ -793,7 +717,7 @@ def _run_locked(protocol: str, model: ModelDir, checked, run_dir: Path, settings
     if restart_from is not None:
         variables["restart"] = restart_from[0]
         variables["work0_j"] = _recalled_work(run_dir, restart_from[1])
-    bond_model = _bond_model(model)
+    bond_model = model.bond_model
     variables["bond_model"] = bond_model
     if bond_model == "pfc":
         from .plugin import ensure_plugin
@@ -818,11 +742,11 @@ def _run_locked(protocol: str, model: ModelDir, checked, run_dir: Path, settings
             _truncate_after(run_dir / "particles.lammpstrj", step0, "dump")
             _truncate_after(run_dir / "bonds.dump", step0, "dump")
             _update_record(run_dir, status="running", resumed_from_step=step0,
-                           coeffs_override=None if coeffs_override is None else str(model.coeffs))
+                           coeffs_override=None if coeffs_override is None else str(model.coeff_path))
         if not resume:
             write_json(run_dir / "run.json", {
                 "protocol": protocol, "status": "running", "model_dir": str(model.path),
-                "coeffs_override": str(model.coeffs) if coeffs_override is not None else None,
+                "coeffs_override": str(model.coeff_path) if coeffs_override is not None else None,
                 "extra_vars": dict(extra_vars),
                 "settings": settings.to_dict(), "dt_s": dt,
                 "timestep_report": rep.to_dict(), "deck_variables": {k: str(v) for k, v in variables.items()},
@@ -982,18 +906,6 @@ def _recalled_work(run_dir: Path, step: int) -> float:
     return 0.0
 
 
-def _bond_model(model: "ModelDir") -> str:
-    """The model's bond model (model.json ``bond_model``; models older than the choice:
-    bpm)."""
-    from .coeffs import BOND_MODELS
-
-    name = model.get("bond_model", "bpm")
-    if name not in BOND_MODELS:
-        raise InputError(f"{model.path}/model.json: bond_model must be one of "
-                         f"{sorted(BOND_MODELS)}, got {name!r}")
-    return name
-
-
 def _pfc_modes(engine) -> dict[str, dict[str, int]]:
     """Broken hmadem/pfc bonds by bond type and mode (the style's own count)."""
     from .plugin import BREAK_MODES
@@ -1003,12 +915,12 @@ def _pfc_modes(engine) -> dict[str, dict[str, int]]:
             for t, name in enumerate(("aggregate", "matrix", "interface"))}
 
 
-def _load_width(protocol: str, model: "ModelDir") -> float:
+def _load_width(protocol: str, model: ModelFolder) -> float:
     """The load-bearing width the deck divides by when the user gave none: a dogbone's
     neck in direct tension, else 0 (the deck's area-equivalent width)."""
     if protocol != "tension":
         return 0.0
-    w = model.get("neck_width_m")
+    w = model.geometry.get("neck_width_m")
     if not (isinstance(w, (int, float)) and math.isfinite(w) and w > 0):
         raise InputError(f"tension: {model.path} is not a dogbone model (no neck_width_m in "
                          "model.json); build one with hmadem.assembly.tension.dogbone, or give "

@@ -41,6 +41,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..lmp.folder import DATA_FILE, SIDECAR_FILE, read_sidecar
 
 #: canonical column -> names accepted in time series and local dumps (first match wins)
 COLUMN_ALIASES: dict[str, tuple[str, ...]] = {
@@ -82,7 +83,7 @@ INTACT_SERIES = {1: ("bonds_1", "intact_bonds_1", "bonds_aggregate"),
                  2: ("bonds_2", "intact_bonds_2", "bonds_matrix"),
                  3: ("bonds_3", "intact_bonds_3", "bonds_interface")}
 
-_MODEL_FILES = ("model.json", "model.data")
+_MODEL_FILES = (SIDECAR_FILE, DATA_FILE)
 _RUN_MARKERS = ("results.json", "run.json", "timeseries.csv", "timeseries.txt")
 
 #: LAMMPS atom styles -> MDAnalysis DATAParser atom_style strings
@@ -406,11 +407,8 @@ class RunDir:
     @cached_property
     def model(self) -> dict:
         """The model sidecar ``model.json`` ({} when the model folder has none)."""
-        try:
-            f = self._model_file("model.json")
-        except InputError:
-            return {}
-        return _read_json(f, "model sidecar")
+        d = self.model_dir
+        return {} if d is None else read_sidecar(d)
 
     @cached_property
     def timeseries(self) -> "pd.DataFrame":  # noqa: F821
@@ -634,7 +632,7 @@ class RunDir:
 
     def _data_topology(self) -> tuple[Path, str] | None:
         try:
-            data = self._model_file("model.data")
+            data = self._model_file(DATA_FILE)
         except InputError:
             return None
         style = _data_atom_style(data)
@@ -799,7 +797,7 @@ class RunDir:
         import MDAnalysis as mda
         import pandas as pd
 
-        data = self._model_file("model.data")
+        data = self._model_file(DATA_FILE)
         style = _data_atom_style(data)
         if style not in _MDA_ATOM_STYLES:
             raise InputError(f"{data}: atom style {style!r} is not one hmadem.post reads "

@@ -174,11 +174,11 @@ def _run_once(protocol, analyse, model_dir, run_dir, s, *, resume, overwrite, co
 
 def model_geometry(model_dir: str | os.PathLike) -> dict[str, Any]:
     """Geometry entries of model.json (diameter_m, strip_width_m, ...)."""
-    from ..lmp.driver import ModelDir
+    from ..lmp.folder import ModelFolder
 
-    m = ModelDir.open(model_dir)
-    keys = ("shape", "width_m", "height_m", "diameter_m", "strip_width_m", "thickness_m", "radius_m")
-    out = {k: m.get(k) for k in keys}
+    m = ModelFolder(model_dir)
+    keys = ("shape", "width_m", "height_m", "diameter_m", "strip_width_m")
+    out = {k: m.geometry.get(k) for k in keys}
     out["thickness_m"] = m.thickness_m
     out["radius_m"] = m.radius_m
     return out

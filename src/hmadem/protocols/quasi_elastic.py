@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import InputError
+from ..lmp.folder import ModelFolder, sidecar_calibration
 from . import results as R
 
 
@@ -62,25 +63,25 @@ class QuasiElasticResult:
 UNBREAKABLE_SCALE = 1.0e6
 
 
-def _mixture(model_json: Mapping[str, Any], mixture):
+def _mixture(folder: ModelFolder, mixture):
     from ..materials import Mixture, load_library
 
     if isinstance(mixture, Mixture):
         return mixture
-    name = mixture or (model_json.get("materials") or {}).get("mixture")
+    name = mixture or folder.mixture_name
     if not name:
         raise InputError("quasi_elastic(): give mixture= (a Mixture or a library name); "
                          "the model's model.json names none")
     return load_library().mixture(name)
 
 
-def model_scales(model_json: Mapping[str, Any]) -> dict[str, tuple[float, ...]] | None:
+def model_scales(model: Mapping[str, Any] | str | os.PathLike) -> dict[str, tuple[float, ...]] | None:
     """The per-phase calibration factors a model was built with (model.json's
-    ``provenance.calibration``: {"aggregate": (k, S, Ss), "matrix": (...)}), or None."""
-    cal = (model_json.get("provenance") or {}).get("calibration")
-    if not isinstance(cal, Mapping) or not {"aggregate", "matrix"} <= set(cal):
-        return None
-    return {role: tuple(float(v) for v in cal[role]) for role in ("aggregate", "matrix")}
+    ``provenance.calibration``: {"aggregate": (k, S, Ss), "matrix": (...)}), or None;
+    ``model``: a model folder or its model.json dict."""
+    if isinstance(model, Mapping):
+        return sidecar_calibration(model)
+    return ModelFolder(model).calibration
 
 
 def write_frequency_coefficients(model_dir: str | os.PathLike, path: str | os.PathLike,
@@ -96,29 +97,19 @@ def write_frequency_coefficients(model_dir: str | os.PathLike, path: str | os.Pa
     ``strength_scale`` multiplies every bond strength on top (UNBREAKABLE_SCALE: bonds
     that cannot break).
     """
-    import json
-
-    from ..lmp.coeffs import CoeffOptions, write_coefficients
-    from ..micro import MicroOptions, mixture_micro, scaled
+    from ..lmp.coeffs import write_coefficients
+    from ..micro import mixture_micro, scaled
 
     if not (isinstance(matrix_modulus_pa, (int, float)) and math.isfinite(matrix_modulus_pa)
             and matrix_modulus_pa > 0):
         raise InputError(f"quasi_elastic(): E*_AM must be a positive modulus (Pa), got {matrix_modulus_pa!r}")
-    mj = Path(model_dir) / "model.json"
-    if not mj.is_file():
-        raise InputError(f"quasi_elastic(): {mj} is missing (hmadem build writes it)")
-    side = json.loads(mj.read_text())
-    mix = _mixture(side, mixture).with_matrix_modulus(float(matrix_modulus_pa))
-    o = dict((side.get("micro") or {}).get("options") or {})
-    mopt = MicroOptions(radius=o.pop("radius_m", side.get("radius_m")),
-                        thickness=o.pop("thickness_m", side.get("thickness_m")),
-                        **{k: v for k, v in o.items() if k in MicroOptions.__dataclass_fields__})
-    copt = CoeffOptions(**{k: v for k, v in ((side.get("coefficients") or {}).get("options") or {}).items()
-                           if k in CoeffOptions.__dataclass_fields__})
-    names = {"aggregate": 1, "matrix": 2, "interface": 3, "plate_bottom": 4, "plate_top": 5}
-    density = {names[k]: float(v) for k, v in (side.get("density_kg_m3") or {}).items() if k in names}
+    folder = ModelFolder(model_dir)
+    if not folder.has_sidecar:
+        raise InputError(f"quasi_elastic(): {folder.sidecar_path} is missing (hmadem build writes it)")
+    mix = _mixture(folder, mixture).with_matrix_modulus(float(matrix_modulus_pa))
+    mopt, copt, density = folder.micro_options, folder.coeff_options, folder.density_by_type
     micro = mixture_micro(mix, mopt)
-    factors = scales if scales is not None else model_scales(side)
+    factors = scales if scales is not None else folder.calibration
     if factors:
         micro = scaled(micro, aggregate=factors.get("aggregate"), matrix=factors.get("matrix"))
     if strength_scale != 1.0:

@@ -22,7 +22,10 @@ from typing import Any
 
 import numpy as np
 
+from ..assembly.model import BOND_TYPE_NAMES, PLATE_BOTTOM, PLATE_TOP
 from ..errors import InputError
+from ..lmp import timestep as ts
+from ..lmp.folder import ModelFolder
 
 
 def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
@@ -35,20 +38,17 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
     import scipy.sparse as sp
     import scipy.sparse.linalg as spl
 
-    from ..lmp import timestep as ts
-    from ..lmp.driver import ModelDir
-
     if not (isinstance(strain, (int, float)) and math.isfinite(strain) and strain > 0):
         raise InputError(f"static_plate_test(): strain must be positive, got {strain!r}")
-    md = ModelDir.open(model_dir, coeffs=coeffs)
-    m = ts.read_data_file(md.data)
-    springs = ts.read_coefficients(md.coeffs)
+    md = ModelFolder(model_dir, coeffs=coeffs)
+    m = md.arrays()
+    springs = md.springs()
     s = ts.spring_list(m, springs, static=True)
     K = ts.stiffness_matrix(m, s).tocsr()
     n = m.n_atoms
     spec = np.flatnonzero(m.mobile)
-    bot = np.flatnonzero(m.types == ts.PLATE_TYPES[0])
-    top = np.flatnonzero(m.types == ts.PLATE_TYPES[1])
+    bot = np.flatnonzero(m.types == PLATE_BOTTOM)
+    top = np.flatnonzero(m.types == PLATE_TOP)
     if len(bot) == 0 or len(top) == 0:
         raise InputError(f"static_plate_test(): {model_dir} has no plates (types 4 and 5)")
     p = m.positions
@@ -129,10 +129,6 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
     }
 
 
-#: bond types of hmadem models
-_BOND_NAMES = {1: "aggregate", 2: "matrix", 3: "interface"}
-
-
 def bond_utilisation(m, springs, u: np.ndarray) -> dict[str, Any]:
     """How close each bond of the linear solution ``u`` is to breaking.
 
@@ -164,6 +160,6 @@ def bond_utilisation(m, springs, u: np.ndarray) -> dict[str, Any]:
     slip = -ny * du[:, 0] + nx * du[:, 1] - m.radii[a] * ua[:, 2] - m.radii[b] * ub[:, 2]
     bend = ua[:, 2] - ub[:, 2]
     index = kr * elong / fcr + np.abs(ks * slip) / fcs + np.abs(kb * bend) / tcb
-    past = {name: int(np.sum((index > 1.0) & (m.bond_types == t))) for t, name in _BOND_NAMES.items()}
+    past = {name: int(np.sum((index > 1.0) & (m.bond_types == t))) for t, name in BOND_TYPE_NAMES.items()}
     past["total"] = int(sum(past.values()))
     return {"past": past, "max": float(index.max())}

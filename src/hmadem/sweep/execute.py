@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from ..errors import HmademError, InputError
+from ..lmp.folder import MODEL_FILES
 from ..safety import check_path
 from .spec import PointConfig, Sweep, dataclass_kwargs, load_spec
 from .store import Store, StatusReport, status
@@ -197,7 +198,7 @@ def build_assembly(config: PointConfig, micro):
 #: files of a point's output folder that belong to the model build, not the run
 _BUILD_FILES = ("model", "section.json", "model_manifest.json")
 #: the model files whose SHA-256 the manifest keeps (checked before a model is reused)
-_MODEL_FILES = ("model.data", "coeffs.in", "model.json")
+_MODEL_FILES = MODEL_FILES
 
 
 def _model_digest(model_dir: Path) -> dict[str, str] | None:
@@ -368,7 +369,7 @@ def run_point(config: PointConfig, workdir: str | os.PathLike, *, ranks: int = 1
     The pipeline, through the other stages' public API: the section
     (:func:`hmadem.image.synth.synthesize`, or :func:`hmadem.image.io.read_section`
     + :func:`hmadem.image.segment.segment`) -> :func:`hmadem.assembly.build.assemble`
-    -> :func:`hmadem.assembly.writer.write_model` -> the virtual test
+    -> :func:`hmadem.lmp.folder.write_model` -> the virtual test
     (:func:`hmadem.lmp.driver.run_protocol`) -> :func:`hmadem.post.summary.summarize_run`.
     ``workdir/outputs/`` becomes a complete run folder (run.json, timeseries.csv,
     log.lammps, results.json, section.json, model/), which the store publishes. With
@@ -414,17 +415,13 @@ def paper_point(config: PointConfig, workdir: str | os.PathLike, *, ranks: int =
 
 
 def _write_model(model_dir: Path, asm, micro, config: PointConfig) -> None:
-    from .. import assembly
-
-    writer = getattr(assembly, "write_model", None)
-    if writer is None:
-        raise HmademError("run_point(): hmadem.assembly.write_model is not available yet")
     import shutil
 
-    shutil.rmtree(model_dir, ignore_errors=True)
     from ..lmp.coeffs import CoeffOptions
+    from ..lmp.folder import write_model
 
-    writer(model_dir, asm, micro, {"sweep_point": config.id, "config": config.to_dict()},
+    shutil.rmtree(model_dir, ignore_errors=True)
+    write_model(model_dir, asm, micro, {"sweep_point": config.id, "config": config.to_dict()},
            mixture=mixture_from_config(config),
            coeff_options=CoeffOptions(**dataclass_kwargs(CoeffOptions, config.coeffs)),
            figure=False)

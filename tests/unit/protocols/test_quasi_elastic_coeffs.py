@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hmadem.assembly.build import assemble
-from hmadem.assembly.writer import write_model
+from hmadem.lmp.folder import write_model
 from hmadem.materials import load_library
 from hmadem.micro import MicroOptions, mixture_micro, scaled
 from hmadem.protocols.quasi_elastic import model_scales, write_frequency_coefficients

@@ -7,6 +7,8 @@ import pytest
 
 from hmadem.errors import InputError
 from hmadem.lmp import timestep as ts
+from hmadem.lmp.datafile import read_data_file
+from hmadem.lmp.springs import parse_coefficients
 
 KR, KS = 4.0e8, 4.0e8 / 3
 R = 0.25e-3
@@ -30,7 +32,7 @@ def arrays(pos, types, bonds, masses=None):
 
 
 def test_parse_coefficients_reads_springs_and_damping():
-    s = ts.parse_coefficients(COEFFS)
+    s = parse_coefficients(COEFFS)
     assert s.bond[1]["kr"] == KR and s.bond[1]["ks"] == KS and s.bond[1]["kb"] == 0.1
     assert s.bond[1]["fcr"] == 200 and s.bond[1]["tcb"] == 1e9
     assert s.pair[(1, 1)]["kn"] == KR and s.pair[(2, 5)]["kt"] == KS
@@ -46,13 +48,13 @@ def test_parse_coefficients_reads_springs_and_damping():
 ])
 def test_impossible_bond_parameters_are_refused(bad):
     with pytest.raises(InputError):
-        ts.parse_coefficients(bad).check()
+        parse_coefficients(bad).check()
 
 
 def test_single_disk_between_two_fixed_plates_matches_the_oscillator():
     # plate disk / mobile disk / plate disk on a vertical line: k = 2 kn, no bonds
     m = arrays([[0, 0], [0, 2 * R], [0, 4 * R]], [4, 1, 5], [])
-    springs = ts.parse_coefficients(f"pair_coeff * * hooke {KR!r} 0.0 tangential linear_history "
+    springs = parse_coefficients(f"pair_coeff * * hooke {KR!r} 0.0 tangential linear_history "
                                     f"{KS!r} 0.0 0.0 damping velocity\n")
     rep = ts.critical_timestep(m, springs)
     omega = math.sqrt(2 * KR / MASS)
@@ -65,7 +67,7 @@ def test_damping_shortens_the_step_as_for_lagged_velocity_verlet():
     # same oscillator with a dashpot of damping rate beta = eta / m
     eta = 0.3 * 2 * math.sqrt(2 * KR * MASS)  # 30 % of critical for k = 2 kn
     m = arrays([[0, 0], [0, 2 * R], [0, 4 * R]], [4, 1, 5], [])
-    springs = ts.parse_coefficients(f"pair_coeff * * hooke {KR!r} {eta / 2!r} tangential "
+    springs = parse_coefficients(f"pair_coeff * * hooke {KR!r} {eta / 2!r} tangential "
                                     f"linear_history {KS!r} 0.0 0.0 damping velocity\n")
     rep = ts.critical_timestep(m, springs)
     w, beta = math.sqrt(2 * KR / MASS), eta / MASS
@@ -85,7 +87,7 @@ def hex_patch(n=6):
 def test_lanczos_agrees_with_dense_eigenvalues_and_gershgorin_bounds_it():
     pos, bonds = hex_patch(7)
     m = arrays(pos, np.ones(len(pos), dtype=int), bonds)
-    springs = ts.parse_coefficients(COEFFS)
+    springs = parse_coefficients(COEFFS)
     s = ts.spring_list(m, springs)
     K = ts.stiffness_matrix(m, s).toarray()
     inertia = 0.5 * MASS * R * R
@@ -102,7 +104,7 @@ def test_lanczos_agrees_with_dense_eigenvalues_and_gershgorin_bounds_it():
 def test_stiffness_matrix_is_symmetric_and_has_rigid_modes():
     pos, bonds = hex_patch(4)
     m = arrays(pos, np.ones(len(pos), dtype=int), bonds)
-    K = ts.stiffness_matrix(m, ts.parse_coefficients(COEFFS)).toarray()
+    K = ts.stiffness_matrix(m, parse_coefficients(COEFFS)).toarray()
     assert np.allclose(K, K.T)
     tx = np.tile([1.0, 0.0, 0.0], len(pos))
     ty = np.tile([0.0, 1.0, 0.0], len(pos))
@@ -115,7 +117,7 @@ def test_stiffness_matrix_is_symmetric_and_has_rigid_modes():
 def test_check_timestep_refuses_steps_above_the_stable_one():
     pos, bonds = hex_patch(4)
     rep = ts.critical_timestep(arrays(pos, np.ones(len(pos), dtype=int), bonds),
-                               ts.parse_coefficients(COEFFS))
+                               parse_coefficients(COEFFS))
     assert ts.check_timestep(0.5 * rep.dt_critical_s, rep) == 0.5 * rep.dt_critical_s
     with pytest.raises(InputError, match="above the stable time step"):
         ts.check_timestep(1.5 * rep.dt_critical_s, rep)
@@ -125,7 +127,7 @@ def test_check_timestep_refuses_steps_above_the_stable_one():
             ts.check_timestep(bad, rep)
     with pytest.raises(InputError, match="safety"):
         ts.critical_timestep(arrays(pos, np.ones(len(pos), dtype=int), bonds),
-                             ts.parse_coefficients(COEFFS), safety=1.5)
+                             parse_coefficients(COEFFS), safety=1.5)
 
 
 def test_density_scaling_lifts_the_stiff_disks_to_the_soft_ones():
@@ -140,7 +142,7 @@ def test_density_scaling_lifts_the_stiff_disks_to_the_soft_ones():
             "damping coeff_restitution\n"
             f"pair_coeff 2 2 hooke {KR / 100!r} 0.729 tangential linear_history {KS / 100!r} 1 0.5 "
             "damping coeff_restitution\n")
-    springs = ts.parse_coefficients(COEFFS + soft)
+    springs = parse_coefficients(COEFFS + soft)
     plain = ts.critical_timestep(m, springs)
     scaled = ts.critical_timestep(m, springs, density_scaling=True)
     f = scaled.mass_factors
@@ -159,7 +161,7 @@ def test_read_data_file_round_trips_hmadem_data_files(tmp_path):
 
     asm = single_phase("matrix", 0.003, 0.003, R, thickness=0.5)
     write_data(asm, tmp_path / "m.data")
-    m = ts.read_data_file(tmp_path / "m.data")
+    m = read_data_file(tmp_path / "m.data")
     assert m.n_atoms == asm.n_atoms and len(m.bonds) == asm.n_bonds
     rho = np.array([asm.density[int(t)] for t in asm.types])
     assert np.allclose(m.masses, rho * math.pi * asm.radii ** 2 * 0.5, rtol=1e-12)

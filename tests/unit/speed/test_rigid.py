@@ -13,7 +13,7 @@ from hmadem.assembly.model import Assembly
 from hmadem.assembly.rigid import aggregate_bodies, body_extents, check_mode, rigid_assembly
 from hmadem.errors import InputError
 from hmadem.lmp import timestep as ts
-from hmadem.lmp.datafile import write_data
+from hmadem.lmp.datafile import read_data_file, write_data
 from hmadem.lmp.engine import Engine
 
 R = 0.5e-3
@@ -75,7 +75,7 @@ def test_bodies_are_the_triangulated_aggregate_regions():
 def test_data_file_molecules_and_timestep_reader(tmp_path):
     asm, bodies = rigid_assembly(two_stones(), "connected")
     write_data(asm, tmp_path / "m.data", bodies=bodies)
-    arrays = ts.read_data_file(tmp_path / "m.data")
+    arrays = read_data_file(tmp_path / "m.data")
     assert np.array_equal(arrays.bodies, bodies)
     rows = (tmp_path / "m.data").read_text().split("Atoms # bpm/sphere")[1].split("Bonds")[0].split("\n")
     mols = sorted({int(r.split()[1]) for r in rows if r.strip()})

@@ -1,0 +1,270 @@
+"""One build chain: a section (or one phase), a mixture, options and a calibration ->
+a model folder.
+
+:func:`build_model` is the only place that chains the stages (phase map ->
+:func:`hmadem.assembly.build.assemble` -> Eqs. 9-17 (:func:`hmadem.micro.mixture_micro`,
+scaled by the calibration) -> :meth:`hmadem.lmp.folder.ModelFolder.write`); ``hmadem
+build``, the demo, the calibration, the reproduction and the sweeps all call it, with
+plain arguments:
+
+    from hmadem.lmp.build import BuildOptions, Section, build_model
+    from hmadem.image.synth import SynthParams
+    from hmadem.materials import load_library
+
+    section = Section.synthetic(SynthParams(target_fraction=0.5, seed=1))
+    folder = build_model("model", section, load_library().mixture("ac5_neat"),
+                         BuildOptions.of(radius_m=0.5e-3), calibration="bundled")
+    folder.counts["atoms_total"], folder.aggregate_fraction
+
+It lives in :mod:`hmadem.lmp` because its product is the LAMMPS model folder this
+package owns, and the layers allow it there: it imports :mod:`hmadem.image` and
+:mod:`hmadem.assembly` (below) and is imported by the protocols, the sweeps and the
+applications (above). Lengths are SI (m) throughout.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..assembly.build import (AssembleOptions, assemble, density_from_micro, single_phase,
+                              single_phase_by_count, single_phase_disk)
+from ..assembly.model import Assembly
+from ..calibration import mixture_scales
+from ..errors import InputError
+from ..image.io import file_sha256, read_section, resolve_scale
+from ..image.segment import SegmentParams, segment
+from ..image.synth import SynthParams, synthesize
+from ..materials import Mixture
+from ..micro import MicroOptions, MixtureMicro, mixture_micro, scaled
+from ..units import MM
+from .coeffs import CoeffOptions
+from .folder import ModelFolder
+
+__all__ = ["BuildOptions", "IDT_DEFAULT_DIAMETER_M", "Section", "SinglePhase", "build_assembly",
+           "build_micro", "build_model"]
+
+#: the disk specimen of a single phase when no diameter is given: the paper's IDT
+IDT_DEFAULT_DIAMETER_M = 150.0 * MM
+
+
+# ----------------------------------------------------------------------------- sources
+@dataclass(frozen=True, eq=False)
+class Section:
+    """A phase map to model: ``labels`` (H, W) ints (0 outside, 1 matrix, 2 aggregate,
+    3 air void; :class:`hmadem.image.segment.PhaseMap`), ``m_per_px`` (m per pixel),
+    the ``window_m`` (x, y, width, height; m, image frame) to model (None: the options'
+    window, by default the whole image), and its ``provenance`` for model.json."""
+
+    labels: np.ndarray
+    m_per_px: float
+    window_m: tuple[float, float, float, float] | None = None
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_image(cls, path: str | os.PathLike, *, mm_per_px: float | None = None,
+                   dpi: float | None = None, params: SegmentParams | None = None,
+                   window_m: tuple[float, float, float, float] | None = None) -> "Section":
+        """Read and segment a section image (scale from ``mm_per_px`` or ``dpi``)."""
+        image = read_section(path)
+        m_per_px = resolve_scale(image.shape, mm_per_px=mm_per_px, dpi=dpi)
+        params = params or SegmentParams()
+        pm = segment(image, m_per_px, params)
+        prov = {
+            "input": {"kind": "image", "path": str(path), "sha256": file_sha256(path),
+                      "shape_px": list(image.shape)},
+            "scale": {"m_per_px": m_per_px, "mm_per_px": m_per_px / MM,
+                      "source": "mm_per_px" if mm_per_px is not None else "dpi"},
+            "window_mm": None if window_m is None else [v / MM for v in window_m],
+            "segmentation": params.to_dict(),
+            "phase_map": pm.to_dict(),
+        }
+        return cls(pm.labels, m_per_px, window_m, prov)
+
+    @classmethod
+    def synthetic(cls, params: SynthParams) -> "Section":
+        """A synthetic section (:func:`hmadem.image.synth.synthesize`); a disk of
+        ``params.diameter_mm`` is modelled through the centred square window around it."""
+        sec = synthesize(params)
+        s = sec.m_per_px
+        window = None
+        if params.diameter_mm is not None:
+            d = params.diameter_mm * MM
+            h, w = sec.labels.shape
+            window = (0.5 * (w * s - d), 0.5 * (h * s - d), d, d)
+        prov = {"input": {"kind": "synthetic", "true_aggregate_fraction": sec.true_fraction,
+                          "n_aggregates": sec.n_stones},
+                "scale": {"m_per_px": s, "mm_per_px": s / MM, "source": "synthetic"},
+                "synthesis": params.to_dict()}
+        return cls(sec.labels, s, window, prov)
+
+
+@dataclass(frozen=True)
+class SinglePhase:
+    """One phase only (the paper's calibration specimens): ``phase`` "aggregate" or
+    "matrix" (which material of the mixture the disks are). Size (m): a disk of
+    ``diameter_m`` when the options' shape is "disk" (default 150 mm); else a
+    ``width_m`` x ``height_m`` rectangle, or, without them, about ``count`` disks with
+    height / width = ``aspect``. ``provenance`` goes to model.json."""
+
+    phase: str
+    width_m: float | None = None
+    height_m: float | None = None
+    diameter_m: float | None = None
+    count: int = 5000
+    aspect: float = 2.0
+    provenance: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.phase not in ("aggregate", "matrix"):
+            raise InputError(f"SinglePhase(): phase must be 'aggregate' or 'matrix', got {self.phase!r}")
+        if (self.width_m is None) != (self.height_m is None):
+            raise InputError("SinglePhase(): give both width_m and height_m (or neither, for count)")
+
+
+# ----------------------------------------------------------------------------- options
+@dataclass(frozen=True)
+class BuildOptions:
+    """Every choice of a build besides its inputs.
+
+    assembly: the disks (:class:`hmadem.assembly.build.AssembleOptions`: radius,
+    thickness, shape, plates, strip width, ...; its density defaults to the micro
+    parameters'). coefficients: the LAMMPS mapping (:class:`hmadem.lmp.coeffs.CoeffOptions`:
+    bond model, damping, plate friction). friction_method, parallel_bond_radius_multiplier,
+    interface_stiffness, interface_shear_strength: how Eqs. 9-17 are applied
+    (:class:`hmadem.micro.MicroOptions`). aggregate: "bonded" or "rigid" aggregate
+    particles. figure: write model.png. overwrite: replace an existing folder.
+    """
+
+    assembly: AssembleOptions = AssembleOptions()
+    coefficients: CoeffOptions = CoeffOptions()
+    friction_method: str = "angle"
+    parallel_bond_radius_multiplier: float = 1.0
+    interface_stiffness: str = "matrix"
+    interface_shear_strength: str = "matrix_tensile"
+    aggregate: str = "bonded"
+    figure: bool = True
+    overwrite: bool = False
+
+    def __post_init__(self) -> None:
+        for name, cls in (("assembly", AssembleOptions), ("coefficients", CoeffOptions)):
+            if not isinstance(getattr(self, name), cls):
+                raise InputError(f"BuildOptions(): {name} must be a {cls.__name__}, "
+                                 f"got {type(getattr(self, name)).__name__}")
+        self.micro_options()  # checks the Eqs. 9-17 choices now
+
+    @classmethod
+    def of(cls, *, radius_m: float | None = None, thickness_m: float | None = None,
+           bond_model: str | None = None, **flat: Any) -> "BuildOptions":
+        """BuildOptions from flat keywords: ``radius_m``, ``thickness_m``, any field of
+        AssembleOptions, CoeffOptions or BuildOptions itself."""
+        a = {f.name for f in fields(AssembleOptions)}
+        c = {f.name for f in fields(CoeffOptions)}
+        own = {f.name for f in fields(cls)} - {"assembly", "coefficients"}
+        unknown = sorted(set(flat) - a - c - own)
+        if unknown:
+            raise InputError(f"BuildOptions.of(): unknown option(s) {', '.join(unknown)}")
+        akw = {k: v for k, v in flat.items() if k in a}
+        akw.update({k: v for k, v in (("radius", radius_m), ("thickness", thickness_m)) if v is not None})
+        ckw = {k: v for k, v in flat.items() if k in c}
+        if bond_model is not None:
+            ckw["bond_model"] = bond_model
+        return cls(assembly=AssembleOptions(**akw), coefficients=CoeffOptions(**ckw),
+                   **{k: v for k, v in flat.items() if k in own})
+
+    def micro_options(self) -> MicroOptions:
+        """The :class:`~hmadem.micro.MicroOptions` for the disks' R and t."""
+        return MicroOptions(radius=self.assembly.radius, thickness=self.assembly.thickness,
+                            friction_method=self.friction_method,
+                            parallel_bond_radius_multiplier=self.parallel_bond_radius_multiplier,
+                            interface_stiffness=self.interface_stiffness,
+                            interface_shear_strength=self.interface_shear_strength)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["assembly"] = self.assembly.to_dict()
+        d["coefficients"] = asdict(self.coefficients)
+        return d
+
+
+# ----------------------------------------------------------------------------- the chain
+def build_micro(mixture: Mixture, options: BuildOptions = BuildOptions(), *,
+                calibration: str | os.PathLike | Mapping[str, Any] | None = None,
+                micro: MixtureMicro | None = None) -> tuple[MixtureMicro, dict | None]:
+    """The micro parameters of a build and the calibration scales applied (or None):
+    Eqs. 9-17 of ``mixture`` (or the given ``micro``), scaled per phase by
+    ``calibration`` (see :func:`build_model`)."""
+    if not isinstance(mixture, Mixture):
+        raise InputError(f"build_model(): mixture must be a Mixture, got {type(mixture).__name__}")
+    if micro is None:
+        micro = mixture_micro(mixture, options.micro_options())
+    elif not isinstance(micro, MixtureMicro):
+        raise InputError(f"build_model(): micro must be a MixtureMicro, got {type(micro).__name__}")
+    scales = mixture_scales(calibration, mixture)
+    if scales:
+        micro = scaled(micro, aggregate=scales["aggregate"], matrix=scales["matrix"])
+    return micro, scales
+
+
+def build_assembly(source: Section | SinglePhase, options: AssembleOptions) -> Assembly:
+    """The disks of ``source`` (a Section or a SinglePhase) with ``options``."""
+    o = options
+    if isinstance(source, Section):
+        if source.window_m is not None:
+            o = replace(o, window=tuple(source.window_m))
+        return assemble(source.labels, source.m_per_px, o)
+    if not isinstance(source, SinglePhase):
+        raise InputError(f"build_model(): source must be a Section or a SinglePhase, "
+                         f"got {type(source).__name__}")
+    common = {"thickness": o.thickness, "density": o.density, "plates": o.plates, "tol": o.tol,
+              "min_disks_across": o.min_disks_across, "max_disks": o.max_disks,
+              "box_pad": o.box_pad}
+    if o.shape == "disk":
+        return single_phase_disk(source.phase, source.diameter_m or IDT_DEFAULT_DIAMETER_M,
+                                 o.radius, strip_width=o.strip_width, **common)
+    common["plate_margin"] = o.plate_margin
+    if source.width_m is not None:
+        return single_phase(source.phase, source.width_m, source.height_m, o.radius, **common)
+    return single_phase_by_count(source.count, o.radius, source.aspect, kind=source.phase, **common)
+
+
+def build_model(path: str | os.PathLike, source: Section | SinglePhase, mixture: Mixture,
+                options: BuildOptions = BuildOptions(), *,
+                calibration: str | os.PathLike | Mapping[str, Any] | None = None,
+                micro: MixtureMicro | None = None,
+                provenance: Mapping[str, Any] | None = None) -> ModelFolder:
+    """Build the model folder ``path`` (model.data, coeffs.in, model.json, model.png)
+    and return it opened.
+
+    ``source``: a :class:`Section` (a phase map: ``Section.from_image(...)``,
+    ``Section.synthetic(SynthParams(...))`` or ``Section(labels, m_per_px)``) or a
+    :class:`SinglePhase`. ``mixture``: the :class:`~hmadem.materials.Mixture` whose
+    Eqs. 9-17 give the micro parameters (``micro`` replaces them, e.g. a sweep's
+    multiplied ones). ``calibration``: per-phase scales applied on top --
+    ``"bundled"`` (hmadem's own calibrations), a calibration cache folder, a mapping
+    {"aggregate": (k, S[, Ss]), "matrix": (...)}, or None (Eqs. 9-17 as they are);
+    the scales are recorded in model.json's provenance.calibration.
+    ``options``: :class:`BuildOptions` (``BuildOptions.of(radius_m=..., shape=...)``).
+    The disk densities are the micro parameters' unless ``options.assembly.density``
+    gives them. ``provenance`` is merged over the source's into model.json.
+
+    Raises InputError for bad inputs before anything is written; the folder is
+    written atomically (an existing one only replaced with ``options.overwrite``).
+    """
+    if not isinstance(options, BuildOptions):
+        raise InputError(f"build_model(): options must be a BuildOptions, got {type(options).__name__}")
+    micro, scales = build_micro(mixture, options, calibration=calibration, micro=micro)
+    a = options.assembly
+    if a.density is None:
+        a = replace(a, density=density_from_micro(micro))
+    asm = build_assembly(source, a)
+    prov = {**source.provenance, **(provenance or {}), "mixture": mixture.name}
+    if scales:
+        prov["calibration"] = {role: list(f) for role, f in scales.items()}
+    prov["build_options"] = options.to_dict()
+    return ModelFolder.write(path, asm, micro, prov, mixture=mixture,
+                             coeff_options=options.coefficients, figure=options.figure,
+                             overwrite=options.overwrite, aggregate=options.aggregate)
