@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any, Mapping
 
 from ..assembly.model import (AGGREGATE, ATOM_TYPE_NAMES, BOND_AGGREGATE, BOND_INTERFACE,
@@ -52,7 +52,8 @@ from ..assembly.model import (AGGREGATE, ATOM_TYPE_NAMES, BOND_AGGREGATE, BOND_I
                               PLATE_BOTTOM, PLATE_TOP)
 from ..errors import InputError
 from ..safety import check_path, check_token
-from ..validate import number_text
+from ..io import atomic_file
+from ..validate import all_finite, number_text
 
 PLATES = (PLATE_BOTTOM, PLATE_TOP)
 
@@ -281,8 +282,6 @@ def coefficients(
                 for bd in bonds for a, b_ in [pair_masses[bd["type"]]])
     # every coefficient LAMMPS gets must be a finite number (an overflowing input
     # would otherwise be written as nan or inf)
-    from ..validate import all_finite
-
     all_finite({"pair": [{k: v for k, v in p.items() if k != "line"} for p in pairs],
                 "bond": [{k: v for k, v in b.items() if k not in ("line", "name", "model")}
                          for b in bonds],
@@ -443,10 +442,6 @@ def write_coefficients(
 
     ``plate_friction`` and ``damping_ratio`` override those of ``options``.
     """
-    from dataclasses import replace
-
-    from ..io import atomic_file
-
     p = check_path(path, "coefficient file path")
     opts = options or CoeffOptions()
     if plate_friction is not None:
@@ -695,8 +690,6 @@ def write_checked_coefficients(src: str | os.PathLike, dst: str | os.PathLike, *
     """Parse ``src`` strictly (its bonds of ``bond_model`` when given) and write,
     atomically at ``dst``, an include file made only of the commands rebuilt from its
     numbers (what a run hands to LAMMPS)."""
-    from ..io import atomic_file
-
     cs = read_coefficient_file(src, bond_model=bond_model)
     with atomic_file(check_path(dst, "checked coefficient file")) as fh:
         fh.write(cs.text())

@@ -271,7 +271,7 @@ PARTIAL_RESTART = ".restart-partial"
 RUN_FILES = ("run.json", "results.json", "timeseries.txt", "timeseries.csv",
              "broken_bonds.txt", "particles.lammpstrj", "bonds.dump", "log.lammps",
              "geometry0.in", "gauge0.in", "restart_state.json", "mass_factors.txt",
-             "coeffs.checked.in", "report.html")
+             CHECKED_COEFF_FILE, "report.html")
 LOCK_FILE = ".hmadem-run.lock"
 #: the start-geometry files a resumed run includes: their only lines
 _GEOMETRY_FILES = {

@@ -368,7 +368,7 @@ class ModelFolder:
         """SHA-256 of model.data, coeffs.in and model.json (None if one is missing)."""
         try:
             return {name: file_sha256(self.path / name) for name in MODEL_FILES}
-        except InputError:
+        except (InputError, OSError):
             return None
 
     def verify(self) -> "ModelFolder":

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from ..errors import HmademError, InputError
-from ..lmp.folder import MODEL_FILES
+from ..lmp.folder import ModelFolder
 from ..safety import check_path
 from .spec import PointConfig, Sweep, dataclass_kwargs, load_spec
 from .store import Store, StatusReport, status
@@ -197,21 +197,15 @@ def build_assembly(config: PointConfig, micro):
 
 #: files of a point's output folder that belong to the model build, not the run
 _BUILD_FILES = ("model", "section.json", "model_manifest.json")
-#: the model files whose SHA-256 the manifest keeps (checked before a model is reused)
-_MODEL_FILES = MODEL_FILES
 
 
 def _model_digest(model_dir: Path) -> dict[str, str] | None:
-    """SHA-256 of each model file, None if one is missing or unreadable."""
-    import hashlib
-
-    out = {}
-    for name in _MODEL_FILES:
-        try:
-            out[name] = hashlib.sha256((model_dir / name).read_bytes()).hexdigest()
-        except OSError:
-            return None
-    return out
+    """SHA-256 of each model file (:data:`hmadem.lmp.folder.MODEL_FILES`), None if one
+    is missing or the folder does not open."""
+    try:
+        return ModelFolder(model_dir).file_hashes()
+    except (InputError, OSError):
+        return None
 
 
 def _model_intact(out: Path) -> bool:

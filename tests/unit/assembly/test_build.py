@@ -1,5 +1,7 @@
 from pathlib import Path
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -207,3 +209,26 @@ def test_synthetic_section_fraction():
                                              seed=2, px_per_mm=10))
     asm = assemble(sec.labels, sec.m_per_px, radius=0.127 * MM)
     assert asm.meta["aggregate_fraction"] == pytest.approx(sec.true_fraction, abs=0.02)
+
+
+def test_options_object_equals_keywords(block):
+    from hmadem.assembly.build import AssembleOptions
+
+    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    opts = AssembleOptions(radius=0.5 * MM, plates=False, thickness=0.02)
+    a = assemble(labels, 1 * MM, opts)
+    b = assemble(labels, 1 * MM, radius=0.5 * MM, plates=False, thickness=0.02)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.bonds, b.bonds)
+    assert a.thickness == 0.02 and a.counts() == b.counts()
+    # keyword overrides replace the options' fields; the options are left as they were
+    c = assemble(labels, 1 * MM, opts, plates=True)
+    assert c.counts()["atoms_plate_top"] > 0 and opts.plates is False
+    d = opts.to_dict()
+    assert d["radius_m"] == 0.5 * MM and d["window_m"] is None and d["plates"] is False
+    with pytest.raises(InputError, match="unknown option.*colour"):
+        assemble(labels, 1 * MM, opts, colour="red")
+    with pytest.raises(InputError, match="must be an AssembleOptions"):
+        assemble(labels, 1 * MM, {"radius": 0.5 * MM})
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        opts.radius = 1.0
