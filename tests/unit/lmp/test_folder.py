@@ -172,19 +172,15 @@ def test_lammps_reads_the_folder(model, folder):
     from hmadem.lmp.engine import Engine
 
     _, _, asm = model
+    # the deck from what the folder says it expects before its files are read
+    ex = folder.meta["lammps"]["expects"]
+    deck = [f"{k} {ex[k]}" for k in ("units", "dimension", "atom_style", "newton", "comm_modify",
+                                     "special_bonds")]
+    deck[2:2] = ["boundary f f p"]
+    deck += [f"read_data {folder.data_path}", f"pair_style {ex['pair_style']}",
+             f"bond_style {ex['bond_style']}", f"include {folder.coeff_path}"]
     with Engine() as e:
-        e.commands(f"""units si
-dimension 2
-boundary f f p
-atom_style bpm/sphere
-newton on off
-comm_modify vel yes
-special_bonds lj 0 1 1 coul 1 1 1
-read_data {folder.data_path}
-pair_style granular
-bond_style bpm/rotational smooth no
-include {folder.coeff_path}
-""")
+        e.commands("\n".join(deck))
         lmp = e.lmp
         assert lmp.get_natoms() == folder.counts["atoms_total"] == asm.n_atoms
         assert lmp.extract_global("nbonds") == folder.counts["bonds_total"]
