@@ -30,16 +30,8 @@ module imported here.
 
 from . import by_texture, by_tone  # noqa: F401  (they register the methods)
 from .api import phase_map_from_mask, segment
-from .params import (
-                     AGGREGATE,
-                     LOW_CONFIDENCE,
-                     MATRIX,
-                     OUTSIDE,
-                     TEXTURE_SPECKLE_SHARE,
-                     VOID,
-                     PhaseMap,
-                     SegmentParams,
-)
+from .params import (AGGREGATE, LOW_CONFIDENCE, MATRIX, OUTSIDE, TEXTURE_SPECKLE_SHARE, VOID,
+                     PhaseMap, SegmentParams)
 from .registry import METHODS, register_method
 from .specimen import detect_specimen
 from .split import split_touching

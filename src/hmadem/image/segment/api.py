@@ -8,16 +8,8 @@ from ...errors import ImageError
 from ...io import plain as _plain
 from ...units import MM
 from ..texture import speckle_statistics
-from .params import (
-    AGGREGATE,
-    LOW_CONFIDENCE,
-    MATRIX,
-    OUTSIDE,
-    TEXTURE_SPECKLE_SHARE,
-    VOID,
-    PhaseMap,
-    SegmentParams,
-)
+from .params import (AGGREGATE, LOW_CONFIDENCE, MATRIX, OUTSIDE, TEXTURE_SPECKLE_SHARE, VOID,
+                     PhaseMap, SegmentParams)
 from .pixels import _channel, _check_image, _check_scale, _kernel_radius_px
 from .registry import METHODS
 

@@ -8,16 +8,8 @@ import numpy as np
 from ...errors import ImageError
 from ...units import MM
 from ..texture import MAX_SIGMA_PX, feature_scale_px, local_mean
-from .evidence import (
-    _cleanup,
-    _confidence,
-    _decide_polarity,
-    _fraction,
-    _polarity_evidence,
-    _probe_window,
-    _separation,
-    _two_modes,
-)
+from .evidence import (_cleanup, _confidence, _decide_polarity, _fraction, _polarity_evidence,
+                       _probe_window, _separation, _two_modes)
 from .params import TEXTURE_SPECKLE_SHARE, SegmentParams
 from .pixels import _denoise, _disk_area_px, _otsu
 from .registry import _Classified, register_method

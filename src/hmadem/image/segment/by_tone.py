@@ -6,26 +6,10 @@ import numpy as np
 
 from ...errors import ImageError
 from ...units import MM
-from .evidence import (
-    _cleanup,
-    _confidence,
-    _decide_polarity,
-    _fraction,
-    _max_hole_px,
-    _polarity_evidence,
-    _probe_window,
-    _separation,
-)
+from .evidence import (_cleanup, _confidence, _decide_polarity, _fraction, _max_hole_px,
+                       _polarity_evidence, _probe_window, _separation)
 from .params import SegmentParams
-from .pixels import (
-    _denoise,
-    _detect,
-    _disk_area_px,
-    _flatten,
-    _otsu,
-    _refine,
-    _remove_small,
-)
+from .pixels import _denoise, _detect, _disk_area_px, _flatten, _otsu, _refine, _remove_small
 from .registry import _Classified, register_method
 from .specimen import _specimen
 

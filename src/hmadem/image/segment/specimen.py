@@ -9,15 +9,7 @@ import numpy as np
 from ...errors import ImageError
 from ...units import MM
 from .params import _SPECIMEN_MODES
-from .pixels import (
-    _channel,
-    _check_image,
-    _check_scale,
-    _disk,
-    _otsu,
-    _poly_terms,
-    _remove_small,
-)
+from .pixels import _channel, _check_image, _check_scale, _disk, _otsu, _poly_terms, _remove_small
 
 __all__ = ['detect_specimen']
 
