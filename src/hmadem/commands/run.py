@@ -1,16 +1,64 @@
-"""``hmadem run uniaxial|modulus|idt|tension MODEL_DIR -o RUN_DIR``: a virtual test on LAMMPS."""
+"""``hmadem run PROTOCOL MODEL_DIR -o RUN_DIR``: a virtual test on LAMMPS (the
+protocols of :mod:`hmadem.protocols.registry`)."""
 
 from __future__ import annotations
 
 import argparse
 
-PROTOCOLS = ("uniaxial", "modulus", "idt", "tension")  # hmadem.lmp.driver.PROTOCOLS
+#: value options of ``hmadem run`` (dest, flag), for the command line of the MPI ranks
+_VALUE_OPTIONS = (("output", "--output"), ("rate_m_s", "--rate-m-s"),
+                  ("max_strain", "--max-strain"), ("stop_fraction", "--stop-fraction"),
+                  ("target_strain", "--target-strain"), ("dt", "--dt"), ("safety", "--safety"),
+                  ("dump_every", "--dump-every"), ("bond_dump_every", "--bond-dump-every"),
+                  ("restart_every", "--restart-every"), ("coeffs", "--coeffs"))
+_FLAG_OPTIONS = (("density_scaling", "--density-scaling"), ("resume", "--resume"),
+                 ("overwrite", "--overwrite"), ("no_progress", "--no-progress"),
+                 ("json", "--json"))
+
+
+def _registry():
+    from ..protocols.registry import PROTOCOLS
+
+    return PROTOCOLS
+
+
+class _Protocols:
+    """The protocol names for argparse's ``choices``, read from the registry when
+    argparse first asks (so ``hmadem build`` and ``hmadem --help`` do not import the
+    protocols)."""
+
+    def __contains__(self, name: object) -> bool:
+        return name in _registry()
+
+    def __iter__(self):
+        return iter(_registry())
+
+
+class _LazyHelp(str):
+    """A help text built from the registry when argparse formats it (``help % params``)."""
+
+    def __new__(cls, build):
+        obj = super().__new__(cls, "(from hmadem.protocols.registry)")
+        obj.build = build
+        return obj
+
+    def __mod__(self, params):
+        return self.build() % params
+
+
+def _protocol_help() -> str:
+    return "; ".join(f"{n}: {p.summary}" for n, p in _registry().items())
+
+
+def _rate_help() -> str:
+    rates = ", ".join(f"{p.default_rate_m_s:g} {n}" for n, p in _registry().items())
+    return f"top plate speed, m/s (default: {rates})"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "run",
-        help="run a virtual test (uniaxial, modulus, idt, tension) on a model folder",
+        help="run a virtual test (uniaxial, modulus, idt, tension, ...) on a model folder",
         description="Run a virtual test through LAMMPS's Python module with the plain decks "
         "of lammps_inputs/: uniaxial compression to failure, the 150-microstrain "
         "load-unload modulus test, indirect tension of a disk, or direct tension of a dogbone. Writes timeseries.csv, "
@@ -18,11 +66,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "headline results (SI units). Time step, damping, rate and stop rule: see "
         "docs/virtual-tests.md.",
     )
-    p.add_argument("protocol", choices=PROTOCOLS)
+    p.add_argument("protocol", choices=_Protocols(), metavar="PROTOCOL",
+                   help=_LazyHelp(_protocol_help))
     p.add_argument("model_dir", metavar="MODEL_DIR", help="folder written by `hmadem build`")
     p.add_argument("-o", "--output", required=True, metavar="RUN_DIR", help="run folder")
     p.add_argument("--rate-m-s", type=float, default=None,
-                   help="top plate speed, m/s (default: 0.02 uniaxial/IDT, 0.005 modulus, 0.01 tension)")
+                   help=_LazyHelp(_rate_help))
     p.add_argument("--max-strain", type=float, default=None, help="plate strain that ends the test")
     p.add_argument("--stop-fraction", type=float, default=None,
                    help="stop once the stress fell below this fraction of its peak (0.7)")
@@ -54,7 +103,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _settings(args: argparse.Namespace):
-    from ..lmp.driver import RunSettings
+    from ..lmp.settings import RunSettings
 
     kw = {}
     for arg, field in (("rate_m_s", "rate_m_s"), ("max_strain", "max_strain"),
@@ -72,26 +121,28 @@ def _settings(args: argparse.Namespace):
     return RunSettings(**kw)
 
 
+def rank_command(args: argparse.Namespace) -> list[str]:
+    """The ``hmadem`` arguments each MPI rank runs: this command rebuilt from the
+    parsed ``args`` (the argv given to :func:`hmadem.cli.main`, not ``sys.argv``),
+    without ``--np``."""
+    out = ["--debug"] if getattr(args, "debug", False) else []
+    out += ["run", args.protocol, args.model_dir]
+    for dest, flag in _VALUE_OPTIONS:
+        v = getattr(args, dest)
+        if v is not None:
+            out += [flag, str(v)]
+    out += [flag for dest, flag in _FLAG_OPTIONS if getattr(args, dest)]
+    return out
+
+
 def _under_mpirun(args: argparse.Namespace) -> int:
     import os
     import sys
 
     from ..lmp.engine import mpirun_executable, run_process_group
 
-    argv = [a for a in sys.argv[1:]]
-    # drop "--np N" / "--np=N" and run the same command on N ranks
-    out, skip = [], False
-    for a in argv:
-        if skip:
-            skip = False
-            continue
-        if a == "--np":
-            skip = True
-            continue
-        if a.startswith("--np="):
-            continue
-        out.append(a)
-    cmd = [mpirun_executable(), "-np", str(args.np), sys.executable, "-m", "hmadem.cli", *out]
+    cmd = [mpirun_executable(), "-np", str(args.np), sys.executable, "-m", "hmadem.cli",
+           *rank_command(args)]
     # mpirun and its ranks run in their own process group, which is ended with this
     # process however it ends (Ctrl-C, SIGTERM, or SIGKILL of this process)
     env = {**os.environ, "HMADEM_UNDER_MPIRUN": "1"}
@@ -107,10 +158,10 @@ def _interrupted_message(args: argparse.Namespace) -> str:
     import json
     from pathlib import Path
 
-    from ..lmp.driver import _latest_restart
+    from ..lmp.runfolder import latest_restart
 
     out = Path(args.output)
-    latest = _latest_restart(out) if out.is_dir() else None
+    latest = latest_restart(out) if out.is_dir() else None
     try:
         status = json.loads((out / "run.json").read_text()).get("status")
     except (OSError, ValueError, AttributeError):
@@ -130,23 +181,20 @@ def _interrupted_message(args: argparse.Namespace) -> str:
 
 def run(args: argparse.Namespace) -> int:
     import json
-
-    from ..lmp.driver import mpi_rank
-    from ._common import emit_json
-
     import os
     import sys
 
     from ..errors import InputError
+    from ..lmp.engine import mpi_rank
+    from ..protocols.registry import get
+    from ._common import emit_json
 
     if args.np < 1:
         raise InputError(f"--np must be an integer >= 1 (MPI ranks), got {args.np}")
     if args.np > 1:
         return _under_mpirun(args)
-    from .. import protocols
-
     settings = _settings(args)
-    func = getattr(protocols, args.protocol)
+    func = get(args.protocol).run
     try:
         result = func(args.model_dir, args.output, settings, resume=args.resume,
                       overwrite=args.overwrite, coeffs=args.coeffs)

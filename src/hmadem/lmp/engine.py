@@ -293,3 +293,25 @@ def run_deck(deck: str | os.PathLike, *, variables: Mapping[str, Any] | None = N
             log_tail=_tail(log), deck=" ".join(cmd),
         )
     return proc
+
+
+def mpi_size() -> int:
+    """The number of MPI ranks from the launcher's environment (1 without MPI)."""
+    for key in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS"):
+        if key in os.environ:
+            try:
+                return max(1, int(os.environ[key]))
+            except ValueError:
+                pass
+    return 1
+
+
+def mpi_rank() -> int:
+    """This process's MPI rank from the launcher's environment (0 without MPI)."""
+    for key in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "MPI_LOCALRANKID"):
+        if key in os.environ:
+            try:
+                return int(os.environ[key])
+            except ValueError:
+                pass
+    return 0

@@ -1,21 +1,35 @@
-"""Run a protocol with the driver, analyse its series, write results.json (rank 0).
+"""Run a protocol with the driver, analyse its series once, write results.json (rank 0).
 
-Under MPI the other ranks return a TestResult with the run facts only."""
+:func:`run_and_record` is what every protocol's run function calls: the driver's
+:class:`~hmadem.lmp.driver.Run` of the protocol's deck, then the protocol's analysis
+(``analyse(series, info, *, geometry, instant)``, see :mod:`hmadem.protocols.registry`)
+into one :class:`~hmadem.protocols.results.TestResult`, written as results.json by
+:func:`hmadem.lmp.runfolder.write_results`. Under MPI the other ranks return a
+TestResult with the run facts only."""
 
 from __future__ import annotations
 
 import os
+import shutil
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from ..errors import InputError
+from ..lmp.decks import DeckSpec
+from ..lmp.driver import ModelDir, run_protocol
+from ..lmp.engine import mpi_rank, mpi_size
+from ..lmp.runfolder import read_instant, read_run_record, write_results, write_run_record
+from ..lmp.settings import RunSettings
 from . import results as R
+from .static import static_plate_test
+
+__all__ = ["MAX_RATE_ATTEMPTS", "RATE_TARGET_FRACTION", "model_geometry", "run_and_record",
+           "run_settings"]
 
 
-def _settings(settings, overrides: Mapping[str, Any]):
-    from ..lmp.driver import RunSettings
-
+def run_settings(settings, overrides: Mapping[str, Any]) -> RunSettings:
+    """``settings`` (None: the defaults) with the keyword ``overrides`` applied."""
     if settings is None:
         settings = RunSettings()
     if not isinstance(settings, RunSettings):
@@ -37,7 +51,6 @@ RATE_TARGET_FRACTION = 0.7
 def _static_check(model_dir, coeffs, strain: float) -> dict[str, Any] | None:
     """The linear static plate test of the model (None when the model has no plates or
     the solve fails: IDT disks, floating parts)."""
-    from .static import static_plate_test
 
     try:
         return static_plate_test(model_dir, strain=strain, coeffs=coeffs)
@@ -52,35 +65,35 @@ def _figure(result: R.TestResult) -> float | None:
     return result.imbalance_at_peak
 
 
-def run_and_record(protocol: str, analyse: Callable[..., dict[str, Any]], model_dir, run_dir,
+def run_and_record(deck: DeckSpec, analyse: Callable[..., dict[str, Any]], model_dir, run_dir,
                    settings, *, resume: bool, overwrite: bool, coeffs, extra_vars,
                    overrides: Mapping[str, Any], analyse_kw: Mapping[str, Any] | None = None,
                    adapt_rate: bool = True) -> R.TestResult:
-    """Run ``protocol``, analyse it, write results.json.
+    """Run ``deck`` (the protocol's), analyse it, write results.json.
 
     The plate speed: a given ``rate_m_s`` is used as it is. Otherwise the run starts at
-    the driver's default (DEFAULT_RATE_M_S) and, when ``adapt_rate`` and the run fails
+    the deck's default (``deck.default_rate_m_s``) and, when ``adapt_rate`` and the run fails
     its quasi-static check, is run again at the speed that brings the imbalance it was
     judged on to RATE_TARGET_FRACTION of the limit (the imbalance is about linear in the
     speed; at least halved, at most MAX_RATE_ATTEMPTS runs). run.json's ``rate_choice``
     records every attempt, with the model's wave speed and fundamental period from the
     linear static solve (how often the instantaneous forces were sampled per period).
     """
-    from ..lmp.driver import DEFAULT_RATE_M_S, mpi_size
-
-    s = _settings(settings, overrides)
+    protocol = deck.name
+    default = deck.default_rate_m_s
+    s = run_settings(settings, overrides)
     static = None
     if protocol in ("uniaxial", "modulus") and not resume:
         static = _static_check(model_dir, coeffs, s.target_strain if protocol == "modulus" else 1e-4)
     given = s.rate_m_s is not None
     choice: dict[str, Any] = {
-        "fixed_default_m_s": DEFAULT_RATE_M_S[protocol],
+        "fixed_default_m_s": default,
         "how": "given by the user" if given else "the fixed default, adapted when it fails the check",
         "wave_speed_m_s": (static or {}).get("wave_speed_m_s"),
         "fundamental_period_s": (static or {}).get("fundamental_period_s"),
         "attempts": [],
     }
-    rate = s.rate_m_s or DEFAULT_RATE_M_S[protocol]
+    rate = s.rate_m_s or default
     # under MPI only rank 0 analyses the run, so the ranks could not agree on a rerun
     # (the others would leave while rank 0 starts one, and it would hang): run once
     parallel = mpi_size() > 1
@@ -88,7 +101,7 @@ def run_and_record(protocol: str, analyse: Callable[..., dict[str, Any]], model_
         choice["how"] = "the fixed default, not adapted under MPI (give rate_m_s)"
     attempts = 1 if (given or resume or not adapt_rate or parallel) else MAX_RATE_ATTEMPTS
     for n in range(attempts):
-        result = _run_once(protocol, analyse, model_dir, run_dir, replace(s, rate_m_s=rate),
+        result = _run_once(deck, analyse, model_dir, run_dir, replace(s, rate_m_s=rate),
                            resume=resume, overwrite=overwrite or n > 0, coeffs=coeffs,
                            extra_vars=extra_vars, analyse_kw=analyse_kw, static=static,
                            choice=choice)
@@ -101,58 +114,45 @@ def run_and_record(protocol: str, analyse: Callable[..., dict[str, Any]], model_
         if result.quasi_static or result.quasi_static is None or fig is None or n + 1 == attempts:
             break
         # keep the rejected run beside the new one (evidence of the rate choice)
-        from ..lmp.driver import mpi_rank
-
         kept = Path(f"{Path(run_dir).resolve()}.rejected-{n + 1}")
         if mpi_rank() == 0:
-            import shutil
-
-            from ..io import write_json
-
-            write_json(Path(run_dir) / "results.json", result.to_dict())
+            write_results(run_dir, result.to_dict())
             shutil.rmtree(kept, ignore_errors=True)
             Path(run_dir).resolve().rename(kept)
         choice["attempts"][-1]["run_dir"] = str(kept)
         rate = float(f"{rate * min(0.5, RATE_TARGET_FRACTION * R.MAX_IMBALANCE / fig):.3g}")
     choice["rate_m_s"] = rate
     if len(choice["attempts"]) > 1:
-        choice["how"] = (f"the fixed default {DEFAULT_RATE_M_S[protocol]:g} m/s failed the "
+        choice["how"] = (f"the fixed default {default:g} m/s failed the "
                          f"quasi-static check; adapted to {rate:g} m/s in "
                          f"{len(choice['attempts'])} runs")
     return _finish(protocol, run_dir, result, choice)
 
 
 def _finish(protocol: str, run_dir, result: R.TestResult, choice: Mapping[str, Any]) -> R.TestResult:
-    import json
-
-    from ..io import write_json
-    from ..lmp.driver import mpi_rank
-
     if mpi_rank() != 0:
         return result
-    rj = Path(run_dir) / "run.json"
-    record = json.loads(rj.read_text()) if rj.is_file() else {}
+    record = read_run_record(run_dir)
     record["rate_choice"] = dict(choice)
-    write_json(rj, record)
+    write_run_record(Path(run_dir), record)
     extra = dict(result.extra)
     extra["rate_choice"] = dict(choice)
     result = replace(result, extra=extra)
-    write_json(Path(run_dir) / "results.json", result.to_dict())
+    write_results(run_dir, result.to_dict())
     return result
 
 
-def _run_once(protocol, analyse, model_dir, run_dir, s, *, resume, overwrite, coeffs,
+def _run_once(deck, analyse, model_dir, run_dir, s, *, resume, overwrite, coeffs,
               extra_vars, analyse_kw, static, choice) -> R.TestResult:
-    from ..lmp.driver import mpi_rank, run_protocol
-
-    rec = run_protocol(protocol, model_dir, run_dir, s, resume=resume, overwrite=overwrite,
+    protocol = deck.name
+    rec = run_protocol(deck, model_dir, run_dir, s, resume=resume, overwrite=overwrite,
                        coeffs=coeffs, extra_vars=extra_vars)
     if mpi_rank() != 0:  # rank 0 reads the series and analyses it (see RunRecord)
         return R.TestResult(protocol=protocol, run_dir=str(Path(run_dir).resolve()),
                             **R.run_facts(rec.info))
     kw = dict(analyse_kw or {})
-    kw["instant"] = R.read_instant(Path(run_dir) / "instant.txt")
-    values = analyse(rec.timeseries, rec.info, **kw)
+    kw["instant"] = read_instant(run_dir)
+    values = analyse(rec.timeseries, rec.info, geometry=model_geometry(model_dir), **kw)
     extra = dict(values.pop("extra", {}))
     extra["timestep"] = rec.info.get("timestep")
     extra["deck"] = rec.info.get("deck")
@@ -174,8 +174,6 @@ def _run_once(protocol, analyse, model_dir, run_dir, s, *, resume, overwrite, co
 
 def model_geometry(model_dir: str | os.PathLike) -> dict[str, Any]:
     """Geometry entries of model.json (diameter_m, strip_width_m, ...)."""
-    from ..lmp.driver import ModelDir
-
     m = ModelDir.open(model_dir)
     keys = ("shape", "width_m", "height_m", "diameter_m", "strip_width_m", "thickness_m", "radius_m")
     out = {k: m.get(k) for k in keys}

@@ -13,8 +13,14 @@ from __future__ import annotations
 import os
 from typing import Any, Mapping
 
+from ..errors import InputError
+from ..lab import (idt_coefficients, idt_dynamic_modulus, idt_poisson_ratio,
+                   indirect_compressive_strength, indirect_tensile_strength)
+from ..lmp.decks import DECKS
 from . import results as R
 from ._run import model_geometry, run_and_record
+
+__all__ = ["FIT_WINDOW", "analyse_idt", "idt", "idt_analysis"]
 
 #: loading-branch window of the Eq. 1 fit, fractions of the peak load
 FIT_WINDOW = (0.05, 0.5)
@@ -26,10 +32,8 @@ def analyse_idt(df, info: Mapping[str, Any], *, diameter_m: float, strip_width_m
     """ITS, ICS, E (Eq. 1) and nu of an IDT series (load = mean of the strip forces).
 
     E and nu come from the slopes of D_V and D_H against the load on the loading
-    branch: load in ``window`` x peak, fewer than 1 % of the bonds broken."""
-    from ..errors import InputError
-    from ..lab import (idt_coefficients, idt_dynamic_modulus, idt_poisson_ratio,
-                       indirect_compressive_strength, indirect_tensile_strength)
+    branch: load in ``window`` x peak, fewer than 1 % of the bonds broken. The one
+    place Eq. 1 is applied to a run."""
 
     df = df.copy()
     df["load_n"] = 0.5 * (df["force_top_n"] + df["force_bottom_n"])
@@ -82,29 +86,35 @@ def analyse_idt(df, info: Mapping[str, Any], *, diameter_m: float, strip_width_m
     return out
 
 
+def idt_analysis(df, info: Mapping[str, Any], *, geometry: Mapping[str, Any],
+                 instant=None) -> dict[str, Any]:
+    """:func:`analyse_idt` with the diameter, strip width, thickness and gauge length
+    of the model's ``geometry`` (:func:`hmadem.protocols._run.model_geometry`) and the
+    deck's values in ``info`` (the registry's analysis of the IDT)."""
+    deck = info.get("deck", {}) or {}
+    d = geometry.get("diameter_m") or deck.get("D")
+    strip = geometry.get("strip_width_m")
+    if not d:
+        raise InputError("idt(): neither model.json nor the deck gives the diameter")
+    if strip is None:
+        raise InputError("idt(): model.json gives no strip_width_m")
+    gauge = deck.get("GL") or (50.8 / 150.0) * d
+    return analyse_idt(df, info, diameter_m=float(d), strip_width_m=float(strip),
+                       thickness_m=float(geometry["thickness_m"]), gauge_m=float(gauge),
+                       instant=instant)
+
+
 def idt(model_dir: str | os.PathLike, run_dir: str | os.PathLike, settings=None, *,
         resume: bool = False, overwrite: bool = False, coeffs=None,
         extra_vars: Mapping[str, Any] | None = None, **overrides: Any) -> R.TestResult:
     """Load the disk specimen of ``model_dir`` between its strips to failure; see the
     module docstring. Other arguments as :func:`hmadem.protocols.uniaxial`."""
-    from ..errors import InputError
-
     geo = model_geometry(model_dir)
     if geo.get("shape") not in (None, "disk"):
         raise InputError(f"idt(): the model in {model_dir} is a {geo.get('shape')!r} specimen; "
                          "the IDT needs a disk (hmadem build --shape disk)")
-
-    def analyse(df, info, instant=None):
-        deck = info.get("deck", {}) or {}
-        d = geo.get("diameter_m") or deck.get("D")
-        strip = geo.get("strip_width_m")
-        if strip is None:
-            raise InputError(f"idt(): {model_dir}/model.json gives no strip_width_m")
-        gauge = deck.get("GL") or (50.8 / 150.0) * d
-        return analyse_idt(df, info, diameter_m=float(d), strip_width_m=float(strip),
-                           thickness_m=float(geo["thickness_m"]), gauge_m=float(gauge),
-                           instant=instant)
-
-    return run_and_record("idt", analyse, model_dir, run_dir, settings, resume=resume,
-                          overwrite=overwrite, coeffs=coeffs, extra_vars=extra_vars,
-                          overrides=overrides)
+    if geo.get("strip_width_m") is None:
+        raise InputError(f"idt(): {model_dir}/model.json gives no strip_width_m")
+    return run_and_record(DECKS["idt"], idt_analysis, model_dir, run_dir, settings,
+                          resume=resume, overwrite=overwrite, coeffs=coeffs,
+                          extra_vars=extra_vars, overrides=overrides)

@@ -8,8 +8,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..lmp.decks import DECKS
 from . import results as R
-from ._run import run_and_record
+from ._run import run_and_record, run_settings
+
+__all__ = ["CYCLE_RAMP_FRACTION", "FIT_WINDOW", "analyse_modulus", "modulus"]
 
 #: fit window on each branch, fractions of the peak plate strain
 FIT_WINDOW = (0.2, 0.8)
@@ -23,13 +26,15 @@ CYCLE_RAMP_FRACTION = 1.0 / 3.0
 
 
 def analyse_modulus(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX_IMBALANCE,
-                    window: tuple[float, float] = FIT_WINDOW, instant=None) -> dict[str, Any]:
+                    window: tuple[float, float] = FIT_WINDOW, instant=None,
+                    geometry: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Loading- and unloading-branch moduli of a cycle series.
 
     The loading branch is the rows before the reversal (``info['deck']['t_reverse_s']``;
     the plate moves at constant speed there), restricted to plate strains within
     ``window`` x the peak plate strain; modulus_pa is the slope of stress_pa against
     the gauge strain (strain_axial), modulus_plate_pa against the plate strain.
+    ``geometry`` is not needed (the registry's signature).
     """
     deck = info.get("deck", {}) or {}
     t_rev = deck.get("t_reverse_s")
@@ -97,11 +102,9 @@ def modulus(model_dir: str | os.PathLike, run_dir: str | os.PathLike, settings=N
     """Load the specimen of ``model_dir`` to ``target_strain`` (default 150e-6) and
     unload it; the modulus is the slope of the loading branch (see
     :func:`analyse_modulus`). Other arguments as :func:`hmadem.protocols.uniaxial`."""
-    from ._run import _settings
-
-    target = _settings(settings, overrides).target_strain
+    target = run_settings(settings, overrides).target_strain
     extra_vars = dict(extra_vars or {})
     extra_vars.setdefault("cycle_ramp_strain", float(f"{CYCLE_RAMP_FRACTION * target:.6g}"))
-    return run_and_record("modulus", analyse_modulus, model_dir, run_dir, settings,
+    return run_and_record(DECKS["modulus"], analyse_modulus, model_dir, run_dir, settings,
                           resume=resume, overwrite=overwrite, coeffs=coeffs,
                           extra_vars=extra_vars, overrides=overrides)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 from typing import Any, Mapping
 
+from ..lmp.decks import DECKS
 from ._run import run_and_record
 from .results import TestResult
 from .uniaxial import analyse_uniaxial
@@ -28,6 +29,6 @@ def tension(model_dir: str | os.PathLike, run_dir: str | os.PathLike, settings=N
     """Pull the dogbone of ``model_dir`` apart to failure; outputs as
     :func:`hmadem.protocols.uniaxial`, with ``peak_stress_pa`` the tensile (or, with the
     aggregate block, the bond) strength."""
-    return run_and_record("tension", analyse_uniaxial, model_dir, run_dir, settings,
+    return run_and_record(DECKS["tension"], analyse_uniaxial, model_dir, run_dir, settings,
                           resume=resume, overwrite=overwrite, coeffs=coeffs,
                           extra_vars=extra_vars, overrides=overrides)

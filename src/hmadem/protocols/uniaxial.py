@@ -5,18 +5,23 @@ from __future__ import annotations
 import os
 from typing import Any, Mapping
 
+from ..lmp.decks import DECKS
 from . import results as R
 from ._run import run_and_record
+
+__all__ = ["MODULUS_WINDOW", "analyse_uniaxial", "uniaxial"]
 
 #: loading-branch window of the modulus fit, fractions of the peak stress
 MODULUS_WINDOW = (0.1, 0.5)
 
 
 def analyse_uniaxial(df, info: Mapping[str, Any], *, max_imbalance: float = R.MAX_IMBALANCE,
-                     window: tuple[float, float] = MODULUS_WINDOW, instant=None) -> dict[str, Any]:
+                     window: tuple[float, float] = MODULUS_WINDOW, instant=None,
+                     geometry: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Peak stress, strain at peak, tangent modulus and Poisson's ratio of the
     loading branch (rows before the peak with stress in ``window`` x peak and fewer than
-    1 % of the bonds broken), and the quasi-static checks, from a uniaxial time series."""
+    1 % of the bonds broken), and the quasi-static checks, from a uniaxial (or direct
+    tension) time series. ``geometry`` is not needed (the registry's signature)."""
     i = R.peak_row(df)
     peak = float(df["stress_pa"].iloc[i])
     out: dict[str, Any] = {
@@ -48,10 +53,10 @@ def analyse_uniaxial(df, info: Mapping[str, Any], *, max_imbalance: float = R.MA
         warnings.append("fewer than 3 rows on the loading branch: no modulus (lower row_strain)")
     if out["broken_bonds"].get("total", 0) == 0:
         warnings.append("no bond broke: the specimen did not fail (raise max_strain)")
-    out["warnings"] = tuple(warnings)
     if not filtered:
         warnings.append("more than 1 % of the bonds broke inside the modulus window: the "
                         "modulus includes damage")
+    out["warnings"] = tuple(warnings)
     out["extra"] = {"modulus_window_fraction_of_peak": list(window), "modulus_rows": int(len(rows))}
     return out
 
@@ -62,9 +67,9 @@ def uniaxial(model_dir: str | os.PathLike, run_dir: str | os.PathLike, settings=
     """Compress the rectangular specimen of ``model_dir`` to failure; everything goes to
     ``run_dir`` (timeseries.csv, results.json, run.json, log.lammps, dumps, restarts).
 
-    ``settings`` is a :class:`hmadem.lmp.driver.RunSettings`; keyword ``overrides``
+    ``settings`` is a :class:`hmadem.lmp.settings.RunSettings`; keyword ``overrides``
     replace its fields (e.g. ``rate_m_s=0.02, max_strain=0.01``).
     """
-    return run_and_record("uniaxial", analyse_uniaxial, model_dir, run_dir, settings,
+    return run_and_record(DECKS["uniaxial"], analyse_uniaxial, model_dir, run_dir, settings,
                           resume=resume, overwrite=overwrite, coeffs=coeffs,
                           extra_vars=extra_vars, overrides=overrides)

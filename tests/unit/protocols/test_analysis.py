@@ -141,3 +141,34 @@ def test_run_settings_refuse_impossible_values():
                {"dump_every": -1}, {"nout": 100, "nevery": 7}, {"max_strain": 0}):
         with pytest.raises(InputError):
             RunSettings(**kw)
+
+
+def _failing_series(tmp_path, *, broken_from_row):
+    """A uniaxial series that peaks at row 59 and softens; matrix bonds (20 of 35)
+    break from ``broken_from_row`` on."""
+    up = np.linspace(1e-5, 2e-3, 60)
+    down = np.linspace(2e-3, 2.4e-3, 10)[1:]
+    df = series(np.concatenate([up, down]))
+    df.loc[60:, "stress_pa"] = np.linspace(3.9e6, 2.0e6, 9)
+    df.loc[broken_from_row:, "bonds_2"] = 15
+    write_txt(df, tmp_path / "s.txt")
+    return read_timeseries(tmp_path / "s.txt", initial_bonds=(10, 20, 5))
+
+
+def test_uniaxial_warns_when_the_modulus_window_includes_damage(tmp_path):
+    """Bonds broken from the start of the modulus window: the warning is reported (it
+    was appended after the warnings were frozen, and never seen)."""
+    out = analyse_uniaxial(_failing_series(tmp_path, broken_from_row=1), {})
+    assert any("the modulus includes damage" in w for w in out["warnings"])
+    clean = analyse_uniaxial(_failing_series(tmp_path, broken_from_row=60), {})
+    assert not any("damage" in w for w in clean["warnings"])
+
+
+def test_uniaxial_warns_when_no_bond_broke_and_when_not_quasi_static(tmp_path):
+    df = series(np.linspace(1e-5, 2e-3, 60), imbalance=0.05)
+    write_txt(df, tmp_path / "s.txt")
+    out = analyse_uniaxial(read_timeseries(tmp_path / "s.txt", initial_bonds=(10, 20, 5)), {})
+    assert any("no bond broke" in w for w in out["warnings"])
+    assert any("not quasi-static; lower rate_m_s" in w and "5 % > 2 %" in w
+               for w in out["warnings"])
+    assert out["quasi_static"] is False

@@ -1,0 +1,98 @@
+"""How a virtual test is run: :class:`RunSettings`, one frozen dataclass (SI), the
+options class of every protocol (:mod:`hmadem.protocols.registry`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from ..errors import InputError
+from . import timestep as ts
+
+__all__ = ["RunSettings"]
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """How a virtual test is run (SI; None = chosen automatically).
+
+    rate_m_s: top plate speed, m/s (None: the deck's default, :data:`hmadem.lmp.decks.DECKS`).
+    max_strain: plate strain that ends a test. stop_fraction: a test to failure stops
+    once a bond has broken and the stress has fallen below this fraction of its peak.
+    ramp_strain: plate strain covered by the smooth start (uniaxial, IDT).
+    target_strain: peak plate strain of the modulus cycle (the paper: 150 microstrain).
+    gauge_m: IDT gauge length, m (None: 50.8/150 of the diameter). dt_s: time step, s
+    (None: safety x the critical step of :mod:`hmadem.lmp.timestep`). safety: that
+    fraction. density_scaling: scale the masses of the fast (stiff) disks up to the
+    matrix's sqrt(m/k) (off by default; docs/virtual-tests.md says why);
+    mass_factor_max: cap on those factors (None: no cap). row_strain: plate strain
+    between time-series rows (sets nout); nout / nevery / chunk_rows: steps per row,
+    sampling interval inside a row's average, rows per run chunk (None: enough rows
+    for min_chunk_steps steps; the stop rule and the progress bar act between chunks).
+    dump_every / bond_dump_every: particle / bond dump interval in steps (0: none).
+    restart_every_chunks: binary restart interval (0: none). max_chunks: chunks at
+    most (None: enough for max_strain). allow_unstable: accept dt above the stable
+    step (to provoke a blow-up on purpose). progress: tqdm bar (None: when stderr is a
+    terminal). width_m, height_m: override the load-bearing width and the specimen
+    height of the stress and plate strain.
+    """
+
+    rate_m_s: float | None = None
+    max_strain: float = 0.05
+    stop_fraction: float = 0.7
+    ramp_strain: float = 1e-4
+    target_strain: float = 150e-6
+    gauge_m: float | None = None
+    dt_s: float | None = None
+    safety: float = ts.DEFAULT_SAFETY
+    density_scaling: bool = False
+    mass_factor_max: float | None = None
+    row_strain: float = 2e-5
+    nout: int | None = None
+    nevery: int | None = None
+    chunk_rows: int | None = None
+    min_chunk_steps: int = 200
+    dump_every: int = 0
+    bond_dump_every: int = 0
+    restart_every_chunks: int = 50
+    max_chunks: int | None = None
+    allow_unstable: bool = False
+    progress: bool | None = None
+    width_m: float | None = None
+    height_m: float | None = None
+
+    def __post_init__(self) -> None:
+        def positive(name: str, allow_none: bool = True) -> None:
+            v = getattr(self, name)
+            if v is None and allow_none:
+                return
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                    and v > 0):
+                raise InputError(f"RunSettings(): {name} must be a positive number, got {v!r}")
+
+        for name in ("rate_m_s", "gauge_m", "dt_s", "width_m", "height_m"):
+            positive(name)
+        for name in ("max_strain", "ramp_strain", "target_strain", "row_strain"):
+            positive(name, allow_none=False)
+        if not (isinstance(self.stop_fraction, (int, float)) and 0 < self.stop_fraction < 1):
+            raise InputError(f"RunSettings(): stop_fraction must be in (0, 1), got {self.stop_fraction!r}")
+        if not (isinstance(self.safety, (int, float)) and 0 < self.safety <= 1):
+            raise InputError(f"RunSettings(): safety must be in (0, 1], got {self.safety!r}")
+        for name in ("nout", "nevery", "max_chunks"):
+            v = getattr(self, name)
+            if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
+                raise InputError(f"RunSettings(): {name} must be a positive integer, got {v!r}")
+        for name in ("chunk_rows", "min_chunk_steps"):
+            v = getattr(self, name)
+            if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
+                raise InputError(f"RunSettings(): {name} must be a positive integer, got {v!r}")
+        for name in ("dump_every", "bond_dump_every", "restart_every_chunks"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise InputError(f"RunSettings(): {name} must be an integer >= 0, got {v!r}")
+        if self.nout is not None and self.nevery is not None and self.nout % self.nevery:
+            raise InputError(f"RunSettings(): nevery ({self.nevery}) must divide nout ({self.nout})")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
