@@ -23,49 +23,30 @@ Which file is which is decided by content, not by name alone: every file of the 
 folder that starts with ``ITEM: TIMESTEP`` is a dump; ``ITEM: ATOMS`` marks a particle
 dump, ``ITEM: ENTRIES`` a local dump, sorted into bonds / broken bonds / contacts by its
 name (``broken``, ``bond``, ``contact`` or ``pair``) and then by its columns. The column
-names that the readers look for are listed in :data:`COLUMN_ALIASES`.
+names that the readers look for are listed in :data:`COLUMN_ALIASES`
+(:mod:`hmadem.post.dumps`). ``results.json``, ``run.json`` and the time series are read
+through :mod:`hmadem.lmp.runfolder`, the one owner of the run folder's files.
 """
 
 from __future__ import annotations
 
-import io
-import json
-import mmap
 import os
 import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 import numpy as np
 
 from ..errors import InputError
-
-#: canonical column -> names accepted in time series and local dumps (first match wins)
-COLUMN_ALIASES: dict[str, tuple[str, ...]] = {
-    "step": ("step", "timestep", "Step", "time_step"),
-    "time_s": ("time_s", "time", "t_s"),
-    "strain": ("strain", "strain_plate", "plate_strain", "axial_strain", "strain_yy", "eps_yy",
-               "strain_axial"),
-    "stress_top_pa": ("stress_top_pa", "top_stress_pa", "sigma_top_pa", "stress_pa",
-                      "plate_top_stress_pa", "stress_yy_top_pa"),
-    "stress_bottom_pa": ("stress_bottom_pa", "bottom_stress_pa", "sigma_bottom_pa",
-                         "plate_bottom_stress_pa", "stress_yy_bottom_pa"),
-    "load_n": ("load_n", "force_top_n", "top_force_n", "plate_top_force_n"),
-    "load_bottom_n": ("force_bottom_n", "bottom_force_n", "plate_bottom_force_n"),
-    "ke_j": ("ke_j", "kinetic_energy_j", "ke"),
-    # local dumps
-    "id1": ("id1", "batom1", "patom1", "atom1", "i", "c_bprop[1]"),
-    "id2": ("id2", "batom2", "patom2", "atom2", "j", "c_bprop[2]"),
-    "type": ("type", "btype", "bond_type"),
-    "dist_m": ("dist_m", "dist", "distance_m", "r_m"),
-    "force_n": ("force_n", "force_x_dist_n_m", "force_normal_n", "force", "f_n", "fmag_n"),
-    "fx_n": ("fx_n", "fx"),
-    "fy_n": ("fy_n", "fy"),
-    "x_m": ("x_m", "x", "xc_m"),
-    "y_m": ("y_m", "y", "yc_m"),
-}
+from ..lmp import runfolder
+from .dumps import (COLUMN_ALIASES, DumpIndex, canonical_columns, dump_kind, index_dump,
+                    looks_numeric, read_local_dump, resolve_column)
+from .labdata import read_lab_curve, read_measured
 
 #: broken-bond counts in the time series, per bond type: canonical name -> aliases
 BROKEN_SERIES = {
@@ -96,198 +77,6 @@ _MDA_ATOM_STYLES = {
 }
 
 
-def resolve_column(columns: Iterable[str], canonical: str, *, required: bool = True,
-                   where: str = "table") -> str | None:
-    """The name in ``columns`` standing for ``canonical`` (see :data:`COLUMN_ALIASES`)."""
-    cols = list(columns)
-    for name in COLUMN_ALIASES.get(canonical, (canonical,)):
-        if name in cols:
-            return name
-    if required:
-        raise InputError(
-            f"{where} has no {canonical!r} column (looked for "
-            f"{', '.join(COLUMN_ALIASES.get(canonical, (canonical,)))}); it has: {', '.join(cols)}"
-        )
-    return None
-
-
-# ---------------------------------------------------------------- dump headers
-
-
-@dataclass(frozen=True)
-class DumpIndex:
-    """Where the frames of a LAMMPS text dump are: steps, entry counts, byte spans."""
-
-    path: Path
-    kind: str  #: "atoms" or "entries"
-    steps: np.ndarray
-    counts: np.ndarray
-    columns: tuple[str, ...]
-    starts: np.ndarray  #: byte offset of each frame's first data line
-    ends: np.ndarray  #: byte offset after each frame's last data line
-    box: tuple[float, float, float, float, float, float]  #: first frame's bounds
-
-    def __len__(self) -> int:
-        return len(self.steps)
-
-
-def index_dump(path: str | os.PathLike) -> DumpIndex:
-    """Locate the frames of a text dump (``dump custom`` or ``dump local``) by its headers.
-
-    Only the ``ITEM:`` header lines are read (memory-mapped search); the data lines are
-    left to MDAnalysis (particles) or :func:`read_local_dump` (entries).
-    """
-    path = Path(path)
-    try:
-        fh = open(path, "rb")
-    except OSError as exc:
-        raise InputError(f"index_dump(): cannot open {path}: {exc.strerror}") from exc
-    with fh:
-        size = os.fstat(fh.fileno()).st_size
-        if size == 0:
-            raise InputError(f"index_dump(): {path} is empty")
-        with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
-            if not mm[:14] == b"ITEM: TIMESTEP":
-                raise InputError(f"index_dump(): {path} is not a LAMMPS text dump "
-                                 "(it does not start with 'ITEM: TIMESTEP')")
-            steps, counts, starts, ends = [], [], [], []
-            columns: tuple[str, ...] = ()
-            kind = ""
-            box: tuple[float, ...] = ()
-            pos = 0
-            while pos < size:
-                head_end = pos
-                lines = []
-                while True:  # header: up to and including the ITEM: ATOMS/ENTRIES line
-                    nl = mm.find(b"\n", head_end)
-                    if nl < 0:
-                        raise InputError(f"index_dump(): {path} ends inside a frame header")
-                    line = mm[head_end:nl].decode("ascii", "replace").strip()
-                    lines.append(line)
-                    head_end = nl + 1
-                    if line.startswith("ITEM: ATOMS") or line.startswith("ITEM: ENTRIES"):
-                        break
-                    if len(lines) > 20:
-                        raise InputError(f"index_dump(): malformed frame header in {path} "
-                                         f"at byte {pos}")
-                try:
-                    step = int(lines[1])
-                    n = int(lines[3])
-                except (IndexError, ValueError) as exc:
-                    raise InputError(f"index_dump(): malformed frame header in {path} at "
-                                     f"byte {pos}: {lines[:4]}") from exc
-                last = lines[-1].split()
-                this_kind = "atoms" if last[1] == "ATOMS" else "entries"
-                if not kind:
-                    kind, columns = this_kind, tuple(last[2:])
-                    try:
-                        bi = next(i for i, s in enumerate(lines) if s.startswith("ITEM: BOX"))
-                        box = tuple(float(v) for ln in lines[bi + 1: bi + 4]
-                                    for v in ln.split()[:2])
-                    except (StopIteration, ValueError):
-                        box = (np.nan,) * 6
-                nxt = mm.find(b"ITEM: TIMESTEP", head_end)
-                end = size if nxt < 0 else nxt
-                steps.append(step)
-                counts.append(n)
-                starts.append(head_end)
-                ends.append(end)
-                pos = end
-    return DumpIndex(path, kind, np.asarray(steps, dtype=np.int64),
-                     np.asarray(counts, dtype=np.int64), columns,
-                     np.asarray(starts, dtype=np.int64), np.asarray(ends, dtype=np.int64),
-                     tuple(box))  # type: ignore[arg-type]
-
-
-def _looks_numeric(path: Path) -> bool:
-    """Whether the first line of a file is whitespace-separated numbers (or it is empty)."""
-    try:
-        with open(path, "rb") as fh:
-            line = fh.readline(4096).split()
-    except OSError:
-        return False
-    try:
-        [float(w) for w in line]
-    except ValueError:
-        return False
-    return True
-
-
-def _dump_kind(path: Path) -> str | None:
-    """'atoms', 'entries' or None, from the first ~12 lines only."""
-    try:
-        with open(path, "rb") as fh:
-            if fh.read(14) != b"ITEM: TIMESTEP":
-                return None
-            fh.seek(0)
-            for _ in range(12):
-                line = fh.readline()
-                if line.startswith(b"ITEM: ATOMS"):
-                    return "atoms"
-                if line.startswith(b"ITEM: ENTRIES"):
-                    return "entries"
-    except OSError:
-        return None
-    return None
-
-
-def read_local_dump(path: str | os.PathLike | DumpIndex, *,
-                    frames: Sequence[int] | int | None = None) -> "pd.DataFrame":  # noqa: F821
-    """A ``dump local`` file as one DataFrame with a leading ``step`` column.
-
-    The leading column holds the frame's step; it is named ``frame_step`` instead when
-    the entries have a ``step`` column of their own (as the broken-bond dump's break step).
-
-    ``frames``: frame indices to read (negative counts from the end; default all).
-    Columns keep the names of the file's ``ITEM: ENTRIES`` line; integer-valued id and
-    type columns become integers. An empty frame contributes no rows.
-    """
-    import pandas as pd
-
-    idx = path if isinstance(path, DumpIndex) else index_dump(path)
-    if idx.kind != "entries":
-        raise InputError(f"read_local_dump(): {idx.path} is a particle dump, not a dump local")
-    sel = range(len(idx)) if frames is None else (
-        [frames] if isinstance(frames, (int, np.integer)) else list(frames))
-    sel = [int(f) + len(idx) if int(f) < 0 else int(f) for f in sel]
-    for f in sel:
-        if not 0 <= f < len(idx):
-            raise InputError(f"read_local_dump(): frame {f} out of range for {idx.path} "
-                             f"({len(idx)} frames)")
-    cols = list(idx.columns)
-    with open(idx.path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
-        blob = b"".join(mm[idx.starts[f]: idx.ends[f]] for f in sel if idx.counts[f] > 0)
-    if blob.strip():
-        df = pd.read_csv(io.BytesIO(blob), sep=r"\s+", header=None, names=cols,
-                         index_col=False, engine="c")
-    else:
-        df = pd.DataFrame({c: np.empty(0) for c in cols})
-    counts = np.array([idx.counts[f] for f in sel], dtype=np.int64)
-    if len(df) != counts.sum():
-        raise InputError(f"read_local_dump(): {idx.path}: {len(df)} entry lines where the "
-                         f"headers announce {counts.sum()}")
-    # the frame's step; an entry column named 'step' (e.g. the break step) keeps its name
-    df.insert(0, "frame_step" if "step" in cols else "step", np.repeat(idx.steps[sel], counts))
-    for c in df.columns:
-        if c in ("step", "frame_step") or any(c in COLUMN_ALIASES[k] for k in ("id1", "id2", "type")):
-            v = df[c].to_numpy()
-            if v.dtype.kind == "f" and len(v) and np.all(np.isfinite(v)) and np.all(v == np.round(v)):
-                df[c] = v.astype(np.int64)
-    return df
-
-
-def _canonical(df, names: Sequence[str], where: str, optional: Sequence[str] = ()):
-    """Rename the columns standing for ``names`` (+ optional ones) to canonical names."""
-    ren = {}
-    for n in names:
-        ren[resolve_column(df.columns, n, where=where)] = n
-    for n in optional:
-        c = resolve_column(df.columns, n, required=False)
-        if c is not None and c not in ren:
-            ren[c] = n
-    return df.rename(columns=ren)
-
-
 # ------------------------------------------------------------------------ frames
 
 
@@ -316,19 +105,6 @@ class Frame:
 
 
 # ------------------------------------------------------------------------ run dir
-
-
-def _read_json(path: Path, what: str) -> dict:
-    try:
-        with open(path) as fh:
-            data = json.load(fh)
-    except FileNotFoundError as exc:
-        raise InputError(f"{what}: {path} does not exist") from exc
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{what}: {path} is not valid JSON ({exc})") from exc
-    if not isinstance(data, dict):
-        raise InputError(f"{what}: {path} must hold a JSON object, got {type(data).__name__}")
-    return data
 
 
 class RunDir:
@@ -368,14 +144,12 @@ class RunDir:
     @cached_property
     def results(self) -> dict:
         """``results.json`` ({} when absent)."""
-        f = self.path / "results.json"
-        return _read_json(f, "run results") if f.exists() else {}
+        return runfolder.read_results(self.path)
 
     @cached_property
     def choices(self) -> dict:
         """``run.json``: the run choices ({} when absent)."""
-        f = self.path / "run.json"
-        return _read_json(f, "run choices") if f.exists() else {}
+        return runfolder.read_run_record(self.path)
 
     @cached_property
     def model_dir(self) -> Path | None:
@@ -410,33 +184,17 @@ class RunDir:
             f = self._model_file("model.json")
         except InputError:
             return {}
-        return _read_json(f, "model sidecar")
+        return runfolder.read_json_object(f, "model sidecar")
 
     @cached_property
-    def timeseries(self) -> "pd.DataFrame":  # noqa: F821
+    def timeseries(self) -> "pd.DataFrame":
         """The time series: ``timeseries.csv``, else the ``fix ave/time`` file
         ``timeseries.txt`` (its ``# TimeStep ...`` header names the columns; a leading
         ``v_``/``c_``/``f_`` is dropped and ``TimeStep`` becomes ``step``)."""
-        import pandas as pd
-
-        f = self.path / "timeseries.csv"
-        txt = self.path / "timeseries.txt"
-        try:
-            if f.is_file():
-                df = pd.read_csv(f)
-            elif txt.is_file():
-                f = txt
-                df = _read_ave_time(txt)
-            else:
-                raise InputError(f"run {self.path} has no timeseries.csv or timeseries.txt")
-        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-            raise InputError(f"{f} is not a readable table: {exc}") from exc
-        if df.empty:
-            raise InputError(f"{f} has no rows")
-        return df
+        return runfolder.read_series_table(self.path)
 
     def curve(self, *, plate: str | None = None, strain_column: str | None = None,
-              stress_column: str | None = None) -> "pd.DataFrame":  # noqa: F821
+              stress_column: str | None = None) -> "pd.DataFrame":
         """Strain and stress of the whole test, compression positive.
 
         Columns: ``strain`` (-, compression positive), ``stress_pa`` (Pa), plus
@@ -490,7 +248,7 @@ class RunDir:
                 out[k] = ts[c].to_numpy()
         return pd.DataFrame(out)
 
-    def broken_series(self) -> "pd.DataFrame | None":  # noqa: F821
+    def broken_series(self) -> "pd.DataFrame | None":
         """Cumulative broken bonds per bond type vs strain from the time series.
 
         Columns ``strain``, ``broken_1``, ``broken_2``, ``broken_3`` (bond types 1
@@ -548,10 +306,10 @@ class RunDir:
                                                ".png", ".svg", ".npz"):
                 continue
             low = f.name.lower()
-            kind = _dump_kind(f)
+            kind = dump_kind(f)
             if kind is None:
                 # the runner's broken_bonds.txt: a dump local written with 'header no'
-                if ("broken" in low or "break" in low) and _looks_numeric(f):
+                if ("broken" in low or "break" in low) and looks_numeric(f):
                     roles["broken"].append(f)
                 continue
             if kind == "atoms":
@@ -715,7 +473,7 @@ class RunDir:
         style = (self.bond_style or "").split()
         return bool(style) and style[0] == "bpm/rotational"
 
-    def bonds(self, index: int | None = -1, *, raw: bool = False) -> "pd.DataFrame":  # noqa: F821
+    def bonds(self, index: int | None = -1, *, raw: bool = False) -> "pd.DataFrame":
         """Intact bonds at particle frame ``index`` (None: all frames).
 
         Canonical columns: step, id1, id2, type, force_n (N, compression > 0) and, when
@@ -733,7 +491,7 @@ class RunDir:
         column the force cannot be recovered and an InputError says so.
         """
         df = read_local_dump(self.dump_index("bonds"), frames=self._local_frame_for("bonds", index))
-        df = _canonical(df, ("id1", "id2", "force_n"), str(self._dump("bonds")),
+        df = canonical_columns(df, ("id1", "id2", "force_n"), str(self._dump("bonds")),
                         optional=("type", "dist_m", "fx_n", "fy_n"))
         if not raw and self.bond_force_factor_is_distance():
             if "dist_m" not in df.columns:
@@ -745,14 +503,14 @@ class RunDir:
                                       "length (LAMMPS reports F x r)")
         return df
 
-    def contacts(self, index: int | None = -1) -> "pd.DataFrame":  # noqa: F821
+    def contacts(self, index: int | None = -1) -> "pd.DataFrame":
         """Neighbour pairs at particle frame ``index``: step, id1, id2, force_n, dist_m."""
         df = read_local_dump(self.dump_index("contacts"),
                              frames=self._local_frame_for("contacts", index))
-        return _canonical(df, ("id1", "id2", "force_n"), str(self._dump("contacts")),
+        return canonical_columns(df, ("id1", "id2", "force_n"), str(self._dump("contacts")),
                           optional=("dist_m", "fx_n", "fy_n"))
 
-    def broken_bonds(self) -> "pd.DataFrame":  # noqa: F821
+    def broken_bonds(self) -> "pd.DataFrame":
         """Every broken bond: step (of breaking), id1, id2, x_m, y_m and its bond type.
 
         Read from a ``dump local`` of ``bond_style bpm/rotational store/local``
@@ -764,7 +522,7 @@ class RunDir:
         import pandas as pd
 
         path = self._dump("broken")
-        if _dump_kind(path) == "entries":
+        if dump_kind(path) == "entries":
             df = read_local_dump(self.dump_index("broken"))
         else:
             names = self.choices.get("broken_columns") or list(BROKEN_COLUMNS)
@@ -779,7 +537,7 @@ class RunDir:
             for c in ("step", "id1", "id2", "type"):
                 if c in df.columns and len(df):
                     df[c] = df[c].to_numpy().astype(np.int64)
-        df = _canonical(df, ("id1", "id2"), str(path), optional=("type", "x_m", "y_m"))
+        df = canonical_columns(df, ("id1", "id2"), str(path), optional=("type", "x_m", "y_m"))
         if "step" not in df.columns:
             raise InputError(f"{path}: no step column (the break step): columns are "
                              f"{', '.join(df.columns)}")
@@ -828,11 +586,11 @@ class RunDir:
         df = df.sort_values(["id1", "id2"], ignore_index=True)
         return df, u
 
-    def model_bonds(self) -> "pd.DataFrame":  # noqa: F821
+    def model_bonds(self) -> "pd.DataFrame":
         """The bonds of ``model.data`` (read by MDAnalysis): id1 < id2, type."""
         return self._model_bonds[0]
 
-    def model_atoms(self) -> "pd.DataFrame":  # noqa: F821
+    def model_atoms(self) -> "pd.DataFrame":
         """The atoms of ``model.data``: id, type, x, y (m) at their initial places."""
         import pandas as pd
 
@@ -870,28 +628,6 @@ class RunDir:
             return "".join(deque(fh, maxlen=n))
 
 
-def _read_ave_time(path: Path) -> "pd.DataFrame":  # noqa: F821
-    """A ``fix ave/time`` output file (scalar mode) as a DataFrame."""
-    import re
-
-    import pandas as pd
-
-    names = None
-    with open(path, errors="replace") as fh:
-        for _ in range(5):
-            line = fh.readline()
-            if not line.startswith("#"):
-                break
-            words = line[1:].split()
-            if words and words[0] in ("TimeStep", "Step", "step"):
-                names = words
-    if names is None:
-        raise InputError(f"{path}: no '# TimeStep ...' header line naming the columns")
-    names = ["step" if n in ("TimeStep", "Step") else re.sub(r"^[vcf]_", "", n) for n in names]
-    return pd.read_csv(path, sep=r"\s+", comment="#", header=None, names=names,
-                       index_col=False)
-
-
 def _data_atom_style(path: Path) -> str | None:
     """The atom style named on the ``Atoms # style`` line of a data file (None if absent)."""
     with open(path, errors="replace") as fh:
@@ -901,74 +637,6 @@ def _data_atom_style(path: Path) -> str | None:
                 _, _, comment = s.partition("#")
                 return comment.strip() or None
     return None
-
-
-_STRAIN_COLS = {"strain": 1.0, "strain_percent": 1e-2, "strain_pct": 1e-2,
-                "microstrain": 1e-6, "strain_ue": 1e-6, "strain_microstrain": 1e-6}
-_STRESS_COLS = {"stress_pa": 1.0, "stress_kpa": 1e3, "stress_mpa": 1e6}
-
-
-def _read_table(path: str | os.PathLike, what: str):
-    import pandas as pd
-
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{what} {p} does not exist")
-    try:
-        df = pd.read_csv(p)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise InputError(f"{what} {p} is not a readable CSV table: {exc}") from exc
-    if df.empty:
-        raise InputError(f"{what} {p} has no rows")
-    return df
-
-
-def read_lab_curve(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
-    """A laboratory stress-strain curve (CSV) as (strain, stress_pa), SI.
-
-    Columns say their unit: one of strain | strain_percent | microstrain and one of
-    stress_pa | stress_kpa | stress_mpa (compression positive, or it is flipped).
-    """
-    from .quantities import compression_positive
-
-    df = _read_table(path, "lab curve")
-    cols = {c.strip().lower(): c for c in df.columns}
-    e = next(((cols[c], k) for c, k in _STRAIN_COLS.items() if c in cols), None)
-    s = next(((cols[c], k) for c, k in _STRESS_COLS.items() if c in cols), None)
-    if e is None or s is None:
-        raise InputError(f"lab curve {path}: needs a strain column ({', '.join(_STRAIN_COLS)}) and "
-                         f"a stress column ({', '.join(_STRESS_COLS)}); it has {', '.join(df.columns)}")
-    return (compression_positive(df[e[0]].to_numpy(float) * e[1]),
-            compression_positive(df[s[0]].to_numpy(float) * s[1]))
-
-
-def read_measured(path: str | os.PathLike) -> dict[str, dict[str, float]]:
-    """Measured (laboratory) values per run from a CSV: run -> {measured_*_pa: value}.
-
-    Columns: ``run`` (run folder name) and any of modulus_pa | modulus_mpa and
-    strength_pa | strength_kpa | strength_mpa (a ``measured_`` prefix is allowed).
-    """
-    df = _read_table(path, "measured values")
-    cols = {c.strip().lower().removeprefix("measured_"): c for c in df.columns}
-    if "run" not in cols:
-        raise InputError(f"measured values {path}: needs a 'run' column (the run folder "
-                         f"names); it has {', '.join(df.columns)}")
-    found = {}
-    for qty in ("modulus", "strength"):
-        for unit, k in (("pa", 1.0), ("kpa", 1e3), ("mpa", 1e6)):
-            c = cols.get(f"{qty}_{unit}")
-            if c is not None:
-                found[f"measured_{qty}_pa"] = (c, k)
-                break
-    if not found:
-        raise InputError(f"measured values {path}: needs modulus_pa|modulus_mpa and/or "
-                         f"strength_pa|strength_kpa|strength_mpa; it has {', '.join(df.columns)}")
-    out: dict[str, dict[str, float]] = {}
-    for _, row in df.iterrows():
-        name = Path(str(row[cols["run"]]).rstrip("/")).name
-        out[name] = {key: float(row[c]) * k for key, (c, k) in found.items()
-                     if np.isfinite(float(row[c]))}
-    return out
 
 
 def open_run(path: str | os.PathLike, **kwargs: Any) -> RunDir:
