@@ -3,7 +3,9 @@
 Nothing here reads a file or knows the run-folder layout (that is
 :mod:`hmadem.post.run`). Stress-strain functions take ``strain`` (-) and ``stress``
 (Pa) with compression positive, in loading order; the *loading branch* is everything
-up to the peak stress.
+up to the peak stress. A run's own results (the IDT's Eqs. 1-3, the plate-force
+imbalance) are its protocol's analysis (:mod:`hmadem.protocols`, results.json), not
+recomputed here.
 
 ==================================  ========================================================
 function                            what
@@ -12,9 +14,6 @@ function                            what
 :func:`tangent_modulus`             least-squares slope over a strain window, with R^2
 :func:`peak`                        peak stress, strain at peak
 :func:`softening`                   post-peak slope, stress drop, residual stress
-:func:`idt_strengths`               ITS, ICS (Eqs. 2-3, via :mod:`hmadem.lab`)
-:func:`idt_modulus`                 E* of an IDT (Eq. 1, via :mod:`hmadem.lab`)
-:func:`idt_modulus_fit`             E* (Eq. 1) and nu of a ramp record by least squares
 :func:`corrected_modulus`           E_c = CF E_i (Eqs. 19-20, via :mod:`hmadem.correction`)
 :func:`corrected_strength`          S_c = (V_o/V_i)^0.655 S_i (Eq. 22)
 :func:`broken_counts`               cumulative broken bonds per type on a strain grid
@@ -23,7 +22,7 @@ function                            what
 :func:`coordination_number`         2 (bonds + contacts) / particles
 :func:`force_segments`              line segments and forces of a force-chain plot
 :func:`force_statistics`            summary of a bond or contact force distribution
-:func:`stress_imbalance`            top/bottom plate stress mismatch (quasi-static check)
+:func:`quasi_static_checks`         pass/fail of the quasi-static figures a run reported
 ==================================  ========================================================
 """
 
@@ -36,6 +35,7 @@ from typing import Any, Mapping, NamedTuple, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..protocols.results import MAX_IMBALANCE
 
 #: strain of the paper's elastic load-unload (Sect. 5.1: "loaded until 150 um-strain")
 SECANT_STRAIN = 150e-6
@@ -211,92 +211,6 @@ def softening(strain: Any, stress: Any, *, until: float = 0.5) -> Softening:
     drop = float(s[k] - s[-1])
     return Softening(slope, r2, drop, drop / s[k] if s[k] != 0 else math.nan, float(s[-1]),
                      float(fe[-1]), int(fe.size))
-
-
-# ------------------------------------------------------------------ IDT, Eqs. 1-3
-
-
-def idt_strengths(peak_load_n: float, diameter_m: float, thickness_m: float) -> dict[str, float]:
-    """ITS = 2P/(pi D t) and ICS = 6P/(pi D t) (Eqs. 2-3), Pa.
-
-    peak_load_n: load at failure P, N (for a 2D model: the plate force for the model's
-    thickness t); diameter_m: D, m; thickness_m: t, m. Uses :mod:`hmadem.lab`.
-    """
-    from .. import lab
-
-    return {"its_pa": float(lab.indirect_tensile_strength(peak_load_n, diameter_m, thickness_m)),
-            "ics_pa": float(lab.indirect_compressive_strength(peak_load_n, diameter_m, thickness_m))}
-
-
-def idt_modulus(load_n: float, dv_m: float, dh_m: float, thickness_m: float, *,
-                strip_width_m: float | None = None, coeffs: Any = None) -> float:
-    """E* of an indirect-tension test, Eq. 1 (Kim et al.), Pa, via :mod:`hmadem.lab`.
-
-    load_n: load amplitude P, N; dv_m, dh_m: vertical and horizontal deformation
-    magnitudes over the gauge, m; thickness_m: d, m; coeffs: an
-    :class:`hmadem.lab.IDTCoefficients` (default the 150 mm / 19 mm / 50.8 mm set);
-    strip_width_m: a, m (default that of ``coeffs``).
-    """
-    from .. import lab
-
-    c = lab.KIM_150MM if coeffs is None else coeffs
-    a = c.strip_width_m if strip_width_m is None else strip_width_m
-    return float(lab.idt_dynamic_modulus(load_n, a, thickness_m, dv_m, dh_m, c, signs="magnitude"))
-
-
-@dataclass(frozen=True)
-class IDTModulusFit:
-    """E (Eq. 1) from a ramp record: P fitted on gamma2 D_V - beta2 D_H (SI)."""
-
-    modulus_pa: float
-    poisson_ratio: float
-    r2: float
-    n_points: int
-    load_lo_n: float
-    load_hi_n: float
-
-    def to_dict(self) -> dict[str, float]:
-        return asdict(self)
-
-
-def idt_modulus_fit(load_n: Any, dv_m: Any, dh_m: Any, thickness_m: float, coeffs: Any, *,
-                    window: tuple[float, float] = (0.1, 0.4)) -> IDTModulusFit:
-    """E* of an IDT ramp (Eq. 1) as a least-squares slope, with nu (Kim et al.).
-
-    load_n: load P (N) in loading order; dv_m, dh_m: vertical and horizontal gauge
-    length changes (m) with the elastic solution's signs (D_V < 0 shortening, D_H > 0
-    extending: the runner's gauge_v_m, gauge_h_m); thickness_m: t (m); coeffs: an
-    :class:`hmadem.lab.IDTCoefficients` for the specimen's strip width, diameter and
-    gauge (``hmadem.lab.idt_coefficients``). Eq. 1 is linear in P: over the points of
-    the loading branch with window[0] <= P/P_max <= window[1],
-    E = 2/(pi a t) (beta1 gamma2 - beta2 gamma1) dP/dX with X = gamma2 D_V - beta2 D_H;
-    nu from the mean of Kim's ratio over the same points.
-    """
-    func = "idt_modulus_fit"
-    p = np.asarray(load_n, float)
-    dv = np.asarray(dv_m, float)
-    dh = np.asarray(dh_m, float)
-    if not (p.shape == dv.shape == dh.shape):
-        raise InputError(f"{func}(): load_n, dv_m, dh_m must have the same length, got "
-                         f"{p.size}, {dv.size}, {dh.size}")
-    lo, hi = window
-    if not 0 <= lo < hi <= 1:
-        raise InputError(f"{func}(): window must be 0 <= lo < hi <= 1 (fractions of the peak "
-                         f"load), got {window!r}")
-    k = int(np.nanargmax(p))
-    pm = p[k]
-    if not pm > 0:
-        raise InputError(f"{func}(): the load never becomes positive")
-    sel = np.zeros(p.size, bool)
-    sel[: k + 1] = (p[: k + 1] >= lo * pm) & (p[: k + 1] <= hi * pm)
-    c = coeffs
-    x = c.gamma2 * dv[sel] - c.beta2 * dh[sel]
-    fit = _fit(func, x, p[sel], lo * pm, hi * pm)
-    e = 2.0 / (math.pi * c.strip_width_m * thickness_m) * c.determinant * fit.slope
-    with np.errstate(divide="ignore", invalid="ignore"):
-        nu = (c.beta1 * dh[sel] - c.gamma1 * dv[sel]) / x
-    return IDTModulusFit(float(e), float(np.nanmean(nu)), fit.r2, fit.n_points,
-                         float(lo * pm), float(hi * pm))
 
 
 # ------------------------------------------------------- aggregate-volume correction
@@ -502,15 +416,6 @@ def force_statistics(force: Any) -> dict[str, float]:
 # ----------------------------------------------------------------- quasi-static checks
 
 
-def stress_imbalance(top_pa: Any, bottom_pa: Any) -> np.ndarray:
-    """| |top| - |bottom| | / mean(|top|, |bottom|): 0 when both plates carry the same load."""
-    t = np.abs(np.asarray(top_pa, float))
-    b = np.abs(np.asarray(bottom_pa, float))
-    mean = 0.5 * (t + b)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(mean > 0, np.abs(t - b) / np.where(mean > 0, mean, 1.0), 0.0)
-
-
 @dataclass(frozen=True)
 class Check:
     """A pass/fail check: ``value`` against ``limit`` (``value <= limit`` passes)."""
@@ -525,10 +430,10 @@ class Check:
         return asdict(self)
 
 
-#: default quasi-static limits (value <= limit passes)
-#: the imbalance limit is the protocols' own (hmadem.protocols.results.MAX_IMBALANCE)
+#: default quasi-static limits (value <= limit passes); the imbalance limit is the
+#: protocols' own (hmadem.protocols.results.MAX_IMBALANCE)
 QUASI_STATIC_LIMITS = {
-    "imbalance_at_peak": (0.02, "top vs bottom plate stress mismatch at peak, |dS|/S"),
+    "imbalance_at_peak": (MAX_IMBALANCE, "top vs bottom plate stress mismatch at peak, |dS|/S"),
     "ke_ratio_at_peak": (0.01, "kinetic / strain energy ratio at the peak"),
 }
 
@@ -557,8 +462,7 @@ __all__ = [
     "Softening", "V_O", "bond_types_for", "broken_counts", "compression_positive",
     "coordination_number", "corrected_modulus", "corrected_strength", "find_contacts",
     "first_crack_strain",
-    "force_segments", "force_statistics", "idt_modulus", "idt_modulus_fit", "idt_strengths",
-    "in_contact", "IDTModulusFit",
+    "force_segments", "force_statistics", "in_contact",
     "loading_branch", "pair_index", "peak", "quasi_static_checks", "secant_modulus",
-    "softening", "stress_imbalance", "tangent_modulus",
+    "softening", "tangent_modulus",
 ]

@@ -271,86 +271,47 @@ def broken_curve(run: RunDir):
     return None
 
 
-def _dynamics(run: RunDir, curve, k_peak: int) -> dict[str, float]:
-    """Quasi-static indicators from the time series: plate imbalance at the peak and
-    the largest kinetic / stored energy ratio on the loading branch once the stress
-    exceeds 10 % of the peak (the start-up transient is excluded)."""
-    from .run import resolve_column
+#: results.json entries (the protocol's own analysis, hmadem.protocols) a summary quotes
+#: as they are: a summary never recomputes them
+RESULT_KEYS = ("modulus_pa", "poisson_ratio", "peak_force_n", "its_pa", "ics_pa",
+               "idt_modulus_pa", "idt_poisson_ratio", "imbalance_at_peak", "imbalance_max",
+               "imbalance_instant_max", "ke_ratio_at_peak", "ke_ratio_max", "quasi_static",
+               "quasi_static_basis")
 
-    ts = run.timeseries
+
+def _protocol_results(run: RunDir) -> dict[str, Any]:
+    """The protocol's analysis of the run (results.json) -- {} when it has none or when
+    results.json is itself a summary (written by an older hmadem.sweep)."""
+    res = run.results
+    if str(res.get("summarized_by", "")).startswith("hmadem.post"):
+        return {}
+    return dict(res)
+
+
+def _series_figures(run: RunDir, k_peak: int) -> dict[str, float]:
+    """A run without the protocol's analysis (the driver alone): the quasi-static
+    figures of its time series as :mod:`hmadem.lmp.runfolder` derived them
+    (``imbalance``, ``ke_ratio`` columns), at the peak row and the loading branch's
+    largest ke_ratio -- read, not recomputed."""
+    try:
+        ts = run.timeseries
+    except InputError:
+        return {}
     out = {}
-    top = resolve_column(ts.columns, "stress_top_pa", required=False)
-    bot = resolve_column(ts.columns, "stress_bottom_pa", required=False)
-    if top and bot:
-        imb = q.stress_imbalance(ts[top].to_numpy(), ts[bot].to_numpy())
-        out["imbalance_at_peak_post"] = float(imb[k_peak])
+    if "imbalance" in ts.columns and k_peak < len(ts):
+        v = float(ts["imbalance"].iloc[k_peak])
+        if math.isfinite(v):
+            out["imbalance_at_peak"] = v
     if "ke_ratio" in ts.columns:
-        s = curve["stress_pa"].to_numpy()
-        sel = np.zeros(len(s), bool)
-        sel[: k_peak + 1] = s[: k_peak + 1] >= 0.1 * s[k_peak]
-        kr = ts["ke_ratio"].to_numpy(float)[sel]
+        kr = ts["ke_ratio"].to_numpy(float)[: k_peak + 1]
         kr = kr[np.isfinite(kr)]
         if kr.size:
-            out["ke_ratio_max_post"] = float(kr.max())
+            out["ke_ratio_max"] = float(kr.max())
     return out
 
 
-def idt_load(run: RunDir) -> np.ndarray | None:
-    """The IDT load P (N) per time-series row: mean of the two strips' forces (or one)."""
-    from .run import resolve_column
-
-    ts = run.timeseries
-    top = resolve_column(ts.columns, "load_n", required=False)
-    bot = resolve_column(ts.columns, "load_bottom_n", required=False)
-    if top and bot:
-        return 0.5 * (np.abs(ts[top].to_numpy(float)) + np.abs(ts[bot].to_numpy(float)))
-    if top or bot:
-        return np.abs(ts[top or bot].to_numpy(float))
-    return None
-
-
-def _idt(run: RunDir, notes: list[str]) -> dict[str, Any]:
-    """ITS, ICS (Eqs. 2-3) and E, nu (Eq. 1) of an IDT run."""
-    from .. import lab
-
-    out: dict[str, Any] = {}
-    d = _num(run.model, "geometry.diameter_m", "diameter_m") or _num(run.choices, "diameter_m")
-    t = _num(run.model, "thickness_m") or _num(run.choices, "thickness_m")
-    p = idt_load(run)
-    load = _num(run.results, "peak_load_n", "load_at_failure_n")
-    if load is None and p is not None:
-        load = float(np.nanmax(p))
-    if not (load and d and t):
-        notes.append("IDT: ITS/ICS need the peak load (results peak_load_n or force_top_n/"
-                     "force_bottom_n columns), the diameter and the thickness")
-        return out
-    out["peak_load_n"] = load
-    out.update(q.idt_strengths(load, d, t))
-    ts = run.timeseries
-    a = _num(run.model, "geometry.strip_width_m", "strip_width_m")
-    g = _num(run.choices, "settings.gauge_m", "gauge_m") or d * 50.8 / 150.0
-    if p is None or a is None or not {"gauge_v_m", "gauge_h_m"} <= set(ts.columns):
-        notes.append("IDT: E (Eq. 1) needs the gauges gauge_v_m, gauge_h_m and the strip width")
-        return out
-    coeffs = lab.idt_coefficients(a, d, g)
-    fit = q.idt_modulus_fit(p, ts["gauge_v_m"].to_numpy(float), ts["gauge_h_m"].to_numpy(float),
-                            t, coeffs)
-    out.update(idt_modulus_pa=fit.modulus_pa, idt_poisson_ratio=fit.poisson_ratio,
-               idt_modulus_r2=fit.r2, idt_gauge_m=g, idt_strip_width_m=a)
-    return out
-
-
-def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
-                  window: tuple[float, float] = (0.0, q.SECANT_STRAIN),
-                  v_o: float = q.V_O, coordination_frames: bool = True) -> dict[str, Any]:
-    """Headline numbers of one run (SI, unit-carrying keys), with checks and notes.
-
-    secant_at: strain of the secant modulus; window: strain window of the tangent fit;
-    v_o: the mixture's aggregate fraction for Eqs. 19-22. Whatever cannot be computed
-    (no dump, curve too short, ...) is left out and explained in ``notes``.
-    """
-    run = run if isinstance(run, RunDir) else open_run(run)
-    notes: list[str] = []
+def _header(run: RunDir, notes: list[str]) -> dict[str, Any]:
+    """Name, protocol, completeness, materials, lab values and V_i of a run."""
     out: dict[str, Any] = {"run": run.name, "path": str(run.path), "protocol": protocol_of(run)}
     incomplete = completeness(run)
     out["complete"] = incomplete is None
@@ -358,139 +319,195 @@ def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
         out["incomplete_reason"] = incomplete
         notes.append(f"INCOMPLETE RUN: {incomplete}; the peak and moduli below are those of "
                      "the part that ran, not results of the test")
-    mats = materials_of(run)
-    out.update({k: v for k, v in mats.items() if v is not None})
+    out.update({k: v for k, v in materials_of(run).items() if v is not None})
     out.update(measured_of(run))
     v_i = _num(run.model, "aggregate_fraction")
     if v_i is None:
         notes.append("model.json has no aggregate_fraction: no V_i corrections")
     else:
         out["aggregate_fraction"] = v_i
+    return out
 
-    # -- the curve -----------------------------------------------------------------
-    curve = None
+
+def _secant(out: dict[str, Any], e, s, pk, run: RunDir, secant_at: float,
+            notes: list[str]) -> None:
+    try:
+        out["modulus_secant_pa"] = q.secant_modulus(e, s, at=secant_at)
+        out["secant_strain"] = secant_at
+    except InputError as exc:
+        if protocol_of(run) == "modulus" and pk.strain > 0:
+            # a load-unload cycle whose strain measure stays short of the target:
+            # the secant at the cycle's peak
+            out["modulus_secant_pa"] = pk.stress_pa / pk.strain
+            out["secant_strain"] = pk.strain
+            notes.append(f"secant modulus at the cycle's peak strain {pk.strain:.4g} "
+                         f"(the curve does not reach {secant_at:g})")
+        else:
+            notes.append(f"secant modulus: {exc}")
+
+
+def _curve_values(run: RunDir, notes: list[str], *, secant_at: float,
+                  window: tuple[float, float]) -> tuple[dict[str, Any], int | None]:
+    """Peak, secant and tangent moduli and softening of the plate stress-strain curve
+    (the post-processing's own figures; an IDT's stress_pa is F / (D t): no moduli),
+    and the peak row (None without a curve)."""
+    out: dict[str, Any] = {}
     try:
         curve = run.curve()
     except InputError as exc:
         notes.append(f"no stress-strain curve: {exc}")
-    idt = is_idt(run)
-    if curve is not None:
-        e, s = curve["strain"].to_numpy(), curve["stress_pa"].to_numpy()
-        pk = q.peak(e, s)
-        out.update(peak_stress_pa=pk.stress_pa, strain_at_peak=pk.strain,
-                   max_strain=float(np.nanmax(e)))
-    if curve is not None and not idt:  # an IDT's stress_pa is F / (D t): no moduli from it
-        try:
-            out["modulus_secant_pa"] = q.secant_modulus(e, s, at=secant_at)
-            out["secant_strain"] = secant_at
-        except InputError as exc:
-            if protocol_of(run) == "modulus" and pk.strain > 0:
-                # a load-unload cycle whose strain measure stays short of the target:
-                # the secant at the cycle's peak
-                out["modulus_secant_pa"] = pk.stress_pa / pk.strain
-                out["secant_strain"] = pk.strain
-                notes.append(f"secant modulus at the cycle's peak strain {pk.strain:.4g} "
-                             f"(the curve does not reach {secant_at:g})")
-            else:
-                notes.append(f"secant modulus: {exc}")
-        try:
-            fit = q.tangent_modulus(e, s, window=window)
-            out.update(modulus_tangent_pa=fit.slope, modulus_tangent_r2=fit.r2,
-                       tangent_window=[fit.strain_lo, fit.strain_hi],
-                       tangent_points=fit.n_points)
-        except InputError as exc:
-            notes.append(f"tangent modulus: {exc}")
-        soft = q.softening(e, s)
-        if protocol_of(run) == "modulus":
-            pass  # the branch after the peak is the unloading, not softening
-        elif soft.n_points < 3:
-            notes.append("no post-peak branch (the peak is at the end of the curve): "
-                         "no softening values")
-        else:
-            out.update(softening_slope_pa=soft.slope_pa, softening_r2=soft.r2,
-                       stress_drop_pa=soft.stress_drop_pa,
-                       relative_stress_drop=soft.relative_drop,
-                       residual_stress_pa=soft.residual_stress_pa)
-    if curve is not None:
-        out.update(_dynamics(run, curve, pk.index))
+        return out, None
+    e, s = curve["strain"].to_numpy(), curve["stress_pa"].to_numpy()
+    pk = q.peak(e, s)
+    out.update(peak_stress_pa=pk.stress_pa, strain_at_peak=pk.strain,
+               max_strain=float(np.nanmax(e)))
+    if is_idt(run):
+        return out, pk.index
+    _secant(out, e, s, pk, run, secant_at, notes)
+    try:
+        fit = q.tangent_modulus(e, s, window=window)
+        out.update(modulus_tangent_pa=fit.slope, modulus_tangent_r2=fit.r2,
+                   tangent_window=[fit.strain_lo, fit.strain_hi], tangent_points=fit.n_points)
+    except InputError as exc:
+        notes.append(f"tangent modulus: {exc}")
+    soft = q.softening(e, s)
+    if protocol_of(run) == "modulus":
+        pass  # the branch after the peak is the unloading, not softening
+    elif soft.n_points < 3:
+        notes.append("no post-peak branch (the peak is at the end of the curve): "
+                     "no softening values")
+    else:
+        out.update(softening_slope_pa=soft.slope_pa, softening_r2=soft.r2,
+                   stress_drop_pa=soft.stress_drop_pa, relative_stress_drop=soft.relative_drop,
+                   residual_stress_pa=soft.residual_stress_pa)
+    return out, pk.index
 
-    # -- IDT --------------------------------------------------------------------------
+
+def _quoted_results(res: Mapping[str, Any], out: Mapping[str, Any], idt: bool,
+                    notes: list[str]) -> dict[str, Any]:
+    """What the summary takes from the protocol's analysis: :data:`RESULT_KEYS`, the
+    peak, and the modulus of Eqs. 19-20 (Eq. 1's for an IDT; else the secant)."""
+    got = {k: res[k] for k in RESULT_KEYS if res.get(k) is not None}
+    for k in ("peak_stress_pa", "strain_at_peak"):  # the analysis's peak over the curve's
+        if _num(res, k) is not None:
+            got[k] = _num(res, k)
     if idt:
-        try:
-            out.update(_idt(run, notes))
-        except InputError as exc:
-            notes.append(f"IDT: {exc}")
-
-    # the modulus that goes into Eqs. 19-20 and the batch plots (Eq. 1's for an IDT)
-    # the protocol's own analysis (results.json; gauge strains, loading-branch fit) comes
-    # first, so the report, the CLI and the sweep tables quote one number
-    e_i = _num(run.results, "idt_modulus_pa" if idt else "modulus_pa")
-    if e_i is None:
-        e_i = out.get("idt_modulus_pa") if idt else out.get("modulus_secant_pa")
+        if _num(res, "peak_force_n") is not None:
+            got["peak_load_n"] = _num(res, "peak_force_n")
+        if _num(res, "its_pa") is None:
+            notes.append("IDT: no ITS / ICS / Eq. 1 modulus: results.json (hmadem run idt) "
+                         "holds none")
+        extra = res.get("extra") if isinstance(res.get("extra"), Mapping) else {}
+        for k, name in (("gauge_m", "idt_gauge_m"), ("strip_width_m", "idt_strip_width_m")):
+            if _num(extra, k) is not None:
+                got[name] = _num(extra, k)
+    e_i = _num(res, "idt_modulus_pa" if idt else "modulus_pa")
+    if e_i is None and not idt:
+        e_i = out.get("modulus_secant_pa")
     if e_i is not None:
-        out["modulus_pa"] = e_i
-    if v_i is not None and 0 < v_i <= 1:
-        if e_i is not None and e_i > 0:
-            out["corrected_modulus_pa"] = float(q.corrected_modulus(e_i, v_i, v_o))
-        s_i = out.get("peak_stress_pa")
-        if s_i is not None and s_i > 0 and not idt:
-            out["corrected_strength_pa"] = float(q.corrected_strength(s_i, v_i, v_o))
-        out["v_o"] = v_o
+        got["modulus_pa"] = e_i
+    return got
 
-    # -- cracking ----------------------------------------------------------------------
-    bc = None
+
+def _corrections(out: dict[str, Any], idt: bool, v_o: float) -> None:
+    """Eqs. 19-22: the corrected modulus and strength for the image's V_i."""
+    v_i = out.get("aggregate_fraction")
+    if v_i is None or not 0 < v_i <= 1:
+        return
+    e_i = out.get("modulus_pa")
+    if e_i is not None and e_i > 0:
+        out["corrected_modulus_pa"] = float(q.corrected_modulus(e_i, v_i, v_o))
+    s_i = out.get("peak_stress_pa")
+    if s_i is not None and s_i > 0 and not idt:
+        out["corrected_strength_pa"] = float(q.corrected_strength(s_i, v_i, v_o))
+    out["v_o"] = v_o
+
+
+def _cracking(run: RunDir, out: dict[str, Any], notes: list[str]) -> None:
+    """Broken bonds per type, at the peak, and the strain of the first crack."""
     try:
         bc = broken_curve(run)
     except InputError as exc:
         notes.append(f"broken bonds: {exc}")
-    if bc is not None:
-        strain, counts = bc
-        total = np.sum([np.asarray(c) for c in counts.values()], axis=0)
-        for t, c in counts.items():
-            out[f"broken_bonds_{q.BOND_TYPE_NAMES.get(t, 'unknown_type')}"] = int(np.asarray(c)[-1])
-        out["broken_bonds_total"] = int(total[-1])
-        out["strain_at_first_crack"] = q.first_crack_strain(strain, total)
-        if "peak_stress_pa" in out:
-            k = int(np.argmax(run.curve()["stress_pa"].to_numpy()))
-            out["broken_bonds_at_peak"] = int(total[min(k, len(total) - 1)])
-    else:
+        return
+    if bc is None:
         notes.append("no broken-bond record (time-series columns or a broken dump)")
+        return
+    strain, counts = bc
+    total = np.sum([np.asarray(c) for c in counts.values()], axis=0)
+    for t, c in counts.items():
+        out[f"broken_bonds_{q.BOND_TYPE_NAMES.get(t, 'unknown_type')}"] = int(np.asarray(c)[-1])
+    out["broken_bonds_total"] = int(total[-1])
+    out["strain_at_first_crack"] = q.first_crack_strain(strain, total)
+    if "peak_stress_pa" in out:
+        k = int(np.argmax(run.curve()["stress_pa"].to_numpy()))
+        out["broken_bonds_at_peak"] = int(total[min(k, len(total) - 1)])
 
-    # -- frames: coordination, forces ------------------------------------------------------
-    if run.has("particles") and coordination_frames:
-        try:
-            first, last = coordination(run, 0), coordination(run, -1)
-            out["coordination_number_initial"] = first["coordination_number"]
-            out["coordination_number_final"] = last["coordination_number"]
-            out["contacts_final"] = last["n_contacts"]
-            out["bonds_final"] = last["n_bonds"]
-            out["contacts_from"] = last["contacts_from"]
-            kp = peak_frame(run)
-            fr, pairs = frame_pairs(run, kp)
-            out["force_frame_step"] = fr.step
-            for kind in ("bond", "contact"):
-                f = pairs.loc[pairs["kind"] == kind, "force_n"].to_numpy()
-                if f.size:
-                    out[f"{kind}_forces"] = q.force_statistics(f)
-        except InputError as exc:
-            notes.append(f"frames: {exc}")
-    elif not run.has("particles"):
+
+def _frames(run: RunDir, out: dict[str, Any], notes: list[str]) -> None:
+    """Coordination numbers of the first and last frames, forces at the peak frame."""
+    if not run.has("particles"):
         notes.append("no particle dump: no coordination numbers or force chains")
+        return
+    try:
+        first, last = coordination(run, 0), coordination(run, -1)
+        out["coordination_number_initial"] = first["coordination_number"]
+        out["coordination_number_final"] = last["coordination_number"]
+        out["contacts_final"] = last["n_contacts"]
+        out["bonds_final"] = last["n_bonds"]
+        out["contacts_from"] = last["contacts_from"]
+        fr, pairs = frame_pairs(run, peak_frame(run))
+        out["force_frame_step"] = fr.step
+        for kind in ("bond", "contact"):
+            f = pairs.loc[pairs["kind"] == kind, "force_n"].to_numpy()
+            if f.size:
+                out[f"{kind}_forces"] = q.force_statistics(f)
+    except InputError as exc:
+        notes.append(f"frames: {exc}")
 
-    # -- quasi-static checks -----------------------------------------------------------------
-    vals = {} if run.results.get("summarized_by", "").startswith("hmadem.post") else dict(run.results)
-    for key in ("imbalance_at_peak", "ke_ratio_max"):
-        if key not in vals and f"{key}_post" in out:
-            vals[key] = out[f"{key}_post"]
-    out["checks"] = [c.to_dict() for c in q.quasi_static_checks(vals)]
+
+def _checks(out: dict[str, Any], values: Mapping[str, Any], incomplete: str | None,
+            notes: list[str]) -> None:
+    """Pass/fail of the quasi-static figures the analysis reported; an incomplete run
+    fails first."""
+    out["checks"] = [c.to_dict() for c in q.quasi_static_checks(values)]
     if not out["checks"]:
         notes.append("no quasi-static indicator (imbalance_at_peak, ke_ratio_max) to check")
     if incomplete is not None:
         out["checks"].insert(0, {"name": "run_complete", "value": 0.0, "limit": 1.0,
                                  "passed": False, "what": f"the run is incomplete: {incomplete}"})
     out["quasi_static_ok"] = all(c["passed"] for c in out["checks"]) if out["checks"] else None
-    # results.json may itself be an earlier summary (hmadem.sweep writes one): keep its
-    # flat numbers, never nest it again
+
+
+def summarize_run(run: RunDir | str, *, secant_at: float = q.SECANT_STRAIN,
+                  window: tuple[float, float] = (0.0, q.SECANT_STRAIN),
+                  v_o: float = q.V_O, coordination_frames: bool = True) -> dict[str, Any]:
+    """Headline numbers of one run (SI, unit-carrying keys), with checks and notes.
+
+    The protocol's results (results.json: moduli, peak, IDT strengths and Eq. 1,
+    imbalance, quasi-static verdict) are quoted, never recomputed; added to them are
+    the post-processing's own figures: secant and tangent moduli of the plate curve
+    (secant_at: strain of the secant modulus; window: strain window of the tangent
+    fit), softening, Eqs. 19-22 (v_o: the mixture's aggregate fraction), cracking,
+    coordination and forces. Whatever cannot be computed (no dump, curve too short, ...)
+    is left out and explained in ``notes``.
+    """
+    run = run if isinstance(run, RunDir) else open_run(run)
+    notes: list[str] = []
+    out = _header(run, notes)
+    idt = is_idt(run)
+    res = _protocol_results(run)
+    curve_values, k_peak = _curve_values(run, notes, secant_at=secant_at, window=window)
+    out.update(curve_values)
+    out.update(_quoted_results(res, out, idt, notes))
+    _corrections(out, idt, v_o)
+    _cracking(run, out, notes)
+    if coordination_frames:
+        _frames(run, out, notes)
+    values = res or (_series_figures(run, k_peak) if k_peak is not None else {})
+    _checks(out, values, out.get("incomplete_reason"), notes)
+    # results.json may itself be an earlier summary (an older hmadem.sweep wrote one):
+    # keep its flat numbers, never nest it again
     out["runner_results"] = {k: v for k, v in run.results.items()
                              if k not in ("runner_results", "checks", "notes", "bond_forces",
                                           "contact_forces", "summarized_by")}

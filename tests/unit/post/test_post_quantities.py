@@ -100,23 +100,7 @@ def test_compression_positive():
     assert np.array_equal(q.compression_positive([0, 1, -0.5]), [0, 1, -0.5])
 
 
-# ---------------------------------------------------------------------------- IDT, Eqs.
-
-
-def test_idt_strengths_eqs_2_3():
-    p, d, t = 12e3, 0.150, 0.032
-    out = q.idt_strengths(p, d, t)
-    assert out["its_pa"] == pytest.approx(2 * p / (math.pi * d * t), rel=1e-12)
-    assert out["ics_pa"] == pytest.approx(3 * out["its_pa"], rel=1e-12)
-
-
-def test_idt_modulus_eq1_against_the_formula():
-    from hmadem.lab import KIM_150MM as c
-
-    p, dv, dh, t = 750.0, 8.8e-6, 4.55e-6, 0.032
-    expected = 2 * p / (math.pi * c.strip_width_m * t) * (c.beta1 * c.gamma2 - c.beta2 * c.gamma1) / (
-        c.gamma2 * (-dv) - c.beta2 * dh)
-    assert q.idt_modulus(p, dv, dh, t) == pytest.approx(expected, rel=1e-12)
+# ------------------------------------------------------------------------ corrections
 
 
 def test_corrections_eqs_19_22():
@@ -182,9 +166,7 @@ def test_force_statistics():
     assert q.force_statistics([]) == {"n": 0}
 
 
-def test_stress_imbalance_and_checks():
-    imb = q.stress_imbalance([1.0, -2.0, 0.0], [-1.1, 1.0, 0.0])  # signs do not matter
-    assert imb.tolist() == pytest.approx([0.1 / 1.05, 1.0 / 1.5, 0.0])
+def test_quasi_static_checks():
     checks = q.quasi_static_checks({"imbalance_at_peak": 0.02, "ke_ratio_at_peak": 0.5,
                                     "ke_ratio_max": 0.5})
     assert [(c.name, c.passed) for c in checks] == [("imbalance_at_peak", True),
@@ -209,18 +191,3 @@ def test_find_contacts_from_positions():
     assert len(q.find_contacts(ids, x, y, 1.0, tol=0.05)) == 1
 
 
-def test_idt_modulus_fit_recovers_e_and_nu_of_an_elastic_disk():
-    from hmadem import lab
-
-    c = lab.idt_coefficients(0.5e-3, 4e-3, 4e-3 * 50.8 / 150)
-    e_true, nu_true, t = 1.8e9, 0.3, 1.0
-    p = np.concatenate([np.linspace(0, 5e3, 40), np.linspace(5e3, 2e3, 10)])  # ramp, then failure
-    dv, dh = np.array([lab.idt_gauge_deformations(max(x, 1e-9), e_true, nu_true, t, c) for x in p]).T
-    dv[40:] *= 3.0  # post-peak nonsense must not matter
-    fit = q.idt_modulus_fit(p, dv, dh, t, c)
-    assert fit.modulus_pa == pytest.approx(e_true, rel=1e-9)
-    assert fit.poisson_ratio == pytest.approx(nu_true, rel=1e-9)
-    assert fit.r2 == pytest.approx(1.0) and fit.n_points >= 3
-    assert fit.load_hi_n == pytest.approx(0.4 * 5e3)
-    with pytest.raises(InputError, match="window"):
-        q.idt_modulus_fit(p, dv, dh, t, c, window=(0.5, 0.2))

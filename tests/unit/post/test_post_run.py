@@ -259,3 +259,50 @@ def test_summary_written_as_results_json_is_not_nested_again(tmp_path, driver_di
     for k in ("modulus_pa", "peak_stress_pa", "broken_bonds_total", "coordination_number_final"):
         assert second[k] == first[k]
     json.dumps(second, default=str)
+
+
+def test_summary_quotes_the_protocol_results_and_never_recomputes_them(tmp_path, driver_dir):
+    """The protocol's analysis (results.json) is the one source of its numbers: the
+    summary quotes the imbalance, the verdict, the modulus and an IDT's Eqs. 1-3 as
+    written there, even when the time series would say otherwise."""
+    from hmadem.io import write_json
+    from hmadem.lmp.runfolder import read_run_record, write_run_record
+    from hmadem.post.summary import summarize_run
+
+    run = tmp_path / "r"
+    shutil.copytree(driver_dir, run, ignore=shutil.ignore_patterns("particles.lammpstrj"))
+    write_json(run / "results.json", {
+        "protocol": "uniaxial", "modulus_pa": 1.234e9, "peak_stress_pa": 5.0e6,
+        "strain_at_peak": 3e-3, "imbalance_at_peak": 0.5, "quasi_static": False,
+        "ke_ratio_max": 0.001})
+    s = summarize_run(run)
+    assert s["modulus_pa"] == 1.234e9 and s["peak_stress_pa"] == 5.0e6
+    assert s["imbalance_at_peak"] == 0.5 and s["quasi_static"] is False
+    check = {c["name"]: c for c in s["checks"]}["imbalance_at_peak"]
+    assert check["value"] == 0.5 and not check["passed"] and s["quasi_static_ok"] is False
+    # an IDT: ITS, ICS and Eq. 1 from the protocol's analysis
+    record = read_run_record(run)
+    record["protocol"] = "idt"
+    write_run_record(run, record)
+    write_json(run / "results.json", {
+        "protocol": "idt", "peak_force_n": 12.0, "its_pa": 1.5e6, "ics_pa": 4.5e6,
+        "idt_modulus_pa": 2.5e9, "idt_poisson_ratio": 0.3, "imbalance_at_peak": 0.01,
+        "extra": {"gauge_m": 1e-3, "strip_width_m": 5e-4}})
+    s = summarize_run(run)
+    assert (s["its_pa"], s["ics_pa"], s["idt_modulus_pa"]) == (1.5e6, 4.5e6, 2.5e9)
+    assert s["modulus_pa"] == 2.5e9 and s["peak_load_n"] == 12.0 and s["idt_gauge_m"] == 1e-3
+    assert "modulus_secant_pa" not in s  # an IDT's stress_pa gives no moduli
+
+
+def test_summary_of_a_driver_run_reads_the_series_imbalance(tmp_path, driver_dir):
+    """Without results.json (the driver alone) the checks read the time series'
+    ``imbalance`` column, which lmp.runfolder derived when the run ended."""
+    import pandas as pd
+
+    from hmadem.post.summary import summarize_run
+
+    s = summarize_run(driver_dir, coordination_frames=False)
+    ts = pd.read_csv(driver_dir / "timeseries.csv")
+    k = int(ts["stress_pa"].abs().idxmax())
+    check = {c["name"]: c for c in s["checks"]}["imbalance_at_peak"]
+    assert check["value"] == pytest.approx(float(ts["imbalance"].iloc[k]))
