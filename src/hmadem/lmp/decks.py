@@ -66,11 +66,12 @@ class DeckSpec:
         return out
 
     def load_width(self, model: Any) -> float:
-        """The load-bearing width, m, from the model (``model.get(key)``) when the deck
-        needs one, else 0 (the deck's area-equivalent width)."""
+        """The load-bearing width, m, from the model's geometry (a
+        :class:`~hmadem.lmp.folder.ModelFolder`) when the deck needs one, else 0 (the
+        deck's area-equivalent width)."""
         if self.width_key is None:
             return 0.0
-        w = model.get(self.width_key)
+        w = model.geometry.get(self.width_key)
         if not (isinstance(w, (int, float)) and not isinstance(w, bool) and math.isfinite(w)
                 and w > 0):
             raise InputError(f"{self.name}: {model.path} is not a dogbone model (no "

@@ -32,7 +32,6 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import re
 import shutil
 import sys
 import time
@@ -43,12 +42,11 @@ from typing import Any, Callable, Iterator, Mapping
 from ..errors import EngineError, InputError
 from ..io import atomic_file
 from ..safety import check_path, check_token
-from ..validate import positive_number
 from . import timestep as ts
-from .coeffs import BOND_MODELS, read_coefficient_file
 from .decks import (DECKS, INFO_VARIABLES, DeckSpec, check_extra_vars, deck_command, deck_spec,
                     decks_dir, format_value)
 from .engine import Engine, mpi_rank, mpi_size
+from .folder import CHECKED_COEFF_FILE, ModelFolder
 from .resume import good_restart, prior_run, resume_coeffs
 from .runfolder import (GEOMETRY_FILES, LOCK_FILE, PARTIAL_RESTART, PFC_BROKEN_COLUMNS,
                         RUN_FILES, SERIES_COLUMNS, RunFolderLock, check_geometry_file,
@@ -60,7 +58,7 @@ from .settings import RunSettings
 from .stoprule import Progress, StopState, diagnose
 
 __all__ = ["DECKS", "LOCK_FILE", "PFC_BROKEN_COLUMNS", "PROTOCOLS", "RUN_FILES",
-           "SERIES_COLUMNS", "ModelDir", "Run", "RunFolderLock", "RunRecord", "RunSettings",
+           "SERIES_COLUMNS", "Run", "RunFolderLock", "RunRecord", "RunSettings",
            "decks_dir", "mpi_rank", "mpi_size", "read_json_object", "read_timeseries",
            "run_protocol"]
 
@@ -77,65 +75,6 @@ _BOND_TYPES = ("aggregate", "matrix", "interface")
 _latest_restart = latest_restart
 
 
-# ----------------------------------------------------------------------------- model
-@dataclass(frozen=True)
-class ModelDir:
-    """A model folder: model.data, coeffs.in and (optionally) model.json."""
-
-    path: Path
-    data: Path
-    coeffs: Path
-    meta: Mapping[str, Any]
-    thickness_m: float
-    radius_m: float
-
-    @classmethod
-    def open(cls, path: str | os.PathLike, *, coeffs: str | os.PathLike | None = None) -> "ModelDir":
-        p = Path(path).resolve()
-        data = p / "model.data"
-        cpath = Path(coeffs).resolve() if coeffs is not None else p / "coeffs.in"
-        for f, what in ((data, "model.data"), (cpath, "coefficient file")):
-            if not f.is_file():
-                raise InputError(f"model folder {p}: {what} {f} is missing (hmadem build writes it)")
-        meta: dict[str, Any] = {}
-        js = p / "model.json"
-        if js.is_file():
-            meta = read_json_object(js, "model sidecar")
-        flat = _flatten(meta)
-        thickness = flat.get("thickness_m")
-        if thickness is None:
-            with open(data, errors="replace") as fh:
-                m = re.search(r"thickness t = ([0-9.eE+-]+) m", fh.read(2000))
-            try:
-                thickness = float(m.group(1)) if m else 1.0
-            except ValueError:
-                thickness = None
-        thickness = positive_number(thickness, f"{js}: thickness_m", "m")
-        radius = flat.get("radius_m")
-        if radius is None:
-            radius = float(ts.read_data_file(data).radii.max())
-        radius = positive_number(radius, f"{js}: radius_m", "m")
-        return cls(p, data, cpath, meta, thickness, radius)
-
-    def get(self, key: str, default: Any = None) -> Any:
-        return _flatten(self.meta).get(key, default)
-
-
-def _flatten(d: Mapping[str, Any], out: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Keys of nested dicts, outermost first (the first occurrence of a key wins)."""
-    out = {} if out is None else out
-    nested = []
-    for k, v in d.items():
-        if isinstance(v, Mapping):
-            nested.append(v)
-        else:
-            out.setdefault(k, v)
-    for v in nested:
-        _flatten(v, out)
-    return out
-
-
-
 # ----------------------------------------------------------------------------- records
 @dataclass(frozen=True)
 class RunRecord:
@@ -147,16 +86,6 @@ class RunRecord:
     timeseries: Any  #: pandas.DataFrame
     info: Mapping[str, Any]
     timestep: ts.TimestepReport = field(repr=False)
-
-
-def _bond_model(model: "ModelDir") -> str:
-    """The model's bond model (model.json ``bond_model``; models older than the choice:
-    bpm)."""
-    name = model.get("bond_model", "bpm")
-    if name not in BOND_MODELS:
-        raise InputError(f"{model.path}/model.json: bond_model must be one of "
-                         f"{sorted(BOND_MODELS)}, got {name!r}")
-    return name
 
 
 def _plugin(bond_model: str) -> Path | None:
@@ -233,10 +162,10 @@ class Run:
         self.coeffs_override = coeffs
         self.extra_vars = check_extra_vars(
             extra_vars, "resume: run.json extra_vars" if resume else "extra_vars")
-        self.model = ModelDir.open(model_dir, coeffs=coeffs)
-        self.bond_model = _bond_model(self.model)
+        self.model = ModelFolder(model_dir, coeffs=coeffs)
+        self.bond_model = self.model.bond_model
         # parsed strictly before anything is written
-        self.checked = read_coefficient_file(self.model.coeffs, bond_model=self.bond_model)
+        self.checked = self.model.checked_coefficients()
         self.info: dict[str, Any] = {}
         self.stopped_by = "max_chunks"
         self.steps_done = 0
@@ -339,7 +268,7 @@ class Run:
         import numpy as np
 
         s = self.settings
-        self.arrays = arrays = ts.read_data_file(self.model.data)
+        self.arrays = arrays = self.model.arrays()
         if self.resume:
             try:
                 self.report = ts.TimestepReport(
@@ -351,7 +280,7 @@ class Run:
                                  f"{exc}") from None
             self.dt = float(self.prior["dt_s"])
             return
-        springs = ts.parse_coefficients(self.checked.text(), self.model.thickness_m)
+        springs = self.model.springs(self.checked.text())
         self.report = rep = ts.critical_timestep(
             arrays, springs, safety=s.safety, density_scaling=s.density_scaling,
             max_factor=math.inf if s.mass_factor_max is None else s.mass_factor_max)
@@ -370,7 +299,7 @@ class Run:
         self.restart_every = self.nchunk * s.restart_every_chunks
         self.decks = decks_dir()
         v: dict[str, Any] = {
-            "data": self.model.data, "coeffs": run_dir / "coeffs.checked.in", "out": run_dir,
+            "data": self.model.data_path, "coeffs": run_dir / CHECKED_COEFF_FILE, "out": run_dir,
             "dt": self.dt, "decks": self.decks, "thickness": self.model.thickness_m,
             "width": s.width_m or self.deck.load_width(self.model), "height": s.height_m or 0,
             "nout": self.nout, "nevery": self.nevery, "nchunk": self.nchunk,
@@ -395,12 +324,12 @@ class Run:
         """The checked coefficients, the mass factors, run.json (rank 0); a resumed run's
         outputs cut back to its restart step."""
         run_dir, s = self.run_dir, self.settings
-        with atomic_file(run_dir / "coeffs.checked.in") as fh:
+        with atomic_file(run_dir / CHECKED_COEFF_FILE) as fh:
             fh.write(self.checked.text())
         if s.density_scaling and not self.resume:
             ts.write_mass_factors(run_dir / "mass_factors.txt", self.arrays,
                                   self.report.mass_factors)
-        override = None if self.coeffs_override is None else str(self.model.coeffs)
+        override = None if self.coeffs_override is None else str(self.model.coeff_path)
         if self.resume:
             step0 = self.restart_from[1]
             truncate_outputs(run_dir, step0)

@@ -13,7 +13,8 @@ folder:
   :class:`hmadem.protocols.results.TestResult` (:func:`write_results`)
 - ``broken_bonds.txt``, dumps, ``log.lammps``, binary restarts ``restart.<step>``
 
-Readers here take the folder or the file and raise InputError naming the file.
+Readers here take the folder or the file and raise InputError naming the file (JSON
+through :func:`hmadem.lmp.folder.read_json_object`, the model folder's reader).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from typing import Any, Iterable, Mapping
 from ..errors import InputError
 from ..io import atomic_file, write_json
 from ..validate import number_text
+from .folder import CHECKED_COEFF_FILE, read_json_object
 
 __all__ = [
     "GEOMETRY_FILES", "INSTANT_COLUMNS", "LOCK_FILE", "PARTIAL_RESTART", "PFC_BROKEN_COLUMNS",
@@ -61,7 +63,7 @@ PARTIAL_RESTART = ".restart-partial"
 #: sweep's section.json beside them is left alone)
 RUN_FILES = (RUN_RECORD, RESULTS, SERIES_TXT, SERIES_CSV, "broken_bonds.txt",
              "particles.lammpstrj", "bonds.dump", "log.lammps", "geometry0.in", "gauge0.in",
-             "restart_state.json", "mass_factors.txt", "coeffs.checked.in", "report.html")
+             "restart_state.json", "mass_factors.txt", CHECKED_COEFF_FILE, "report.html")
 LOCK_FILE = ".hmadem-run.lock"
 #: the start-geometry files a resumed run includes: their only lines
 GEOMETRY_FILES = {
@@ -73,25 +75,6 @@ _RESTART = re.compile(r"restart\.(\d+)")
 
 
 # ----------------------------------------------------------------------------- JSON
-def read_json_object(path: Path, what: str) -> dict[str, Any]:
-    """The JSON object in ``path``; InputError (naming ``what`` and the file) if it
-    cannot be read, is not JSON, holds NaN/Infinity or is not an object."""
-    def no_constant(name: str) -> float:
-        raise ValueError(f"{name} is not a number JSON allows")
-
-    try:
-        data = json.loads(Path(path).read_text("utf-8"), parse_constant=no_constant)
-    except FileNotFoundError as exc:
-        raise InputError(f"{what}: {path} does not exist") from exc
-    except OSError as exc:
-        raise InputError(f"{what} {path}: cannot read it: {exc.strerror or exc}") from exc
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise InputError(f"{what} {path} is not valid JSON: {exc}") from exc
-    if not isinstance(data, dict):
-        raise InputError(f"{what} {path} must hold a JSON object, got {type(data).__name__}")
-    return data
-
-
 def _optional(run_dir: Path, name: str, what: str) -> dict[str, Any]:
     f = Path(run_dir) / name
     return read_json_object(f, what) if f.exists() else {}

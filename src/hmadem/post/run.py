@@ -44,6 +44,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..lmp import runfolder
+from ..lmp.folder import DATA_FILE, SIDECAR_FILE, read_sidecar
 from .dumps import (COLUMN_ALIASES, DumpIndex, canonical_columns, dump_kind, index_dump,
                     looks_numeric, read_local_dump, resolve_column)
 from .labdata import read_lab_curve, read_measured
@@ -63,7 +64,7 @@ INTACT_SERIES = {1: ("bonds_1", "intact_bonds_1", "bonds_aggregate"),
                  2: ("bonds_2", "intact_bonds_2", "bonds_matrix"),
                  3: ("bonds_3", "intact_bonds_3", "bonds_interface")}
 
-_MODEL_FILES = ("model.json", "model.data")
+_MODEL_FILES = (SIDECAR_FILE, DATA_FILE)
 _RUN_MARKERS = ("results.json", "run.json", "timeseries.csv", "timeseries.txt")
 
 #: LAMMPS atom styles -> MDAnalysis DATAParser atom_style strings
@@ -180,11 +181,8 @@ class RunDir:
     @cached_property
     def model(self) -> dict:
         """The model sidecar ``model.json`` ({} when the model folder has none)."""
-        try:
-            f = self._model_file("model.json")
-        except InputError:
-            return {}
-        return runfolder.read_json_object(f, "model sidecar")
+        d = self.model_dir
+        return {} if d is None else read_sidecar(d)
 
     @cached_property
     def timeseries(self) -> "pd.DataFrame":
@@ -392,7 +390,7 @@ class RunDir:
 
     def _data_topology(self) -> tuple[Path, str] | None:
         try:
-            data = self._model_file("model.data")
+            data = self._model_file(DATA_FILE)
         except InputError:
             return None
         style = _data_atom_style(data)
@@ -557,7 +555,7 @@ class RunDir:
         import MDAnalysis as mda
         import pandas as pd
 
-        data = self._model_file("model.data")
+        data = self._model_file(DATA_FILE)
         style = _data_atom_style(data)
         if style not in _MDA_ATOM_STYLES:
             raise InputError(f"{data}: atom style {style!r} is not one hmadem.post reads "

@@ -17,7 +17,8 @@ from typing import Any, Callable, Mapping
 
 from ..errors import InputError
 from ..lmp.decks import DeckSpec
-from ..lmp.driver import ModelDir, run_protocol
+from ..lmp.driver import run_protocol
+from ..lmp.folder import ModelFolder
 from ..lmp.engine import mpi_rank, mpi_size
 from ..lmp.runfolder import read_instant, read_run_record, write_results, write_run_record
 from ..lmp.settings import RunSettings
@@ -174,9 +175,9 @@ def _run_once(deck, analyse, model_dir, run_dir, s, *, resume, overwrite, coeffs
 
 def model_geometry(model_dir: str | os.PathLike) -> dict[str, Any]:
     """Geometry entries of model.json (diameter_m, strip_width_m, ...)."""
-    m = ModelDir.open(model_dir)
-    keys = ("shape", "width_m", "height_m", "diameter_m", "strip_width_m", "thickness_m", "radius_m")
-    out = {k: m.get(k) for k in keys}
+    m = ModelFolder(model_dir)
+    keys = ("shape", "width_m", "height_m", "diameter_m", "strip_width_m")
+    out = {k: m.geometry.get(k) for k in keys}
     out["thickness_m"] = m.thickness_m
     out["radius_m"] = m.radius_m
     return out

@@ -1,6 +1,6 @@
 """Results of a virtual test, and the analysis of its time series (pure functions).
 
-Everything here works on the DataFrame of :func:`hmadem.lmp.driver.read_timeseries`
+Everything here works on the DataFrame of :func:`hmadem.lmp.runfolder.read_timeseries`
 (SI, column names with units) and needs no LAMMPS, so it is tested on synthetic
 series.
 
@@ -12,7 +12,7 @@ Quasi-static checks (:func:`quasi_static_metrics`):
   stress exceeds ``loaded_fraction`` of the peak: below that the ratio of two small
   forces means nothing). A run is flagged when the imbalance at the peak exceeds
   ``max_imbalance`` (default 2 %).
-- the *instantaneous* imbalance (``instant.txt``, the plate forces sampled every
+- the *instantaneous* imbalance (``instant.txt``, :func:`hmadem.lmp.runfolder.read_instant`, the plate forces sampled every
   ``inst_every`` steps with no averaging; the rows are window averages of about half
   the specimen's fundamental period, which can halve an oscillation): its maximum
   over the rows that matter (``imbalance_instant_max``) is the figure the run is
@@ -150,32 +150,6 @@ def peak_row(df, column: str = "stress_pa") -> int:
     return int(np.nanargmax(df[column].to_numpy()))
 
 
-INSTANT_COLUMNS = ("step", "time_s", "strain_plate", "force_top_n", "force_bottom_n",
-                   "stress_pa", "ke_j")
-
-
-def read_instant(path) -> Any:
-    """instant.txt of a run (lammps_inputs/output.in) as a DataFrame with ``imbalance``;
-    None when the file is missing or empty (runs of older decks)."""
-    import pandas as pd
-    from pathlib import Path
-
-    p = Path(path)
-    if not p.is_file() or p.stat().st_size == 0:
-        return None
-    df = pd.read_csv(p, sep=r"\s+", comment="#", header=None, names=list(INSTANT_COLUMNS),
-                     engine="python")
-    if not len(df):
-        return None
-    df = df.drop_duplicates(subset="step", keep="last").sort_values("step").reset_index(drop=True)
-    mean = 0.5 * (df["force_top_n"] + df["force_bottom_n"])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        df["imbalance"] = np.where(mean.abs() > 0,
-                                   (df["force_top_n"] - df["force_bottom_n"]).abs() / mean.abs(),
-                                   np.nan)
-    return df
-
-
 def instant_imbalance(inst, t0: float, t1: float, *, min_stress: float = 0.0) -> tuple[float | None, int]:
     """(max instantaneous imbalance, samples) of the samples with t0 <= time <= t1 and
     stress >= ``min_stress`` (below a fraction of the load the ratio of two small forces
@@ -195,7 +169,7 @@ def quasi_static_metrics(df, *, peak: int | None = None, column: str = "stress_p
                          window_s: tuple[float, float] | None = None) -> dict[str, Any]:
     """Imbalance and kinetic/stored energy at the peak and over the loaded rows.
 
-    With ``instant`` (:func:`read_instant`), the run is judged on the largest
+    With ``instant`` (:func:`hmadem.lmp.runfolder.read_instant`), the run is judged on the largest
     instantaneous imbalance over ``window_s`` (t0, t1) -- by default the loaded part of
     the loading branch up to the peak (stress >= ``loaded_fraction`` x peak); else on the
     row average at the peak."""
