@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 
+__all__ = ["rank_command", "register", "run"]
+
 #: value options of ``hmadem run`` (dest, flag), for the command line of the MPI ranks
 _VALUE_OPTIONS = (("output", "--output"), ("rate_m_s", "--rate-m-s"),
                   ("max_strain", "--max-strain"), ("stop_fraction", "--stop-fraction"),

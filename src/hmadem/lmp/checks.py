@@ -6,6 +6,8 @@ from typing import Any
 
 from .engine import Engine
 
+__all__ = ["two_disk_bond_check"]
+
 
 def two_disk_bond_check(*, kr: float = 1.0e8, radius: float = 1.0e-3, dx: float = 1.0e-6,
                         density: float = 2700.0, rtol: float = 1e-6) -> dict[str, Any]:

@@ -22,6 +22,10 @@ from typing import Any, Iterable, Mapping, Sequence
 from ..errors import EngineError, MissingStyleError
 from ..safety import check_path, check_token
 
+__all__ = ["REQUIRED_STYLES", "Engine", "lmp_executable", "mpi_rank", "mpi_size",
+           "mpirun_executable", "preload_mpi", "run_deck", "run_process_group",
+           "stop_process_group"]
+
 #: (category, style) pairs hmadem's models and protocols use
 REQUIRED_STYLES: tuple[tuple[str, str], ...] = (
     ("atom", "bpm/sphere"),

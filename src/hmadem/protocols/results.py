@@ -35,6 +35,10 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["LOADED_FRACTION", "MAX_IMBALANCE", "TestResult", "broken_counts", "elastic_rows",
+           "finite_or_none", "instant_imbalance", "linear_fit", "peak_row",
+           "quasi_static_metrics", "run_facts", "window"]
+
 #: imbalance at the peak above which a run is not quasi-static
 MAX_IMBALANCE = 0.02
 #: rows below this fraction of the peak stress do not enter the run-wide checks
@@ -51,6 +55,13 @@ class TestResult:
     peak_stress_pa: largest mean plate stress, F / (W t); strain_at_peak: plate
     strain there; its_pa, ics_pa: IDT strengths (Eqs. 2-3); idt_modulus_pa: Eq. 1.
     Quasi-static checks: see :func:`quasi_static_metrics`.
+
+    results.json of a run folder is ``to_dict()`` of one TestResult (written once, by
+    :func:`hmadem.lmp.runfolder.write_results` from
+    :func:`hmadem.protocols._run.run_and_record`): these fields by name, ``warnings`` a
+    list, ``broken_bonds`` / ``broken_bonds_at_peak`` {aggregate, matrix, interface,
+    total}, ``extra`` the protocol's details (timestep, deck, rate_choice, fit windows,
+    ...). Summaries, reports and sweeps read it and recompute none of it.
     """
 
     __test__ = False  # not a pytest test class despite its name
