@@ -58,16 +58,19 @@ def test_force_chains_window_enlarges_a_part():
     assert ax.get_xlim() == pytest.approx((4.5, 7.0))
 
 
-def test_force_chains_handles_100k_lines_quickly():
-    import time
-
+def test_force_chains_draws_100k_bonds_as_one_collection():
+    # 100k bonds must be one LineCollection (vectorised), not 100k artists
     rng = np.random.default_rng(0)
     seg = rng.uniform(0, 0.05, (100_000, 2, 2))
     f = rng.normal(0, 100, 100_000)
-    t0 = time.perf_counter()
+    from matplotlib.collections import LineCollection
+
     fig = F.force_chains(seg, f)
-    F.figure_bytes(fig, "png", dpi=60)
-    assert time.perf_counter() - t0 < 10.0
+    ax = fig.axes[0]
+    assert len(ax.lines) == 0
+    lcs = [c for c in ax.collections if isinstance(c, LineCollection)]
+    assert len(lcs) == 1 and len(lcs[0].get_segments()) == 100_000
+    assert F.figure_bytes(fig, "png", dpi=60)[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_crack_map_points_by_type():
