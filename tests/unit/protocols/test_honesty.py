@@ -63,11 +63,18 @@ def test_instant_window_and_min_stress():
 
 
 def test_read_instant(tmp_path):
+    from hmadem.lmp.runfolder import read_instant
+
     p = tmp_path / "instant.txt"
     p.write_text("# header\n# cols\n10 1e-6 1e-5 2.0 1.0 100 0\n20 2e-6 2e-5 3.0 3.0 150 0\n")
-    df = R.read_instant(p)
+    df = read_instant(p)
     assert list(df["imbalance"]) == pytest.approx([1 / 1.5, 0.0])
-    assert R.read_instant(tmp_path / "missing.txt") is None
+    assert read_instant(tmp_path) is not None  # the run folder itself
+    assert read_instant(tmp_path / "missing.txt") is None
+    # the deck's header names the columns
+    p.write_text("# Time-averaged data for fix instant\n# TimeStep v_time_s v_strain_plate "
+                 "v_force_top_n v_force_bottom_n v_stress_pa v_ke_j\n10 1e-6 1e-5 2.0 1.0 100 0\n")
+    assert read_instant(p)["force_bottom_n"].tolist() == [1.0]
 
 
 def test_static_solve_reports_bond_utilisation_and_wave_speed(tmp_path):
