@@ -9,7 +9,7 @@ from ...errors import ImageError
 from ...units import MM
 from ..texture import MAX_SIGMA_PX, feature_scale_px, local_mean
 from .evidence import (_cleanup, _confidence, _decide_polarity, _fraction, _polarity_evidence,
-                       _probe_window, _separation, _two_modes)
+                       _probe_window, _separation, _spread, _two_modes)
 from .params import TEXTURE_SPECKLE_SHARE, SegmentParams
 from .pixels import _denoise, _disk_area_px, _otsu
 from .registry import _Classified, register_method
@@ -49,12 +49,8 @@ def _segment_texture(image: np.ndarray, chan: np.ndarray, m_per_px: float, param
         raise ImageError("segment(): the specimen mask is empty; nothing to segment")
     f = local_mean(x, sigma, spec)
     vals = f[spec]
-    lo, hi = np.percentile(vals, [0.5, 99.5])
-    if hi - lo < 2.0 / 255.0:
-        raise ImageError(
-            f"segment(): the local mean at {sigma:.2g} px is uniform within the specimen "
-            f"({lo:.4f}-{hi:.4f}); there is nothing to segment"
-        )
+    lo, hi = _spread(vals, f"the local mean at {sigma:.2g} px is uniform within the specimen "
+                     "({lo:.4f}-{hi:.4f})")
     mu_lo, mu_hi = _two_modes(vals)
     gap = mu_hi - mu_lo
     if params.threshold == "auto":

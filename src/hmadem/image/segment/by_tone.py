@@ -7,7 +7,7 @@ import numpy as np
 from ...errors import ImageError
 from ...units import MM
 from .evidence import (_cleanup, _confidence, _decide_polarity, _fraction, _max_hole_px,
-                       _polarity_evidence, _probe_window, _separation)
+                       _polarity_evidence, _probe_window, _separation, _spread)
 from .params import SegmentParams
 from .pixels import _denoise, _detect, _disk_area_px, _flatten, _otsu, _refine, _remove_small
 from .registry import _Classified, register_method
@@ -28,12 +28,8 @@ def _segment_tone(image: np.ndarray, chan: np.ndarray, m_per_px: float, params: 
     if not spec.any():
         raise ImageError("segment(): the specimen mask is empty; nothing to segment")
     vals = chan[spec]
-    lo, hi = np.percentile(vals, [0.5, 99.5])
-    if hi - lo < 2.0 / 255.0:
-        raise ImageError(
-            f"segment(): the image is uniform within the specimen (channel {params.channel!r} "
-            f"spans {lo:.4f}-{hi:.4f} of full scale); there is nothing to segment"
-        )
+    _spread(vals, f"the image is uniform within the specimen (channel {params.channel!r} "
+            "spans {lo:.4f}-{hi:.4f} of full scale)")
 
     # --- filter (outside pixels set to the specimen median so they do not bleed in);
     # intensities stay on the full 0-1 scale so that illumination is multiplicative

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from ...errors import ImageError
+
 from ...units import MM
 from .params import SegmentParams
 from .pixels import _disk, _disk_area_px, _fill_holes, _kernel_radius_px, _remove_small
@@ -200,3 +202,12 @@ def _two_modes(vals: np.ndarray, bins: int = 512, iters: int = 200) -> tuple[flo
         cum = np.cumsum(n[own])
         levels.append(float(c[own][np.searchsorted(cum, 0.5 * cum[-1])]))
     return levels[0], levels[1]
+
+
+def _spread(vals: np.ndarray, what: str) -> tuple[float, float]:
+    """(lo, hi): the 0.5th and 99.5th percentiles of ``vals``; ImageError when they are
+    closer than 2 grey levels (``what`` says what is uniform, with {lo} and {hi})."""
+    lo, hi = (float(v) for v in np.percentile(vals, [0.5, 99.5]))
+    if hi - lo < 2.0 / 255.0:
+        raise ImageError(f"segment(): {what.format(lo=lo, hi=hi)}; there is nothing to segment")
+    return lo, hi
