@@ -157,16 +157,16 @@ def _under_mpirun(args: argparse.Namespace) -> int:
 
 def _interrupted_message(args: argparse.Namespace) -> str:
     """What an interrupted run left in its folder and how to go on."""
-    import json
     from pathlib import Path
 
-    from ..lmp.runfolder import latest_restart
+    from ..errors import InputError
+    from ..lmp.runfolder import latest_restart, read_run_record
 
     out = Path(args.output)
     latest = latest_restart(out) if out.is_dir() else None
     try:
-        status = json.loads((out / "run.json").read_text()).get("status")
-    except (OSError, ValueError, AttributeError):
+        status = read_run_record(out).get("status")
+    except InputError:
         status = None
     cmd = f"hmadem run {args.protocol} {args.model_dir} -o {args.output}"
     if args.coeffs:

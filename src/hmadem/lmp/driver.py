@@ -49,8 +49,8 @@ from .engine import Engine, mpi_rank, mpi_size
 from .folder import CHECKED_COEFF_FILE, ModelFolder
 from .resume import good_restart, prior_run, resume_coeffs
 from .runfolder import (GEOMETRY_FILES, LOCK_FILE, PARTIAL_RESTART, PFC_BROKEN_COLUMNS,
-                        RUN_FILES, SERIES_COLUMNS, RunFolderLock, check_geometry_file,
-                        clear_run_files, is_empty, latest_restart, prune_restarts,
+                        RUN_FILES, SERIES_COLUMNS, SERIES_TXT, RunFolderLock,
+                        check_geometry_file, clear_run_files, is_empty, latest_restart, prune_restarts,
                         publish_restart, read_json_object, read_timeseries, recalled_work,
                         remember_work, truncate_outputs, update_record, write_run_record,
                         write_series_csv)
@@ -386,7 +386,7 @@ class Run:
         self.state = StopState(ke_floor=0.5 * engine.scalar("v_M_spec") * self.rate ** 2,
                                stop_at_peak=not self.deck.cycle)
         if self.resume:
-            self.state.restore(self.run_dir / "timeseries.txt", self.last_step, self.nchunk,
+            self.state.restore(self.run_dir / SERIES_TXT, self.last_step, self.nchunk,
                                s.ramp_strain)
         self.first = True
         self.chunk_index = step_start // self.nchunk
@@ -445,7 +445,7 @@ class Run:
         # rank 0 wrote the file and reads it back; the other ranks must not read a file
         # that rank 0 may not have flushed yet: they return an empty series
         if self.rank0:
-            df = read_timeseries(self.run_dir / "timeseries.txt", initial_bonds=self.bonds0)
+            df = read_timeseries(self.run_dir / SERIES_TXT, initial_bonds=self.bonds0)
         else:
             df = pd.DataFrame(columns=["step", *SERIES_COLUMNS])
         loop = self.loop_time

@@ -65,7 +65,7 @@ INTACT_SERIES = {1: ("bonds_1", "intact_bonds_1", "bonds_aggregate"),
                  3: ("bonds_3", "intact_bonds_3", "bonds_interface")}
 
 _MODEL_FILES = (SIDECAR_FILE, DATA_FILE)
-_RUN_MARKERS = ("results.json", "run.json", "timeseries.csv", "timeseries.txt")
+_RUN_MARKERS = (runfolder.RESULTS, runfolder.RUN_RECORD, runfolder.SERIES_CSV, runfolder.SERIES_TXT)
 
 #: LAMMPS atom styles -> MDAnalysis DATAParser atom_style strings
 _MDA_ATOM_STYLES = {
