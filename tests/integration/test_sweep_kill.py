@@ -2,10 +2,17 @@
 
 A small sweep (three good points and one impossible one) runs in a child process; a
 worker is SIGKILLed in the middle of its point (its pid read from the point's running
-marker); the batch goes on and records the kill; rerunning the sweep runs exactly the
-killed point once more; the table is then complete and no partial output is visible
-anywhere. The same spec on a Dask LocalCluster (2 worker processes) gives the same
-ids and the same results.
+marker), once its run has published a checkpoint; the batch goes on and records the
+kill; rerunning the sweep runs exactly the killed point once more; the table is then
+complete and no partial output is visible anywhere. The same spec on a Dask
+LocalCluster (2 worker processes) gives the same ids and the same results.
+
+The resume contract (docs/sweeps.md, "Resume"): the driver publishes a checkpoint
+(``restart.<step>``) only complete, so a run killed after one is resumed by the next
+attempt, on the same model folder (not rebuilt), from the newest checkpoint the
+killed attempt left; the point then says ``resumed`` and not ``resume_failed``, and
+its results are the uninterrupted run's to 1e-3 (a LAMMPS restart is not bitwise the
+uninterrupted run: neighbour lists are rebuilt, sums reordered).
 """
 
 import json
@@ -19,12 +26,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from hmadem.sweep.execute import runner_ready, run_sweep
+from hmadem.sweep.execute import run_sweep
 from hmadem.sweep.spec import load_spec
 from hmadem.sweep.store import RUNNING, Store, collect, status
 
-pytestmark = [pytest.mark.lammps,
-              pytest.mark.skipif(not runner_ready(), reason="hmadem.protocols has no runner yet")]
+pytestmark = pytest.mark.lammps
 
 SPEC = """
 name = "kill"
@@ -93,6 +99,12 @@ def test_kill_rerun_and_dask_agree(spec, tmp_path):
     os.kill(worker, signal.SIGKILL)
     out, _ = proc.communicate(timeout=300)
     assert proc.returncode == 0, out
+    # what the killed attempt left in its work folder: checkpoints and the model's manifest
+    work = root / "points" / victim / "work" / "outputs"
+    checkpoints = sorted(int(f.name.split(".")[1]) for f in work.glob("restart.*")
+                         if f.name.split(".")[1].isdigit())
+    assert checkpoints, "the victim was killed after its first checkpoint"
+    manifest = json.loads((work / "model_manifest.json").read_text())
 
     # the batch went on: the others are done, the impossible point failed with its error
     store = Store(root)
@@ -133,16 +145,14 @@ def test_kill_rerun_and_dask_agree(spec, tmp_path):
     for col in ("modulus_pa", "peak_stress_pa", "v_i", "v_i_disks", "n_disks"):
         pd.testing.assert_series_equal(done.loc[others, col], td.loc[others, col], rtol=1e-9)
     assert done.loc[victim, "v_i"] == td.loc[victim, "v_i"]
-    # the killed point: resumed from its checkpoint, or run afresh if resuming failed
-    resumed = bool(done.loc[victim, "resumed"])
-    assert resumed or bool(done.loc[victim, "resume_failed"])
+    # the killed point resumed (and resuming did not fail), on the model built by the
+    # killed attempt, from the newest checkpoint that attempt left
+    assert done.loc[victim, "resumed"] == True  # noqa: E712 - a numpy bool
+    assert "resume_failed" not in done.columns or pd.isna(done.loc[victim, "resume_failed"])
     assert not any(bool(done.loc[p, "resumed"]) for p in others)
-    # a LAMMPS restart is not bitwise the uninterrupted run (neighbour lists are rebuilt,
-    # sums reordered): a resumed run agrees to 1e-3, a fresh one to 1e-9
-    tol = 1e-3 if resumed else 1e-9
-    same = abs(done.loc[victim, "modulus_pa"] / td.loc[victim, "modulus_pa"] - 1) < tol
-    if resumed and not same:
-        pytest.xfail(f"the driver's resumed run gives modulus {done.loc[victim, 'modulus_pa']:.6g} "
-                     f"Pa, the uninterrupted one {td.loc[victim, 'modulus_pa']:.6g} Pa "
-                     "(hmadem.lmp.driver resume)")
-    assert same
+    result = root / "points" / victim / "result"
+    assert json.loads((result / "model_manifest.json").read_text()) == manifest
+    assert json.loads((result / "run.json").read_text())["resumed_from_step"] == checkpoints[-1]
+    # and its results are the uninterrupted run's
+    for col in ("modulus_pa", "peak_stress_pa"):
+        assert done.loc[victim, col] == pytest.approx(td.loc[victim, col], rel=1e-3), col

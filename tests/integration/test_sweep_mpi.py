@@ -4,12 +4,11 @@
 import pandas as pd
 import pytest
 
-from hmadem.sweep.execute import run_sweep, runner_ready
+from hmadem.sweep.execute import run_sweep
 from hmadem.sweep.spec import parse_spec
 from hmadem.sweep.store import collect
 
-pytestmark = [pytest.mark.lammps,
-              pytest.mark.skipif(not runner_ready(), reason="no protocol driver")]
+pytestmark = pytest.mark.lammps
 
 
 def test_one_worker_two_ranks_matches_two_workers_one_rank(tmp_path):

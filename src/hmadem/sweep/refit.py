@@ -17,7 +17,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from ..correction import fit_modulus_relation, fit_strength_relation, modulus_eq18
 from ..errors import InputError
+from ..post.figures import modulus_vs_fraction, save_figure
+from ..units import MPA
+from .store import collect
 
 __all__ = ["PAPER", "RefitReport", "refit", "fig9", "modulus_rows", "strength_rows"]
 
@@ -89,8 +95,6 @@ def _load(table_or_dir: Any):
     if isinstance(table_or_dir, (str, os.PathLike)):
         root = Path(table_or_dir)
         if root.is_dir():
-            from .store import collect
-
             return collect(root, write=True), root
         if root.suffix == ".parquet":
             return pd.read_parquet(root), root.parent
@@ -152,8 +156,6 @@ def refit(table_or_dir: Any, *, modulus_column: str = "modulus_pa",
     E*_AM only) is reported in ``notes`` instead of raising. ``quasi_static_only``
     leaves out the runs whose results say ``quasi_static = false``.
     """
-    from ..correction import fit_modulus_relation, fit_strength_relation
-
     df, root = _load(table_or_dir)
     report = RefitReport()
     mod = modulus_rows(df, column=modulus_column, quasi_static_only=quasi_static_only)
@@ -188,36 +190,15 @@ def fig9(rows, path: str | os.PathLike, *, fit=None):
     ``path`` (PNG/SVG/PDF). ``rows``: columns e_am_pa, v_i, modulus_pa. Drawn by
     :func:`hmadem.post.figures.modulus_vs_fraction` (points and an exponential fit per
     E*_AM) with the refitted Eq. 18 (solid, when ``fit``) and the paper's (dashed)
-    at each E*_AM added; a small matplotlib fallback if hmadem.post is missing.
-    Returns the path."""
-    import numpy as np
-
-    from ..correction import modulus_eq18
-    from ..units import MPA
-
+    at each E*_AM added. Returns the path."""
     path = Path(path)
     e_mpa = np.round(np.asarray(rows["e_am_pa"], float) / MPA, 6)
     v = np.asarray(rows["v_i"], float)
     e = np.asarray(rows["modulus_pa"], float)
     labels = [f"E*_AM = {x:g} MPa" for x in e_mpa]
-    try:
-        from ..post.figures import modulus_vs_fraction, save_figure
-    except ImportError:  # pragma: no cover - hmadem.post ships with hmadem
-        modulus_vs_fraction = save_figure = None
-    if modulus_vs_fraction is not None:
-        fig = modulus_vs_fraction(v, e, groups=labels, fit=False,
-                                  title="Fig. 9: solid refit Eq. 18, dashed paper Eq. 18")
-        ax = fig.axes[0]
-    else:
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(6.4, 4.4), layout="constrained")
-        ax = fig.add_subplot()
-        for lab in dict.fromkeys(labels):
-            m = np.array([x == lab for x in labels])
-            ax.plot(v[m], e[m] / MPA, "o", label=lab)
-        ax.set_xlabel("aggregate fraction of the image V_i (-)")
-        ax.set_ylabel("DEM modulus E_i* (MPa)")
+    fig = modulus_vs_fraction(v, e, groups=labels, fit=False,
+                              title="Fig. 9: solid refit Eq. 18, dashed paper Eq. 18")
+    ax = fig.axes[0]
     colours = {ln.get_label(): ln.get_color() for ln in ax.get_lines()}
     vv = np.linspace(max(0.0, v.min() - 0.05), min(1.0, v.max() + 0.05), 60)
     for x, lab in dict.fromkeys(zip(e_mpa, labels)):
@@ -225,7 +206,4 @@ def fig9(rows, path: str | os.PathLike, *, fit=None):
         if fit is not None:
             ax.plot(vv, modulus_eq18(x * MPA, vv, **fit.coefficients) / MPA, "-", color=c, lw=1)
         ax.plot(vv, modulus_eq18(x * MPA, vv) / MPA, "--", color=c, lw=1, alpha=0.7)
-    if save_figure is not None:
-        return save_figure(fig, path)
-    fig.savefig(path)
-    return path
+    return save_figure(fig, path)

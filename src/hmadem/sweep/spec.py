@@ -17,7 +17,8 @@ here, when the spec is loaded, with :mod:`hmadem.safety`. The format::
     frequency_hz = 1.0             # the frequency E*_AM belongs to (a label)
     strength_multiplier = 1.0      # scales every micro strength (Sn, Ss, sigma_pt, tau_po)
     stiffness_multiplier = 1.0     # scales every micro stiffness (kn, ks, kpn, kps)
-    loading_rate_m_s = 0.05        # top-plate speed, m/s (the paper's 0.05)
+    loading_rate_m_s = 0.05        # top-plate speed, m/s (the paper's 0.05), or "auto":
+                                   # the protocol's default, adapted to pass its check
     [base.section]                 # synthetic ...
     source = "synthetic"
     fraction = 0.5                 # aggregate area fraction asked for
@@ -48,22 +49,30 @@ canonical JSON; its first :data:`ID_LENGTH` hex digits name its folder.
 from __future__ import annotations
 
 import copy
-import difflib
 import hashlib
 import itertools
 import json
-import math
 import os
 import tomllib
-import types
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from ..errors import HmademError, InputError, UnsafeStringError
+from ..errors import HmademError, InputError, MaterialError, UnsafeStringError
+from ..image.io import file_sha256
+from ..image.segment import SegmentParams
+from ..image.synth import SynthParams
+from ..lmp.coeffs import CoeffOptions
+from ..materials import load_library
+from ..micro import MicroOptions
 from ..safety import check_path, check_token
+from ..units import MM, MPA
+from .dispatch import OPTION_SKIP, PROTOCOLS, options_class
+from .values import (check_keys, dataclass_kwargs, dataclass_options, frozen, integer, is_token, number, plain,
+                     positive, scalar_option, string)
 
 __all__ = [
+    "AUTO_RATE",
     "ID_LENGTH",
     "PROTOCOLS",
     "SyntheticSection",
@@ -75,12 +84,14 @@ __all__ = [
     "load_spec",
     "parse_spec",
     "point_from_dict",
+    "synth_params",
 ]
 
 #: hex digits of the SHA-256 that name a point's folder
 ID_LENGTH = 16
-#: protocols a point may run
-PROTOCOLS = ("uniaxial", "modulus", "idt")
+#: ``loading_rate_m_s = "auto"``: the protocol chooses the plate speed (its default,
+#: adapted when the run fails its quasi-static check) and records how
+AUTO_RATE = "auto"
 MODES = ("grid", "points")
 
 _TOP_KEYS = ("mode", "name", "description", "materials", "output", "base", "axes", "points")
@@ -90,7 +101,8 @@ _SYNTH_KEYS = ("source", "fraction", "seed", "width_mm", "height_mm", "diameter_
 #: SynthParams fields the sweep sets itself (or that cannot be written in TOML)
 _SYNTH_OWN = ("target_fraction", "seed", "width_mm", "height_mm", "diameter_mm", "gradation")
 _IMAGE_KEYS = ("source", "path", "mm_per_px", "window", "segment")
-# [base] key -> (kind, default); kind "float+" = positive finite number
+# [base] key -> (kind, default); kind "float+" = positive finite number, "rate" = one
+# or AUTO_RATE
 _BASE_FIELDS: dict[str, tuple[str, Any]] = {
     "protocol": ("protocol", None),
     "mixture": ("mixture", None),
@@ -101,30 +113,12 @@ _BASE_FIELDS: dict[str, tuple[str, Any]] = {
     "frequency_hz": ("float+", 1.0),
     "strength_multiplier": ("float+", 1.0),
     "stiffness_multiplier": ("float+", 1.0),
-    "loading_rate_m_s": ("float+", 0.05),
+    "loading_rate_m_s": ("rate", 0.05),
     "micro": ("table", {}),
     "coeffs": ("table", {}),
     "run": ("table", {}),
 }
 _ROOT = "load_spec()"
-
-
-def _frozen(d: Mapping[str, Any]) -> Mapping[str, Any]:
-    """A read-only deep copy of a plain mapping (nested mappings frozen too)."""
-    return types.MappingProxyType({k: _frozen(v) if isinstance(v, Mapping) else
-                                   (tuple(v) if isinstance(v, list) else v)
-                                   for k, v in d.items()})
-
-
-def _plain(v: Any) -> Any:
-    """Frozen/immutable containers back to plain JSON values."""
-    if isinstance(v, Mapping):
-        return {k: _plain(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
-    if isinstance(v, float) and v == 0.0:
-        return 0.0  # -0.0 and 0.0 are one value
-    return v
 
 
 # ---------------------------------------------------------------- resolved configs
@@ -152,7 +146,7 @@ class SyntheticSection:
         d = {"source": self.source, "fraction": self.fraction, "seed": self.seed,
              "width_mm": self.width_mm, "height_mm": self.height_mm,
              "diameter_mm": self.diameter_mm}
-        d.update(_plain(self.options))
+        d.update(plain(self.options))
         return d
 
 
@@ -173,7 +167,7 @@ class ImageSection:
         return {"source": self.source, "path": self.path, "sha256": self.sha256,
                 "mm_per_px": self.mm_per_px,
                 "window": None if self.window is None else list(self.window),
-                "segment": _plain(self.segment)}
+                "segment": plain(self.segment)}
 
 
 @dataclass(frozen=True)
@@ -196,7 +190,7 @@ class PointConfig:
     frequency_hz: float
     strength_multiplier: float
     stiffness_multiplier: float
-    loading_rate_m_s: float
+    loading_rate_m_s: float | None  # None: AUTO_RATE
     micro: Mapping[str, Any]
     coeffs: Mapping[str, Any]
     run: Mapping[str, Any]
@@ -214,11 +208,11 @@ class PointConfig:
             "frequency_hz": self.frequency_hz,
             "strength_multiplier": self.strength_multiplier,
             "stiffness_multiplier": self.stiffness_multiplier,
-            "loading_rate_m_s": self.loading_rate_m_s,
-            "micro": _plain(self.micro),
-            "coeffs": _plain(self.coeffs),
-            "run": _plain(self.run),
-            "materials": _plain(self.materials),
+            "loading_rate_m_s": AUTO_RATE if self.loading_rate_m_s is None else self.loading_rate_m_s,
+            "micro": plain(self.micro),
+            "coeffs": plain(self.coeffs),
+            "run": plain(self.run),
+            "materials": plain(self.materials),
         }
 
     @property
@@ -233,7 +227,7 @@ class PointConfig:
 def canonical_json(data: Any) -> str:
     """JSON with sorted keys, no spaces, floats as ``repr`` and no NaN/inf."""
     try:
-        return json.dumps(_plain(data), sort_keys=True, separators=(",", ":"),
+        return json.dumps(plain(data), sort_keys=True, separators=(",", ":"),
                           ensure_ascii=True, allow_nan=False)
     except (TypeError, ValueError) as exc:
         raise InputError(f"canonical_json(): data must be plain finite JSON values, got {exc}") from None
@@ -302,16 +296,16 @@ def parse_spec(data: Mapping[str, Any], *, base_dir: str | os.PathLike = ".",
     where = f"{_ROOT}: {origin}"
     if not isinstance(data, Mapping):
         raise InputError(f"{where}: the spec must be a table, got {type(data).__name__}")
-    _check_keys(data, _TOP_KEYS, where, "top-level key")
+    check_keys(data, _TOP_KEYS, where, "top-level key")
     base_dir = Path(base_dir)
     mode = data.get("mode", "points" if "points" in data else "grid")
     if mode not in MODES:
         raise InputError(f"{where}: mode must be one of {MODES}, got {mode!r}")
     if "name" in data:
-        name = check_token(_str(data["name"], f"{where}: name"), f"{where}: name")
+        name = check_token(string(data["name"], f"{where}: name"), f"{where}: name")
     else:
         stem = Path(origin).stem.replace("-", "_")
-        name = stem if origin != "<dict>" and _is_token(stem) else "sweep"
+        name = stem if origin != "<dict>" and is_token(stem) else "sweep"
     description = data.get("description", "")
     if not isinstance(description, str):
         raise InputError(f"{where}: description must be a string, got {description!r}")
@@ -328,8 +322,6 @@ def parse_spec(data: Mapping[str, Any], *, base_dir: str | os.PathLike = ".",
             files = [files]
         if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
             raise InputError(f"{where}: materials must be a list of TOML file paths, got {files!r}")
-        from ..materials import load_library
-
         paths = [base_dir / check_path(f, f"{where}: materials file") for f in files]
         library = load_library(*paths)
 
@@ -380,7 +372,7 @@ def parse_spec(data: Mapping[str, Any], *, base_dir: str | os.PathLike = ".",
             )
         seen[pid] = i
     return Sweep(name=name, mode=mode, points=tuple(points), origin=origin, output=output,
-                 description=description, spec=_frozen(_plain(dict(data))))
+                 description=description, spec=frozen(plain(dict(data))))
 
 
 def _label(mode: str, j: int, combo: Iterable[tuple[str, Any]]) -> str:
@@ -395,15 +387,6 @@ class _Context:
     base_dir: Path
     where: str
     hashes: dict[str, str] = field(default_factory=dict)  # image path -> sha256
-
-
-def _check_keys(d: Mapping[str, Any], allowed: Iterable[str], where: str, what: str) -> None:
-    allowed = tuple(allowed)
-    for key in d:
-        if key not in allowed:
-            near = difflib.get_close_matches(str(key), allowed, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise InputError(f"{where}: unknown {what} {key!r}{hint}; known: {', '.join(allowed)}")
 
 
 def _axes(axes: Any, where: str) -> list[tuple[str, list[Any]]]:
@@ -484,139 +467,19 @@ def _set_dotted(doc: dict[str, Any], key: str, value: Any, *, where: str,
     return doc
 
 
-# ---------------------------------------------------------------- value checks
-
-
-def _is_token(s: str) -> bool:
-    try:
-        check_token(s)
-    except UnsafeStringError:
-        return False
-    return True
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _float(v: Any, key: str, *, lo: float | None = None, hi: float | None = None,
-           lo_open: bool = False, hi_open: bool = False) -> float:
-    if not _is_number(v):
-        raise InputError(f"{key} must be a number, got {v!r}")
-    x = float(v)
-    if not math.isfinite(x):
-        raise InputError(f"{key} must be finite, got {v!r}")
-    if lo is not None and (x < lo or (lo_open and x == lo)):
-        raise InputError(f"{key} must be {'>' if lo_open else '>='} {lo:g}, got {v!r}")
-    if hi is not None and (x > hi or (hi_open and x == hi)):
-        raise InputError(f"{key} must be {'<' if hi_open else '<='} {hi:g}, got {v!r}")
-    return x + 0.0
-
-
-def _pos(v: Any, key: str) -> float:
-    return _float(v, key, lo=0.0, lo_open=True)
-
-
-def _int(v: Any, key: str, *, lo: int | None = None) -> int:
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise InputError(f"{key} must be an integer, got {v!r}")
-    if lo is not None and v < lo:
-        raise InputError(f"{key} must be >= {lo}, got {v!r}")
-    return int(v)
-
-
-def _str(v: Any, key: str) -> str:
-    if not isinstance(v, str):
-        raise InputError(f"{key} must be a string, got {v!r}")
-    return v
-
-
-#: how an infinite option value is recorded (JSON has no inf)
-_INF = {"inf": math.inf, "-inf": -math.inf}
-
-
-def _scalar_option(v: Any, key: str, *, allow_inf: bool = False) -> Any:
-    """A free run/synth option: a finite number, a bool, a safe token, or a list of them.
-    With ``allow_inf`` an infinite number is accepted and recorded as "inf"/"-inf"."""
-    if isinstance(v, bool):
-        return v
-    if _is_number(v):
-        if isinstance(v, float) and math.isinf(v) and allow_inf:
-            return "inf" if v > 0 else "-inf"
-        if isinstance(v, float) and not math.isfinite(v):
-            raise InputError(f"{key} must be finite, got {v!r}")
-        return v + 0.0 if isinstance(v, float) else int(v)
-    if isinstance(v, str):
-        return check_token(v, key)
-    if isinstance(v, list):
-        return [_scalar_option(x, f"{key}[{i}]") for i, x in enumerate(v)]
-    raise InputError(f"{key} must be a number, bool, name or list of them, got {v!r}")
-
-
-def dataclass_kwargs(cls: Any, recorded: Mapping[str, Any]) -> dict[str, Any]:
-    """Keyword arguments for ``cls`` from recorded (JSON) option values: lists back to
-    tuples where the default is one, "inf"/"-inf" back to floats."""
-    defaults = {f.name: f.default for f in fields(cls)}
-    out = {}
-    for k, v in recorded.items():
-        d = defaults.get(k)
-        if isinstance(v, str) and v in _INF and not (isinstance(d, str) and d == v):
-            v = _INF[v]
-        elif isinstance(v, (list, tuple)) and isinstance(d, tuple):
-            v = tuple(v)
-        out[k] = v
-    return out
-
-
-def _dataclass_options(cls: Any, given: Mapping[str, Any], key: str, *,
-                       skip: Iterable[str] = ()) -> dict[str, Any]:
-    """Check ``given`` against the fields of dataclass ``cls`` and return every field
-    (defaults filled in) as plain JSON values, constructing ``cls`` to run its checks."""
-    skip = set(skip)
-    names = [f.name for f in fields(cls) if f.name not in skip and f.init]
-    _check_keys(given, names, key, "option")
-    clean = {}
-    for k, v in given.items():
-        if isinstance(v, str):
-            clean[k] = check_token(v, f"{key}.{k}")
-        else:
-            clean[k] = _scalar_option(v, f"{key}.{k}", allow_inf=True)
-    try:
-        obj = cls(**dataclass_kwargs(cls, clean))
-    except HmademError as exc:
-        raise InputError(f"{key}: {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{key}: {exc}") from None
-    out = {}
-    for f in fields(cls):
-        if f.name in skip or not f.init:
-            continue
-        v = getattr(obj, f.name)
-        if isinstance(v, tuple):
-            v = list(v)
-        if isinstance(v, float) and math.isinf(v):
-            v = "inf" if v > 0 else "-inf"
-        if v is not None and not isinstance(v, (bool, int, float, str, list)):
-            raise InputError(f"{key}.{f.name}: cannot record a {type(v).__name__} in a sweep point")
-        out[f.name] = v
-    return out
-
-
 # ---------------------------------------------------------------- one point
 
 
 def _resolve_point(doc: Mapping[str, Any], ctx: _Context, label: str) -> PointConfig:
-    _check_keys(doc, _BASE_FIELDS, "[base]", "key")
+    check_keys(doc, _BASE_FIELDS, "[base]", "key")
     for key, (kind, default) in _BASE_FIELDS.items():
         if default is None and key not in doc and key != "e_am_mpa":
             raise InputError(f"[base] lacks the required key {key!r}")
-    protocol = _str(doc["protocol"], "protocol")
+    protocol = string(doc["protocol"], "protocol")
     check_token(protocol, "protocol")
     if protocol not in PROTOCOLS:
         raise InputError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
-    mixture_name = check_token(_str(doc["mixture"], "mixture"), "mixture")
-    from ..errors import MaterialError
-
+    mixture_name = check_token(string(doc["mixture"], "mixture"), "mixture")
     try:
         mixture = ctx.library.mixture(mixture_name)
     except MaterialError as exc:
@@ -625,10 +488,8 @@ def _resolve_point(doc: Mapping[str, Any], ctx: _Context, label: str) -> PointCo
         check_token(getattr(mixture, role).name, f"mixture {mixture_name!r}: {role} name")
     check_token(mixture.interface.name, f"mixture {mixture_name!r}: interface name")
 
-    vals = {k: _pos(doc.get(k, d), k) for k, (kind, d) in _BASE_FIELDS.items()
+    vals = {k: positive(doc.get(k, d), k) for k, (kind, d) in _BASE_FIELDS.items()
             if kind == "float+" and k != "e_am_mpa"}
-    from ..units import MPA
-
     if doc.get("e_am_mpa") is None:
         if vals["frequency_hz"] != 1.0:
             raise InputError(
@@ -637,17 +498,14 @@ def _resolve_point(doc: Mapping[str, Any], ctx: _Context, label: str) -> PointCo
             )
         e_am_mpa = mixture.matrix.elastic_modulus / MPA
     else:
-        e_am_mpa = _pos(doc["e_am_mpa"], "e_am_mpa")
+        e_am_mpa = positive(doc["e_am_mpa"], "e_am_mpa")
     mixture = mixture.with_matrix_modulus(e_am_mpa * MPA)
 
     micro = doc.get("micro", {})
     if not isinstance(micro, Mapping):
         raise InputError(f"micro must be a table, got {micro!r}")
-    from ..micro import MicroOptions
-    from ..units import MM
-
-    _check_keys(micro, _MICRO_KEYS, "micro", "option")
-    micro_opts = _dataclass_options(MicroOptions, micro, "micro", skip=("radius", "thickness"))
+    check_keys(micro, _MICRO_KEYS, "micro", "option")
+    micro_opts = dataclass_options(MicroOptions, micro, "micro", skip=("radius", "thickness"))
     try:  # radius and thickness together with the rest
         MicroOptions(radius=vals["radius_mm"] * MM, thickness=vals["thickness_m"], **micro_opts)
     except HmademError as exc:
@@ -656,9 +514,7 @@ def _resolve_point(doc: Mapping[str, Any], ctx: _Context, label: str) -> PointCo
     coeffs = doc.get("coeffs", {})
     if not isinstance(coeffs, Mapping):
         raise InputError(f"coeffs must be a table, got {coeffs!r}")
-    from ..lmp.coeffs import CoeffOptions
-
-    coeff_opts = _dataclass_options(CoeffOptions, coeffs, "coeffs")
+    coeff_opts = dataclass_options(CoeffOptions, coeffs, "coeffs")
 
     section = _resolve_section(doc.get("section"), ctx)
     run = doc.get("run", {})
@@ -675,8 +531,9 @@ def _resolve_point(doc: Mapping[str, Any], ctx: _Context, label: str) -> PointCo
         radius_mm=vals["radius_mm"], thickness_m=vals["thickness_m"], e_am_mpa=e_am_mpa,
         frequency_hz=vals["frequency_hz"], strength_multiplier=vals["strength_multiplier"],
         stiffness_multiplier=vals["stiffness_multiplier"],
-        loading_rate_m_s=vals["loading_rate_m_s"], micro=_frozen(micro_opts),
-        coeffs=_frozen(coeff_opts), run=_frozen(run), materials=_frozen(materials),
+        loading_rate_m_s=_rate(doc.get("loading_rate_m_s", _BASE_FIELDS["loading_rate_m_s"][1])),
+        micro=frozen(micro_opts),
+        coeffs=frozen(coeff_opts), run=frozen(run), materials=frozen(materials),
     )
 
 
@@ -685,69 +542,69 @@ def _resolve_section(sec: Any, ctx: _Context) -> SyntheticSection | ImageSection
         raise InputError(f"section must be a table with source = \"synthetic\" or \"image\", got {sec!r}")
     source = sec.get("source")
     if source == "synthetic":
-        synth_cls = _synth_params_class()
+        synth_cls = SynthParams
         extra = tuple(f.name for f in fields(synth_cls) if f.init and f.name not in _SYNTH_OWN)
-        _check_keys(sec, _SYNTH_KEYS + extra, "section", "key")
+        check_keys(sec, _SYNTH_KEYS + extra, "section", "key")
         for k in ("fraction", "seed"):
             if k not in sec:
                 raise InputError(f"section (synthetic) lacks the required key {k!r}")
-        fraction = _float(sec["fraction"], "section.fraction", lo=0.0, hi=1.0, hi_open=True)
-        seed = _int(sec["seed"], "section.seed", lo=0)
+        fraction = number(sec["fraction"], "section.fraction", lo=0.0, hi=1.0, hi_open=True)
+        seed = integer(sec["seed"], "section.seed", lo=0)
         if "diameter_mm" in sec:
             if "width_mm" in sec or "height_mm" in sec:
                 raise InputError("section: give diameter_mm (a disk) or width_mm and "
                                  "height_mm (a rectangle), not both")
             width = height = None
-            diameter = _pos(sec["diameter_mm"], "section.diameter_mm")
+            diameter = positive(sec["diameter_mm"], "section.diameter_mm")
         else:
             if "width_mm" not in sec or "height_mm" not in sec:
                 raise InputError("section (synthetic) needs width_mm and height_mm, or diameter_mm")
-            width = _pos(sec["width_mm"], "section.width_mm")
-            height = _pos(sec["height_mm"], "section.height_mm")
+            width = positive(sec["width_mm"], "section.width_mm")
+            height = positive(sec["height_mm"], "section.height_mm")
             diameter = None
-        options = {k: _scalar_option(v, f"section.{k}") for k, v in sec.items()
+        options = {k: scalar_option(v, f"section.{k}") for k, v in sec.items()
                    if k not in _SYNTH_KEYS}
         options = _synth_options(synth_cls, options, fraction, seed, width, height, diameter)
-        return SyntheticSection(fraction, seed, width, height, diameter, _frozen(options))
+        return SyntheticSection(fraction, seed, width, height, diameter, frozen(options))
     if source == "image":
-        _check_keys(sec, _IMAGE_KEYS, "section", "key")
+        check_keys(sec, _IMAGE_KEYS, "section", "key")
         if "path" not in sec or "mm_per_px" not in sec:
             raise InputError("section (image) needs path and mm_per_px")
-        given = check_path(_str(sec["path"], "section.path"), "section.path")
+        given = check_path(string(sec["path"], "section.path"), "section.path")
         path = Path(given)
         if not path.is_absolute():
             path = ctx.base_dir / path
         path = Path(check_path(str(path.resolve()), "section.path (resolved)"))
         if not path.is_file():
             raise InputError(f"section.path: image file {path} does not exist")
-        mm_per_px = _pos(sec["mm_per_px"], "section.mm_per_px")
+        mm_per_px = positive(sec["mm_per_px"], "section.mm_per_px")
         window = sec.get("window")
         if window is not None:
             if not isinstance(window, list) or len(window) != 4:
                 raise InputError("section.window must be [x_mm, y_mm, width_mm, height_mm], "
                                  f"got {window!r}")
-            window = tuple(_float(w, f"section.window[{i}]", lo=0.0) for i, w in enumerate(window))
+            window = tuple(number(w, f"section.window[{i}]", lo=0.0) for i, w in enumerate(window))
             if window[2] <= 0 or window[3] <= 0:
                 raise InputError(f"section.window width and height must be > 0, got {list(window)!r}")
         seg = sec.get("segment", {})
         if not isinstance(seg, Mapping):
             raise InputError(f"section.segment must be a table, got {seg!r}")
-        from ..image.segment import SegmentParams
-
-        seg_opts = _dataclass_options(SegmentParams, seg, "section.segment")
-        from ..image.io import file_sha256
-
+        seg_opts = dataclass_options(SegmentParams, seg, "section.segment")
         key = str(path)
         if key not in ctx.hashes:
             ctx.hashes[key] = file_sha256(path)
-        return ImageSection(key, ctx.hashes[key], mm_per_px, window, _frozen(seg_opts))
+        return ImageSection(key, ctx.hashes[key], mm_per_px, window, frozen(seg_opts))
     raise InputError(f"section.source must be \"synthetic\" or \"image\", got {source!r}")
 
 
-def _synth_params_class() -> Any:
-    from ..image.synth import SynthParams
-
-    return SynthParams
+def synth_params(fraction: float, seed: int, width_mm: float | None, height_mm: float | None,
+                 diameter_mm: float | None, options: Mapping[str, Any]) -> SynthParams:
+    """The :class:`hmadem.image.synth.SynthParams` of a synthetic section (``options``:
+    its other fields, as recorded in a point)."""
+    opts = dataclass_kwargs(SynthParams, {k: v for k, v in options.items() if k != "gradation"})
+    size = ({"diameter_mm": diameter_mm} if diameter_mm is not None
+            else {"width_mm": width_mm, "height_mm": height_mm})
+    return SynthParams(target_fraction=fraction, seed=seed, **size, **opts)
 
 
 def _synth_options(cls: Any, options: dict[str, Any], fraction: float, seed: int,
@@ -755,10 +612,8 @@ def _synth_options(cls: Any, options: dict[str, Any], fraction: float, seed: int
                    diameter_mm: float | None) -> dict[str, Any]:
     """Every SynthParams field but those the sweep sets, defaults filled in (checked by
     constructing SynthParams; a fraction of 0 means no stones, so 0.5 stands in)."""
-    from . import execute
-
     try:
-        params = execute.synth_params(fraction or 0.5, seed, width_mm, height_mm, diameter_mm,
+        params = synth_params(fraction or 0.5, seed, width_mm, height_mm, diameter_mm,
                                       options)
     except HmademError as exc:
         raise InputError(f"section: {exc}") from None
@@ -775,21 +630,23 @@ def _synth_options(cls: Any, options: dict[str, Any], fraction: float, seed: int
             check_token(v, f"section.{f.name}")
         out[f.name] = v
     # the gradation cannot be set from a spec; its table is part of the identity
-    out["gradation"] = {k: v for k, v in _plain(params.gradation.to_dict()).items() if k != "note"}
+    out["gradation"] = {k: v for k, v in plain(params.gradation.to_dict()).items() if k != "note"}
     return out
 
 
 def _resolve_run(protocol: str, run: Mapping[str, Any]) -> dict[str, Any]:
-    """Run options checked (and defaults filled in) by the protocol's options class, when
-    :mod:`hmadem.protocols` provides one; else each must be a plain scalar or token."""
-    from . import execute
+    """Run options checked (and defaults filled in) by the protocol's options class."""
+    return dataclass_options(options_class(protocol), run, f"run ({protocol})",
+                             skip=OPTION_SKIP)
 
-    cls = execute.protocol_options_class(protocol)
-    if cls is None:
-        return {k: _scalar_option(v, f"run.{check_token(k, 'run option name')}")
-                for k, v in run.items()}
-    skip = execute.PROTOCOL_OPTION_SKIP
-    return _dataclass_options(cls, run, f"run ({protocol})", skip=skip)
+
+def _rate(v: Any) -> float | None:
+    """``loading_rate_m_s``: a positive speed (m/s), or AUTO_RATE (None)."""
+    if v == AUTO_RATE:
+        return None
+    if isinstance(v, str):
+        raise InputError(f"loading_rate_m_s must be a speed in m/s or {AUTO_RATE!r}, got {v!r}")
+    return positive(v, "loading_rate_m_s")
 
 
 def point_from_dict(d: Mapping[str, Any]) -> PointConfig:
@@ -802,12 +659,12 @@ def point_from_dict(d: Mapping[str, Any]) -> PointConfig:
             section: SyntheticSection | ImageSection = SyntheticSection(
                 float(sec["fraction"]), int(sec["seed"]), opt("width_mm"), opt("height_mm"),
                 opt("diameter_mm"),
-                _frozen({k: v for k, v in sec.items() if k not in _SYNTH_KEYS}))
+                frozen({k: v for k, v in sec.items() if k not in _SYNTH_KEYS}))
         elif sec.get("source") == "image":
             section = ImageSection(check_path(sec["path"], "section.path"), str(sec["sha256"]),
                                    float(sec["mm_per_px"]),
                                    None if sec.get("window") is None else tuple(sec["window"]),
-                                   _frozen(sec.get("segment", {})))
+                                   frozen(sec.get("segment", {})))
         else:
             raise InputError(f"section.source must be synthetic or image, got {sec.get('source')!r}")
         cfg = PointConfig(
@@ -817,8 +674,8 @@ def point_from_dict(d: Mapping[str, Any]) -> PointConfig:
             e_am_mpa=float(d["e_am_mpa"]), frequency_hz=float(d["frequency_hz"]),
             strength_multiplier=float(d["strength_multiplier"]),
             stiffness_multiplier=float(d["stiffness_multiplier"]),
-            loading_rate_m_s=float(d["loading_rate_m_s"]), micro=_frozen(d["micro"]),
-            coeffs=_frozen(d["coeffs"]), run=_frozen(d["run"]), materials=_frozen(d["materials"]),
+            loading_rate_m_s=_rate(d["loading_rate_m_s"]), micro=frozen(d["micro"]),
+            coeffs=frozen(d["coeffs"]), run=frozen(d["run"]), materials=frozen(d["materials"]),
         )
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, UnsafeStringError):

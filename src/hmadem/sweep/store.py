@@ -45,6 +45,13 @@ from ..safety import check_path
 from .spec import PointConfig, Sweep, canonical_json, config_id
 
 __all__ = [
+    "DEFAULT_RUNNER",
+    "DRY_RUNNER",
+    "EXIT_DONE",
+    "EXIT_FAILED",
+    "EXIT_SKIPPED",
+    "EXIT_USAGE",
+    "RUNNING",
     "STATES",
     "Store",
     "Claim",
@@ -54,6 +61,9 @@ __all__ = [
     "flatten",
     "HEARTBEAT_S",
     "STALE_AFTER_S",
+    "pid_alive",
+    "runner_of",
+    "write_table",
 ]
 
 STATES = ("done", "failed", "running", "pending")
@@ -61,6 +71,9 @@ STATES = ("done", "failed", "running", "pending")
 #: stand-in (Eqs. 18 and 21 instead of LAMMPS)
 DEFAULT_RUNNER = "hmadem.sweep.execute:run_point"
 DRY_RUNNER = "hmadem.sweep.execute:paper_point"
+#: exit codes of a worker process (``python -m hmadem.sweep.worker``): the point done,
+#: failed (recorded), a usage error, skipped (done already, or running elsewhere)
+EXIT_DONE, EXIT_FAILED, EXIT_USAGE, EXIT_SKIPPED = 0, 1, 2, 3
 POINTS = "points"
 CONFIG = "config.json"
 RUNNING = "running.json"

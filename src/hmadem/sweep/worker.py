@@ -17,24 +17,35 @@ together. Rank 0 alone records the outcome.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
+from typing import Callable
 
-from .store import DEFAULT_RUNNER
+from ..errors import HmademError, InputError
+from ..io import write_json
+from ..lmp.driver import mpi_rank
+from .point import execute_plan, finish_point, paper_point, prepare_point, run_point
+from .spec import point_from_dict
+from .store import (DEFAULT_RUNNER, DRY_RUNNER, EXIT_DONE, EXIT_FAILED, EXIT_SKIPPED, EXIT_USAGE,
+                    Store)
 
-EXIT_DONE, EXIT_FAILED, EXIT_USAGE, EXIT_SKIPPED = 0, 1, 2, 3
+__all__ = ["EXIT_DONE", "EXIT_FAILED", "EXIT_SKIPPED", "EXIT_USAGE", "load_runner", "main",
+           "run_one"]
+
+#: the runners of this package, by the names recorded in done points
+_OWN_RUNNERS: dict[str, Callable] = {DEFAULT_RUNNER: run_point, DRY_RUNNER: paper_point}
 
 
-def load_runner(spec: str):
+def load_runner(spec: str) -> Callable:
     """The function named ``module:function`` (a point runner with the signature of
-    :func:`hmadem.sweep.execute.run_point`)."""
-    import importlib
-
-    from ..errors import InputError
-
+    :func:`hmadem.sweep.point.run_point`)."""
+    if spec in _OWN_RUNNERS:
+        return _OWN_RUNNERS[spec]
     mod, sep, name = spec.partition(":")
     if not sep or not mod or not name.isidentifier():
         raise InputError(f"load_runner(): spec must be 'module:function', got {spec!r}")
@@ -51,19 +62,11 @@ def run_one(root: str, point_id: str, *, ranks: int = 1, retry_failed: bool = Tr
             resume: bool = True, runner: str = DEFAULT_RUNNER,
             launch_token: str | None = None) -> int:
     """Claim, run and record one point in this process; returns the exit code."""
-    from ..lmp.driver import mpi_rank
-    from .spec import point_from_dict
-    from .store import Store
-
     store = Store(root)
     if ranks > 1:
         if runner != DEFAULT_RUNNER:
-            from ..errors import InputError
-
             raise InputError("run_one(): ranks > 1 runs the default runner only")
         if not launch_token:
-            from ..errors import InputError
-
             raise InputError("run_one(): ranks > 1 needs the launch token of the executor")
         go_file = store.point_dir(point_id) / f".mpi-{launch_token}.json"
         end_file = go_file.with_suffix(".end")
@@ -76,13 +79,13 @@ def run_one(root: str, point_id: str, *, ranks: int = 1, retry_failed: bool = Tr
             # mpirun ends every rank as soon as one exits: the others wait for this
             end_file.write_text("end\n")
 
-    run_point = load_runner(runner)
+    runner_fn = load_runner(runner)
     claim = store.claim(point_id, ranks=ranks, retry_failed=retry_failed)
     if claim is None:
         return EXIT_SKIPPED
     try:
         config = point_from_dict(store.config(point_id))
-        summary = run_point(config, claim.workdir, ranks=ranks, resume=resume)
+        summary = runner_fn(config, claim.workdir, ranks=ranks, resume=resume)
     except (KeyboardInterrupt, SystemExit):
         claim.release()  # interrupted, not failed: the point stays pending
         raise
@@ -93,29 +96,20 @@ def run_one(root: str, point_id: str, *, ranks: int = 1, retry_failed: bool = Tr
     return EXIT_DONE
 
 
-def _write_go(path: Path, data: dict) -> None:
-    from ..io import write_json
-
-    write_json(path, data)
-
-
 def _lead(store, point_id: str, go_file: Path, *, ranks: int, retry_failed: bool,
           resume: bool) -> int:
-    from .execute import execute_plan, finish_point, prepare_point
-    from .spec import point_from_dict
-
     claim = store.claim(point_id, ranks=ranks, retry_failed=retry_failed)
     if claim is None:
-        _write_go(go_file, {"proceed": False})
+        write_json(go_file, {"proceed": False})
         return EXIT_SKIPPED
     try:
         try:
             config = point_from_dict(store.config(point_id))
             plan = prepare_point(config, claim.workdir, resume=resume)
         except BaseException:
-            _write_go(go_file, {"proceed": False})
+            write_json(go_file, {"proceed": False})
             raise
-        _write_go(go_file, {"proceed": True, "plan": plan})
+        write_json(go_file, {"proceed": True, "plan": plan})
         record = execute_plan(config, plan)
         # every rank has read the plan once the collective run is over
         go_file.unlink(missing_ok=True)
@@ -134,9 +128,6 @@ def _follow(store, point_id: str, go_file: Path, end_file: Path,
             timeout: float = 3600.0) -> int:
     """Ranks > 0: wait for rank 0's plan, run the LAMMPS test with it, then wait until
     rank 0 has recorded the outcome (mpirun would end rank 0 when this rank exits)."""
-    from .execute import execute_plan
-    from .spec import point_from_dict
-
     t0 = time.time()
     while True:
         try:
@@ -177,12 +168,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="the point runner, module:function (default %(default)s)")
     p.add_argument("--launch-token", default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
-    import signal
-
     # SIGTERM (pool shut down, Ctrl-C of the parent): give the point back as pending
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-    from ..errors import HmademError
-
     try:
         return run_one(args.root, args.point_id, ranks=args.ranks,
                        retry_failed=not args.no_retry_failed, resume=not args.no_resume,
