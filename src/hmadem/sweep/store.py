@@ -42,6 +42,7 @@ from typing import Any, Iterable, Mapping
 from ..errors import HmademError, InputError
 from ..io import atomic_file, write_json
 from ..safety import check_path
+from ..units import MPA
 from .spec import PointConfig, Sweep, canonical_json, config_id
 
 __all__ = [
@@ -613,8 +614,6 @@ def collect(root: str | os.PathLike, *, write: bool = True, include_materials: b
     out unless ``include_materials``.
     """
     import pandas as pd
-
-    from ..units import MPA
 
     store = Store(root)
     if not store.exists():

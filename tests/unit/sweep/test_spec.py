@@ -157,6 +157,15 @@ def test_config_round_trips_through_json():
         assert q.id == p.id and q.to_dict() == p.to_dict()
 
 
+def test_auto_rate_leaves_the_plate_speed_to_the_protocol():
+    fixed, auto = (parse_spec({"base": base_dict(loading_rate_m_s=r),
+                               "axes": {"section.seed": [1]}}).points[0] for r in (0.05, "auto"))
+    assert fixed.loading_rate_m_s == 0.05 and auto.loading_rate_m_s is None
+    assert auto.to_dict()["loading_rate_m_s"] == "auto" and auto.id != fixed.id
+    again = point_from_dict(json.loads(json.dumps(auto.to_dict())))
+    assert again.loading_rate_m_s is None and again.id == auto.id
+
+
 @pytest.mark.parametrize("change, message", [
     ({"colour": "red"}, "unknown key 'colour'"),
     ({"radius_mn": 0.1}, "did you mean 'radius_mm'"),
@@ -179,6 +188,8 @@ def test_config_round_trips_through_json():
                   "height_mm": 10, "gradation": "fine"}}, "unknown key 'gradation'"),
     ({"section": {"source": "scan"}}, "section.source must be"),
     ({"section": {"source": "image", "path": "missing.png", "mm_per_px": 0.1}}, "does not exist"),
+    ({"loading_rate_m_s": "fast"}, "loading_rate_m_s must be a speed in m/s or 'auto'"),
+    ({"loading_rate_m_s": 0}, "loading_rate_m_s must be > 0"),
 ])
 def test_bad_values_are_refused_with_the_key_named(change, message):
     with pytest.raises(InputError, match=message.replace("(", r"\(").replace("[", r"\[")):
