@@ -19,7 +19,7 @@ from ..lmp.driver import RunSettings
 __all__ = ["PROTOCOLS", "SPECIMEN", "OPTION_SKIP", "options_class", "run_function"]
 
 #: protocol -> the specimen shape the sweep builds for it
-SPECIMEN: dict[str, str] = {"uniaxial": "rect", "modulus": "rect", "idt": "disk"}
+SPECIMEN: dict[str, str] = {"uniaxial": "rectangle", "modulus": "rectangle", "idt": "disk"}
 #: protocols a point may run
 PROTOCOLS: tuple[str, ...] = tuple(SPECIMEN)
 #: fields of the options class a point sets itself: the plate speed comes from the

@@ -18,7 +18,6 @@ a LAMMPS run.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import re
@@ -28,16 +27,17 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..assembly import build
-from ..assembly.writer import write_model
+from ..assembly.build import AssembleOptions
 from ..correction import modulus_eq18, strength_eq21
 from ..errors import HmademError, InputError
 from ..image.io import crop_window, file_sha256, read_section
 from ..image.segment import SegmentParams, segment
 from ..image.synth import synthesize
 from ..io import write_json
+from ..lmp.build import BuildOptions, Section, SinglePhase, build_model
 from ..lmp.coeffs import CoeffOptions
 from ..lmp.driver import RunSettings, mpi_rank
+from ..lmp.folder import ModelFolder
 from ..materials import Interface, Material, Mixture
 from ..micro import MicroOptions, mixture_micro
 from ..safety import check_path
@@ -58,8 +58,8 @@ __all__ = [
 
 #: files of a point's output folder that belong to the model build, not the run
 _BUILD_FILES = ("model", "section.json", "model_manifest.json")
-#: the model files whose SHA-256 the manifest keeps (checked before a model is reused)
-_MODEL_FILES = ("model.data", "coeffs.in", "model.json")
+#: protocol specimen (hmadem.protocols) -> the assembly shape the sweep builds for it
+_SHAPES = {"rectangle": "rect", "disk": "disk"}
 
 
 # ---------------------------------------------------------------- the model
@@ -134,44 +134,43 @@ def section_labels(config: PointConfig):
                                  "path": sec.path, "sha256": sec.sha256}
 
 
-def build_model(config: PointConfig, model_dir: Path) -> dict[str, Any]:
-    """Write the point's model folder; returns the section info (V_i, counts)."""
-    micro = micro_from_config(config)
+def point_model(config: PointConfig, model_dir: Path) -> dict[str, Any]:
+    """Write the point's model folder (:func:`hmadem.lmp.build.build_model`: the
+    section, the point's micro parameters, no calibration); returns the section info
+    with V_i from the disks and the disk and bond counts."""
     labels, m_per_px, info = section_labels(config)
     shape = SPECIMEN[config.protocol]
-    density = build.density_from_micro(micro)
-    r, t = config.radius_mm * MM, config.thickness_m
     sec = config.section
-    if labels is None:  # fraction 0: all matrix
-        if shape == "disk" or sec.diameter_mm is not None:
-            asm = build.single_phase_disk("matrix", (sec.diameter_mm or sec.width_mm) * MM, r,
-                                          thickness=t, density=density)
-        else:
-            asm = build.single_phase("matrix", sec.width_mm * MM, sec.height_mm * MM, r,
-                                     thickness=t, density=density)
+    if labels is not None:
+        source: Section | SinglePhase = Section(labels, m_per_px)
+    elif shape == "disk":  # fraction 0: all matrix
+        source = SinglePhase("matrix", diameter_m=(sec.diameter_mm or sec.width_mm) * MM)
+    elif sec.diameter_mm is None:
+        source = SinglePhase("matrix", width_m=sec.width_mm * MM, height_m=sec.height_mm * MM)
     else:
-        asm = build.assemble(labels, m_per_px, radius=r, shape=shape, thickness=t,
-                             density=density)
-    info["v_i_disks"] = float(asm.meta.get("aggregate_fraction", float("nan")))
-    info["n_disks"] = int(asm.n_atoms)
-    info["n_bonds"] = int(asm.n_bonds)
-    shutil.rmtree(model_dir, ignore_errors=True)
-    write_model(model_dir, asm, micro, {"sweep_point": config.id, "config": config.to_dict()},
-                mixture=mixture_from_config(config),
-                coeff_options=CoeffOptions(**dataclass_kwargs(CoeffOptions, config.coeffs)),
-                figure=False)
+        raise InputError(f"run_point(): a {config.protocol} point needs a rectangular section "
+                         f"(width_mm and height_mm), got diameter_mm = {sec.diameter_mm:g}")
+    options = BuildOptions(
+        assembly=AssembleOptions(radius=config.radius_mm * MM, thickness=config.thickness_m,
+                                 shape=_SHAPES[shape]),
+        coefficients=CoeffOptions(**dataclass_kwargs(CoeffOptions, config.coeffs)),
+        figure=False, overwrite=True, **dict(config.micro))
+    folder = build_model(model_dir, source, mixture_from_config(config), options,
+                         micro=micro_from_config(config),
+                         provenance={"sweep_point": config.id, "config": config.to_dict()})
+    counts = folder.counts
+    info.update({"v_i_disks": folder.aggregate_fraction, "n_disks": int(counts["atoms_total"]),
+                 "n_bonds": int(counts["bonds_total"])})
     return info
 
 
 def _model_digest(model_dir: Path) -> dict[str, str] | None:
-    """SHA-256 of each model file, None if one is missing or unreadable."""
-    out = {}
-    for name in _MODEL_FILES:
-        try:
-            out[name] = hashlib.sha256((model_dir / name).read_bytes()).hexdigest()
-        except OSError:
-            return None
-    return out
+    """SHA-256 of each model file (:data:`hmadem.lmp.folder.MODEL_FILES`), None if one
+    is missing or the folder does not open."""
+    try:
+        return ModelFolder(model_dir).file_hashes()
+    except (InputError, OSError):
+        return None
 
 
 def _model_intact(out: Path) -> bool:
@@ -215,7 +214,7 @@ def prepare_point(config: PointConfig, workdir: str | os.PathLike, *,
             print(f"hmadem sweep: the model in {model_dir} is incomplete or changed since it "
                   "was built; building it again", file=sys.stderr, flush=True)
         resume = False  # a run on another model cannot be continued
-        info = build_model(config, model_dir)
+        info = point_model(config, model_dir)
         write_json(section_json, info)
         write_json(out / "model_manifest.json", _model_digest(model_dir))
     can_resume = resume and _resumable(out)
