@@ -23,7 +23,6 @@ import os
 import re
 import shutil
 import sys
-from dataclasses import replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -39,7 +38,7 @@ from ..lmp.coeffs import CoeffOptions
 from ..lmp.driver import RunSettings, mpi_rank
 from ..lmp.folder import ModelFolder
 from ..materials import Interface, Material, Mixture
-from ..micro import MicroOptions, mixture_micro
+from ..micro import MicroOptions, MixtureMicro, mixture_micro, scaled
 from ..safety import check_path
 from ..units import MM, MPA
 from .dispatch import SPECIMEN, run_function
@@ -86,24 +85,13 @@ def mixture_from_config(config: PointConfig) -> Mixture:
                              float(itf["bond_strength_pa"]), str(itf.get("source", ""))))
 
 
-def micro_from_config(config: PointConfig):
-    """Eqs. 9-17 for the point, then its stiffness and strength multipliers applied."""
+def micro_from_config(config: PointConfig) -> MixtureMicro:
+    """Eqs. 9-17 for the point, then its stiffness and strength multipliers applied
+    (:func:`hmadem.micro.scaled`: every phase and the interface)."""
     opts = MicroOptions(radius=config.radius_mm * MM, thickness=config.thickness_m,
                         **dict(config.micro))
-    micro = mixture_micro(mixture_from_config(config), opts)
-    k, s = config.stiffness_multiplier, config.strength_multiplier
-    if k == 1.0 and s == 1.0:
-        return micro
-
-    def phase(p):
-        return replace(p, kn=p.kn * k, ks=p.ks * k, sn=p.sn * s, ss=p.ss * s)
-
-    itf = micro.interface
-    itf = replace(itf, kpn=itf.kpn * k, kps=itf.kps * k, kn_contact=itf.kn_contact * k,
-                  ks_contact=itf.ks_contact * k, sigma_pt=itf.sigma_pt * s,
-                  tau_po=itf.tau_po * s)
-    return replace(micro, aggregate=phase(micro.aggregate), matrix=phase(micro.matrix),
-                   interface=itf)
+    return scaled(mixture_micro(mixture_from_config(config), opts),
+                  stiffness=config.stiffness_multiplier, strength=config.strength_multiplier)
 
 
 def section_labels(config: PointConfig):
