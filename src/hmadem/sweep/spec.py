@@ -69,7 +69,7 @@ from ..safety import check_path, check_token
 from ..units import MM, MPA
 from .dispatch import OPTION_SKIP, PROTOCOLS, options_class
 from .values import (check_keys, dataclass_kwargs, dataclass_options, frozen, integer, is_token, number, plain,
-                     positive, scalar_option, string)
+                     positive, recorded_fields, scalar_option, string)
 
 __all__ = [
     "AUTO_RATE",
@@ -542,8 +542,7 @@ def _resolve_section(sec: Any, ctx: _Context) -> SyntheticSection | ImageSection
         raise InputError(f"section must be a table with source = \"synthetic\" or \"image\", got {sec!r}")
     source = sec.get("source")
     if source == "synthetic":
-        synth_cls = SynthParams
-        extra = tuple(f.name for f in fields(synth_cls) if f.init and f.name not in _SYNTH_OWN)
+        extra = tuple(f.name for f in fields(SynthParams) if f.init and f.name not in _SYNTH_OWN)
         check_keys(sec, _SYNTH_KEYS + extra, "section", "key")
         for k in ("fraction", "seed"):
             if k not in sec:
@@ -564,7 +563,7 @@ def _resolve_section(sec: Any, ctx: _Context) -> SyntheticSection | ImageSection
             diameter = None
         options = {k: scalar_option(v, f"section.{k}") for k, v in sec.items()
                    if k not in _SYNTH_KEYS}
-        options = _synth_options(synth_cls, options, fraction, seed, width, height, diameter)
+        options = _synth_options(options, fraction, seed, width, height, diameter)
         return SyntheticSection(fraction, seed, width, height, diameter, frozen(options))
     if source == "image":
         check_keys(sec, _IMAGE_KEYS, "section", "key")
@@ -607,28 +606,19 @@ def synth_params(fraction: float, seed: int, width_mm: float | None, height_mm: 
     return SynthParams(target_fraction=fraction, seed=seed, **size, **opts)
 
 
-def _synth_options(cls: Any, options: dict[str, Any], fraction: float, seed: int,
+def _synth_options(options: dict[str, Any], fraction: float, seed: int,
                    width_mm: float | None, height_mm: float | None,
                    diameter_mm: float | None) -> dict[str, Any]:
     """Every SynthParams field but those the sweep sets, defaults filled in (checked by
     constructing SynthParams; a fraction of 0 means no stones, so 0.5 stands in)."""
     try:
-        params = synth_params(fraction or 0.5, seed, width_mm, height_mm, diameter_mm,
-                                      options)
-    except HmademError as exc:
+        params = synth_params(fraction or 0.5, seed, width_mm, height_mm, diameter_mm, options)
+    except (HmademError, TypeError, ValueError) as exc:
         raise InputError(f"section: {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"section: {exc}") from None
-    out = {}
-    for f in fields(cls):
-        if not f.init or f.name in _SYNTH_OWN:
-            continue
-        v = getattr(params, f.name)
-        if isinstance(v, tuple):
-            v = list(v)
+    out = recorded_fields(params, "section", skip=_SYNTH_OWN)
+    for k, v in out.items():
         if isinstance(v, str):
-            check_token(v, f"section.{f.name}")
-        out[f.name] = v
+            check_token(v, f"section.{k}")
     # the gradation cannot be set from a spec; its table is part of the identity
     out["gradation"] = {k: v for k, v in plain(params.gradation.to_dict()).items() if k != "note"}
     return out

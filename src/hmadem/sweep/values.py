@@ -28,6 +28,7 @@ __all__ = [
     "number",
     "plain",
     "positive",
+    "recorded_fields",
     "scalar_option",
     "string",
 ]
@@ -158,12 +159,18 @@ def dataclass_options(cls: Any, given: Mapping[str, Any], key: str, *,
             clean[k] = scalar_option(v, f"{key}.{k}", allow_inf=True)
     try:
         obj = cls(**dataclass_kwargs(cls, clean))
-    except HmademError as exc:
+    except (HmademError, TypeError, ValueError) as exc:
         raise InputError(f"{key}: {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{key}: {exc}") from None
+    return recorded_fields(obj, key, skip=skip)
+
+
+def recorded_fields(obj: Any, key: str, *, skip: Iterable[str] = ()) -> dict[str, Any]:
+    """The init fields of dataclass instance ``obj`` but ``skip``, as plain JSON values
+    (tuples as lists, infinities as "inf"/"-inf"); InputError naming ``key`` for a
+    value that JSON cannot hold."""
+    skip = set(skip)
     out = {}
-    for f in fields(cls):
+    for f in fields(obj):
         if f.name in skip or not f.init:
             continue
         v = getattr(obj, f.name)
