@@ -10,7 +10,7 @@ import pytest
 
 from hmadem.cli import main
 from hmadem.errors import InputError
-from hmadem.sweep import execute
+from hmadem.sweep import execute, point
 from hmadem.sweep.spec import load_spec
 from hmadem.sweep.store import DRY_RUNNER, Store, collect
 
@@ -174,15 +174,15 @@ def test_a_resumed_sweep_rebuilds_a_tampered_model(spec, tmp_path):
     sw = load_spec(spec)
     config = sw.points[0]
     work = tmp_path / "work"
-    plan = execute.prepare_point(config, work)
+    plan = point.prepare_point(config, work)
     model = Path(plan["model_dir"])
     good = (model / "coeffs.in").read_text()
     marker = tmp_path / "pwned"
     with open(model / "coeffs.in", "a") as fh:
         fh.write(f"shell touch {marker}\n")
-    plan2 = execute.prepare_point(config, work)
+    plan2 = point.prepare_point(config, work)
     assert (model / "coeffs.in").read_text() == good and plan2["resume"] is False
-    summary = execute.run_point(config, work)
+    summary = point.run_point(config, work)
     assert not marker.exists() and summary["v_i"] == plan["section"]["v_i"]
 
 
@@ -190,7 +190,7 @@ def test_a_resumed_sweep_rebuilds_a_tampered_model(spec, tmp_path):
 def test_a_changed_or_missing_model_file_means_a_rebuild(spec, tmp_path, what):
     config = load_spec(spec).points[0]
     work = tmp_path / "work"
-    plan = execute.prepare_point(config, work)
+    plan = point.prepare_point(config, work)
     out = Path(plan["run_dir"])
     target = {"model.data": out / "model" / "model.data", "model.json": out / "model" / "model.json",
               "manifest": out / "model_manifest.json", "section.json": out / "section.json"}[what]
@@ -199,18 +199,18 @@ def test_a_changed_or_missing_model_file_means_a_rebuild(spec, tmp_path, what):
         target.write_bytes(before.replace(b"Atoms", b"Atoms ", 1))
     else:
         target.unlink()
-    assert not execute._model_intact(out)
-    execute.prepare_point(config, work)
-    assert execute._model_intact(out)
+    assert not point._model_intact(out)
+    point.prepare_point(config, work)
+    assert point._model_intact(out)
     assert (out / "model" / "model.data").read_bytes() == before
 
 
 def test_an_intact_model_is_reused(spec, tmp_path):
     config = load_spec(spec).points[0]
     work = tmp_path / "work"
-    plan = execute.prepare_point(config, work)
+    plan = point.prepare_point(config, work)
     data = Path(plan["model_dir"]) / "model.data"
     t0 = data.stat().st_mtime_ns
-    execute.prepare_point(config, work)
+    point.prepare_point(config, work)
     assert data.stat().st_mtime_ns == t0
     assert os.path.exists(Path(plan["run_dir"]) / "model_manifest.json")
