@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from hmadem.lmp.driver import DEFAULT_RATE_M_S, RunSettings
+from hmadem.lmp.settings import RunSettings
+from hmadem.protocols import registry
 from hmadem.sweep import collect, parse_spec, run_sweep
-from hmadem.sweep.dispatch import run_function
 
 pytestmark = pytest.mark.lammps
 
@@ -29,14 +29,14 @@ def test_auto_rate_point_is_the_protocols_own_run(tmp_path):
     choice = json.loads((result / "run.json").read_text())["rate_choice"]
     # the protocol chose the rate (its default, adapted if that failed its check), and
     # the sweep's table says so
-    assert choice["how"] != "given by the user" and choice["fixed_default_m_s"] == DEFAULT_RATE_M_S["modulus"]
+    assert choice["how"] != "given by the user" and choice["fixed_default_m_s"] == registry.get("modulus").default_rate_m_s
     assert row["loading_rate_m_s"] == "auto" and bool(row["rate_given"]) is False
     assert row["rate_runs"] == len(choice["attempts"]) >= 1
     assert row["rate_m_s"] == choice["rate_m_s"]
     assert json.loads((result / "results.json").read_text())["extra"]["rate_choice"] == choice
 
     # the same model run by the protocol directly (as `hmadem run modulus` does)
-    direct = run_function("modulus")(result / "model", tmp_path / "direct",
+    direct = registry.get("modulus").run(result / "model", tmp_path / "direct",
                                      RunSettings(progress=False))
     assert direct.extra["rate_choice"]["rate_m_s"] == choice["rate_m_s"]
     assert direct.modulus_pa == pytest.approx(row["modulus_pa"], rel=1e-9)

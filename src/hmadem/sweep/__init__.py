@@ -3,8 +3,9 @@
 The modules, each importing only those above it:
 
 - :mod:`hmadem.sweep.values`   checks of spec values, the JSON round trip of options
-- :mod:`hmadem.sweep.dispatch` the protocols a point may run (their run functions)
-- :mod:`hmadem.sweep.spec`     spec files -> :class:`PointConfig` per point, id = hash
+- :mod:`hmadem.sweep.spec`     spec files -> :class:`PointConfig` per point, id = hash;
+                               the protocols a point may run (from
+                               :mod:`hmadem.protocols.registry`)
 - :mod:`hmadem.sweep.store`    the sweep folder: configs, state markers, atomic results,
                                :func:`status`, :func:`collect` (a pandas table)
 - :mod:`hmadem.sweep.point`    :func:`run_point`: one point, model folder to results

@@ -5,9 +5,10 @@ stages, in three steps (the worker runs them on MPI ranks as they fall):
 
 - :func:`prepare_point` (one process): the section and the model folder (reused when
   an earlier attempt left it complete and unchanged) and whether the run resumes;
-- :func:`execute_plan` (every rank): the protocol's own run function
-  (:func:`hmadem.sweep.dispatch.run_function`), which analyses the run and writes
-  results.json;
+- :func:`execute_plan` (every rank): the protocol's own run function (its entry in
+  :mod:`hmadem.protocols.registry`, the one ``hmadem run`` calls), which analyses the
+  run, writes results.json and, when the point leaves the plate speed to it, chooses
+  the rate and records how;
 - :func:`finish_point` (one process): the sweep's record of the point (V_i, counts,
   resume facts, how the plate speed was chosen), kept in the store's done.json. The
   run's results.json is read by :func:`hmadem.sweep.store.collect`, never rewritten.
@@ -35,13 +36,13 @@ from ..image.synth import synthesize
 from ..io import write_json
 from ..lmp.build import BuildOptions, Section, SinglePhase, build_model
 from ..lmp.coeffs import CoeffOptions
-from ..lmp.driver import RunSettings, mpi_rank
+from ..lmp.engine import mpi_rank
 from ..lmp.folder import ModelFolder
 from ..materials import Interface, Material, Mixture
 from ..micro import MicroOptions, MixtureMicro, mixture_micro, scaled
+from ..protocols import registry
 from ..safety import check_path
 from ..units import MM, MPA
-from .dispatch import SPECIMEN, run_function
 from .spec import PointConfig, synth_params
 from .values import dataclass_kwargs
 
@@ -57,7 +58,7 @@ __all__ = [
 
 #: files of a point's output folder that belong to the model build, not the run
 _BUILD_FILES = ("model", "section.json", "model_manifest.json")
-#: protocol specimen (hmadem.protocols) -> the assembly shape the sweep builds for it
+#: a protocol's specimen (spec.SPECIMENS) -> the assembly shape the sweep builds for it
 _SHAPES = {"rectangle": "rect", "disk": "disk"}
 
 
@@ -127,7 +128,7 @@ def point_model(config: PointConfig, model_dir: Path) -> dict[str, Any]:
     section, the point's micro parameters, no calibration); returns the section info
     with V_i from the disks and the disk and bond counts."""
     labels, m_per_px, info = section_labels(config)
-    shape = SPECIMEN[config.protocol]
+    shape = registry.get(config.protocol).specimen
     sec = config.section
     if labels is not None:
         source: Section | SinglePhase = Section(labels, m_per_px)
@@ -230,9 +231,10 @@ def execute_plan(config: PointConfig, plan: dict[str, Any]) -> Any:
     A resumed run that fails is run once more from the start (a checkpoint is an
     optimisation, not a result): ``plan["resume_failed"]`` then holds the error.
     """
-    settings = RunSettings(rate_m_s=config.loading_rate_m_s, progress=False,
-                           **dataclass_kwargs(RunSettings, config.run))
-    test = run_function(config.protocol)
+    protocol = registry.get(config.protocol)
+    settings = protocol.options(rate_m_s=config.loading_rate_m_s, progress=False,
+                                **dataclass_kwargs(protocol.options, config.run))
+    test = protocol.run
 
     def run(resume: bool) -> Any:
         return test(plan["model_dir"], plan["run_dir"], settings, resume=resume, overwrite=True)

@@ -31,7 +31,8 @@ here, when the spec is loaded, with :mod:`hmadem.safety`. The format::
     friction_method = "angle"
     [base.coeffs]                  # hmadem.lmp.coeffs.CoeffOptions (damping, ...)
     damping_ratio = 0.1
-    [base.run]                     # hmadem.lmp.driver.RunSettings fields (max_strain, ...)
+    [base.run]                     # the protocol's options (hmadem.protocols.registry:
+                                   # RunSettings fields, max_strain, ...)
 
     [axes]                         # grid: the cartesian product of these lists
     "section.fraction" = [0.4, 0.5, 0.6]     # dotted keys reach nested tables
@@ -65,16 +66,18 @@ from ..image.synth import SynthParams
 from ..lmp.coeffs import CoeffOptions
 from ..materials import load_library
 from ..micro import MicroOptions
+from ..protocols import registry
 from ..safety import check_path, check_token
 from ..units import MM, MPA
-from .dispatch import OPTION_SKIP, PROTOCOLS, options_class
 from .values import (check_keys, dataclass_kwargs, dataclass_options, frozen, integer, is_token, number, plain,
                      positive, recorded_fields, scalar_option, string)
 
 __all__ = [
     "AUTO_RATE",
     "ID_LENGTH",
+    "OPTION_SKIP",
     "PROTOCOLS",
+    "SPECIMENS",
     "SyntheticSection",
     "ImageSection",
     "PointConfig",
@@ -89,6 +92,13 @@ __all__ = [
 
 #: hex digits of the SHA-256 that name a point's folder
 ID_LENGTH = 16
+#: the specimens a sweep builds from a section (hmadem.protocols.registry's names)
+SPECIMENS = ("rectangle", "disk")
+#: protocols a point may run: those of the registry whose specimen the sweep builds
+PROTOCOLS = tuple(n for n in registry.names() if registry.get(n).specimen in SPECIMENS)
+#: fields of a protocol's options class a point sets itself: the plate speed comes from
+#: the point's ``loading_rate_m_s``; ``progress`` is not a parameter
+OPTION_SKIP = ("rate_m_s", "progress")
 #: ``loading_rate_m_s = "auto"``: the protocol chooses the plate speed (its default,
 #: adapted when the run fails its quasi-static check) and records how
 AUTO_RATE = "auto"
@@ -626,7 +636,7 @@ def _synth_options(options: dict[str, Any], fraction: float, seed: int,
 
 def _resolve_run(protocol: str, run: Mapping[str, Any]) -> dict[str, Any]:
     """Run options checked (and defaults filled in) by the protocol's options class."""
-    return dataclass_options(options_class(protocol), run, f"run ({protocol})",
+    return dataclass_options(registry.get(protocol).options, run, f"run ({protocol})",
                              skip=OPTION_SKIP)
 
 

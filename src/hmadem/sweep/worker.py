@@ -28,7 +28,7 @@ from typing import Callable
 
 from ..errors import HmademError, InputError
 from ..io import write_json
-from ..lmp.driver import mpi_rank
+from ..lmp.engine import mpi_rank
 from .point import execute_plan, finish_point, paper_point, prepare_point, run_point
 from .spec import point_from_dict
 from .store import (DEFAULT_RUNNER, DRY_RUNNER, EXIT_DONE, EXIT_FAILED, EXIT_SKIPPED, EXIT_USAGE,

@@ -8,7 +8,7 @@ from pathlib import Path
 import hmadem.sweep
 
 PACKAGE = Path(hmadem.sweep.__file__).parent
-ORDER = ["values", "dispatch", "spec", "store", "point", "worker", "execute", "refit"]
+ORDER = ["values", "spec", "store", "point", "worker", "execute", "refit"]
 #: what may be imported inside a function: heavy third-party modules
 LATE = {"pandas", "tqdm", "dask", "lammps", "matplotlib"}
 

@@ -5,11 +5,13 @@ facts, how the rate was chosen) in the store: it never rewrites what the protoco
 wrote."""
 
 import json
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
+from hmadem.protocols import registry
 from hmadem.sweep import point
 from hmadem.sweep.spec import parse_spec
 
@@ -32,7 +34,8 @@ def protocol(monkeypatch):
         (Path(run_dir) / "results.json").write_text('{"modulus_pa": 1.5e9, "note": "as written"}')
         return SimpleNamespace(extra={"rate_choice": {"attempts": [{}, {}], "rate_m_s": 0.001}})
 
-    monkeypatch.setattr(point, "run_function", lambda name: run)
+    real = registry.get
+    monkeypatch.setattr(registry, "get", lambda name: replace(real(name), run=run))
     return calls
 
 
