@@ -5,7 +5,6 @@ NaN / Infinity in model.json, rc 0)."""
 import json
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +17,7 @@ from probes import one_line_error
 
 pytestmark = pytest.mark.robustness
 
-LIBRARY = Path(__file__).parents[2] / "src" / "hmadem" / "data" / "materials.toml"
+from datafiles import MATERIALS_TOML as LIBRARY
 
 # (material, line of the library, replacement)
 HUGE = {
@@ -131,15 +130,14 @@ def test_json_never_holds_nan_or_infinity(tmp_path, value):
     assert d["e"] == [None, 1.0]
 
 
-def test_the_umask_is_read_without_being_changed(tmp_path):
+def test_the_umask_is_never_changed(tmp_path):
     import os
     import threading
 
-    from hmadem.io import _umask, atomic_file
+    from hmadem.io import atomic_file
 
     old = os.umask(0o027)
     try:
-        assert _umask() == 0o027
         errors = []
 
         def make(i):  # files made by other threads meanwhile keep the process umask
@@ -159,5 +157,6 @@ def test_the_umask_is_read_without_being_changed(tmp_path):
             t.join()
         assert not errors
         assert (tmp_path / "a0").stat().st_mode & 0o777 == 0o640
+        assert os.umask(0o027) == 0o027
     finally:
         os.umask(old)

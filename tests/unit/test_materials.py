@@ -68,16 +68,16 @@ def test_user_toml_adds_materials(tmp_path):
     "change, message",
     [
         ({"elastic_modulus_mpa": None}, "missing field elastic_modulus"),
-        ({"elastic_modulus_mpa": float("nan")}, "must be finite"),
-        ({"elastic_modulus_mpa": -5}, "elastic_modulus must be positive"),
-        ({"tensile_strength_kpa": 0}, "tensile_strength must be positive"),
-        ({"compressive_strength_mpa": -1}, "compressive_strength must be positive"),
+        ({"elastic_modulus_mpa": float("nan")}, "must be a finite number"),
+        ({"elastic_modulus_mpa": -5}, "elastic_modulus must be a positive number"),
+        ({"tensile_strength_kpa": 0}, "tensile_strength must be a positive number"),
+        ({"compressive_strength_mpa": -1}, "compressive_strength must be a positive number"),
         ({"poisson_ratio": 0.6}, "poisson_ratio must be in (-1, 0.5]"),
         ({"poisson_ratio": -1.0}, "poisson_ratio must be in (-1, 0.5]"),
         ({"poisson_ratio": None}, "missing field poisson_ratio"),
-        ({"density_kg_m3": 0}, "density_kg_m3 must be positive"),
+        ({"density_kg_m3": 0}, "density_kg_m3 must be a positive number"),
         ({"kind": "rock"}, "kind must be 'aggregate' or 'matrix'"),
-        ({"elastic_modulus_mpa": "big"}, "must be a number"),
+        ({"elastic_modulus_mpa": "big"}, "must be a finite number"),
         ({"elastic_modulus_furlongs": 3}, "unknown field"),
         ({"elastic_modulus_kpa": 5}, "give elastic_modulus once"),
     ],
@@ -128,3 +128,14 @@ def test_with_modulus_copies():
     hot = neat.with_modulus(1.2e9)
     assert hot.elastic_modulus == 1.2e9 and neat.elastic_modulus == 391e6
     assert math.isclose(hot.shear_modulus, 1.2e9 / 3)
+
+
+def test_unit_suffixes_are_parsed_in_one_place():
+    from hmadem.units import LENGTH_UNITS, PRESSURE_UNITS, split_unit
+
+    assert split_unit("elastic_modulus_mpa", PRESSURE_UNITS) == ("elastic_modulus", 1e6)
+    assert split_unit("tensile_strength_kpa", PRESSURE_UNITS) == ("tensile_strength", 1e3)
+    assert split_unit("dv_front_mm", LENGTH_UNITS) == ("dv_front", 1e-3)
+    assert split_unit("elastic_modulus", PRESSURE_UNITS) is None
+    assert split_unit("_mpa", PRESSURE_UNITS) is None
+    assert split_unit("elastic_modulus_MPa", PRESSURE_UNITS) is None  # suffixes are lower case

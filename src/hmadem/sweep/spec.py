@@ -60,7 +60,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from ..errors import HmademError, InputError, MaterialError, UnsafeStringError
-from ..image.io import file_sha256
+from ..io import file_sha256
 from ..image.segment import SegmentParams
 from ..image.synth import SynthParams
 from ..lmp.coeffs import CoeffOptions

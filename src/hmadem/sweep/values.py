@@ -15,6 +15,7 @@ from dataclasses import fields
 from typing import Any, Iterable, Mapping
 
 from ..errors import HmademError, InputError, UnsafeStringError
+from ..io import plain
 from ..safety import check_token
 
 __all__ = [
@@ -39,18 +40,6 @@ def frozen(d: Mapping[str, Any]) -> Mapping[str, Any]:
     return types.MappingProxyType({k: frozen(v) if isinstance(v, Mapping) else
                                    (tuple(v) if isinstance(v, list) else v)
                                    for k, v in d.items()})
-
-
-def plain(v: Any) -> Any:
-    """Frozen/immutable containers back to plain JSON values."""
-    if isinstance(v, Mapping):
-        return {k: plain(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [plain(x) for x in v]
-    if isinstance(v, float) and v == 0.0:
-        return 0.0  # -0.0 and 0.0 are one value
-    return v
-
 
 
 def check_keys(d: Mapping[str, Any], allowed: Iterable[str], where: str, what: str) -> None:

@@ -19,7 +19,7 @@ from hmadem.lmp.folder import ModelFolder, write_model
 from hmadem.materials import load_library
 from hmadem.micro import MicroOptions, mixture_micro, scaled
 
-DATA = Path(__file__).parents[2] / "data" / "assembly"
+from datafiles import BLOCK_6X10
 MM = 1e-3
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -28,7 +28,7 @@ PNG = b"\x89PNG\r\n\x1a\n"
 def model():
     mix = load_library().mixture("ac5_neat")
     micro = mixture_micro(mix, MicroOptions(radius=0.5 * MM))
-    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    labels = np.loadtxt(BLOCK_6X10, dtype=np.uint8)
     asm = assemble(labels, 1 * MM, radius=0.5 * MM, density=density_from_micro(micro))
     return mix, micro, asm
 
@@ -227,7 +227,7 @@ def mix():
 
 
 def test_build_model_section_with_calibration(mix, tmp_path):
-    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    labels = np.loadtxt(BLOCK_6X10, dtype=np.uint8)
     scales = {"aggregate": (0.5, 2.0), "matrix": (0.8, 1.0, 0.5)}
     opts = BuildOptions.of(radius_m=0.5 * MM, figure=False, bond_model="pfc")
     f = build_model(tmp_path / "m", Section(labels, 1 * MM, provenance={"input": {"kind": "t"}}),
@@ -262,7 +262,7 @@ def test_build_model_single_phase_and_bundled_calibration(mix, tmp_path):
 
 
 def test_build_model_bad_inputs_write_nothing(mix, tmp_path):
-    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    labels = np.loadtxt(BLOCK_6X10, dtype=np.uint8)
     sec = Section(labels, 1 * MM)
     with pytest.raises(InputError, match="unknown option"):
         BuildOptions.of(radius_m=0.5 * MM, colour="red")
