@@ -35,7 +35,8 @@ from ..assembly.build import (AssembleOptions, assemble, density_from_micro, sin
 from ..assembly.model import Assembly
 from ..calibration import mixture_scales
 from ..errors import InputError
-from ..image.io import file_sha256, read_section, resolve_scale
+from ..image.io import read_section, resolve_scale
+from ..io import file_sha256
 from ..image.segment import SegmentParams, segment
 from ..image.synth import SynthParams, synthesize
 from ..materials import Mixture
