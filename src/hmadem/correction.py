@@ -31,7 +31,7 @@ from typing import Any, Mapping, NamedTuple
 import numpy as np
 
 from .errors import InputError
-from .lab import _arr, _first_bad, _out, _positive
+from .lab.checks import as_array, as_output, first_bad, positive_array
 from .units import KPA, MPA
 
 #: aggregate volume fraction of the paper's mixtures (V_o)
@@ -49,13 +49,13 @@ CNF_PERCENT: dict[str, float] = {"neat": 0.0, "1.5% CNF": 1.5, "6.5% CNF": 6.5}
 
 
 def _fraction(func: str, name: str, value: Any, *, open_low: bool) -> np.ndarray:
-    a = _arr(func, name, value)
+    a = as_array(func, name, value)
     bad = (a <= 0) if open_low else (a < 0)
     bad = bad | (a > 1)
     if np.any(bad):
         rng = "(0, 1]" if open_low else "[0, 1]"
         raise InputError(
-            f"{func}(): {name} must be a volume fraction in {rng}, got {_first_bad(value, bad)}"
+            f"{func}(): {name} must be a volume fraction in {rng}, got {first_bad(value, bad)}"
         )
     return a
 
@@ -81,14 +81,14 @@ def modulus_eq18(
     result back to Pa. ``v_i``: aggregate volume fraction in [0, 1].
     """
     func = "modulus_eq18"
-    e = _positive(func, "e_am_pa", e_am_pa)
+    e = positive_array(func, "e_am_pa", e_am_pa)
     v = _fraction(func, "v_i", v_i, open_low=False)
     a = _coef(func, "a", a)
     b = _coef(func, "b", b)
     c = _coef(func, "c", c)
     if a <= 0:
         raise InputError(f"{func}(): a must be positive, got {a!r}")
-    return _out(a * (e / MPA) ** b * np.exp(c * v) * MPA)
+    return as_output(a * (e / MPA) ** b * np.exp(c * v) * MPA)
 
 
 def modulus_cf(v_i: Any, v_o: float = V_O, c: float = 3.909) -> float | np.ndarray:
@@ -97,15 +97,15 @@ def modulus_cf(v_i: Any, v_o: float = V_O, c: float = 3.909) -> float | np.ndarr
     v = _fraction(func, "v_i", v_i, open_low=False)
     vo = _fraction(func, "v_o", v_o, open_low=False)
     c = _coef(func, "c", c)
-    return _out(np.exp(c * (vo - v)))
+    return as_output(np.exp(c * (vo - v)))
 
 
 def corrected_modulus(
     e_i: Any, v_i: Any, v_o: float = V_O, c: float = 3.909
 ) -> float | np.ndarray:
     """E_c* = CF E_i*, Eq. 20 (same unit as ``e_i``; SI Pa in hmadem)."""
-    e = _positive("corrected_modulus", "e_i", e_i)
-    return _out(modulus_cf(v_i, v_o, c) * e)
+    e = positive_array("corrected_modulus", "e_i", e_i)
+    return as_output(modulus_cf(v_i, v_o, c) * e)
 
 
 # ------------------------------------------------------------------ Eqs. 21-22
@@ -127,18 +127,18 @@ def strength_eq21(
     ``cnf_percent``: CNF dosage in percent (0, 1.5, 6.5 in the paper).
     """
     func = "strength_eq21"
-    e = _positive(func, "e_am_pa", e_am_pa)
+    e = positive_array(func, "e_am_pa", e_am_pa)
     v = _fraction(func, "v_i", v_i, open_low=True)
-    cnf = _arr(func, "cnf_percent", cnf_percent)
+    cnf = as_array(func, "cnf_percent", cnf_percent)
     if np.any(cnf < 0):
         raise InputError(
-            f"{func}(): cnf_percent must be >= 0, got {_first_bad(cnf_percent, cnf < 0)}"
+            f"{func}(): cnf_percent must be >= 0, got {first_bad(cnf_percent, cnf < 0)}"
         )
     a = _coef(func, "a", a)
     if a <= 0:
         raise InputError(f"{func}(): a must be positive, got {a!r}")
     b, c, d = (_coef(func, n, x) for n, x in (("b", b), ("c", c), ("d", d)))
-    return _out(a * (e / MPA) ** b * v**c * np.exp(d * cnf) * KPA)
+    return as_output(a * (e / MPA) ** b * v**c * np.exp(d * cnf) * KPA)
 
 
 def strength_cf(v_i: Any, v_o: float = V_O, c: float = 0.655) -> float | np.ndarray:
@@ -147,15 +147,15 @@ def strength_cf(v_i: Any, v_o: float = V_O, c: float = 0.655) -> float | np.ndar
     v = _fraction(func, "v_i", v_i, open_low=True)
     vo = _fraction(func, "v_o", v_o, open_low=True)
     c = _coef(func, "c", c)
-    return _out((vo / v) ** c)
+    return as_output((vo / v) ** c)
 
 
 def corrected_strength(
     s_i: Any, v_i: Any, v_o: float = V_O, c: float = 0.655
 ) -> float | np.ndarray:
     """S_c = (V_o / V_i)^c S_i, Eq. 22 (same unit as ``s_i``; SI Pa in hmadem)."""
-    s = _positive("corrected_strength", "s_i", s_i)
-    return _out(strength_cf(v_i, v_o, c) * s)
+    s = positive_array("corrected_strength", "s_i", s_i)
+    return as_output(strength_cf(v_i, v_o, c) * s)
 
 
 # ---------------------------------------------------------------------- fitting
@@ -346,10 +346,10 @@ def voigt_reuss_bounds(e1: Any, e2: Any, v2: Any) -> Bounds:
     one is E(K_Voigt, G_Voigt)).
     """
     func = "voigt_reuss_bounds"
-    a = _positive(func, "e1", e1)
-    b = _positive(func, "e2", e2)
+    a = positive_array(func, "e1", e1)
+    b = positive_array(func, "e2", e2)
     f = _fraction(func, "v2", v2, open_low=False)
-    return Bounds(_out(1.0 / ((1 - f) / a + f / b)), _out((1 - f) * a + f * b))
+    return Bounds(as_output(1.0 / ((1 - f) / a + f / b)), as_output((1 - f) * a + f * b))
 
 
 def _dim(func: str, dim: Any) -> int:
@@ -367,16 +367,16 @@ def e_nu_to_k_g(e: Any, nu: Any, dim: int = 3) -> tuple[Any, Any]:
     """
     func = "e_nu_to_k_g"
     dim = _dim(func, dim)
-    ee = _positive(func, "e", e)
-    n = _arr(func, "nu", nu)
+    ee = positive_array(func, "e", e)
+    n = as_array(func, "nu", nu)
     hi = 0.5 if dim == 3 else 1.0
     bad = (n <= -1) | (n >= hi)
     if np.any(bad):
         raise InputError(
-            f"{func}(): nu must be in (-1, {hi}) for dim={dim}, got {_first_bad(nu, bad)}"
+            f"{func}(): nu must be in (-1, {hi}) for dim={dim}, got {first_bad(nu, bad)}"
         )
     k = ee / (3 * (1 - 2 * n)) if dim == 3 else ee / (2 * (1 - n))
-    return _out(k), _out(ee / (2 * (1 + n)))
+    return as_output(k), as_output(ee / (2 * (1 + n)))
 
 
 def k_g_to_e_nu(k: Any, g: Any, dim: int = 3) -> tuple[Any, Any]:
@@ -387,11 +387,11 @@ def k_g_to_e_nu(k: Any, g: Any, dim: int = 3) -> tuple[Any, Any]:
     """
     func = "k_g_to_e_nu"
     dim = _dim(func, dim)
-    kk = _positive(func, "k", k)
-    gg = _positive(func, "g", g)
+    kk = positive_array(func, "k", k)
+    gg = positive_array(func, "g", g)
     if dim == 3:
-        return _out(9 * kk * gg / (3 * kk + gg)), _out((3 * kk - 2 * gg) / (2 * (3 * kk + gg)))
-    return _out(4 * kk * gg / (kk + gg)), _out((kk - gg) / (kk + gg))
+        return as_output(9 * kk * gg / (3 * kk + gg)), as_output((3 * kk - 2 * gg) / (2 * (3 * kk + gg)))
+    return as_output(4 * kk * gg / (kk + gg)), as_output((kk - gg) / (kk + gg))
 
 
 def _hs_one(k1, g1, k2, g2, f2, km, gm, dim):
@@ -420,14 +420,14 @@ def hashin_shtrikman_bounds(
     """
     func = "hashin_shtrikman_bounds"
     dim = _dim(func, dim)
-    k1a, g1a = _positive(func, "k1", k1), _positive(func, "g1", g1)
-    k2a, g2a = _positive(func, "k2", k2), _positive(func, "g2", g2)
+    k1a, g1a = positive_array(func, "k1", k1), positive_array(func, "g1", g1)
+    k2a, g2a = positive_array(func, "k2", k2), positive_array(func, "g2", g2)
     f = _fraction(func, "v2", v2, open_low=False)
     kl, gl = _hs_one(k1a, g1a, k2a, g2a, f, np.minimum(k1a, k2a), np.minimum(g1a, g2a), dim)
     ku, gu = _hs_one(k1a, g1a, k2a, g2a, f, np.maximum(k1a, k2a), np.maximum(g1a, g2a), dim)
     el, _ = k_g_to_e_nu(kl, gl, dim)
     eu, _ = k_g_to_e_nu(ku, gu, dim)
-    return HSBounds(_out(kl), _out(ku), _out(gl), _out(gu), el, eu)
+    return HSBounds(as_output(kl), as_output(ku), as_output(gl), as_output(gu), el, eu)
 
 
 def hashin_shtrikman_e_bounds(

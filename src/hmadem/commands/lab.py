@@ -16,7 +16,11 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from .. import lab
 from ..errors import InputError
+from ..lab import KIM_150MM, idt_coefficients
+from ..units import KPA, MM, MPA, UM
+from ._common import emit_json
 
 _STRENGTH_HELP = {
     "its": "indirect tensile strength 2P/(pi D t), Eq. 2",
@@ -121,8 +125,6 @@ def _mode(args: argparse.Namespace, summary: dict[str, Any], what: str) -> bool:
 
 
 def _coefficients(args: argparse.Namespace):
-    from ..lab import KIM_150MM, idt_coefficients
-    from ..units import MM
 
     geom = (args.strip_width_mm * MM, args.diameter_mm * MM, args.gauge_mm * MM)
     preset = (KIM_150MM.strip_width_m, KIM_150MM.diameter_m, KIM_150MM.gauge_m)
@@ -132,9 +134,6 @@ def _coefficients(args: argparse.Namespace):
 
 
 def _cmd_idt(args: argparse.Namespace) -> int:
-    from .. import lab
-    from ..units import MM, MPA, UM
-    from ._common import emit_json
 
     p_n = _load_n(args)
     summary = {"load_kn": p_n, "dv_mm": args.dv_mm, "dh_mm": args.dh_mm}
@@ -193,7 +192,6 @@ def _cmd_idt(args: argparse.Namespace) -> int:
 
 
 def _print_geometry(coeffs) -> None:
-    from ..units import MM
 
     print(f"  geometry: strip {coeffs.strip_width_m / MM:g} mm, "
           f"diameter {coeffs.diameter_m / MM:g} mm, gauge {coeffs.gauge_m / MM:g} mm")
@@ -206,9 +204,6 @@ def _strain_note(microstrain: float) -> None:
 
 
 def _cmd_strength(args: argparse.Namespace) -> int:
-    from .. import lab
-    from ..units import KPA, MM
-    from ._common import emit_json
 
     kind = args.kind
     p_n = _load_n(args)
@@ -237,3 +232,6 @@ def _cmd_strength(args: argparse.Namespace) -> int:
         parts.append(f"A = {res.area_m2 / MM / MM:.5g} mm^2")
     print("  " + ", ".join(parts))
     return 0
+
+
+__all__ = ["register"]
