@@ -18,7 +18,9 @@ Eqs. 18 and 21 all need the reverse (1.5 % CNF = 679, 6.5 % CNF = 472 MPa). The 
 show this; :data:`E_AM_1HZ_PA` holds the consistent values.
 
 :func:`fit_modulus_relation` and :func:`fit_strength_relation` refit the two relations
-by linear least squares in log space; :func:`voigt_reuss_bounds` and
+by linear least squares in log space, :func:`fit_fraction_exponent` and
+:func:`fit_fraction_power` their dependence on V_i alone (Fig. 9, the exponents c of
+Eqs. 20 and 22); :func:`voigt_reuss_bounds` and
 :func:`hashin_shtrikman_bounds` give the two-phase bounds of Fig. 8.
 """
 
@@ -315,6 +317,43 @@ def fit_strength_relation(df: Any) -> FitResult:
     )
 
 
+class FractionFit(NamedTuple):
+    """The dependence on V_i alone at fixed E*_AM: ``c`` the exponent, ``a`` the
+    prefactor (in the unit of the values fitted), ``n`` the points."""
+
+    c: float
+    a: float
+    n: int
+
+
+def _fraction_fit(func: str, x: np.ndarray, y: Any) -> FractionFit:
+    v = positive_array(func, "values", y).ravel()
+    if v.shape != x.shape:
+        raise InputError(f"{func}(): v_i and values must have the same length, got {x.size} and {v.size}")
+    if np.unique(x).size < 2:
+        raise InputError(f"{func}(): at least 2 distinct aggregate fractions are needed, "
+                         f"got {np.unique(x).size}")
+    design = np.column_stack([np.ones_like(x), x])
+    (ln_a, c), *_ = np.linalg.lstsq(design, np.log(v), rcond=None)
+    return FractionFit(float(c), float(math.exp(ln_a)), int(x.size))
+
+
+def fit_fraction_exponent(v_i: Any, values: Any) -> FractionFit:
+    """Eq. 18's form in V_i alone (Fig. 9): values = a exp(c V_i), by least squares on
+    ln(values); the paper's c is 3.909 (the exponent of Eqs. 19-20). ``v_i``: volume
+    fractions in [0, 1]; ``values``: positive moduli (any unit; ``a`` is in it)."""
+    x = _fraction("fit_fraction_exponent", "v_i", v_i, open_low=False).ravel()
+    return _fraction_fit("fit_fraction_exponent", x, values)
+
+
+def fit_fraction_power(v_i: Any, values: Any) -> FractionFit:
+    """Eq. 21's form in V_i alone: values = a V_i^c, by least squares on ln(values)
+    against ln(V_i); the paper's c is 0.655 (the exponent of Eq. 22). ``v_i`` in (0, 1];
+    ``values``: positive strengths (any unit; ``a`` is in it)."""
+    x = _fraction("fit_fraction_power", "v_i", v_i, open_low=True).ravel()
+    return _fraction_fit("fit_fraction_power", np.log(x), values)
+
+
 # ----------------------------------------------------------------------- bounds
 
 
@@ -445,11 +484,14 @@ __all__ = [
     "CNF_PERCENT",
     "E_AM_1HZ_PA",
     "FitResult",
+    "FractionFit",
     "HSBounds",
     "V_O",
     "corrected_modulus",
     "corrected_strength",
     "e_nu_to_k_g",
+    "fit_fraction_exponent",
+    "fit_fraction_power",
     "fit_modulus_relation",
     "fit_strength_relation",
     "hashin_shtrikman_bounds",

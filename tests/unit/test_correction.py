@@ -293,3 +293,33 @@ def test_bounds_bad_input():
         voigt_reuss_bounds(1.0, 2.0, 1.5)
     with pytest.raises(InputError, match=r"hashin_shtrikman_bounds\(\): g2 must be positive"):
         hashin_shtrikman_bounds(1, 1, 2, -2, 0.5)
+
+
+# ------------------------------------------------------------ V_i-only fits (Fig. 9)
+
+
+def test_fraction_exponent_recovers_eq18_c_and_prefactor():
+    from hmadem.correction import fit_fraction_exponent, modulus_eq18
+
+    v = np.array([0.4, 0.5, 0.6])
+    e = modulus_eq18(391e6, v)  # exp(3.909 V) at fixed E*_AM
+    fit = fit_fraction_exponent(v, e)
+    assert fit.c == pytest.approx(3.909, rel=1e-10) and fit.n == 3
+    assert fit.a == pytest.approx(1.983 * 391 ** 0.787 * 1e6, rel=1e-10)
+    # two distinct fractions are enough (an exact line), one is not
+    assert fit_fraction_exponent(v[:2], e[:2]).c == pytest.approx(3.909, rel=1e-10)
+    with pytest.raises(InputError, match="at least 2 distinct aggregate fractions"):
+        fit_fraction_exponent([0.5, 0.5], [1e9, 1.1e9])
+    with pytest.raises(InputError, match="values must be positive"):
+        fit_fraction_exponent([0.4, 0.5], [1e9, -1.0])
+
+
+def test_fraction_power_recovers_eq21_c():
+    from hmadem.correction import fit_fraction_power, strength_eq21
+
+    v = np.array([0.4, 0.5, 0.6])
+    s = strength_eq21(391e6, v, 1.5)
+    fit = fit_fraction_power(v, s)
+    assert fit.c == pytest.approx(0.655, rel=1e-10)
+    with pytest.raises(InputError, match=r"v_i must be a volume fraction in \(0, 1\]"):
+        fit_fraction_power([0.0, 0.5], [1.0, 2.0])

@@ -192,7 +192,6 @@ def _cmd_idt(args: argparse.Namespace) -> int:
 
 
 def _print_geometry(coeffs) -> None:
-
     print(f"  geometry: strip {coeffs.strip_width_m / MM:g} mm, "
           f"diameter {coeffs.diameter_m / MM:g} mm, gauge {coeffs.gauge_m / MM:g} mm")
     print(f"  coefficients: {coeffs.source}")

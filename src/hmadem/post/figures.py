@@ -33,6 +33,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..correction import fit_fraction_exponent
 from ..errors import InputError
 from ..units import MICROSTRAIN, MM, MPA
 
@@ -344,8 +345,9 @@ def modulus_vs_fraction(v_i: Any, modulus_pa: Any, *, groups: Any = None, fit: b
 
     v_i: aggregate area fraction of each model (-); modulus_pa: its modulus (Pa);
     groups: optional label per point (e.g. mixture and frequency). fit: draw
-    E = A exp(c V_i) fitted per group by least squares in log space (Eq. 18's form;
-    the paper found c = 3.909) when a group has >= 2 distinct V_i. v_o: mark V_o.
+    E = A exp(c V_i) fitted per group by
+    :func:`hmadem.correction.fit_fraction_exponent` (Eq. 18's form; the paper found
+    c = 3.909) when a group has >= 2 distinct V_i. v_o: mark V_o.
     """
     v = np.asarray(v_i, float)
     e = np.asarray(modulus_pa, float)
@@ -359,9 +361,9 @@ def modulus_vs_fraction(v_i: Any, modulus_pa: Any, *, groups: Any = None, fit: b
         pts = ax.plot(v[m], e[m] / MPA, "o", ms=6, label=name)[0]
         ok = m & (e > 0) & np.isfinite(e)
         if fit and len(np.unique(v[ok])) >= 2:
-            c, ln_a = np.polyfit(v[ok], np.log(e[ok]), 1)
+            c, a, _ = fit_fraction_exponent(v[ok], e[ok])
             xx = np.linspace(v[ok].min(), v[ok].max(), 50)
-            ax.plot(xx, np.exp(ln_a + c * xx) / MPA, "-", color=pts.get_color(), lw=1,
+            ax.plot(xx, a * np.exp(c * xx) / MPA, "-", color=pts.get_color(), lw=1,
                     label=f"{name}: exp fit, c = {c:.3g}")
     if v_o is not None:
         ax.axvline(v_o, color="0.5", ls=":", lw=1, label=f"V_o = {v_o:g}")
