@@ -11,6 +11,11 @@ predicted, bounds) and the checks of every run.
 - :func:`run_report`    RunDir -> HTML string
 - :func:`batch_report`  RunDirs -> HTML string
 - :func:`write_report`  one or more run folders -> the HTML file (batch when > 1)
+
+The building blocks, for other reports (the reproduction's): :func:`html_page` (the
+page shell and its CSS), :func:`figure_img` / :func:`png_img` (an embedded PNG),
+:func:`rows_table` / :func:`cell` (a table of dicts), :func:`verdict_cell`,
+:func:`escape`.
 """
 
 from __future__ import annotations
@@ -25,9 +30,13 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+from .. import __version__
 from ..errors import InputError
+from ..io import atomic_file
 from ..units import MICROSTRAIN, MPA
+from .figures import figure_bytes
 from .run import RunDir, open_run
+from .summary import batch_figures, run_figures, summarize_run
 
 _CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:2em auto;
@@ -92,7 +101,8 @@ _FIG_CAPTIONS = {
 }
 
 
-def _e(v: Any) -> str:
+def escape(v: Any) -> str:
+    """``v`` as text safe inside HTML (quotes escaped too)."""
     return html.escape(str(v), quote=True)
 
 
@@ -108,22 +118,54 @@ def _fmt(v: Any, scale: float = 1.0, fmt: str = ".4g") -> str:
         if fmt == "d":
             return f"{int(round(x)):d}"
         return format(x, fmt)
-    return _e(v)
+    return escape(v)
 
 
-def _img(fig, *, dpi: int = 100) -> str:
-    from .figures import figure_bytes
+def figure_img(fig, *, dpi: int = 100) -> str:
+    """A matplotlib Figure as an ``<img>`` tag holding its PNG (base64): no file."""
+    return png_img(figure_bytes(fig, "png", dpi=dpi))
 
-    data = base64.b64encode(figure_bytes(fig, "png", dpi=dpi)).decode("ascii")
-    return f'<img alt="figure" src="data:image/png;base64,{data}">'
+
+def png_img(png: bytes | str | os.PathLike, alt: str = "figure") -> str:
+    """PNG bytes (or a PNG file) as an ``<img>`` tag holding them (base64)."""
+    data = png if isinstance(png, bytes) else Path(png).read_bytes()
+    return f'<img alt="{escape(alt)}" src="data:image/png;base64,{base64.b64encode(data).decode("ascii")}">'
+
+
+def cell(value: Any, fmt: str | None = ".4g") -> str:
+    """One ``<td>``: a number in ``fmt`` (right-aligned; ``"pct"``: signed, one decimal),
+    text escaped, None or a non-finite number as a grey dash."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "<td class='num na'>-</td>"
+    if isinstance(value, bool) or fmt is None or not isinstance(value, (int, float)):
+        return f"<td>{escape(value)}</td>"
+    if fmt == "pct":
+        return f"<td class='num'>{value:+.1f}</td>"
+    return f"<td class='num'>{format(value, fmt)}</td>"
+
+
+def rows_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[tuple[str, str, str | None]]) -> str:
+    """An HTML table of ``rows`` (dicts); ``columns``: (key, header, format) with the
+    formats of :func:`cell`. Wrapped to scroll sideways when wide."""
+    head = "".join(f"<th>{escape(label)}</th>" for _, label, _ in columns)
+    body = "".join("<tr>" + "".join(cell(r.get(key), fmt) for key, _, fmt in columns) + "</tr>"
+                   for r in rows)
+    return f"<div class='wide'><table><tr>{head}</tr>{body}</table></div>"
+
+
+def verdict_cell(met: bool | None) -> str:
+    """A ``<td>`` saying MET (green), NOT MET (red) or not measured (None)."""
+    if met is None:
+        return "<td class='na'>not measured</td>"
+    return "<td class='pass'>MET</td>" if met else "<td class='fail'>NOT MET</td>"
 
 
 def _figures_html(figs: Mapping[str, Any], dpi: int) -> str:
     parts = []
     for name, fig in figs.items():
         cap = _FIG_CAPTIONS.get(name, name)
-        parts.append(f'<figure id="fig-{_e(name)}">{_img(fig, dpi=dpi)}'
-                     f"<figcaption>{_e(cap)}</figcaption></figure>")
+        parts.append(f'<figure id="fig-{escape(name)}">{figure_img(fig, dpi=dpi)}'
+                     f"<figcaption>{escape(cap)}</figcaption></figure>")
     return "\n".join(parts) or '<p class="na">no figures (the run folder lacks the files)</p>'
 
 
@@ -137,10 +179,10 @@ def _kv_table(d: Mapping[str, Any], *, skip: Iterable[str] = ()) -> str:
             v = json.dumps(v, default=str)
             if len(v) > 160:
                 v = v[:157] + "..."
-            cell = f"<code>{_e(v)}</code>"
+            cell = f"<code>{escape(v)}</code>"
         else:
-            cell = _fmt(v) if isinstance(v, (int, float)) else _e(v)
-        rows.append(f"<tr><th>{_e(k)}</th><td>{cell}</td></tr>")
+            cell = _fmt(v) if isinstance(v, (int, float)) else escape(v)
+        rows.append(f"<tr><th>{escape(k)}</th><td>{cell}</td></tr>")
     return "<table>" + "".join(rows) + "</table>" if rows else '<p class="na">none</p>'
 
 
@@ -150,10 +192,10 @@ def _checks_table(checks: Sequence[Mapping[str, Any]]) -> str:
     rows = ["<tr><th>check</th><th>value</th><th>limit</th><th>result</th><th>what</th></tr>"]
     for c in checks:
         cls = "pass" if c["passed"] else "fail"
-        rows.append(f"<tr><td>{_e(c['name'])}</td><td class='num'>{_fmt(c['value'], 1, '.3g')}</td>"
+        rows.append(f"<tr><td>{escape(c['name'])}</td><td class='num'>{_fmt(c['value'], 1, '.3g')}</td>"
                     f"<td class='num'>&le; {_fmt(c['limit'], 1, '.3g')}</td>"
                     f"<td class='{cls}'>{'PASS' if c['passed'] else 'FAIL'}</td>"
-                    f"<td>{_e(c['what'])}</td></tr>")
+                    f"<td>{escape(c['what'])}</td></tr>")
     return "<table>" + "".join(rows) + "</table>"
 
 
@@ -161,8 +203,8 @@ def _headline_table(s: Mapping[str, Any]) -> str:
     rows = ["<tr><th>quantity</th><th>value</th><th>unit</th></tr>"]
     for key, label, scale, unit, fmt in _HEADLINE:
         if key in s and s[key] is not None:
-            rows.append(f"<tr><td>{_e(label)}</td><td class='num'>{_fmt(s[key], scale, fmt)}</td>"
-                        f"<td>{_e(unit)}</td></tr>")
+            rows.append(f"<tr><td>{escape(label)}</td><td class='num'>{_fmt(s[key], scale, fmt)}</td>"
+                        f"<td>{escape(unit)}</td></tr>")
     if "tangent_window" in s:
         lo, hi = s["tangent_window"]
         rows.append(f"<tr><td>tangent-fit window</td><td class='num'>{lo / MICROSTRAIN:.0f} - "
@@ -176,54 +218,51 @@ def _force_table(s: Mapping[str, Any]) -> str:
         return ""
     keys = ["n", "n_compressive", "n_tensile", "mean_abs_n", "std_n", "max_compressive_n",
             "max_tensile_n", "abs_p50_n", "abs_p90_n", "abs_p99_n"]
-    rows = ["<tr><th>statistic</th>" + "".join(f"<th>{_e(k.split('_')[0])}s</th>" for k in kinds) + "</tr>"]
+    rows = ["<tr><th>statistic</th>" + "".join(f"<th>{escape(k.split('_')[0])}s</th>" for k in kinds) + "</tr>"]
     for key in keys:
         unit = " (N)" if key.endswith("_n") and key not in ("n",) else ""
-        rows.append(f"<tr><td>{_e(key)}{unit}</td>" + "".join(
+        rows.append(f"<tr><td>{escape(key)}{unit}</td>" + "".join(
             f"<td class='num'>{_fmt(s[k].get(key), 1, '.4g')}</td>" for k in kinds) + "</tr>")
     step = s.get("force_frame_step")
-    return (f"<h3>Pair forces at step {_e(step)}</h3>" if step is not None else "") + \
+    return (f"<h3>Pair forces at step {escape(step)}</h3>" if step is not None else "") + \
         "<table>" + "".join(rows) + "</table>"
 
 
 def _provenance(runs: Sequence[RunDir]) -> str:
-    from .. import __version__
-
     vers = {"hmadem": __version__, "python": platform.python_version()}
     for mod in ("numpy", "pandas", "matplotlib", "MDAnalysis"):
         try:
             vers[mod] = __import__(mod).__version__
         except Exception:  # pragma: no cover - optional
             pass
-    rows = [f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in vers.items()]
+    rows = [f"<tr><th>{escape(k)}</th><td>{escape(v)}</td></tr>" for k, v in vers.items()]
     rows.append(f"<tr><th>generated (UTC)</th><td>{datetime.now(timezone.utc).isoformat(timespec='seconds')}</td></tr>")
     out = ["<table>" + "".join(rows) + "</table>"]
     for r in runs:
         files = []
         for f in sorted(r.path.iterdir()):
             if f.is_file():
-                files.append(f"<tr><td>{_e(f.name)}</td><td class='num'>{f.stat().st_size:,}</td></tr>")
+                files.append(f"<tr><td>{escape(f.name)}</td><td class='num'>{f.stat().st_size:,}</td></tr>")
         lv = r.lammps_version()
-        out.append(f"<details><summary>files of {_e(r.path)}"
-                   f"{' &mdash; ' + _e(lv) if lv else ''}</summary>"
+        out.append(f"<details><summary>files of {escape(r.path)}"
+                   f"{' &mdash; ' + escape(lv) if lv else ''}</summary>"
                    f"<table><tr><th>file</th><th>bytes</th></tr>{''.join(files)}</table>"
-                   f"<p>model folder: {_e(r.model_dir) if r.model_dir else 'not found'}</p></details>")
+                   f"<p>model folder: {escape(r.model_dir) if r.model_dir else 'not found'}</p></details>")
     return "\n".join(out)
 
 
-def _page(title: str, body: str) -> str:
+def html_page(title: str, body: str) -> str:
+    """A complete HTML document around ``body``: the reports' page shell and inline CSS."""
     return (
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
         f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
-        f"<title>{_e(title)}</title><style>{_CSS}</style></head>\n<body>\n{body}\n</body></html>\n"
+        f"<title>{escape(title)}</title><style>{_CSS}</style></head>\n<body>\n{body}\n</body></html>\n"
     )
 
 
 def run_report(run: RunDir | str, *, summary: Mapping[str, Any] | None = None,
                lab: tuple | None = None, dpi: int = 100) -> str:
     """The HTML report of one run (see the module docstring)."""
-    from .summary import run_figures, summarize_run
-
     run = run if isinstance(run, RunDir) else open_run(run)
     s = dict(summary) if summary is not None else summarize_run(run)
     figs = run_figures(run, lab=lab, summary=s)
@@ -233,14 +272,14 @@ def run_report(run: RunDir | str, *, summary: Mapping[str, Any] | None = None,
                "<span class='na'>no quasi-static checks</span>")
     if s.get("complete") is False:
         verdict = ("<span class='fail'>&nbsp;INCOMPLETE RUN: "
-                   f"{_e(s.get('incomplete_reason', ''))}&nbsp;</span> " + verdict)
-    notes = "".join(f"<li>{_e(n)}</li>" for n in s.get("notes", []))
+                   f"{escape(s.get('incomplete_reason', ''))}&nbsp;</span> " + verdict)
+    notes = "".join(f"<li>{escape(n)}</li>" for n in s.get("notes", []))
     model = run.model
     model_short = {k: model[k] for k in ("radius_m", "thickness_m", "aggregate_fraction",
                                           "counts", "geometry", "materials") if k in model}
     body = f"""
-<h1>Virtual test report: {_e(run.name)}</h1>
-<p class="sub">protocol <b>{_e(s.get('protocol') or 'unknown')}</b> &middot; {_e(run.path)} &middot; {verdict}</p>
+<h1>Virtual test report: {escape(run.name)}</h1>
+<p class="sub">protocol <b>{escape(s.get('protocol') or 'unknown')}</b> &middot; {escape(run.path)} &middot; {verdict}</p>
 <h2>Headline results</h2>
 {_headline_table(s)}
 <h2>Quasi-static checks</h2>
@@ -255,13 +294,13 @@ def run_report(run: RunDir | str, *, summary: Mapping[str, Any] | None = None,
 {_kv_table(run.choices)}
 <h2>Model (model.json)</h2>
 {_kv_table(model_short)}
-<details><summary>full model sidecar</summary><pre>{_e(json.dumps(model, indent=1, default=str))}</pre></details>
+<details><summary>full model sidecar</summary><pre>{escape(json.dumps(model, indent=1, default=str))}</pre></details>
 <h2>Provenance</h2>
 {_provenance([run])}
-{('<details><summary>end of the LAMMPS log</summary><pre>' + _e(run.log_tail(25)) + '</pre></details>') if run.log_path() else ''}
+{('<details><summary>end of the LAMMPS log</summary><pre>' + escape(run.log_tail(25)) + '</pre></details>') if run.log_path() else ''}
 """
     _close(figs)
-    return _page(f"hmadem report: {run.name}", body)
+    return html_page(f"hmadem report: {run.name}", body)
 
 
 _BATCH_COLUMNS = [
@@ -287,8 +326,6 @@ def batch_report(runs: Sequence[RunDir | str], *, summaries: Sequence[Mapping[st
     per_run_figures: also each run's own figures (specimen, curve, cracks, force
     chains); default for batches of up to 4 runs.
     """
-    from .summary import batch_figures, run_figures, summarize_run
-
     rs = [r if isinstance(r, RunDir) else open_run(r) for r in runs]
     if not rs:
         raise InputError("batch_report(): no runs given")
@@ -300,7 +337,7 @@ def batch_report(runs: Sequence[RunDir | str], *, summaries: Sequence[Mapping[st
         except InputError:
             pass
     figs = batch_figures(ss, curves, quantity=quantity, lab=lab)
-    head = "".join(f"<th>{_e(lbl)}</th>" for _, lbl, *_ in _BATCH_COLUMNS)
+    head = "".join(f"<th>{escape(lbl)}</th>" for _, lbl, *_ in _BATCH_COLUMNS)
     rows = []
     for s in ss:
         cells = []
@@ -310,21 +347,21 @@ def batch_report(runs: Sequence[RunDir | str], *, summaries: Sequence[Mapping[st
                 cells.append("<td class='pass'>PASS</td>" if v else "<td class='fail'>FAIL</td>"
                              if v is False else "<td class='na'>-</td>")
             elif fmt is None:
-                cells.append(f"<td>{_e(v) if v is not None else '-'}</td>")
+                cells.append(f"<td>{escape(v) if v is not None else '-'}</td>")
             else:
                 cells.append(f"<td class='num'>{_fmt(v, scale, fmt)}</td>")
         rows.append("<tr>" + "".join(cells) + "</tr>")
     checks = []
     for s in ss:
-        checks.append(f"<h3>{_e(s['run'])}</h3>{_checks_table(s.get('checks', []))}")
+        checks.append(f"<h3>{escape(s['run'])}</h3>{_checks_table(s.get('checks', []))}")
         if s.get("notes"):
-            checks.append("<ul class='notes'>" + "".join(f"<li>{_e(n)}</li>" for n in s["notes"]) + "</ul>")
+            checks.append("<ul class='notes'>" + "".join(f"<li>{escape(n)}</li>" for n in s["notes"]) + "</ul>")
     n_ok = sum(1 for s in ss if s.get("quasi_static_ok"))
     detail = []
     if per_run_figures if per_run_figures is not None else len(rs) <= 4:
         for r, s in zip(rs, ss):
             rfigs = run_figures(r, lab=lab, summary=s)
-            detail.append(f"<h3>{_e(r.name)} ({_e(s.get('protocol') or '')})</h3>"
+            detail.append(f"<h3>{escape(r.name)} ({escape(s.get('protocol') or '')})</h3>"
                           + _figures_html(rfigs, dpi))
             _close(rfigs)
     body = f"""
@@ -341,7 +378,7 @@ def batch_report(runs: Sequence[RunDir | str], *, summaries: Sequence[Mapping[st
 {_provenance(rs)}
 """
     _close(figs)
-    return _page(f"hmadem batch report ({len(rs)} runs)", body)
+    return html_page(f"hmadem batch report ({len(rs)} runs)", body)
 
 
 def _close(figs: Mapping[str, Any]) -> None:
@@ -359,8 +396,6 @@ def write_report(runs: Sequence[str | os.PathLike | RunDir] | str | os.PathLike 
     folder for a batch. ``summaries``: precomputed :func:`summarize_run` dicts (one
     per run). Returns the path written (atomically).
     """
-    from ..io import atomic_file
-
     if isinstance(runs, (str, os.PathLike, RunDir)):
         runs = [runs]
     rs = [r if isinstance(r, RunDir) else open_run(r) for r in runs]
@@ -381,4 +416,5 @@ def write_report(runs: Sequence[str | os.PathLike | RunDir] | str | os.PathLike 
     return out
 
 
-__all__ = ["batch_report", "run_report", "write_report"]
+__all__ = ["batch_report", "cell", "escape", "figure_img", "html_page", "png_img", "rows_table",
+           "run_report", "verdict_cell", "write_report"]

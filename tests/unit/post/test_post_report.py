@@ -117,3 +117,30 @@ def test_report_screenshot_is_not_blank(tiny_html, tmp_path):
     assert 0.01 < np.mean(img < 128) < 0.5  # dark ink on a white page
     # the first figure (stress-strain) sits in the lower part of a 1800 px screen
     assert img[900:, :].std() > 20
+
+
+def test_public_building_blocks_make_a_self_contained_page(tmp_path):
+    import base64
+    import re
+
+    from matplotlib.figure import Figure
+
+    from hmadem.post.report import cell, figure_img, html_page, png_img, rows_table, verdict_cell
+
+    rows = [{"mix": "a<b", "e": 1234.5678, "d": -3.14159, "ok": True}, {"mix": "c", "e": None, "d": float("nan")}]
+    t = rows_table(rows, [("mix", "mixture", None), ("e", "E (MPa)", ".4g"), ("d", "diff (%)", "pct"),
+                          ("ok", "ok", None)])
+    assert "<th>E (MPa)</th>" in t and "a&lt;b" in t and "<td class='num'>1235</td>" in t
+    assert "<td class='num'>-3.1</td>" in t and t.count("<td class='num na'>-</td>") == 3
+    assert cell(True) == "<td>True</td>" and "NOT MET" in verdict_cell(False)
+    assert "not measured" in verdict_cell(None) and "MET" in verdict_cell(True)
+    fig = Figure()
+    fig.add_subplot().plot([0, 1], [0, 1])
+    img = figure_img(fig, dpi=40)
+    png = tmp_path / "x.png"
+    png.write_bytes(base64.b64decode(re.search(r"base64,([^\"']+)", img).group(1)))
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert png_img(png, alt="model") .startswith('<img alt="model" src="data:image/png;base64,')
+    page = html_page("t & u", t + img)
+    assert page.startswith("<!DOCTYPE html>") and "<title>t &amp; u</title>" in page and "<style>" in page
+    assert "http" not in page
