@@ -28,8 +28,8 @@ def main(argv: list[str] | None = None) -> int:
     from hmadem.protocols.quasi_elastic import write_frequency_coefficients
     from hmadem.protocols.static import static_plate_test
     from hmadem.reproduce import (PAPER_FREQUENCIES_HZ, PAPER_MIXTURES, ReproduceOptions,
-                                  _synthetic_section, _write_model, default_matrix_moduli,
-                                  e_am_source)
+                                  build_model, default_matrix_moduli, e_am_source,
+                                  synthetic_section)
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
     ap.add_argument("outdir", nargs="?", default="static_table4")
@@ -45,9 +45,9 @@ def main(argv: list[str] | None = None) -> int:
     for mix_name, frac in cases:
         mix = lib.mixture(mix_name)
         scales = {role: cals[getattr(mix, role).name].scales for role in ("aggregate", "matrix")}
-        sec = _synthetic_section(opts, frac)
+        sec = synthetic_section(opts.width_m, opts.height_m, frac, opts.seed, opts.min_stone_m)
         model = out / f"{mix_name}_v{frac:.2f}"
-        side, _ = _write_model(model, sec, mix, scales, opts, True)
+        side, _ = build_model(model, sec, mix, scales, opts.radius_m, overwrite=True)
         vi = float(side["aggregate_fraction"])
         for f, (e_am, src) in sorted(moduli[mix_name].items()):
             coeffs = model / f"coeffs_{f:g}Hz.in"

@@ -8,6 +8,15 @@ from __future__ import annotations
 
 import argparse
 
+from ..errors import InputError
+from ..units import MM
+from ._common import emit_json
+
+# hmadem.reproduce (the whole pipeline: ~0.6 s to import) is imported when the command
+# runs, not when the CLI starts
+
+__all__ = ["DESCRIPTION", "add_arguments", "options_from_args", "print_summary", "register", "run"]
+
 DESCRIPTION = (
     "For each mixture (default: the paper's three): a section (seeded synthetic, or --scan), "
     "calibrated phases (cached), quasi-elastic modulus tests at 25, 5 and 1 Hz, a compression "
@@ -64,7 +73,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="cache of the single-phase calibrations run here [OUTDIR/calibration]")
     p.add_argument("--calibrations", metavar="SOURCE",
                    help="finished calibrations to apply: 'bundled' (hmadem's own, at the "
-                   "paper's 5,000-disk specimens; the default), a folder of hmadem calibrate "
+                   "models' R = 0.5 mm and 1,459 disks; the default), a folder of hmadem calibrate "
                    "--cache DIR, or 'run' to run them here (--calibration-particles ...)")
     p.add_argument("--no-calibration", action="store_true", help="Eqs. 9-17 as they are")
     p.add_argument("--calibration-particles", type=int, help="disks of a calibration specimen [1459: the default section at R = 0.5 mm]")
@@ -85,8 +94,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _pairs(values, what: str, sep: str) -> list[tuple[str, str]]:
-    from ..errors import InputError
-
     out = []
     for v in values or []:
         key, s, rest = v.partition(sep)
@@ -98,9 +105,7 @@ def _pairs(values, what: str, sep: str) -> list[tuple[str, str]]:
 
 def options_from_args(args: argparse.Namespace):
     """ReproduceOptions from the parsed arguments (``--quick`` starts from the quick route)."""
-    from ..errors import InputError
     from ..reproduce import ReproduceOptions
-    from ..units import MM
 
     ch: dict = {}
     if args.mixtures is not None:
@@ -193,7 +198,6 @@ def print_summary(r: dict) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..reproduce import run_reproduction
-    from ._common import emit_json
 
     opts = options_from_args(args)
     say = (lambda s: None) if args.json else (lambda s: print(s, flush=True))
