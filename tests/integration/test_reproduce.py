@@ -370,3 +370,40 @@ def test_moduli_are_elastic_checked_against_static_and_sourced(quick):
     rc = json.loads((out / "mixtures" / "ac5_neat" / "modulus" / "f_25Hz" / "run.json").read_text())
     assert rc["rate_choice"]["attempts"][-1]["quasi_static"] is True
     assert rc["rate_choice"]["wave_speed_m_s"] > 100
+
+
+def test_fraction_sweep_runs_through_hmadem_sweep(tmp_path):
+    """The Fig. 9 sections are a hmadem.sweep sweep (its store, worker processes and
+    collect) whose points the reproduction's runner runs: calibrated as the main model,
+    quasi-elastic, elastic; our exponent c of Eq. 20 comes from them."""
+    from hmadem.sweep import collect
+
+    opts = ReproduceOptions.quick(calibration_source="bundled", strength_tests=False,
+                                  fraction_sweep=(0.4,), fraction_sweep_frequencies_hz=(25.0,))
+    out = tmp_path / "o"
+    r = run_reproduction(out, opts, say=lambda s: None)
+    (main,), (pt,) = r["modulus_runs"], r["fraction_sweep_runs"]
+    assert pt["target_fraction"] == 0.4 and pt["frequency_hz"] == 25.0 and pt["elastic"] is True
+    assert pt["aggregate_fraction"] < main["aggregate_fraction"] and pt["modulus_pa"] < main["modulus_pa"]
+    assert pt["matrix_modulus_pa"] == pytest.approx(main["matrix_modulus_pa"], rel=1e-12)
+    assert pt["matrix_modulus_source"] == main["matrix_modulus_source"]
+    assert abs(pt["static_difference_percent"]) < 1.0
+    # the sweep's own store: one done point, its config the sweep's, its model calibrated
+    # with the same factors as the main model
+    table = collect(out / "fraction_sweep", write=False)
+    assert list(table["state"]) == ["done"] and list(table["protocol"]) == ["modulus"]
+    assert table["id"].iloc[0] == pt["sweep_point"]
+    assert table["e_am_pa"].iloc[0] == pytest.approx(main["matrix_modulus_pa"], rel=1e-12)
+    model = json.loads((out / "fraction_sweep/points" / pt["sweep_point"] / "result/model/model.json").read_text())
+    main_model = json.loads((out / "mixtures/ac5_neat/model/model.json").read_text())
+    assert model["provenance"]["calibration"] == main_model["provenance"]["calibration"] is not None
+    assert (out / "fraction_sweep/points" / pt["sweep_point"] / "result/modulus/f_25Hz/run.json").is_file()
+    assert pt["run_dir"].endswith("result/modulus/f_25Hz")
+    # our c of Eq. 20 at 25 Hz: the exponential through the two sections, applied in Table 4
+    c = math.log(pt["modulus_pa"] / main["modulus_pa"]) / (pt["aggregate_fraction"] - main["aggregate_fraction"])
+    assert r["eq18_fit"]["exponent_c_per_frequency"]["25"] == {"c": pytest.approx(c, rel=1e-9), "n": 2}
+    (row,) = r["table4"]
+    assert row["own_c"] == pytest.approx(c, rel=1e-9) and "V_i sweep at 25 Hz" in row["own_c_from"]
+    assert row["ours_ec_own_c_mpa"] == pytest.approx(
+        math.exp(c * (0.59 - main["aggregate_fraction"])) * main["modulus_pa"] / 1e6, rel=1e-9)
+    assert (out / "figures/fig9_modulus_vs_fraction.png").is_file()
