@@ -15,11 +15,11 @@ from __future__ import annotations
 import argparse
 import sys
 
+from hmadem.commands.reproduce import DESCRIPTION, add_arguments, run
+from hmadem.errors import HmademError
+
 
 def main(argv: list[str] | None = None) -> int:
-    from hmadem.commands.reproduce import DESCRIPTION, add_arguments, run
-    from hmadem.errors import HmademError
-
     parser = argparse.ArgumentParser(prog="reproduce_paper.py", description=DESCRIPTION)
     add_arguments(parser)
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")

@@ -19,18 +19,18 @@ import json
 import sys
 from pathlib import Path
 
+from hmadem.calibrate import load_calibrations
+from hmadem.correction import corrected_modulus
+from hmadem.materials import load_library
+from hmadem.paper import TABLE4
+from hmadem.protocols.quasi_elastic import write_frequency_coefficients
+from hmadem.protocols.static import static_plate_test
+from hmadem.reproduce import (PAPER_FREQUENCIES_HZ, PAPER_MIXTURES, ReproduceOptions,
+                              build_model, default_matrix_moduli, e_am_source,
+                              synthetic_section)
+
 
 def main(argv: list[str] | None = None) -> int:
-    from hmadem.calibrate import load_calibrations
-    from hmadem.correction import corrected_modulus
-    from hmadem.materials import load_library
-    from hmadem.paper import TABLE4
-    from hmadem.protocols.quasi_elastic import write_frequency_coefficients
-    from hmadem.protocols.static import static_plate_test
-    from hmadem.reproduce import (PAPER_FREQUENCIES_HZ, PAPER_MIXTURES, ReproduceOptions,
-                                  build_model, default_matrix_moduli, e_am_source,
-                                  synthetic_section)
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
     ap.add_argument("outdir", nargs="?", default="static_table4")
     ap.add_argument("--calibrations", default="bundled")
