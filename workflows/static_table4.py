@@ -26,7 +26,7 @@ from hmadem.paper import TABLE4
 from hmadem.protocols.quasi_elastic import write_frequency_coefficients
 from hmadem.protocols.static import static_plate_test
 from hmadem.reproduce import (PAPER_FREQUENCIES_HZ, PAPER_MIXTURES, ReproduceOptions,
-                              build_model, default_matrix_moduli, e_am_source,
+                              default_matrix_moduli, e_am_source, section_model,
                               synthetic_section)
 
 
@@ -47,8 +47,8 @@ def main(argv: list[str] | None = None) -> int:
         scales = {role: cals[getattr(mix, role).name].scales for role in ("aggregate", "matrix")}
         sec = synthetic_section(opts.width_m, opts.height_m, frac, opts.seed, opts.min_stone_m)
         model = out / f"{mix_name}_v{frac:.2f}"
-        side, _ = build_model(model, sec, mix, scales, opts.radius_m, overwrite=True)
-        vi = float(side["aggregate_fraction"])
+        folder, _ = section_model(model, sec, mix, scales, opts.radius_m, overwrite=True)
+        vi = float(folder.aggregate_fraction)
         for f, (e_am, src) in sorted(moduli[mix_name].items()):
             coeffs = model / f"coeffs_{f:g}Hz.in"
             write_frequency_coefficients(model, coeffs, e_am, mixture=mix)
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
                          "ec_vs_measured_percent": 100 * (ec / measured - 1),
                          "bonds_past_threshold_at_150ue": st["bonds_past_threshold"],
                          "first_break_strain": st["first_break_strain"],
-                         "n_disks": int(side["counts"]["atoms_total"])})
+                         "n_disks": int(folder.counts["atoms_total"])})
     print(f"{'mixture':<12}{'V_i':>6}{'f':>4} {'source':<16}{'E_AM':>7}{'E_i*':>7}{'E_c*':>7}{'meas':>7}"
           f"{'diff%':>7}{'past thr (itf/mat/agg)':>24}{'eps_1st':>10}")
     for r in rows:

@@ -37,15 +37,16 @@ The modules: :mod:`.inputs` (options, E*_AM, sections, calibrations, the model b
 from __future__ import annotations
 
 from .inputs import (PAPER_FREQUENCIES_HZ, PAPER_MIXTURES, ReproduceOptions, Section,
-                     applied_calibration, back_calculated_matrix_modulus, build_model,
+                     applied_calibration, back_calculated_matrix_modulus,
                      default_matrix_moduli, e_am_source, load_matrix_moduli,
-                     resolve_matrix_moduli, scan_section, synthetic_section)
+                     resolve_matrix_moduli, scan_section, section_model,
+                     synthetic_section)
 from .runner import run_reproduction
 from .tables import (matrix_moduli_rows, percent_difference, table3_rows, table4_rows,
                      table5_rows, targets)
 
 __all__ = ["PAPER_FREQUENCIES_HZ", "PAPER_MIXTURES", "ReproduceOptions", "Section",
-           "applied_calibration", "back_calculated_matrix_modulus", "build_model",
+           "applied_calibration", "back_calculated_matrix_modulus",
            "default_matrix_moduli", "e_am_source", "load_matrix_moduli", "matrix_moduli_rows",
            "percent_difference", "resolve_matrix_moduli", "run_reproduction", "scan_section",
-           "synthetic_section", "table3_rows", "table4_rows", "table5_rows", "targets"]
+           "section_model", "synthetic_section", "table3_rows", "table4_rows", "table5_rows", "targets"]

@@ -1,5 +1,6 @@
 """What the reproduction takes: its options, E*_AM per mixture and frequency, the
-sections, the calibrations to apply and the one function that builds a model folder.
+sections, the calibrations to apply, and :func:`section_model`, through which every
+model of the reproduction is built (:func:`hmadem.lmp.build.build_model`).
 
 Everything is SI inside (lengths m, moduli Pa); :class:`ReproduceOptions` checks all of
 it when it is made, so a bad input fails before the first run.
@@ -15,15 +16,15 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-from ..assembly.build import assemble, density_from_micro
-from ..assembly.writer import write_model
 from ..calibrate import CalibrationOptions, calibrate, calibration_key, load_calibrations
 from ..correction import V_O
 from ..errors import InputError
 from ..image.io import file_sha256, read_section, resolve_scale
 from ..image.segment import SegmentParams, segment
 from ..image.synth import SynthParams, synthesize
-from ..micro import MicroOptions, mixture_micro, scaled
+from ..lmp.build import BuildOptions, Section, build_micro, build_model
+from ..lmp.folder import ModelFolder
+from ..micro import MixtureMicro
 from ..paper import TABLE4
 from ..safety import check_token
 from ..units import KPA, MM, MPA
@@ -31,9 +32,10 @@ from ..validate import positive_number
 
 __all__ = ["EQ18", "PAPER_FREQUENCIES_HZ", "PAPER_MIXTURES", "ReproduceOptions", "Section", "TARGET_CAL_MODULUS",
            "TARGET_CAL_STRENGTH", "TARGET_MODULUS_MEAN_ABS", "TARGET_STRENGTH", "TARGET_WALL_TIME_S", "V_O",
-           "applied_calibration", "back_calculated_matrix_modulus", "build_model",
+           "applied_calibration", "back_calculated_matrix_modulus",
            "calibration_rows", "default_matrix_moduli", "e_am_source", "finished_calibrations",
-           "load_matrix_moduli", "resolve_matrix_moduli", "scan_section", "synthetic_section"]
+           "load_matrix_moduli", "resolve_matrix_moduli", "scan_section", "section_model",
+           "synthetic_section"]
 
 #: the paper's three mixtures (names of the bundled library)
 PAPER_MIXTURES = ("ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5")
@@ -368,64 +370,48 @@ def e_am_source(source: str | None) -> str:
 # ------------------------------------------------------------- sections and models
 
 
-@dataclass(frozen=True)
-class Section:
-    """A phase map to model: ``labels`` (the image module's), its scale, the window to
-    cut (x, y, width, height in m from the top-left corner; None: all of it) and where
-    it came from (``provenance``, written into model.json)."""
-
-    labels: Any
-    m_per_px: float
-    window: tuple[float, float, float, float] | None
-    provenance: dict[str, Any]
-
-
 def synthetic_section(width_m: float, height_m: float, fraction: float, seed: int,
                       min_stone_m: float) -> Section:
     """The seeded synthetic section (:func:`hmadem.image.synth.synthesize`) of
     ``width_m`` x ``height_m`` with target aggregate ``fraction``, stones from
-    ``min_stone_m`` (m)."""
+    ``min_stone_m`` (m). Its provenance is {"section": {"kind": "synthetic", ...}}."""
     p = SynthParams(width_mm=width_m / MM, height_mm=height_m / MM, target_fraction=fraction,
                     seed=seed, min_size_mm=min_stone_m / MM)
     sec = synthesize(p)
-    return Section(sec.labels, sec.m_per_px, None,
-                   {"kind": "synthetic", "seed": seed, "target_fraction": fraction,
-                    "true_pixel_fraction": float(sec.true_fraction), "n_stones": int(len(sec.polygons)),
-                    "width_m": width_m, "height_m": height_m, "min_stone_m": min_stone_m})
+    return Section(sec.labels, sec.m_per_px, None, {"section": {
+        "kind": "synthetic", "seed": seed, "target_fraction": fraction,
+        "true_pixel_fraction": float(sec.true_fraction), "n_stones": int(len(sec.polygons)),
+        "width_m": width_m, "height_m": height_m, "min_stone_m": min_stone_m}})
 
 
 def scan_section(path: str, options: ReproduceOptions) -> Section:
-    """A scanned section, segmented with the options' scan settings."""
+    """A scanned section, segmented with the options' scan settings and cut to their
+    window. Its provenance is {"section": {"kind": "scan", ...}}."""
     image = read_section(path)
     m_per_px = resolve_scale(image.shape, mm_per_px=None if options.scan_m_per_px is None
                              else options.scan_m_per_px / MM, dpi=options.scan_dpi)
     params = SegmentParams(polarity=options.scan_polarity, specimen_mask=options.scan_specimen_mask,
                            min_aggregate_size_mm=options.scan_min_aggregate_m / MM)
     pm = segment(image, m_per_px, params)
-    return Section(pm.labels, m_per_px, options.scan_window_m,
-                   {"kind": "scan", "path": str(Path(path).resolve()), "sha256": file_sha256(path),
-                    "shape_px": list(image.shape), "m_per_px": m_per_px,
-                    "window_m": list(options.scan_window_m) if options.scan_window_m else None,
-                    "segmentation": params.to_dict()})
+    return Section(pm.labels, m_per_px, options.scan_window_m, {"section": {
+        "kind": "scan", "path": str(Path(path).resolve()), "sha256": file_sha256(path),
+        "shape_px": list(image.shape), "m_per_px": m_per_px,
+        "window_m": list(options.scan_window_m) if options.scan_window_m else None,
+        "segmentation": params.to_dict()}})
 
 
-def build_model(model_dir: str | os.PathLike, section: Section, mixture, scales, radius_m: float, *,
-                overwrite: bool = False):
-    """The reproduction's one model build: section -> disks -> model folder.
-
-    Eqs. 9-17 at ``radius_m`` with the calibration ``scales`` ({"aggregate": (k, S, Ss),
-    "matrix": (...)}, or None) applied; the scales are recorded in model.json so that
-    :func:`hmadem.protocols.quasi_elastic` applies them again at every frequency.
-    Returns (model.json's content, the micro parameters)."""
-    micro = mixture_micro(mixture, MicroOptions(radius=radius_m))
-    if scales:
-        micro = scaled(micro, aggregate=scales["aggregate"], matrix=scales["matrix"])
-    asm = assemble(section.labels, section.m_per_px, radius=radius_m, shape="rect",
-                   window=section.window, density=density_from_micro(micro))
-    prov = {"source": "hmadem reproduce", "section": section.provenance, "mixture": mixture.name,
-            "calibration": {k: list(v) for k, v in scales.items()} if scales else None}
-    side = write_model(Path(model_dir), asm, micro, prov, mixture=mixture, overwrite=overwrite)
-    return side, micro
+def section_model(model_dir: str | os.PathLike, section: Section, mixture, scales, radius_m: float, *,
+                  overwrite: bool = False) -> tuple[ModelFolder, MixtureMicro]:
+    """Every model of the reproduction: :func:`hmadem.lmp.build.build_model` of a
+    rectangular ``section`` at ``radius_m`` with the calibration ``scales``
+    ({"aggregate": (k, S, Ss), "matrix": (...)}, or None; recorded in model.json, so
+    that :func:`hmadem.protocols.quasi_elastic` applies them again at every frequency).
+    Returns the model folder and the micro parameters it was written with."""
+    options = BuildOptions.of(radius_m=radius_m, shape="rect", overwrite=overwrite)
+    folder = build_model(model_dir, section, mixture, options, calibration=scales,
+                         provenance={"source": "hmadem reproduce"})
+    micro, _ = build_micro(mixture, options, calibration=scales)
+    return folder, micro
 
 
 # ------------------------------------------------------------------ calibrations

@@ -32,9 +32,9 @@ from ..safety import check_path
 from ..sweep import collect, parse_spec, run_sweep
 from ..units import MM, MPA
 from . import report, tables
-from .inputs import (TARGET_WALL_TIME_S, ReproduceOptions, build_model, calibration_rows,
+from .inputs import (TARGET_WALL_TIME_S, ReproduceOptions, calibration_rows,
                      finished_calibrations, load_matrix_moduli, resolve_matrix_moduli,
-                     scan_section, synthetic_section)
+                     scan_section, section_model, synthetic_section)
 
 __all__ = ["SWEEP_CONTEXT", "SWEEP_RUNNER", "run_reproduction", "sweep_point"]
 
@@ -200,15 +200,15 @@ def _models(plan: _Plan, scales, options: ReproduceOptions, overwrite: bool, say
                                               options.seed, options.min_stone_m)
             sec = synthetic
         model_dir = plan.out / "mixtures" / name / "model"
-        side, micro_as_run[name] = build_model(model_dir, sec, mix, scales.get(name), options.radius_m,
-                                               overwrite=overwrite)
-        models[name] = {"model_dir": str(model_dir), "aggregate_fraction": float(side["aggregate_fraction"]),
-                        "pixel_aggregate_fraction": side.get("pixel_aggregate_fraction"),
-                        "n_disks": int(side["counts"]["atoms_total"]),
-                        "n_bonds": int(side["counts"]["bonds_total"]),
-                        "section": sec.provenance}
+        folder, micro_as_run[name] = section_model(model_dir, sec, mix, scales.get(name), options.radius_m,
+                                                   overwrite=overwrite)
+        models[name] = {"model_dir": str(model_dir), "aggregate_fraction": float(folder.aggregate_fraction),
+                        "pixel_aggregate_fraction": folder.meta.get("pixel_aggregate_fraction"),
+                        "n_disks": int(folder.counts["atoms_total"]),
+                        "n_bonds": int(folder.counts["bonds_total"]),
+                        "section": dict(sec.provenance["section"])}
         say(f"model {name}: {models[name]['n_disks']:,} disks, V_i = "
-            f"{models[name]['aggregate_fraction']:.3f} ({sec.provenance['kind']})")
+            f"{models[name]['aggregate_fraction']:.3f} ({models[name]['section']['kind']})")
     return models, micro_as_run
 
 
@@ -343,7 +343,7 @@ def sweep_point(config, workdir: str | os.PathLike, *, ranks: int = 1, resume: b
     """Run one point of the reproduction's fraction sweep (the point runner handed to
     :func:`hmadem.sweep.run_sweep`; same signature as :func:`hmadem.sweep.run_point`).
 
-    Builds the point's model with :func:`~hmadem.reproduce.inputs.build_model` (the
+    Builds the point's model with :func:`~hmadem.reproduce.inputs.section_model` (the
     calibration factors from the sweep folder's :data:`SWEEP_CONTEXT`), then runs the
     quasi-elastic modulus test at the point's frequency and E*_AM (protocol
     ``modulus``) or the compression to failure at its loading rate (``uniaxial``).
@@ -354,8 +354,8 @@ def sweep_point(config, workdir: str | os.PathLike, *, ranks: int = 1, resume: b
     section = synthetic_section(sec.width_mm * MM, sec.height_mm * MM, sec.fraction, sec.seed,
                                 float(sec.options["min_size_mm"]) * MM)
     out = Path(workdir) / "outputs"
-    side, _ = build_model(out / "model", section, mixture, ctx["scales"], config.radius_mm * MM,
-                          overwrite=True)
+    folder, _ = section_model(out / "model", section, mixture, ctx["scales"], config.radius_mm * MM,
+                              overwrite=True)
     if config.protocol == "modulus":
         (row,) = modulus_runs(out / "model", out / "modulus", mixture,
                               {config.frequency_hz: config.e_am_mpa * MPA}, progress=False, overwrite=True)
@@ -364,8 +364,8 @@ def sweep_point(config, workdir: str | os.PathLike, *, ranks: int = 1, resume: b
         row = compression(out / "model", out / "uniaxial", config.loading_rate_m_s, overwrite=True)
         row["run_subfolder"] = "uniaxial"
     row.update(protocol=config.protocol, mixture=config.mixture, target_fraction=sec.fraction,
-               aggregate_fraction=float(side["aggregate_fraction"]),
-               n_disks=int(side["counts"]["atoms_total"]))
+               aggregate_fraction=float(folder.aggregate_fraction),
+               n_disks=int(folder.counts["atoms_total"]))
     write_json(out / _ROW_FILE, row)
     head = {k: v for k, v in row.items() if isinstance(v, (bool, int, float, str)) or v is None}
     head["v_i"] = head["aggregate_fraction"]
