@@ -100,6 +100,9 @@ def test_modulus_vs_fraction_fit_recovers_the_exponent():
     assert "DEM: exp fit, c = 3.91" in labels
     pts = fig.axes[0].get_lines()[0]
     assert np.allclose(pts.get_ydata(), e / 1e6)
+    # the fitted curve (hmadem.correction.fit_fraction_exponent) passes through the data
+    line = fig.axes[0].get_lines()[1]
+    assert np.allclose(line.get_ydata()[[0, -1]], e[[0, -1]] / 1e6, rtol=1e-9)
 
 
 def test_measured_vs_predicted_has_the_equality_line():
