@@ -294,9 +294,9 @@ def fraction_sweep(root: Path, mixture, moduli: Mapping[float, tuple[float, str]
                    options: ReproduceOptions, library, *, overwrite: bool,
                    say: Callable[[str], None]) -> tuple[list[dict], list[dict]]:
     """Extra sections of the sweep mixture at ``options.fraction_sweep``, run as a
-    :mod:`hmadem.sweep` sweep in ``root`` (one process per point, with the sweep's
-    store, so a broken reproduction resumes its finished points); returns (modulus
-    rows, compression rows)."""
+    :mod:`hmadem.sweep` sweep in ``root`` (one worker process per point, the sweep's
+    store and table: ``hmadem sweep status ROOT`` reads it); returns (modulus rows,
+    compression rows). With ``overwrite`` an earlier sweep folder is removed first."""
     if overwrite and root.exists():
         shutil.rmtree(root)
     sweep = parse_spec(_sweep_spec(mixture, moduli, options), library=library,
