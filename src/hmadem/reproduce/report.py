@@ -220,7 +220,8 @@ _MODULI_COLUMNS = [
 
 def _modulus_target_text(t: Mapping[str, Any]) -> str:
     val = (f"{t['value_percent']:.1f} % over the {t['n']} rows with measured E*_AM (the "
-           f"paper's DEM: {t['paper_dem_value_percent']:.1f} %)" if t["value_percent"] is not None else "-")
+           f"paper's DEM: {t['paper_dem_value_percent']:.1f} %)" if t["value_percent"] is not None
+           else "no row with a measured E*_AM")
     if t.get("value_own_c_percent") is not None:
         val += f"; with our own c: {t['value_own_c_percent']:.1f} %"
     cmp_ = t.get("comparison_with_paper_dem") or {}
