@@ -23,8 +23,12 @@ compressive diametral load, positive; the vertical gauge deformation D_V is a
 shortening and enters *negative*; the horizontal one D_H is an extension and enters
 positive. This is the sign of Hondros' elastic solution from which Kim derived the
 coefficients (beta1, beta2 < 0 because the vertical diameter shortens).
-"""
 
+The modules, each importing only those above it: :mod:`.checks` (the number checks,
+shared with :mod:`hmadem.correction`), :mod:`.equations` (Eqs. 1-6), :mod:`.records`
+(CSV records, peak load), :mod:`.cyclic` (cyclic amplitudes), :mod:`.reduce` (records
+through the equations). Every public name is importable from ``hmadem.lab``.
+"""
 
 from __future__ import annotations
 
