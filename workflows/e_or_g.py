@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     from hmadem.materials import load_library
     from hmadem.paper import TABLE4
     from hmadem.protocols.static import static_plate_test
-    from hmadem.reproduce import PAPER_MIXTURES, ReproduceOptions, _synthetic_section, _write_model
+    from hmadem.reproduce import PAPER_MIXTURES, ReproduceOptions, section_model, synthetic_section
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
     ap.add_argument("outdir", nargs="?", default="e_or_g")
@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.outdir)
     lib = load_library()
     opts = ReproduceOptions(radius_m=args.radius_mm * 1e-3)
-    sec = _synthetic_section(opts, opts.fraction)
+    sec = synthetic_section(opts.width_m, opts.height_m, opts.fraction, opts.seed, opts.min_stone_m)
     rows = []
     for match in ("E", "G", "compromise"):
         co = CalibrationOptions(n_particles=args.particles, radius=opts.radius_m, modulus_method="static",
@@ -49,9 +49,9 @@ def main(argv: list[str] | None = None) -> int:
             mix = lib.mixture(mix_name)
             scales = {role: (cals[getattr(mix, role).name].stiffness_scale, 1.0, 1.0)
                       for role in ("aggregate", "matrix")}
-            side, _ = _write_model(out / match / mix_name, sec, mix, scales, opts, True)
+            folder, _ = section_model(out / match / mix_name, sec, mix, scales, opts.radius_m, overwrite=True)
             st = static_plate_test(out / match / mix_name)
-            vi = float(side["aggregate_fraction"])
+            vi = float(folder.aggregate_fraction)
             e_c = float(corrected_modulus(st["modulus_pa"], vi)) / 1e6
             measured = TABLE4[(mix_name, 1)][0]
             m = cals[mix.matrix.name]
