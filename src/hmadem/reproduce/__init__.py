@@ -36,7 +36,7 @@ The modules: :mod:`.inputs` (options, E*_AM, sections, calibrations, the model b
 
 from __future__ import annotations
 
-from .inputs import (PAPER_FREQUENCIES_HZ, PAPER_MIXTURES, ReproduceOptions, Section,
+from .inputs import (PAPER_FREQUENCIES_HZ, PAPER_MIXTURES, ReproduceOptions,
                      applied_calibration, back_calculated_matrix_modulus,
                      default_matrix_moduli, e_am_source, load_matrix_moduli,
                      resolve_matrix_moduli, scan_section, section_model,
@@ -45,7 +45,7 @@ from .runner import run_reproduction
 from .tables import (matrix_moduli_rows, percent_difference, table3_rows, table4_rows,
                      table5_rows, targets)
 
-__all__ = ["PAPER_FREQUENCIES_HZ", "PAPER_MIXTURES", "ReproduceOptions", "Section",
+__all__ = ["PAPER_FREQUENCIES_HZ", "PAPER_MIXTURES", "ReproduceOptions",
            "applied_calibration", "back_calculated_matrix_modulus",
            "default_matrix_moduli", "e_am_source", "load_matrix_moduli", "matrix_moduli_rows",
            "percent_difference", "resolve_matrix_moduli", "run_reproduction", "scan_section",

@@ -30,7 +30,7 @@ from ..safety import check_token
 from ..units import KPA, MM, MPA
 from ..validate import positive_number
 
-__all__ = ["EQ18", "PAPER_FREQUENCIES_HZ", "PAPER_MIXTURES", "ReproduceOptions", "Section", "TARGET_CAL_MODULUS",
+__all__ = ["EQ18", "PAPER_FREQUENCIES_HZ", "PAPER_MIXTURES", "ReproduceOptions", "TARGET_CAL_MODULUS",
            "TARGET_CAL_STRENGTH", "TARGET_MODULUS_MEAN_ABS", "TARGET_STRENGTH", "TARGET_WALL_TIME_S", "V_O",
            "applied_calibration", "back_calculated_matrix_modulus",
            "calibration_rows", "default_matrix_moduli", "e_am_source", "finished_calibrations",
