@@ -30,12 +30,12 @@ from ..safety import check_token
 from ..units import KPA, MM, MPA
 from ..validate import positive_number
 
-__all__ = ["EQ18", "PAPER_FREQUENCIES_HZ", "PAPER_MIXTURES", "ReproduceOptions", "TARGET_CAL_MODULUS",
-           "TARGET_CAL_STRENGTH", "TARGET_MODULUS_MEAN_ABS", "TARGET_STRENGTH", "TARGET_WALL_TIME_S", "V_O",
-           "applied_calibration", "back_calculated_matrix_modulus",
-           "calibration_rows", "default_matrix_moduli", "e_am_source", "finished_calibrations",
-           "load_matrix_moduli", "resolve_matrix_moduli", "scan_section", "section_model",
-           "synthetic_section"]
+__all__ = ["EQ18", "PAPER_FREQUENCIES_HZ", "PAPER_MIXTURES", "ReproduceOptions", "SOURCE_EQ18",
+           "SOURCE_TABLE2", "SOURCE_USER", "TARGET_CAL_MODULUS", "TARGET_CAL_STRENGTH",
+           "TARGET_MODULUS_MEAN_ABS", "TARGET_STRENGTH", "TARGET_WALL_TIME_S",
+           "applied_calibration", "back_calculated_matrix_modulus", "calibration_rows",
+           "default_matrix_moduli", "e_am_source", "finished_calibrations", "load_matrix_moduli",
+           "resolve_matrix_moduli", "scan_section", "section_model", "synthetic_section"]
 
 #: the paper's three mixtures (names of the bundled library)
 PAPER_MIXTURES = ("ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5")
@@ -50,9 +50,10 @@ TARGET_MODULUS_MEAN_ABS = 0.15
 TARGET_STRENGTH = 0.05
 TARGET_WALL_TIME_S = 1800.0
 
-_SRC_TABLE2 = "Table 2: E* at 1 Hz (bundled library; CNF values corrected, docs/paper-consistency.md)"
-_SRC_EQ18 = "back-calculated: Eq. 18 at V_o = 0.59 equals Table 4's DEM E_c* at this frequency"
-_SRC_USER = "user input"
+#: where an E*_AM came from (the source recorded with every modulus run)
+SOURCE_TABLE2 = "Table 2: E* at 1 Hz (bundled library; CNF values corrected, docs/paper-consistency.md)"
+SOURCE_EQ18 = "back-calculated: Eq. 18 at V_o = 0.59 equals Table 4's DEM E_c* at this frequency"
+SOURCE_USER = "user input"
 
 # ------------------------------------------------------------------------ options
 
@@ -285,9 +286,9 @@ def default_matrix_moduli(library, mixtures: Iterable[str],
         for f in frequencies_hz:
             f = float(f)
             if f == 1.0:
-                per[f] = (float(mix.matrix.elastic_modulus), _SRC_TABLE2)
+                per[f] = (float(mix.matrix.elastic_modulus), SOURCE_TABLE2)
             elif f.is_integer() and (name, int(f)) in TABLE4:
-                per[f] = (back_calculated_matrix_modulus(TABLE4[(name, int(f))][1] * MPA), _SRC_EQ18)
+                per[f] = (back_calculated_matrix_modulus(TABLE4[(name, int(f))][1] * MPA), SOURCE_EQ18)
         out[name] = per
     return out
 
@@ -343,7 +344,7 @@ def resolve_matrix_moduli(library, mixtures: Sequence[str], frequencies: Mapping
         fs = sorted(set(float(f) for f in frequencies[name]), reverse=True)
         per = default_matrix_moduli(library, [name], fs)[name]
         for f, v in (overrides.get(name) or {}).items():
-            per[float(f)] = (float(v), _SRC_USER)
+            per[float(f)] = (float(v), SOURCE_USER)
         missing = [f for f in fs if f not in per]
         if missing:
             fl = ", ".join(f"{f:g} Hz" for f in missing)
@@ -360,9 +361,9 @@ def resolve_matrix_moduli(library, mixtures: Sequence[str], frequencies: Mapping
 def e_am_source(source: str | None) -> str:
     """Where a row's E*_AM came from, in one word: "measured" (Table 2, 1 Hz),
     "back-calculated" (Eq. 18 inverted on the paper's DEM E_c*) or "user input"."""
-    if source == _SRC_TABLE2:
+    if source == SOURCE_TABLE2:
         return "measured"
-    if source == _SRC_EQ18:
+    if source == SOURCE_EQ18:
         return "back-calculated"
     return "user input"
 

@@ -10,14 +10,14 @@ import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
-from ..correction import (corrected_modulus, corrected_strength, fit_fraction_exponent,
+from ..correction import (V_O, corrected_modulus, corrected_strength, fit_fraction_exponent,
                           fit_fraction_power, fit_modulus_relation, modulus_eq18, strength_eq21)
 from ..errors import InputError
 from ..io import atomic_file
 from ..micro import TABLE3_ROWS, table3
 from ..paper import TABLE3, TABLE4, TABLE4_SPREAD, TABLE5, TABLE5_SPREAD
 from ..units import KPA, MM, MPA
-from .inputs import (EQ18, TARGET_MODULUS_MEAN_ABS, TARGET_STRENGTH, TARGET_WALL_TIME_S, V_O, ReproduceOptions,
+from .inputs import (EQ18, TARGET_MODULUS_MEAN_ABS, TARGET_STRENGTH, TARGET_WALL_TIME_S, ReproduceOptions,
                      back_calculated_matrix_modulus, e_am_source)
 
 __all__ = ["differences", "fits", "matrix_moduli_rows", "own_modulus_c", "own_strength_c",

@@ -105,14 +105,16 @@ def test_e_or_g_targets():
 def test_table4_source_rejection_and_both_corrections():
     from hmadem import reproduce as RP
     from hmadem.correction import modulus_cf
+    from hmadem.reproduce.inputs import SOURCE_EQ18, SOURCE_TABLE2
+    from hmadem.reproduce.tables import own_modulus_c
 
     rows = [{"mixture": "ac5_neat", "frequency_hz": f, "aggregate_fraction": 0.495,
              "modulus_pa": 1.5e9, "matrix_modulus_pa": 4e8,
-             "matrix_modulus_source": RP._SRC_TABLE2 if f == 1 else RP._SRC_EQ18,
+             "matrix_modulus_source": SOURCE_TABLE2 if f == 1 else SOURCE_EQ18,
              "quasi_static": True, "elastic": f != 5} for f in (1.0, 5.0, 25.0)]
     fit = {"exponent_c_per_frequency": {"1": {"c": 5.9, "n": 3}, "25": {"c": 4.5, "n": 3}},
            "refit": {"coefficients": {"c": 5.2}}}
-    t4 = RP.table4_rows(rows, own_c=RP._own_modulus_c(fit, (25.0, 5.0, 1.0)))
+    t4 = RP.table4_rows(rows, own_c=own_modulus_c(fit, (25.0, 5.0, 1.0)))
     by = {r["frequency_hz"]: r for r in t4}
     assert by[1.0]["e_am_source"] == "measured" and by[25.0]["e_am_source"] == "back-calculated"
     assert by[1.0]["ours_ec_mpa"] == pytest.approx(1500 * float(modulus_cf(0.495)))
