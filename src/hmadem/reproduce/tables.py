@@ -17,8 +17,8 @@ from ..io import atomic_file
 from ..micro import TABLE3_ROWS, table3
 from ..paper import TABLE3, TABLE4, TABLE4_SPREAD, TABLE5, TABLE5_SPREAD
 from ..units import KPA, MM, MPA
-from .inputs import (EQ18, TARGET_MODULUS_MEAN_ABS, TARGET_STRENGTH, TARGET_WALL_TIME_S, ReproduceOptions,
-                     back_calculated_matrix_modulus, e_am_source)
+from .inputs import (EQ18, TARGET_MODULUS_MEAN_ABS, TARGET_STRENGTH, TARGET_WALL_TIME_S,
+                     ReproduceOptions, back_calculated_matrix_modulus, e_am_source)
 
 __all__ = ["differences", "fits", "matrix_moduli_rows", "own_modulus_c", "own_strength_c",
            "percent_difference", "table3_rows", "table4_rows", "table5_rows", "targets", "usable",
