@@ -22,6 +22,10 @@ from typing import Any, Iterable, Mapping, Sequence
 from ..errors import EngineError, MissingStyleError
 from ..safety import check_path, check_token
 
+__all__ = ["REQUIRED_STYLES", "Engine", "lmp_executable", "mpi_rank", "mpi_size",
+           "mpirun_executable", "preload_mpi", "run_deck", "run_process_group",
+           "stop_process_group"]
+
 #: (category, style) pairs hmadem's models and protocols use
 REQUIRED_STYLES: tuple[tuple[str, str], ...] = (
     ("atom", "bpm/sphere"),
@@ -293,3 +297,25 @@ def run_deck(deck: str | os.PathLike, *, variables: Mapping[str, Any] | None = N
             log_tail=_tail(log), deck=" ".join(cmd),
         )
     return proc
+
+
+def mpi_size() -> int:
+    """The number of MPI ranks from the launcher's environment (1 without MPI)."""
+    for key in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS"):
+        if key in os.environ:
+            try:
+                return max(1, int(os.environ[key]))
+            except ValueError:
+                pass
+    return 1
+
+
+def mpi_rank() -> int:
+    """This process's MPI rank from the launcher's environment (0 without MPI)."""
+    for key in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "MPI_LOCALRANKID"):
+        if key in os.environ:
+            try:
+                return int(os.environ[key])
+            except ValueError:
+                pass
+    return 0
