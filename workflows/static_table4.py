@@ -19,18 +19,18 @@ import json
 import sys
 from pathlib import Path
 
+from hmadem.calibrate import load_calibrations
+from hmadem.correction import corrected_modulus
+from hmadem.materials import load_library
+from hmadem.paper import TABLE4
+from hmadem.protocols.quasi_elastic import write_frequency_coefficients
+from hmadem.protocols.static import static_plate_test
+from hmadem.reproduce import (PAPER_FREQUENCIES_HZ, PAPER_MIXTURES, ReproduceOptions,
+                              default_matrix_moduli, e_am_source, section_model,
+                              synthetic_section)
+
 
 def main(argv: list[str] | None = None) -> int:
-    from hmadem.calibrate import load_calibrations
-    from hmadem.correction import corrected_modulus
-    from hmadem.materials import load_library
-    from hmadem.paper import TABLE4
-    from hmadem.protocols.quasi_elastic import write_frequency_coefficients
-    from hmadem.protocols.static import static_plate_test
-    from hmadem.reproduce import (PAPER_FREQUENCIES_HZ, PAPER_MIXTURES, ReproduceOptions,
-                                  _synthetic_section, _write_model, default_matrix_moduli,
-                                  e_am_source)
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
     ap.add_argument("outdir", nargs="?", default="static_table4")
     ap.add_argument("--calibrations", default="bundled")
@@ -45,10 +45,10 @@ def main(argv: list[str] | None = None) -> int:
     for mix_name, frac in cases:
         mix = lib.mixture(mix_name)
         scales = {role: cals[getattr(mix, role).name].scales for role in ("aggregate", "matrix")}
-        sec = _synthetic_section(opts, frac)
+        sec = synthetic_section(opts.width_m, opts.height_m, frac, opts.seed, opts.min_stone_m)
         model = out / f"{mix_name}_v{frac:.2f}"
-        side, _ = _write_model(model, sec, mix, scales, opts, True)
-        vi = float(side["aggregate_fraction"])
+        folder, _ = section_model(model, sec, mix, scales, opts.radius_m, overwrite=True)
+        vi = float(folder.aggregate_fraction)
         for f, (e_am, src) in sorted(moduli[mix_name].items()):
             coeffs = model / f"coeffs_{f:g}Hz.in"
             write_frequency_coefficients(model, coeffs, e_am, mixture=mix)
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
                          "ec_vs_measured_percent": 100 * (ec / measured - 1),
                          "bonds_past_threshold_at_150ue": st["bonds_past_threshold"],
                          "first_break_strain": st["first_break_strain"],
-                         "n_disks": int(side["counts"]["atoms_total"])})
+                         "n_disks": int(folder.counts["atoms_total"])})
     print(f"{'mixture':<12}{'V_i':>6}{'f':>4} {'source':<16}{'E_AM':>7}{'E_i*':>7}{'E_c*':>7}{'meas':>7}"
           f"{'diff%':>7}{'past thr (itf/mat/agg)':>24}{'eps_1st':>10}")
     for r in rows:
