@@ -11,19 +11,16 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import InputError
-from ..units import MM, UM
+from ..units import FORCE_UNITS, LENGTH_UNITS, TIME_UNITS
 from .checks import as_array
 
 __all__ = ["COLUMN_UNITS", "LabRecord", "PeakLoad", "as_record", "peak_load", "read_lab_record"]
 
 # ------------------------------------------------------------------------ records
 
-#: quantity -> {unit suffix: factor to SI}
+#: quantity -> {unit suffix: factor to SI} (the tables of hmadem.units)
 COLUMN_UNITS: dict[str, dict[str, float]] = {
-    "time": {"s": 1.0, "ms": 1e-3, "min": 60.0},
-    "load": {"n": 1.0, "kn": 1e3},
-    "dv": {"m": 1.0, "mm": MM, "um": UM},
-    "dh": {"m": 1.0, "mm": MM, "um": UM},
+    "time": TIME_UNITS, "load": FORCE_UNITS, "dv": LENGTH_UNITS, "dh": LENGTH_UNITS,
 }
 
 
