@@ -30,10 +30,10 @@ from typing import Any, Mapping
 from ..assembly.build import AssembleOptions
 from ..correction import modulus_eq18, strength_eq21
 from ..errors import HmademError, InputError
-from ..image.io import crop_window, file_sha256, read_section
+from ..image.io import crop_window, read_section
 from ..image.segment import SegmentParams, segment
 from ..image.synth import synthesize
-from ..io import write_json
+from ..io import file_sha256, write_json
 from ..lmp.build import BuildOptions, Section, SinglePhase, build_model
 from ..lmp.coeffs import CoeffOptions
 from ..lmp.engine import mpi_rank

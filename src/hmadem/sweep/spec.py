@@ -60,7 +60,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from ..errors import HmademError, InputError, MaterialError, UnsafeStringError
-from ..io import file_sha256
+from ..io import file_sha256, plain
 from ..image.segment import SegmentParams
 from ..image.synth import SynthParams
 from ..lmp.coeffs import CoeffOptions
@@ -69,8 +69,8 @@ from ..micro import MicroOptions
 from ..protocols import registry
 from ..safety import check_path, check_token
 from ..units import MM, MPA
-from .values import (check_keys, dataclass_kwargs, dataclass_options, frozen, integer, is_token, number, plain,
-                     positive, recorded_fields, scalar_option, string)
+from .values import (check_keys, dataclass_kwargs, dataclass_options, frozen, integer, is_token,
+                     number, positive, recorded_fields, scalar_option, string)
 
 __all__ = [
     "AUTO_RATE",

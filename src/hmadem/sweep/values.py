@@ -15,7 +15,6 @@ from dataclasses import fields
 from typing import Any, Iterable, Mapping
 
 from ..errors import HmademError, InputError, UnsafeStringError
-from ..io import plain
 from ..safety import check_token
 
 __all__ = [
@@ -27,7 +26,6 @@ __all__ = [
     "is_number",
     "is_token",
     "number",
-    "plain",
     "positive",
     "recorded_fields",
     "scalar_option",

@@ -163,9 +163,11 @@ def test_dask_local_cluster_gives_the_local_pool_table(tmp_path, fake_runner_env
 
 
 def test_a_point_over_its_timeout_is_killed_and_recorded(tmp_path, fake_runner_env, monkeypatch):
-    monkeypatch.setenv("FAKE_RUNNER_DELAY", "20")
+    # the timeout counts from the worker's launch: 6 s leave a loaded machine time to
+    # start Python and claim the point (killed before its claim, it would stay pending)
+    monkeypatch.setenv("FAKE_RUNNER_DELAY", "60")
     spec = make_spec(tmp_path, seeds=(1,))
-    rep = run_sweep(spec, tmp_path / "sw", runner=fake_runner_env, progress=False, timeout=1.5)
+    rep = run_sweep(spec, tmp_path / "sw", runner=fake_runner_env, progress=False, timeout=6.0)
     (pid, err), = rep.failed.items()
-    assert "timed out after 1.5 s" in err
+    assert "timed out after 6 s" in err
     assert rep.ran[pid]["outcome"] == "killed" and rep.status.counts["failed"] == 1
