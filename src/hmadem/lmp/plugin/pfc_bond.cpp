@@ -138,7 +138,38 @@ inline double angle_of(double s, double c)
   return atan2(s, c);
 }
 
+// the part of a bond's state read every step, in bond-list order: one cache line
+struct alignas(64) BondHot {
+  double l0, ca_re, ca_im, cb_re, cb_im, da;    // S_L0, S_CA_*, S_CB_*, S_DA
+  int p, q;                                     // the bond-list atoms it was filled for (-1: unfilled)
+  int flag;                                     // S_FLAG; -1: no local atom holds the bond
+  int swap;                                     // 1: a = q, b = p (a is the lower atom ID)
+};
+static_assert(sizeof(BondHot) == 64, "BondHot is one cache line");
+
+// the rest, read by contacts and parallel bonds, and where the state of record lives
+struct BondCold {
+  double lc, sc, aa_prev, ab_prev, rmin;    // S_LC, S_SC, S_AA_PREV, S_AB_PREV, S_RMIN
+  int i1, s1;                               // the slot read from (atom, slot)
+  int i2, s2;                               // the other local slot holding the bond (-1: none)
+};
+
+// one bond's kinematics this step
+struct Kin {
+  double L, pa_re, pa_im, pb_re, pb_im;    // length, exp(i (theta - phi)) of a and b
+  double alpha_a, alpha_b, da, db, Un, Us, dth, vn, vs, wrel;
+};
+
+// one bond's result this step: forces, energy, and the break (mode -1: none)
+struct Out {
+  double T = 0.0, S = 0.0, M = 0.0, e = 0.0;
+  int mode = -1;
+  double bT = 0.0, bS = 0.0, bM = 0.0;
+};
+
 }    // namespace
+
+#define HMADEM_INLINE inline __attribute__((always_inline))
 
 namespace LAMMPS_NS {
 
@@ -170,12 +201,26 @@ class BondHmademPFC : public Bond {
   double rmax_estimate;
 
   int istate, ncols;
-  std::vector<int> slot_cache;    // 2 per bondlist entry
+
+  // the state in bond-list order (see refresh_cache), and when it was filled
+  std::vector<BondHot> hot;
+  std::vector<BondCold> cold;
+  bigint cache_ncalls;
+  int cache_n;
+  int **cache_list;
+  bool cache_dirty;
 
   void allocate();
   void open_breaks();
   void find_state();
-  int find_slot(int i, tagint partner, int &cache);
+  int slot_of(int i, tagint partner) const;
+  void refresh_cache();
+  void fill_entry(int n, int p, int q);
+  void store_entry(int n, bool all);
+  void init_entry(int n, int a, int b, const Kin &k);
+  void intact_law(int type, const Kin &k, BondCold &c, Out &o) const;
+  void contact_law(int type, int flag, const Kin &k, BondCold &c, Out &o) const;
+  void record_break(std::string &brk, int type, int a, int b, const Out &o);
 };
 
 /* ------------------------------------------------------------------------- */
@@ -191,6 +236,10 @@ BondHmademPFC::BondHmademPFC(LAMMPS *lmp) : Bond(lmp)
   rmax_estimate = 0.0;
   istate = -1;
   ncols = 0;
+  cache_ncalls = -1;
+  cache_n = 0;
+  cache_list = nullptr;
+  cache_dirty = true;
   kn = ks = sn = ss = mu = lam = kpn = kps = spt = tpo = gn = gs = gr = nullptr;
 }
 
@@ -323,6 +372,7 @@ void BondHmademPFC::init_style()
                                 ncols));
   }
   find_state();
+  cache_dirty = true;    // a new run: the bonds or their slots may have changed
 
   // largest radius, for equilibrium_distance()
   double rmax = 0.0;
@@ -348,18 +398,217 @@ double BondHmademPFC::equilibrium_distance(int /*i*/)
 
 /* ------------------------------------------------------------------------- */
 
-int BondHmademPFC::find_slot(int i, tagint partner, int &cache)
+// the slot of atom i that holds its bond with the atom of ID partner, or -1
+int BondHmademPFC::slot_of(int i, tagint partner) const
 {
-  tagint *ba = atom->bond_atom[i];
-  if (cache >= 0 && cache < atom->num_bond[i] && ba[cache] == partner) return cache;
+  const tagint *ba = atom->bond_atom[i];
   const int nb = atom->num_bond[i];
   for (int m = 0; m < nb; m++)
-    if (ba[m] == partner) {
-      cache = m;
-      return m;
-    }
-  cache = -1;
+    if (ba[m] == partner) return m;
   return -1;
+}
+
+/* ---------------------------------------------------------------------------
+   The bond-list-order copy of the state. The per-atom slots stay the state of
+   record (they migrate, go into restarts, feed the breaks compute and single()):
+   every change made here is written through to them at once, so nothing needs
+   writing back before atoms migrate. The copy is dropped whenever the bond list
+   may have changed (a neighbour-list build, a new run) and each entry is filled
+   again from the slots when its bond is next computed.
+--------------------------------------------------------------------------- */
+
+void BondHmademPFC::refresh_cache()
+{
+  const int nb = neighbor->nbondlist;
+  if (!cache_dirty && neighbor->ncalls == cache_ncalls && nb == cache_n &&
+      neighbor->bondlist == cache_list)
+    return;
+  if ((int) hot.size() < nb) {
+    hot.resize(nb + nb / 8 + 64);
+    cold.resize(hot.size());
+  }
+  for (int n = 0; n < nb; n++) hot[n].p = -1;    // filled on first use
+  cache_ncalls = neighbor->ncalls;
+  cache_n = nb;
+  cache_list = neighbor->bondlist;
+  cache_dirty = false;
+}
+
+// fill entry n for the bond-list pair (p, q) from the slot the state is read from:
+// p's when p is local and holds the bond, else q's (as the slots are kept equal)
+void BondHmademPFC::fill_entry(int n, int p, int q)
+{
+  BondHot &h = hot[n];
+  BondCold &c = cold[n];
+  const tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  h.p = p;
+  h.q = q;
+  h.swap = (tag[p] > tag[q]) ? 1 : 0;
+  const int sp = (p < nlocal) ? slot_of(p, tag[q]) : -1;
+  const int sq = (q < nlocal) ? slot_of(q, tag[p]) : -1;
+  c.i2 = c.s2 = -1;
+  if (sp >= 0) {
+    c.i1 = p; c.s1 = sp;
+    if (sq >= 0) { c.i2 = q; c.s2 = sq; }
+  } else if (sq >= 0) {
+    c.i1 = q; c.s1 = sq;
+  } else {
+    h.flag = -1;    // no local atom holds this bond: nothing to compute here
+    return;
+  }
+  const double *st = &atom->darray[istate][c.i1][c.s1 * NS];
+  const double partner = (double) (tag[p] + tag[q]);    // ID sum: the same in both slots
+  if (st[S_FLAG] == 0.0 || st[S_PARTNER] != partner) {
+    h.flag = 0;    // new bond (or its slot changed partner): set up when computed
+    return;
+  }
+  h.flag = (int) st[S_FLAG];
+  h.l0 = st[S_L0];
+  h.ca_re = st[S_CA_RE]; h.ca_im = st[S_CA_IM];
+  h.cb_re = st[S_CB_RE]; h.cb_im = st[S_CB_IM];
+  h.da = st[S_DA];
+  c.lc = st[S_LC]; c.sc = st[S_SC];
+  c.aa_prev = st[S_AA_PREV]; c.ab_prev = st[S_AB_PREV];
+  c.rmin = st[S_RMIN];
+}
+
+// write entry n through to its slots: the whole state (all) or only what a step
+// changes (flag, contact shear force, last rotations)
+void BondHmademPFC::store_entry(int n, bool all)
+{
+  const BondHot &h = hot[n];
+  const BondCold &c = cold[n];
+  double **state = atom->darray[istate];
+  for (int k = 0; k < 2; k++) {
+    const int i = k ? c.i2 : c.i1;
+    if (i < 0) break;
+    double *st = &state[i][(k ? c.s2 : c.s1) * NS];
+    st[S_FLAG] = (double) h.flag;
+    st[S_SC] = c.sc;
+    st[S_AA_PREV] = c.aa_prev;
+    st[S_AB_PREV] = c.ab_prev;
+    if (!all) continue;
+    st[S_PARTNER] = (double) (atom->tag[h.p] + atom->tag[h.q]);
+    st[S_L0] = h.l0;
+    st[S_CA_RE] = h.ca_re; st[S_CA_IM] = h.ca_im;
+    st[S_CB_RE] = h.cb_re; st[S_CB_IM] = h.cb_im;
+    st[S_DA] = h.da;
+    st[S_RMIN] = c.rmin;
+    st[S_LC] = c.lc;
+  }
+}
+
+/* ------------------------------------------------------------------------- */
+
+// the intact bond's own law (contact bond or parallel beam); sets o.mode on a break
+HMADEM_INLINE void BondHmademPFC::intact_law(int type, const Kin &k, BondCold &c, Out &o) const
+{
+  if (lam[type] == 0.0) {
+    // contact bond
+    double T = kn[type] * k.Un;
+    double S = ks[type] * k.Us;
+    o.e = 0.5 * (T * k.Un + S * k.Us);
+    const bool bt = (sn[type] > 0.0 && T >= sn[type]);
+    const bool bs = (ss[type] > 0.0 && fabs(S) >= ss[type]);
+    if (bt || bs) {
+      if (bt && bs)
+        o.mode = (T / sn[type] >= fabs(S) / ss[type]) ? MODE_TENSION : MODE_SHEAR;
+      else
+        o.mode = bt ? MODE_TENSION : MODE_SHEAR;
+      o.bT = T; o.bS = S; o.bM = 0.0;
+      c.sc = S;    // carried over to the frictional contact
+      c.aa_prev = k.alpha_a;
+      c.ab_prev = k.alpha_b;
+      o.e = 0.0;    // from here on: the frictional contact alone
+    } else {
+      o.T = T + gn[type] * k.vn;
+      o.S = S + gs[type] * k.vs;
+      o.M = gr[type] * k.wrel;
+    }
+    return;
+  }
+  // parallel bond: beam + frictional compression-only contact
+  const double Rp = lam[type] * c.rmin;
+  const double A = 2.0 * Rp * thickness;
+  const double I = 2.0 * Rp * Rp * Rp * thickness / 3.0;
+  const double Tp = kpn[type] * A * k.Un;
+  const double Sp = kps[type] * A * k.Us;
+  const double Mp = kpn[type] * I * k.dth;
+  const double sig_n = Tp / A, sig_m = fabs(Mp) * Rp / I;
+  const double tau = fabs(Sp) / A;
+  const bool bt = (spt[type] > 0.0 && sig_n + sig_m >= spt[type]);
+  const bool bs = (tpo[type] > 0.0 && tau >= tpo[type]);
+  if (bt || bs) {
+    if (bt && bs)
+      o.mode = ((sig_n + sig_m) / spt[type] >= tau / tpo[type])
+          ? (sig_m > sig_n ? MODE_BENDING : MODE_TENSION)
+          : MODE_SHEAR;
+    else if (bt)
+      o.mode = (sig_m > sig_n) ? MODE_BENDING : MODE_TENSION;
+    else
+      o.mode = MODE_SHEAR;
+    o.bT = Tp; o.bS = Sp; o.bM = Mp;
+  } else {
+    o.T = Tp + gn[type] * k.vn;
+    o.S = Sp + gs[type] * k.vs;
+    o.M = Mp + gr[type] * k.wrel;
+    o.e = 0.5 * (Tp * k.Un + Sp * k.Us + Mp * k.dth);
+  }
+}
+
+// the frictional contact: beside an intact parallel bond, or what is left after a break
+HMADEM_INLINE void BondHmademPFC::contact_law(int type, int flag, const Kin &k, BondCold &c, Out &o) const
+{
+  const double dUs = -(k.da * wrap_pi(k.alpha_a - c.aa_prev) + k.db * wrap_pi(k.alpha_b - c.ab_prev));
+  const double gap = k.L - c.lc;
+  double Sc = c.sc;
+  double Tc = 0.0;
+  if (gap < 0.0) {
+    Tc = kn[type] * gap;
+    o.e += 0.5 * Tc * gap;
+    if (flag >= 2) {
+      Tc += gn[type] * k.vn;
+      if (Tc > 0.0) Tc = 0.0;
+    }
+    Sc += ks[type] * dUs;
+    const double lim = mu[type] * fabs(Tc);
+    if (Sc > lim) Sc = lim;
+    else if (Sc < -lim) Sc = -lim;
+  } else {
+    Sc = 0.0;
+  }
+  if (ks[type] > 0.0) o.e += 0.5 * Sc * Sc / ks[type];
+  o.T += Tc;
+  o.S += Sc;
+  c.sc = Sc;
+  c.aa_prev = k.alpha_a;
+  c.ab_prev = k.alpha_b;
+}
+
+// a new bond: its references from the current configuration
+void BondHmademPFC::init_entry(int n, int a, int b, const Kin &k)
+{
+  BondHot &h = hot[n];
+  BondCold &c = cold[n];
+  const double Ra = atom->radius[a], Rb = atom->radius[b];
+  h.flag = 1;
+  h.l0 = k.L;
+  h.ca_re = k.pa_re; h.ca_im = -k.pa_im;
+  h.cb_re = k.pb_re; h.cb_im = -k.pb_im;
+  h.da = k.L * Ra / (Ra + Rb);
+  c.sc = 0.0;
+  c.aa_prev = 0.0; c.ab_prev = 0.0;
+  c.rmin = std::min(Ra, Rb);
+  c.lc = std::min(k.L, Ra + Rb);    // touching, or L0 if created overlapping
+}
+
+void BondHmademPFC::record_break(std::string &brk, int type, int a, int b, const Out &o)
+{
+  double **x = atom->x;
+  brk += fmt::format("{} {} {} {} {} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n", update->ntimestep, type,
+                     atom->tag[a], atom->tag[b], MODE_NAMES[o.mode], 0.5 * (x[a][0] + x[b][0]),
+                     0.5 * (x[a][1] + x[b][1]), o.bT, o.bS, o.bM);
 }
 
 /* ------------------------------------------------------------------------- */
@@ -368,222 +617,115 @@ void BondHmademPFC::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
   if (istate < 0) find_state();
+  const int nbondlist = neighbor->nbondlist;
+  if (nbondlist <= 0) return;
+  refresh_cache();
 
-  double **x = atom->x;
-  double **v = atom->v;
-  double **f = atom->f;
-  double **omega = atom->omega;
-  double **torque = atom->torque;
-  double **quat = atom->quat;
-  double *radius = atom->radius;
-  tagint *tag = atom->tag;
+  // LAMMPS's per-atom 2d arrays are contiguous: row i starts at [0] + i * width
+  double *const x = atom->x[0];
+  double *const v = atom->v[0];
+  double *const f = atom->f[0];
+  double *const omega = atom->omega[0];
+  double *const torque = atom->torque[0];
+  const double *const quat = atom->quat[0];
   const int nlocal = atom->nlocal;
   const int newton_bond = force->newton_bond;
   int **bondlist = neighbor->bondlist;
-  const int nbondlist = neighbor->nbondlist;
-  double **state = atom->darray[istate];
-  const bigint step = update->ntimestep;
-
-  if ((int) slot_cache.size() < 2 * nbondlist) slot_cache.resize(2 * nbondlist + 1024, -1);
   std::string brk;
 
   const int PF = 8;    // prefetch distance (bonds): the partner's data is a random access
   for (int n = 0; n < nbondlist; n++) {
     if (n + PF < nbondlist) {
       const int jn = bondlist[n + PF][1];
-      __builtin_prefetch(x[jn], 0, 1);
-      __builtin_prefetch(quat[jn], 0, 1);
-      __builtin_prefetch(f[jn], 1, 1);
-      __builtin_prefetch(torque[jn], 1, 1);
-      __builtin_prefetch(&tag[jn], 0, 1);
+      __builtin_prefetch(x + 3 * jn, 0, 1);
+      __builtin_prefetch(quat + 4 * jn, 0, 1);
+      __builtin_prefetch(f + 3 * jn, 1, 1);
+      __builtin_prefetch(torque + 3 * jn, 1, 1);
     }
-    const int type = bondlist[n][2];
+    const int *bl = bondlist[n];
+    const int type = bl[2];
     if (type <= 0) continue;
-    // the state is read from the bondlist's own atom (always local: the rows are then
-    // read in order) and copied to the partner's slot when it changes
-    const int p = bondlist[n][0], q = bondlist[n][1];
-    int sp = (p < nlocal) ? find_slot(p, tag[q], slot_cache[2 * n]) : -1;
-    int sq = -1;    // the partner's slot: looked up only when the state must be copied
-    if (sp < 0) {
-      sq = (q < nlocal) ? find_slot(q, tag[p], slot_cache[2 * n + 1]) : -1;
-      if (sq < 0) continue;
-    }
-    double *st = (sp >= 0) ? &state[p][sp * NS] : &state[q][sq * NS];
-
+    BondHot &h = hot[n];
+    if (h.p != bl[0] || h.q != bl[1]) fill_entry(n, bl[0], bl[1]);
+    if (h.flag < 0) continue;
+    BondCold &c = cold[n];
     // the physics is written for a = lower atom ID, b = higher (the same on every rank)
-    int a = p, b = q;
-    if (tag[a] > tag[b]) std::swap(a, b);
-    const double partner = (double) (tag[a] + tag[b]);    // ID sum: the same in both slots
+    const int a = h.swap ? h.q : h.p, b = h.swap ? h.p : h.q;
 
-    const double rx = x[b][0] - x[a][0], ry = x[b][1] - x[a][1];
-    const double L = sqrt(rx * rx + ry * ry);
-    const double invL = 1.0 / L;
+    Kin k;
+    const double rx = x[3 * b] - x[3 * a], ry = x[3 * b + 1] - x[3 * a + 1];
+    k.L = sqrt(rx * rx + ry * ry);
+    const double invL = 1.0 / k.L;
     const double ux = rx * invL, uy = ry * invL;    // n = exp(i phi)
-    const double *qa = quat[a], *qb = quat[b];
+    const double *qa = quat + 4 * a, *qb = quat + 4 * b;
     // exp(i theta) from a unit quaternion of a rotation about z: (q0^2 - q3^2, 2 q0 q3)
     // (fix nve/bpm/sphere keeps it normalised, and q1 = q2 = 0 in 2d)
     const double za_re = qa[0] * qa[0] - qa[3] * qa[3], za_im = 2.0 * qa[0] * qa[3];
     const double zb_re = qb[0] * qb[0] - qb[3] * qb[3], zb_im = 2.0 * qb[0] * qb[3];
     // z * conj(n): exp(i (theta - phi))
-    const double pa_re = za_re * ux + za_im * uy, pa_im = za_im * ux - za_re * uy;
-    const double pb_re = zb_re * ux + zb_im * uy, pb_im = zb_im * ux - zb_re * uy;
+    k.pa_re = za_re * ux + za_im * uy; k.pa_im = za_im * ux - za_re * uy;
+    k.pb_re = zb_re * ux + zb_im * uy; k.pb_im = zb_im * ux - zb_re * uy;
 
-    bool changed = false;
-    if (st[S_FLAG] == 0.0 || st[S_PARTNER] != partner) {
-      const double Ra = radius[a], Rb = radius[b];
-      st[S_FLAG] = 1.0;
-      st[S_PARTNER] = partner;
-      st[S_L0] = L;
-      st[S_CA_RE] = pa_re; st[S_CA_IM] = -pa_im;
-      st[S_CB_RE] = pb_re; st[S_CB_IM] = -pb_im;
-      st[S_SC] = 0.0;
-      st[S_AA_PREV] = 0.0; st[S_AB_PREV] = 0.0;
-      st[S_DA] = L * Ra / (Ra + Rb);
-      st[S_RMIN] = std::min(Ra, Rb);
-      st[S_LC] = std::min(L, Ra + Rb);    // touching, or L0 if created overlapping
-      changed = true;
+    int wr = 0;    // what to write through to the slots: 0 nothing, 1 the step's changes, 2 all
+    if (h.flag == 0) {
+      init_entry(n, a, b, k);
+      wr = 2;
     }
-    const double L0 = st[S_L0];
+    const double L0 = h.l0;
     // exp(i alpha) = exp(i (theta - phi)) * exp(-i (theta0 - phi0))
-    const double ea_re = pa_re * st[S_CA_RE] - pa_im * st[S_CA_IM];
-    const double ea_im = pa_re * st[S_CA_IM] + pa_im * st[S_CA_RE];
-    const double eb_re = pb_re * st[S_CB_RE] - pb_im * st[S_CB_IM];
-    const double eb_im = pb_re * st[S_CB_IM] + pb_im * st[S_CB_RE];
-    const double alpha_a = angle_of(ea_im, ea_re);
-    const double alpha_b = angle_of(eb_im, eb_re);
-
-    const double da = st[S_DA], db = L0 - da;
-    const double Un = L - L0;
-    const double Us = -(da * alpha_a + db * alpha_b);
-    const double dth = alpha_b - alpha_a;
+    const double ea_re = k.pa_re * h.ca_re - k.pa_im * h.ca_im;
+    const double ea_im = k.pa_re * h.ca_im + k.pa_im * h.ca_re;
+    const double eb_re = k.pb_re * h.cb_re - k.pb_im * h.cb_im;
+    const double eb_im = k.pb_re * h.cb_im + k.pb_im * h.cb_re;
+    k.alpha_a = angle_of(ea_im, ea_re);
+    k.alpha_b = angle_of(eb_im, eb_re);
+    k.da = h.da;
+    k.db = L0 - k.da;
+    k.Un = k.L - L0;
+    k.Us = -(k.da * k.alpha_a + k.db * k.alpha_b);
+    k.dth = k.alpha_b - k.alpha_a;
 
     // relative velocities: normal, shear at the contact point (dUs/dt), spin; read
     // only when a dashpot of this type needs them
-    double vn = 0.0, vs = 0.0, wrel = 0.0;
+    k.vn = k.vs = k.wrel = 0.0;
     if (damped[type]) {
-      const double dvx = v[b][0] - v[a][0], dvy = v[b][1] - v[a][1];
-      vn = dvx * ux + dvy * uy;
+      const double dvx = v[3 * b] - v[3 * a], dvy = v[3 * b + 1] - v[3 * a + 1];
+      k.vn = dvx * ux + dvy * uy;
       const double dphidt = (-dvx * uy + dvy * ux) * invL;
-      const double wa = omega[a][2], wb = omega[b][2];
-      vs = L0 * dphidt - da * wa - db * wb;
-      wrel = wb - wa;
+      const double wa = omega[3 * a + 2], wb = omega[3 * b + 2];
+      k.vs = L0 * dphidt - k.da * wa - k.db * wb;
+      k.wrel = wb - wa;
     }
 
-    double T = 0.0, S = 0.0, M = 0.0, ebond = 0.0;
-    int flag = (int) st[S_FLAG];
-    int broke_mode = -1;
-    double bT = 0.0, bS = 0.0, bM = 0.0;
-    const double gap = L - st[S_LC];
-
+    Out o;
+    int flag = h.flag;
     if (flag == 1) {
-      if (lam[type] == 0.0) {
-        // contact bond
-        T = kn[type] * Un;
-        S = ks[type] * Us;
-        ebond = 0.5 * (T * Un + S * Us);
-        const bool bt = (sn[type] > 0.0 && T >= sn[type]);
-        const bool bs = (ss[type] > 0.0 && fabs(S) >= ss[type]);
-        if (bt || bs) {
-          if (bt && bs)
-            broke_mode = (T / sn[type] >= fabs(S) / ss[type]) ? MODE_TENSION : MODE_SHEAR;
-          else
-            broke_mode = bt ? MODE_TENSION : MODE_SHEAR;
-          bT = T; bS = S; bM = 0.0;
-          st[S_SC] = S;    // carried over to the frictional contact
-          st[S_AA_PREV] = alpha_a;
-          st[S_AB_PREV] = alpha_b;
-          T = S = ebond = 0.0;    // from here on: the frictional contact alone
-        } else {
-          T += gn[type] * vn;
-          S += gs[type] * vs;
-          M = gr[type] * wrel;
-        }
-      } else {
-        // parallel bond: beam + frictional compression-only contact
-        const double Rp = lam[type] * st[S_RMIN];
-        const double A = 2.0 * Rp * thickness;
-        const double I = 2.0 * Rp * Rp * Rp * thickness / 3.0;
-        const double Tp = kpn[type] * A * Un;
-        const double Sp = kps[type] * A * Us;
-        const double Mp = kpn[type] * I * dth;
-        const double sig_n = Tp / A, sig_m = fabs(Mp) * Rp / I;
-        const double tau = fabs(Sp) / A;
-        const bool bt = (spt[type] > 0.0 && sig_n + sig_m >= spt[type]);
-        const bool bs = (tpo[type] > 0.0 && tau >= tpo[type]);
-        if (bt || bs) {
-          if (bt && bs)
-            broke_mode = ((sig_n + sig_m) / spt[type] >= tau / tpo[type])
-                ? (sig_m > sig_n ? MODE_BENDING : MODE_TENSION)
-                : MODE_SHEAR;
-          else if (bt)
-            broke_mode = (sig_m > sig_n) ? MODE_BENDING : MODE_TENSION;
-          else
-            broke_mode = MODE_SHEAR;
-          bT = Tp; bS = Sp; bM = Mp;
-        } else {
-          T = Tp + gn[type] * vn;
-          S = Sp + gs[type] * vs;
-          M = Mp + gr[type] * wrel;
-          ebond = 0.5 * (Tp * Un + Sp * Us + Mp * dth);
-        }
-      }
-      if (broke_mode >= 0) {
-        flag = 2 + broke_mode;
-        st[S_FLAG] = (double) flag;
-        changed = true;
-        if (newton_bond || a < nlocal) {
-          brk += fmt::format("{} {} {} {} {} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n", step, type,
-                             tag[a], tag[b], MODE_NAMES[broke_mode], 0.5 * (x[a][0] + x[b][0]),
-                             0.5 * (x[a][1] + x[b][1]), bT, bS, bM);
-        }
+      intact_law(type, k, c, o);
+      if (o.mode >= 0) {
+        flag = h.flag = 2 + o.mode;
+        wr = std::max(wr, 1);
+        if (newton_bond || a < nlocal) record_break(brk, type, a, b, o);
       }
     }
-
-    // frictional contact: beside an intact parallel bond, or what is left after a break
     if (flag >= 2 || (flag == 1 && lam[type] > 0.0)) {
-      const double dUs = -(da * wrap_pi(alpha_a - st[S_AA_PREV]) + db * wrap_pi(alpha_b - st[S_AB_PREV]));
-      double Sc = st[S_SC];
-      double Tc = 0.0;
-      if (gap < 0.0) {
-        Tc = kn[type] * gap;
-        ebond += 0.5 * Tc * gap;
-        if (flag >= 2) {
-          Tc += gn[type] * vn;
-          if (Tc > 0.0) Tc = 0.0;
-        }
-        Sc += ks[type] * dUs;
-        const double lim = mu[type] * fabs(Tc);
-        if (Sc > lim) Sc = lim;
-        else if (Sc < -lim) Sc = -lim;
-      } else {
-        Sc = 0.0;
-      }
-      if (ks[type] > 0.0) ebond += 0.5 * Sc * Sc / ks[type];
-      T += Tc;
-      S += Sc;
-      st[S_SC] = Sc;
-      st[S_AA_PREV] = alpha_a;
-      st[S_AB_PREV] = alpha_b;
-      changed = true;
+      contact_law(type, flag, k, c, o);
+      wr = std::max(wr, 1);
     }
-    if (changed && sp >= 0 && q < nlocal) {
-      sq = find_slot(q, tag[p], slot_cache[2 * n + 1]);
-      if (sq >= 0) memcpy(&state[q][sq * NS], st, NS * sizeof(double));
-    }
+    if (wr) store_entry(n, wr == 2);
 
     // forces: on a, +T n + S (L0/L) t, t = (-uy, ux); on b the opposite
-    const double Sf = S * L0 * invL;
-    const double fx = T * ux - Sf * uy;
-    const double fy = T * uy + Sf * ux;
+    const double Sf = o.S * L0 * invL;
+    const double fx = o.T * ux - Sf * uy;
+    const double fy = o.T * uy + Sf * ux;
     if (newton_bond || a < nlocal) {
-      f[a][0] += fx; f[a][1] += fy;
-      torque[a][2] += da * S + M;
+      f[3 * a] += fx; f[3 * a + 1] += fy;
+      torque[3 * a + 2] += k.da * o.S + o.M;
     }
     if (newton_bond || b < nlocal) {
-      f[b][0] -= fx; f[b][1] -= fy;
-      torque[b][2] += db * S - M;
+      f[3 * b] -= fx; f[3 * b + 1] -= fy;
+      torque[3 * b + 2] += k.db * o.S - o.M;
     }
-    if (evflag) ev_tally_xyz(a, b, nlocal, newton_bond, ebond, fx, fy, 0.0, -rx, -ry, 0.0);
+    if (evflag) ev_tally_xyz(a, b, nlocal, newton_bond, o.e, fx, fy, 0.0, -rx, -ry, 0.0);
   }
 
   if (!brk.empty() && breaks_fd >= 0) {
@@ -591,7 +733,6 @@ void BondHmademPFC::compute(int eflag, int vflag)
       error->warning(FLERR, "bond_style hmadem/pfc: could not write to {}", breaks_file);
   }
 }
-
 /* ------------------------------------------------------------------------- */
 
 void BondHmademPFC::write_restart(FILE *fp)
@@ -652,8 +793,7 @@ double BondHmademPFC::single(int type, double rsq, int i, int j, double &fforce)
   int p = (i < atom->nlocal) ? i : j;
   int q = (p == i) ? j : i;
   if (p >= atom->nlocal) return 0.0;
-  int cache = -1;
-  const int s = find_slot(p, atom->tag[q], cache);
+  const int s = slot_of(p, atom->tag[q]);
   if (s < 0) return 0.0;
   double *st = &atom->darray[istate][p][s * NS];
   svector[0] = st[S_FLAG];
