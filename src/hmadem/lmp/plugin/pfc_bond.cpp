@@ -126,16 +126,22 @@ const char *const STATE_NAME = "hmadem_pfc_state";    // d2_ prefix in the fix c
 
 inline double wrap_pi(double x) { return std::remainder(x, 2.0 * M_PI); }
 
-// the angle of the unit complex number (c, s): for c > 0 and |s| <= 0.05 by the series
-// of asin (relative error < 1e-16, no division), else atan2. Bonds rotate little, and
-// atan2 would be most of a bond's cost.
-inline double angle_of(double s, double c)
+// the angles of two unit complex numbers (ca, sa), (cb, sb): for c > 0 and |s| <= 0.05
+// by the series of asin to s^11 (relative error < 1e-16, no division), both at once in
+// one SSE2 register pair and by Estrin's scheme (short dependency chains), else atan2.
+// Bonds rotate little, and atan2 would be most of a bond's cost.
+typedef double v2d __attribute__((vector_size(16)));
+
+inline void angles_of(double sa, double ca, double sb, double cb, double &alpha_a, double &alpha_b)
 {
-  if (c > 0.0 && fabs(s) <= 0.05) {
-    const double s2 = s * s;
-    return s * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0 + s2 * (63.0 / 2816.0))))));
-  }
-  return atan2(s, c);
+  const v2d s = {sa, sb};
+  const v2d u = s * s, u2 = u * u;
+  const v2d lo = 1.0 + u * (1.0 / 6.0);
+  const v2d mid = (3.0 / 40.0) + u * (5.0 / 112.0);
+  const v2d hi = (35.0 / 1152.0) + u * (63.0 / 2816.0);
+  const v2d r = s * (lo + u2 * (mid + u2 * hi));
+  alpha_a = (ca > 0.0 && fabs(sa) <= 0.05) ? r[0] : atan2(sa, ca);
+  alpha_b = (cb > 0.0 && fabs(sb) <= 0.05) ? r[1] : atan2(sb, cb);
 }
 
 // the part of a bond's state read every step, in bond-list order: one cache line
@@ -217,10 +223,10 @@ class BondHmademPFC : public Bond {
   void refresh_cache();
   void fill_entry(int n, int p, int q);
   void store_entry(int n, bool all);
-  void init_entry(int n, int a, int b, const Kin &k);
+  void init_entry(int n, int a, int b, double L, double pa_re, double pa_im, double pb_re, double pb_im);
   void intact_law(int type, const Kin &k, BondCold &c, Out &o) const;
   void contact_law(int type, int flag, const Kin &k, BondCold &c, Out &o) const;
-  void record_break(std::string &brk, int type, int a, int b, const Out &o);
+  void record_break(std::string &brk, int type, int a, int b, int mode, double bT, double bS, double bM);
 };
 
 /* ------------------------------------------------------------------------- */
@@ -587,28 +593,30 @@ HMADEM_INLINE void BondHmademPFC::contact_law(int type, int flag, const Kin &k, 
 }
 
 // a new bond: its references from the current configuration
-void BondHmademPFC::init_entry(int n, int a, int b, const Kin &k)
+void BondHmademPFC::init_entry(int n, int a, int b, double L, double pa_re, double pa_im,
+                               double pb_re, double pb_im)
 {
   BondHot &h = hot[n];
   BondCold &c = cold[n];
   const double Ra = atom->radius[a], Rb = atom->radius[b];
   h.flag = 1;
-  h.l0 = k.L;
-  h.ca_re = k.pa_re; h.ca_im = -k.pa_im;
-  h.cb_re = k.pb_re; h.cb_im = -k.pb_im;
-  h.da = k.L * Ra / (Ra + Rb);
+  h.l0 = L;
+  h.ca_re = pa_re; h.ca_im = -pa_im;
+  h.cb_re = pb_re; h.cb_im = -pb_im;
+  h.da = L * Ra / (Ra + Rb);
   c.sc = 0.0;
   c.aa_prev = 0.0; c.ab_prev = 0.0;
   c.rmin = std::min(Ra, Rb);
-  c.lc = std::min(k.L, Ra + Rb);    // touching, or L0 if created overlapping
+  c.lc = std::min(L, Ra + Rb);    // touching, or L0 if created overlapping
 }
 
-void BondHmademPFC::record_break(std::string &brk, int type, int a, int b, const Out &o)
+void BondHmademPFC::record_break(std::string &brk, int type, int a, int b, int mode, double bT,
+                                 double bS, double bM)
 {
   double **x = atom->x;
   brk += fmt::format("{} {} {} {} {} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n", update->ntimestep, type,
-                     atom->tag[a], atom->tag[b], MODE_NAMES[o.mode], 0.5 * (x[a][0] + x[b][0]),
-                     0.5 * (x[a][1] + x[b][1]), o.bT, o.bS, o.bM);
+                     atom->tag[a], atom->tag[b], MODE_NAMES[mode], 0.5 * (x[a][0] + x[b][0]),
+                     0.5 * (x[a][1] + x[b][1]), bT, bS, bM);
 }
 
 /* ------------------------------------------------------------------------- */
@@ -641,6 +649,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
       __builtin_prefetch(quat + 4 * jn, 0, 1);
       __builtin_prefetch(f + 3 * jn, 1, 1);
       __builtin_prefetch(torque + 3 * jn, 1, 1);
+      if (n + 4 * PF < nbondlist) __builtin_prefetch(&hot[n + 4 * PF], 0, 0);
     }
     const int *bl = bondlist[n];
     const int type = bl[2];
@@ -668,7 +677,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
 
     int wr = 0;    // what to write through to the slots: 0 nothing, 1 the step's changes, 2 all
     if (h.flag == 0) {
-      init_entry(n, a, b, k);
+      init_entry(n, a, b, k.L, k.pa_re, k.pa_im, k.pb_re, k.pb_im);
       wr = 2;
     }
     const double L0 = h.l0;
@@ -677,8 +686,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
     const double ea_im = k.pa_re * h.ca_im + k.pa_im * h.ca_re;
     const double eb_re = k.pb_re * h.cb_re - k.pb_im * h.cb_im;
     const double eb_im = k.pb_re * h.cb_im + k.pb_im * h.cb_re;
-    k.alpha_a = angle_of(ea_im, ea_re);
-    k.alpha_b = angle_of(eb_im, eb_re);
+    angles_of(ea_im, ea_re, eb_im, eb_re, k.alpha_a, k.alpha_b);
     k.da = h.da;
     k.db = L0 - k.da;
     k.Un = k.L - L0;
@@ -704,7 +712,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
       if (o.mode >= 0) {
         flag = h.flag = 2 + o.mode;
         wr = std::max(wr, 1);
-        if (newton_bond || a < nlocal) record_break(brk, type, a, b, o);
+        if (newton_bond || a < nlocal) record_break(brk, type, a, b, o.mode, o.bT, o.bS, o.bM);
       }
     }
     if (flag >= 2 || (flag == 1 && lam[type] > 0.0)) {
