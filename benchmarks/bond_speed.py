@@ -4,30 +4,38 @@ The paper-size model of ../shared/bench/in.reference (25 x 50 mm, hex lattice of
 R = 0.127 mm, ~22,400 disks, ~66,600 bonds, granular hooke pair, plates pressed at
 0.05 m/s) run for the same steps with each bond style, serial, then the speed unit U
 (../shared/bench/unit) in the same script run. Prints, per style: Bond time per
-bond-step (LAMMPS's timing breakdown), whole loop time per step, and the ratios.
+bond-step (LAMMPS's timing breakdown), whole loop time per step, the Pair / Bond /
+Neigh / Modify shares of the loop, and the ratios.
 
-    python benchmarks/bond_speed.py [--steps 2000] [--lmp .venv/bin/lmp] [--json]
+    python benchmarks/bond_speed.py [--steps 500] [--repeat 2] [--before main] [--json]
+
+``--before REF`` also runs the plugin as it was at git commit REF (its pfc_bond.cpp
+compiled with this package's build, in a temporary cache), so a change to the style is
+measured before and after under the same load.
 
 The pfc run uses contact bonds with the reference deck's stiffness and strengths
 (kn = 5e10, ks = 2e10 N/m, Sn = 2337, Ss = 4674 N, mu = 0.6, no dashpots), the bpm run
 the reference deck's own bond_coeff. The machine is shared: ratios are meaningful
-within one run only.
+within one run only; the load average is printed.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from unittest import mock
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "src"))
 
+from hmadem.lmp import plugin  # noqa: E402
 from hmadem.lmp.plugin import ensure_plugin, plugin_load_command  # noqa: E402
 
 BENCH = ROOT.parent / "shared" / "bench"
@@ -96,24 +104,44 @@ COUNT = {
 }
 
 
+SECTIONS = ("Pair", "Bond", "Neigh", "Comm", "Output", "Modify", "Other")
+
+
 def parse_log(text: str) -> dict:
     loop = re.findall(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms",
                       text, re.M)[-1]
     sec = {}
-    for name in ("Pair", "Bond", "Neigh", "Comm", "Output", "Modify", "Other"):
-        m = re.findall(rf"^{name}\s+\|\s*([0-9.eE+-]+)\s*\|\s*([0-9.eE+-]+)\s*\|\s*([0-9.eE+-]+)", text, re.M)
+    for name in SECTIONS:
+        m = re.findall(rf"^{name}\s+\|\s*([0-9.eE+-]+)?\s*\|\s*([0-9.eE+-]+)", text, re.M)
         if m:
             sec[name] = float(m[-1][1])
     nb = re.findall(r"^NBONDS ([0-9.]+)", text, re.M)
+    builds = re.findall(r"^Neighbor list builds = (\d+)", text, re.M)
     return {"loop_s": float(loop[0]), "procs": int(loop[1]), "steps": int(loop[2]),
-            "atoms": int(loop[3]), "nbonds_end": float(nb[-1]) if nb else float("nan"), "sections_s": sec}
+            "atoms": int(loop[3]), "nbonds_end": float(nb[-1]) if nb else float("nan"),
+            "neighbor_builds": int(builds[-1]) if builds else None, "sections_s": sec}
 
 
-def run_style(lmp: str, style: str, steps: int, work: Path) -> dict:
-    load = plugin_load_command() if style == "hmadem/pfc" else ""
-    deck = work / f"in.{style.replace('/', '_')}"
+def build_before(ref: str, work: Path) -> Path:
+    """The plugin as it was at git commit ``ref``, compiled by this package's build into
+    a private cache under ``work``."""
+    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{ref}:src/hmadem/lmp/plugin/pfc_bond.cpp"],
+                         capture_output=True, text=True, check=True).stdout
+    d = work / "before"
+    d.mkdir(exist_ok=True)
+    (d / "pfc_bond.cpp").write_text(src)
+    with mock.patch.object(plugin, "_source_dir", lambda: d), \
+            mock.patch.dict(os.environ, {"HMADEM_CACHE": str(d)}):
+        return ensure_plugin()
+
+
+def run_style(lmp: str, style: str, steps: int, work: Path, so: Path | None = None) -> dict:
+    """One serial run of the deck with ``style`` (a key of BONDS); ``so``: the plugin file."""
+    load = plugin_load_command(so) if style == "hmadem/pfc" else ""
+    tag = (style + (f"_{so.stem}" if so else "")).replace("/", "_")
+    deck = work / f"in.{tag}"
     deck.write_text(DECK.format(load=load, bond=BONDS[style], count=COUNT[style]))
-    log = work / f"log.{style.replace('/', '_')}"
+    log = work / f"log.{tag}"
     subprocess.run([lmp, "-in", str(deck), "-var", "nsteps", str(steps), "-log", str(log),
                     "-screen", "none", "-nocite"], check=True, cwd=work)
     return parse_log(log.read_text())
@@ -124,51 +152,71 @@ def unit(lmp: str) -> float:
     return float(re.search(r"U = ([0-9.]+) s", out).group(1))
 
 
+def measure(a) -> dict:
+    """Every variant ``a.repeat`` times, interleaved; the fastest run of each is kept."""
+    res = {}
+    with tempfile.TemporaryDirectory() as d:
+        variants = [("bpm/rotational", "bpm/rotational", None),
+                    ("hmadem/pfc", "hmadem/pfc", ensure_plugin())]
+        if a.before:
+            variants.insert(1, (f"hmadem/pfc@{a.before}", "hmadem/pfc", build_before(a.before, Path(d))))
+        for _ in range(a.repeat):
+            for name, style, so in variants:
+                r = run_style(a.lmp, style, a.steps, Path(d), so)
+                if name not in res or r["loop_s"] < res[name]["loop_s"]:
+                    res[name] = r
+    for r in res.values():
+        sec, nb = r["sections_s"], r["nbonds_end"]
+        r["bond_ns_per_bond_step"] = 1e9 * sec.get("Bond", float("nan")) / (nb * r["steps"])
+        r["loop_ms_per_step"] = 1e3 * r["loop_s"] / r["steps"]
+        r["shares_pct"] = {k: 100 * v / r["loop_s"] for k, v in sec.items()}
+    return res
+
+
+def print_table(summary: dict) -> None:
+    res, U = summary["styles"], summary["U_s"]
+    p = res["hmadem/pfc"]
+    print(f"{p['atoms']} disks, {p['nbonds_end']:.0f} bonds, {summary['steps']} steps, serial, "
+          f"fastest of {summary['repeat']} interleaved runs per variant"
+          + (f", U = {U:.1f} s" if U else "") + f"; load average {summary['load_before']:.2f} "
+          f"before, {summary['load_after']:.2f} after; neighbour builds {p['neighbor_builds']}")
+    print(f"{'variant':<22} {'Bond ns/bond-step':>18} {'loop s':>8} {'loop/U':>8} {'ms/step':>8} "
+          + " ".join(f"{k + ' %':>8}" for k in ("Pair", "Bond", "Neigh", "Modify", "Other")))
+    for name, r in res.items():
+        sh = r["shares_pct"]
+        print(f"{name:<22} {r['bond_ns_per_bond_step']:18.1f} {r['loop_s']:8.2f} "
+              f"{(r['loop_s'] / U) if U else float('nan'):8.3f} {r['loop_ms_per_step']:8.3f} "
+              + " ".join(f"{sh.get(k, 0.0):8.1f}" for k in ("Pair", "Bond", "Neigh", "Modify", "Other")))
+    for name, rat in summary["ratios"].items():
+        print(f"{name}: Bond time per bond-step pfc / bpm {rat['bond_time_ratio_pfc_over_bpm']:.3f} "
+              f"(target <= 0.2), whole step bpm / pfc {rat['whole_step_speedup_bpm_over_pfc']:.2f}x "
+              "(target >= 3)")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--steps", type=int, default=500)
     ap.add_argument("--lmp", default=str(Path(sys.executable).parent / "lmp"))
     ap.add_argument("--repeat", type=int, default=2,
-                    help="runs per style, interleaved; the fastest of each is reported")
+                    help="runs per variant, interleaved; the fastest of each is reported")
+    ap.add_argument("--before", metavar="REF", help="also run the plugin of git commit REF")
     ap.add_argument("--no-unit", action="store_true", help="skip measuring U")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
-    ensure_plugin()
-    res = {}
-    with tempfile.TemporaryDirectory() as d:
-        for _ in range(a.repeat):
-            for style in BONDS:
-                r = run_style(a.lmp, style, a.steps, Path(d))
-                if style not in res or r["loop_s"] < res[style]["loop_s"]:
-                    res[style] = r
+    load_before = os.getloadavg()[0]
+    res = measure(a)
     U = None if a.no_unit else unit(a.lmp)
-    for r in res.values():
-        nb = r["nbonds_end"]
-        r["bond_ns_per_bond_step"] = 1e9 * r["sections_s"].get("Bond", float("nan")) / (nb * r["steps"])
-        r["loop_ms_per_step"] = 1e3 * r["loop_s"] / r["steps"]
-    b, p = res["bpm/rotational"], res["hmadem/pfc"]
-    summary = {
-        "U_s": U, "steps": a.steps, "atoms": p["atoms"], "bonds": p["nbonds_end"],
-        "styles": res,
-        "bond_time_ratio_pfc_over_bpm": p["bond_ns_per_bond_step"] / b["bond_ns_per_bond_step"],
-        "whole_step_speedup_bpm_over_pfc": b["loop_s"] / p["loop_s"],
-    }
+    b = res["bpm/rotational"]
+    ratios = {name: {"bond_time_ratio_pfc_over_bpm": r["bond_ns_per_bond_step"] / b["bond_ns_per_bond_step"],
+                     "whole_step_speedup_bpm_over_pfc": b["loop_s"] / r["loop_s"]}
+              for name, r in res.items() if name != "bpm/rotational"}
+    summary = {"U_s": U, "steps": a.steps, "repeat": a.repeat, "load_before": load_before,
+               "load_after": os.getloadavg()[0], "atoms": b["atoms"], "bonds": res["hmadem/pfc"]["nbonds_end"],
+               "styles": res, "ratios": ratios}
     if a.json:
         print(json.dumps(summary, indent=2))
-        return 0
-    print(f"{p['atoms']} disks, {p['nbonds_end']:.0f} bonds (pfc) / {b['nbonds_end']:.0f} (bpm) at the end, "
-          f"{a.steps} steps, serial, fastest of {a.repeat} interleaved runs per style"
-          + (f", U = {U:.1f} s" if U else ""))
-    print(f"{'bond style':<16} {'Bond s':>8} {'Bond/U':>8} {'Bond ns/bond-step':>18} {'loop s':>8} "
-          f"{'loop/U':>8} {'ms/step':>8} {'Bond %':>7}")
-    for style, r in res.items():
-        bs = r["sections_s"].get("Bond", float("nan"))
-        print(f"{style:<16} {bs:8.3f} {(bs / U) if U else float('nan'):8.3f} "
-              f"{r['bond_ns_per_bond_step']:18.1f} {r['loop_s']:8.2f} "
-              f"{(r['loop_s'] / U) if U else float('nan'):8.3f} {r['loop_ms_per_step']:8.3f} "
-              f"{100 * bs / r['loop_s']:7.1f}")
-    print(f"Bond time per bond-step, pfc / bpm: {summary['bond_time_ratio_pfc_over_bpm']:.3f} (target <= 0.2)")
-    print(f"whole step, bpm / pfc: {summary['whole_step_speedup_bpm_over_pfc']:.2f}x (target >= 3)")
+    else:
+        print_table(summary)
     return 0
 
 

@@ -166,6 +166,12 @@ struct Kin {
   double alpha_a, alpha_b, da, db, Un, Us, dth, vn, vs, wrel;
 };
 
+// one bond's geometry this step: length, its inverse, direction n, exp(i (theta - phi))
+// of a and b
+struct Geo {
+  double L, invL, ux, uy, pa_re, pa_im, pb_re, pb_im;
+};
+
 // one bond's result this step: forces, energy, and the break (mode -1: none)
 struct Out {
   double T = 0.0, S = 0.0, M = 0.0, e = 0.0;
@@ -200,7 +206,8 @@ class BondHmademPFC : public Bond {
  protected:
   // coefficients, per type
   double *kn, *ks, *sn, *ss, *mu, *lam, *kpn, *kps, *spt, *tpo, *gn, *gs, *gr;
-  std::vector<char> damped;    // per type: any dashpot > 0
+  std::vector<char> damped;       // per type: any dashpot > 0
+  std::vector<char> fast_type;    // per type: a contact bond (lambda 0) without dashpots
   double thickness;
   std::string breaks_file;
   int breaks_fd;
@@ -226,6 +233,7 @@ class BondHmademPFC : public Bond {
   void init_entry(int n, int a, int b, double L, double pa_re, double pa_im, double pb_re, double pb_im);
   void intact_law(int type, const Kin &k, BondCold &c, Out &o) const;
   void contact_law(int type, int flag, const Kin &k, BondCold &c, Out &o) const;
+  void general_bond(int n, int type, int a, int b, const Geo &g, Out &o, std::string &brk);
   void record_break(std::string &brk, int type, int a, int b, int mode, double bT, double bS, double bM);
 };
 
@@ -370,6 +378,8 @@ void BondHmademPFC::init_style()
   damped.assign(atom->nbondtypes + 1, 0);
   for (int i = 1; i <= atom->nbondtypes; i++)
     damped[i] = (gn[i] > 0.0 || gs[i] > 0.0 || gr[i] > 0.0) ? 1 : 0;
+  fast_type.assign(atom->nbondtypes + 1, 0);
+  for (int i = 1; i <= atom->nbondtypes; i++) fast_type[i] = (lam[i] == 0.0 && !damped[i]) ? 1 : 0;
 
   ncols = NS * atom->bond_per_atom;
   Fix *fix = modify->get_fix_by_id(STATE_FIX_ID);
@@ -621,6 +631,65 @@ void BondHmademPFC::record_break(std::string &brk, int type, int a, int b, int m
 
 /* ------------------------------------------------------------------------- */
 
+// any bond but an intact, undamped contact bond far from breaking: a new bond, a break,
+// a parallel bond, a broken bond's contact, dashpots. Returns the forces T, S, the moment
+// M and the energy e of bond n between a (lower ID) and b, given its geometry g.
+__attribute__((noinline)) void BondHmademPFC::general_bond(int n, int type, int a, int b, const Geo &g,
+                                                          Out &o, std::string &brk)
+{
+  BondHot &h = hot[n];
+  BondCold &c = cold[n];
+  Kin k;
+  k.L = g.L;
+  k.pa_re = g.pa_re; k.pa_im = g.pa_im;
+  k.pb_re = g.pb_re; k.pb_im = g.pb_im;
+  int wr = 0;    // what to write through to the slots: 0 nothing, 1 the step's changes, 2 all
+  if (h.flag == 0) {
+    init_entry(n, a, b, k.L, k.pa_re, k.pa_im, k.pb_re, k.pb_im);
+    wr = 2;
+  }
+  const double L0 = h.l0;
+  // exp(i alpha) = exp(i (theta - phi)) * exp(-i (theta0 - phi0))
+  const double ea_re = k.pa_re * h.ca_re - k.pa_im * h.ca_im;
+  const double ea_im = k.pa_re * h.ca_im + k.pa_im * h.ca_re;
+  const double eb_re = k.pb_re * h.cb_re - k.pb_im * h.cb_im;
+  const double eb_im = k.pb_re * h.cb_im + k.pb_im * h.cb_re;
+  angles_of(ea_im, ea_re, eb_im, eb_re, k.alpha_a, k.alpha_b);
+  k.da = h.da;
+  k.db = L0 - k.da;
+  k.Un = k.L - L0;
+  k.Us = -(k.da * k.alpha_a + k.db * k.alpha_b);
+  k.dth = k.alpha_b - k.alpha_a;
+
+  // relative velocities: normal, shear at the contact point (dUs/dt), spin; read
+  // only when a dashpot of this type needs them
+  k.vn = k.vs = k.wrel = 0.0;
+  if (damped[type]) {
+    double **v = atom->v, **omega = atom->omega;
+    const double dvx = v[b][0] - v[a][0], dvy = v[b][1] - v[a][1];
+    k.vn = dvx * g.ux + dvy * g.uy;
+    const double dphidt = (-dvx * g.uy + dvy * g.ux) * g.invL;
+    const double wa = omega[a][2], wb = omega[b][2];
+    k.vs = L0 * dphidt - k.da * wa - k.db * wb;
+    k.wrel = wb - wa;
+  }
+
+  int flag = h.flag;
+  if (flag == 1) {
+    intact_law(type, k, c, o);
+    if (o.mode >= 0) {
+      flag = h.flag = 2 + o.mode;
+      wr = std::max(wr, 1);
+      if (force->newton_bond || a < atom->nlocal) record_break(brk, type, a, b, o.mode, o.bT, o.bS, o.bM);
+    }
+  }
+  if (flag >= 2 || (flag == 1 && lam[type] > 0.0)) {
+    contact_law(type, flag, k, c, o);
+    wr = std::max(wr, 1);
+  }
+  if (wr) store_entry(n, wr == 2);
+}
+
 void BondHmademPFC::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
@@ -629,42 +698,40 @@ void BondHmademPFC::compute(int eflag, int vflag)
   if (nbondlist <= 0) return;
   refresh_cache();
 
-  // LAMMPS's per-atom 2d arrays are contiguous: row i starts at [0] + i * width
-  double *const x = atom->x[0];
-  double *const v = atom->v[0];
+  // LAMMPS's per-atom and bond-list 2d arrays are contiguous: row i at [0] + i * width
+  const double *const x = atom->x[0];
   double *const f = atom->f[0];
-  double *const omega = atom->omega[0];
   double *const torque = atom->torque[0];
   const double *const quat = atom->quat[0];
+  const int *const bondlist = neighbor->bondlist[0];
   const int nlocal = atom->nlocal;
   const int newton_bond = force->newton_bond;
-  int **bondlist = neighbor->bondlist;
+  const char *const fast = fast_type.data();
+  const int ev = evflag;
   std::string brk;
 
   const int PF = 8;    // prefetch distance (bonds): the partner's data is a random access
   for (int n = 0; n < nbondlist; n++) {
     if (n + PF < nbondlist) {
-      const int jn = bondlist[n + PF][1];
+      const int jn = bondlist[3 * (n + PF) + 1];
       __builtin_prefetch(x + 3 * jn, 0, 1);
       __builtin_prefetch(quat + 4 * jn, 0, 1);
       __builtin_prefetch(f + 3 * jn, 1, 1);
       __builtin_prefetch(torque + 3 * jn, 1, 1);
       if (n + 4 * PF < nbondlist) __builtin_prefetch(&hot[n + 4 * PF], 0, 0);
     }
-    const int *bl = bondlist[n];
+    const int *bl = bondlist + 3 * n;
     const int type = bl[2];
     if (type <= 0) continue;
     BondHot &h = hot[n];
     if (h.p != bl[0] || h.q != bl[1]) fill_entry(n, bl[0], bl[1]);
     if (h.flag < 0) continue;
-    BondCold &c = cold[n];
     // the physics is written for a = lower atom ID, b = higher (the same on every rank)
     const int a = h.swap ? h.q : h.p, b = h.swap ? h.p : h.q;
 
-    Kin k;
     const double rx = x[3 * b] - x[3 * a], ry = x[3 * b + 1] - x[3 * a + 1];
-    k.L = sqrt(rx * rx + ry * ry);
-    const double invL = 1.0 / k.L;
+    const double L = sqrt(rx * rx + ry * ry);
+    const double invL = 1.0 / L;
     const double ux = rx * invL, uy = ry * invL;    // n = exp(i phi)
     const double *qa = quat + 4 * a, *qb = quat + 4 * b;
     // exp(i theta) from a unit quaternion of a rotation about z: (q0^2 - q3^2, 2 q0 q3)
@@ -672,68 +739,52 @@ void BondHmademPFC::compute(int eflag, int vflag)
     const double za_re = qa[0] * qa[0] - qa[3] * qa[3], za_im = 2.0 * qa[0] * qa[3];
     const double zb_re = qb[0] * qb[0] - qb[3] * qb[3], zb_im = 2.0 * qb[0] * qb[3];
     // z * conj(n): exp(i (theta - phi))
-    k.pa_re = za_re * ux + za_im * uy; k.pa_im = za_im * ux - za_re * uy;
-    k.pb_re = zb_re * ux + zb_im * uy; k.pb_im = zb_im * ux - zb_re * uy;
-
-    int wr = 0;    // what to write through to the slots: 0 nothing, 1 the step's changes, 2 all
-    if (h.flag == 0) {
-      init_entry(n, a, b, k.L, k.pa_re, k.pa_im, k.pb_re, k.pb_im);
-      wr = 2;
-    }
-    const double L0 = h.l0;
-    // exp(i alpha) = exp(i (theta - phi)) * exp(-i (theta0 - phi0))
-    const double ea_re = k.pa_re * h.ca_re - k.pa_im * h.ca_im;
-    const double ea_im = k.pa_re * h.ca_im + k.pa_im * h.ca_re;
-    const double eb_re = k.pb_re * h.cb_re - k.pb_im * h.cb_im;
-    const double eb_im = k.pb_re * h.cb_im + k.pb_im * h.cb_re;
-    angles_of(ea_im, ea_re, eb_im, eb_re, k.alpha_a, k.alpha_b);
-    k.da = h.da;
-    k.db = L0 - k.da;
-    k.Un = k.L - L0;
-    k.Us = -(k.da * k.alpha_a + k.db * k.alpha_b);
-    k.dth = k.alpha_b - k.alpha_a;
-
-    // relative velocities: normal, shear at the contact point (dUs/dt), spin; read
-    // only when a dashpot of this type needs them
-    k.vn = k.vs = k.wrel = 0.0;
-    if (damped[type]) {
-      const double dvx = v[3 * b] - v[3 * a], dvy = v[3 * b + 1] - v[3 * a + 1];
-      k.vn = dvx * ux + dvy * uy;
-      const double dphidt = (-dvx * uy + dvy * ux) * invL;
-      const double wa = omega[3 * a + 2], wb = omega[3 * b + 2];
-      k.vs = L0 * dphidt - k.da * wa - k.db * wb;
-      k.wrel = wb - wa;
-    }
+    const double pa_re = za_re * ux + za_im * uy, pa_im = za_im * ux - za_re * uy;
+    const double pb_re = zb_re * ux + zb_im * uy, pb_im = zb_im * ux - zb_re * uy;
 
     Out o;
-    int flag = h.flag;
-    if (flag == 1) {
-      intact_law(type, k, c, o);
-      if (o.mode >= 0) {
-        flag = h.flag = 2 + o.mode;
-        wr = std::max(wr, 1);
-        if (newton_bond || a < nlocal) record_break(brk, type, a, b, o.mode, o.bT, o.bS, o.bM);
+    double da = h.da, db = h.l0 - h.da;
+    bool done = false;
+    if (h.flag == 1 && fast[type]) {
+      // the common case, kept short: an intact contact bond without dashpots (the
+      // same equations as intact_law); at a break it is left to general_bond
+      const double ea_re = pa_re * h.ca_re - pa_im * h.ca_im;
+      const double ea_im = pa_re * h.ca_im + pa_im * h.ca_re;
+      const double eb_re = pb_re * h.cb_re - pb_im * h.cb_im;
+      const double eb_im = pb_re * h.cb_im + pb_im * h.cb_re;
+      double alpha_a, alpha_b;
+      angles_of(ea_im, ea_re, eb_im, eb_re, alpha_a, alpha_b);
+      const double Un = L - h.l0;
+      const double Us = -(da * alpha_a + db * alpha_b);
+      const double T = kn[type] * Un, S = ks[type] * Us;
+      if (!((sn[type] > 0.0 && T >= sn[type]) || (ss[type] > 0.0 && fabs(S) >= ss[type]))) {
+        o.T = T + 0.0;    // + the zero dashpot terms, as intact_law adds them
+        o.S = S + 0.0;
+        o.M = 0.0;
+        if (ev) o.e = 0.5 * (T * Un + S * Us);
+        done = true;
       }
     }
-    if (flag >= 2 || (flag == 1 && lam[type] > 0.0)) {
-      contact_law(type, flag, k, c, o);
-      wr = std::max(wr, 1);
+    if (!done) {
+      const Geo g = {L, invL, ux, uy, pa_re, pa_im, pb_re, pb_im};
+      general_bond(n, type, a, b, g, o, brk);
+      da = h.da;
+      db = h.l0 - h.da;
     }
-    if (wr) store_entry(n, wr == 2);
 
     // forces: on a, +T n + S (L0/L) t, t = (-uy, ux); on b the opposite
-    const double Sf = o.S * L0 * invL;
+    const double Sf = o.S * h.l0 * invL;
     const double fx = o.T * ux - Sf * uy;
     const double fy = o.T * uy + Sf * ux;
     if (newton_bond || a < nlocal) {
       f[3 * a] += fx; f[3 * a + 1] += fy;
-      torque[3 * a + 2] += k.da * o.S + o.M;
+      torque[3 * a + 2] += da * o.S + o.M;
     }
     if (newton_bond || b < nlocal) {
       f[3 * b] -= fx; f[3 * b + 1] -= fy;
-      torque[3 * b + 2] += k.db * o.S - o.M;
+      torque[3 * b + 2] += db * o.S - o.M;
     }
-    if (evflag) ev_tally_xyz(a, b, nlocal, newton_bond, o.e, fx, fy, 0.0, -rx, -ry, 0.0);
+    if (ev) ev_tally_xyz(a, b, nlocal, newton_bond, o.e, fx, fy, 0.0, -rx, -ry, 0.0);
   }
 
   if (!brk.empty() && breaks_fd >= 0) {
@@ -741,6 +792,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
       error->warning(FLERR, "bond_style hmadem/pfc: could not write to {}", breaks_file);
   }
 }
+
 /* ------------------------------------------------------------------------- */
 
 void BondHmademPFC::write_restart(FILE *fp)
