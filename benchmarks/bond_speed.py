@@ -10,7 +10,7 @@ Neigh / Modify shares of the loop, and the ratios.
     python benchmarks/bond_speed.py [--steps 500] [--repeat 2] [--before main] [--json]
 
 ``--before REF`` also runs the plugin as it was at git commit REF (its pfc_bond.cpp
-compiled with this package's build, in a temporary cache), so a change to the style is
+compiled with this package's base flags, in a temporary cache), so a change to the style is
 measured before and after under the same load.
 
 The pfc run uses contact bonds with the reference deck's stiffness and strengths
@@ -124,13 +124,15 @@ def parse_log(text: str) -> dict:
 
 def build_before(ref: str, work: Path) -> Path:
     """The plugin as it was at git commit ``ref``, compiled by this package's build into
-    a private cache under ``work``."""
+    a private cache under ``work``, with the base flags only (no CPU_CXXFLAGS: the build
+    of main before they were added)."""
     src = subprocess.run(["git", "-C", str(ROOT), "show", f"{ref}:src/hmadem/lmp/plugin/pfc_bond.cpp"],
                          capture_output=True, text=True, check=True).stdout
     d = work / "before"
     d.mkdir(exist_ok=True)
     (d / "pfc_bond.cpp").write_text(src)
     with mock.patch.object(plugin, "_source_dir", lambda: d), \
+            mock.patch.object(plugin, "_cpu_flags", lambda: ()), \
             mock.patch.dict(os.environ, {"HMADEM_CACHE": str(d)}):
         return ensure_plugin()
 

@@ -54,6 +54,28 @@ SOURCES = ("pfc_bond.cpp",)
 #: style's own methods; only lammpsplugin_init is exported.
 CXXFLAGS = ("-O3", "-std=c++17", "-fPIC", "-shared", "-fvisibility=hidden",
             "-fno-semantic-interposition", "-DLAMMPS_SMALLBIG")
+#: added when the CPU has AVX2 and FMA (x86-64 Linux): fused multiply-adds cut the bond
+#: loop's instructions by about 15 %. Never -march=native: the flags are part of the cache
+#: key, so a cache shared by different machines holds one build per instruction set.
+CPU_CXXFLAGS = ("-mavx2", "-mfma", "-ffp-contract=fast")
+
+
+def _cpu_flags() -> tuple[str, ...]:
+    import platform
+
+    if platform.machine() not in ("x86_64", "AMD64"):
+        return ()
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return ()
+    flags = next((ln.split(":", 1)[1].split() for ln in text.splitlines() if ln.startswith("flags")), [])
+    return CPU_CXXFLAGS if {"avx2", "fma"} <= set(flags) else ()
+
+
+def compile_flags() -> tuple[str, ...]:
+    """The compiler flags of this machine's build (part of the cache key)."""
+    return CXXFLAGS + _cpu_flags()
 
 
 def _source_dir() -> Path:
@@ -61,7 +83,7 @@ def _source_dir() -> Path:
 
 
 def _source_hash() -> str:
-    h = hashlib.sha256(" ".join(CXXFLAGS).encode())
+    h = hashlib.sha256(" ".join(compile_flags()).encode())
     for name in SOURCES:
         p = _source_dir() / name
         if not p.is_file():
@@ -137,7 +159,7 @@ def _compile(dest: Path) -> None:
     dest.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=dest.name + ".", suffix=".tmp", dir=dest.parent)
     os.close(fd)
-    cmd = [str(cxx), *CXXFLAGS, f"-I{inc}", *[str(_source_dir() / s) for s in SOURCES], "-o", tmp, str(lib)]
+    cmd = [str(cxx), *compile_flags(), f"-I{inc}", *[str(_source_dir() / s) for s in SOURCES], "-o", tmp, str(lib)]
     env = dict(os.environ)
     # the mpich wheel's wrapper needs its own lib folder to find libmpi at link time
     try:
