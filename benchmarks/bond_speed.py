@@ -125,7 +125,7 @@ def parse_log(text: str) -> dict:
 def build_before(ref: str, work: Path) -> Path:
     """The plugin as it was at git commit ``ref``, compiled by this package's build into
     a private cache under ``work``, with the base flags only (no CPU_CXXFLAGS: the build
-    of main before they were added)."""
+    of main before they were added); REF's plugin must be the one-file pfc_bond.cpp."""
     src = subprocess.run(["git", "-C", str(ROOT), "show", f"{ref}:src/hmadem/lmp/plugin/pfc_bond.cpp"],
                          capture_output=True, text=True, check=True).stdout
     d = work / "before"
@@ -133,6 +133,8 @@ def build_before(ref: str, work: Path) -> Path:
     (d / "pfc_bond.cpp").write_text(src)
     with mock.patch.object(plugin, "_source_dir", lambda: d), \
             mock.patch.object(plugin, "_cpu_flags", lambda: ()), \
+            mock.patch.object(plugin, "SOURCES", ("pfc_bond.cpp",)), \
+            mock.patch.object(plugin, "HEADERS", ()), \
             mock.patch.dict(os.environ, {"HMADEM_CACHE": str(d)}):
         return ensure_plugin()
 

@@ -2,7 +2,8 @@
 and ``compute hmadem/pfc/breaks``. Equations, coefficients and deck lines:
 docs/pfc-bond.md.
 
-:func:`ensure_plugin` compiles ``pfc_bond.cpp`` (shipped as package data) once with the
+:func:`ensure_plugin` compiles ``pfc_bond.cpp`` and ``pfc_breaks.cpp`` (with
+``pfc_bond.h``, shipped as package data) once with the
 mpich wheel's ``mpicxx`` against the headers and ``liblammps.so.0`` of the installed
 LAMMPS wheel and caches the shared object under a key of the LAMMPS version and the
 source hash, in ``$HMADEM_CACHE`` or ``~/.cache/hmadem``. Concurrent first uses are
@@ -49,7 +50,9 @@ BREAK_MODES = ("tension", "shear", "bending")
 #: ``bond_style hmadem/pfc`` instead of bpm/rotational (pair granular stays for unbonded pairs)
 REQUIRED_SETTINGS = {k: v for k, v in EXPECTED_SETTINGS.items() if k != "bond_style"}
 
-SOURCES = ("pfc_bond.cpp",)
+SOURCES = ("pfc_bond.cpp", "pfc_breaks.cpp")
+#: headers the sources include (part of the cache key, not compiled alone)
+HEADERS = ("pfc_bond.h",)
 #: compiler flags (part of the cache key). Hidden visibility lets the compiler inline the
 #: style's own methods; only lammpsplugin_init is exported.
 CXXFLAGS = ("-O3", "-std=c++17", "-fPIC", "-shared", "-fvisibility=hidden",
@@ -84,7 +87,7 @@ def _source_dir() -> Path:
 
 def _source_hash() -> str:
     h = hashlib.sha256(" ".join(compile_flags()).encode())
-    for name in SOURCES:
+    for name in SOURCES + HEADERS:
         p = _source_dir() / name
         if not p.is_file():
             raise EngineError(f"hmadem plugin source missing: {p} (reinstall hmadem)")

@@ -1,241 +1,12 @@
-/* ---------------------------------------------------------------------------
-   hmadem: PFC2D's contact and parallel bonds as a LAMMPS bond style (plugin).
+/* hmadem: bond_style hmadem/pfc, the bond style's methods (declarations, equations
+   and the state layout: pfc_bond.h; docs/pfc-bond.md). */
 
-   bond_style hmadem/pfc [thickness t] [breaks FILE]
-   bond_coeff T kn ks Sn Ss mu lambda kpn kps sigma_pt tau_po gamma_n gamma_s gamma_r
-   compute    ID all hmadem/pfc/breaks      (global vector, see below)
+#include "pfc_bond.h"
 
-   2D disks rotating about z (atom_style bpm/sphere: quat, omega, torque, radius),
-   SI units. Full description, equations and test coverage: docs/pfc-bond.md.
-
-   Coefficients (per bond type), in this order:
-     kn, ks       N/m    contact springs (normal, shear) at the contact point
-     Sn, Ss       N      contact-bond tensile / shear strength (<= 0: never breaks);
-                         used only when lambda == 0 (contact bond)
-     mu           -      friction coefficient of the contact left after a break
-                         (and of the compression-only contact beside a parallel bond)
-     lambda       -      parallel-bond radius multiplier: R_p = lambda min(Ri, Rj);
-                         0 = contact bond (no beam)
-     kpn, kps     Pa/m   parallel-bond normal / shear stiffness per area
-     sigma_pt     Pa     parallel-bond tensile strength (<= 0: never breaks)
-     tau_po       Pa     parallel-bond shear strength (<= 0: never breaks)
-     gamma_n      N s/m  normal dashpot of an intact bond
-     gamma_s      N s/m  shear dashpot of an intact bond
-     gamma_r      N m s  rotational dashpot of an intact bond (relative spin)
-
-   Kinematics (a = lower atom ID, b = higher, r = x_b - x_a, L = |r|, n = r / L,
-   t = z x n; reference L0, phi0, theta0 taken when the bond is first computed):
-     alpha_a = theta_a - theta_a0 - (phi - phi0), alpha_b likewise (rotation of
-     each disk relative to the bond line), d_a = L0 Ra/(Ra+Rb), d_b = L0 Rb/(Ra+Rb)
-     Un = L - L0 (tension +), Us = -(d_a alpha_a + d_b alpha_b), dtheta = alpha_b - alpha_a
-   Contact bond (lambda = 0): T = kn Un, S = ks Us; breaks if T >= Sn (tension)
-     or |S| >= Ss (shear).
-   Parallel bond (lambda > 0): A = 2 R_p t, I = 2 R_p^3 t / 3;
-     Tp = kpn A Un, Sp = kps A Us, Mp = kpn I dtheta, plus the frictional contact
-     (compression-only kn, incremental ks limited by mu |Fn|);
-     breaks if Tp/A + |Mp| R_p/I >= sigma_pt (tension, or bending when the moment
-     term is the larger) or |Sp|/A >= tau_po (shear).
-   Forces: on a: +T n + S (L0/L) t; on b: the opposite; torques tau_a = d_a S + M,
-   tau_b = d_b S - M (exactly conservative for intact bonds without dashpots).
-   After a break the pair stays a frictional contact computed here (the bond keeps
-   its type, so the special list never changes): compression-only kn with the
-   normal dashpot, shear incremental ks limited by mu Fn, carried over from the
-   bond at the break.
-
-   Per-bond state: fix property/atom d2_hmadem_pfc_state (ID HMADEM_PFC_STATE),
-   NS doubles per bond slot of each atom: it migrates with atoms and goes into
-   binary restarts (load the plugin before read_restart).
---------------------------------------------------------------------------- */
-
-#include "atom.h"
-#include "bond.h"
-#include "comm.h"
-#include "compute.h"
-#include "domain.h"
-#include "error.h"
-#include "fix.h"
-#include "force.h"
-#include "lammps.h"
-#include "memory.h"
-#include "modify.h"
-#include "neighbor.h"
-#include "update.h"
-#include "utils.h"
-
-#include <mpi.h>
-
-#include <cmath>
-#include <cstdio>
-#include <cstring>
 #include <fcntl.h>
-#include <string>
 #include <unistd.h>
-#include <vector>
-
-#if __has_include("lammpsplugin.h")
-#include "lammpsplugin.h"
-#else
-// the plugin record of LAMMPS's src/PLUGIN/lammpsplugin.h (the wheel does not ship it)
-extern "C" {
-typedef void *(lammpsplugin_factory1)(void *);
-typedef void *(lammpsplugin_factory2)(void *, int, char **);
-typedef struct {
-  const char *version;
-  const char *style;
-  const char *name;
-  const char *info;
-  const char *author;
-  union {
-    lammpsplugin_factory1 *v1;
-    lammpsplugin_factory2 *v2;
-  } creator;
-  void *handle;
-} lammpsplugin_t;
-typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
-void lammpsplugin_init(void *, void *, void *);
-}
-#endif
-
-using namespace LAMMPS_NS;
-
-namespace {
-
-// state layout per bond slot
-enum {
-  S_FLAG = 0,    // 0 uninitialised, 1 intact, 2 + mode broken (mode 0 tension, 1 shear, 2 bending)
-  S_PARTNER,     // sum of the two atom IDs (checked: slots that moved are re-initialised)
-  S_L0,          // reference length (m)
-  S_CA_RE,       // exp(-i (theta_a0 - phi0)), the reference of atom a
-  S_CA_IM,
-  S_CB_RE,       // exp(-i (theta_b0 - phi0)), the reference of atom b
-  S_CB_IM,
-  S_SC,          // shear force of the frictional contact (N), S convention
-  S_AA_PREV,     // alpha_a at the previous evaluation (for the contact increments)
-  S_AB_PREV,     // alpha_b at the previous evaluation
-  S_DA,          // d_a = L0 Ra / (Ra + Rb), the lever arm of atom a (m)
-  S_RMIN,        // min(Ra, Rb) (m)
-  S_LC,          // contact reference length min(L0, Ra + Rb) (m)
-  NS
-};
-
-enum { MODE_TENSION = 0, MODE_SHEAR = 1, MODE_BENDING = 2, NMODES = 3 };
-const char *const MODE_NAMES[NMODES] = {"tension", "shear", "bending"};
-
-const char *const STATE_FIX_ID = "HMADEM_PFC_STATE";
-const char *const STATE_NAME = "hmadem_pfc_state";    // d2_ prefix in the fix command
-
-inline double wrap_pi(double x) { return std::remainder(x, 2.0 * M_PI); }
-
-// the angles of two unit complex numbers (ca, sa), (cb, sb): for c > 0 and |s| <= 0.05
-// by the series of asin to s^11 (relative error < 1e-16, no division), both at once in
-// one SSE2 register pair and by Estrin's scheme (short dependency chains), else atan2.
-// Bonds rotate little, and atan2 would be most of a bond's cost.
-typedef double v2d __attribute__((vector_size(16)));
-
-inline void angles_of(double sa, double ca, double sb, double cb, double &alpha_a, double &alpha_b)
-{
-  const v2d s = {sa, sb};
-  const v2d u = s * s, u2 = u * u;
-  const v2d lo = 1.0 + u * (1.0 / 6.0);
-  const v2d mid = (3.0 / 40.0) + u * (5.0 / 112.0);
-  const v2d hi = (35.0 / 1152.0) + u * (63.0 / 2816.0);
-  const v2d r = s * (lo + u2 * (mid + u2 * hi));
-  alpha_a = (ca > 0.0 && fabs(sa) <= 0.05) ? r[0] : atan2(sa, ca);
-  alpha_b = (cb > 0.0 && fabs(sb) <= 0.05) ? r[1] : atan2(sb, cb);
-}
-
-// the part of a bond's state read every step, in bond-list order: one cache line
-struct alignas(64) BondHot {
-  double l0, ca_re, ca_im, cb_re, cb_im, da;    // S_L0, S_CA_*, S_CB_*, S_DA
-  int p, q;                                     // the bond-list atoms it was filled for (-1: unfilled)
-  int flag;                                     // S_FLAG; -1: no local atom holds the bond
-  int swap;                                     // 1: a = q, b = p (a is the lower atom ID)
-};
-static_assert(sizeof(BondHot) == 64, "BondHot is one cache line");
-
-// the rest, read by contacts and parallel bonds, and where the state of record lives
-struct BondCold {
-  double lc, sc, aa_prev, ab_prev, rmin;    // S_LC, S_SC, S_AA_PREV, S_AB_PREV, S_RMIN
-  int i1, s1;                               // the slot read from (atom, slot)
-  int i2, s2;                               // the other local slot holding the bond (-1: none)
-};
-
-// one bond's kinematics this step
-struct Kin {
-  double L, pa_re, pa_im, pb_re, pb_im;    // length, exp(i (theta - phi)) of a and b
-  double alpha_a, alpha_b, da, db, Un, Us, dth, vn, vs, wrel;
-};
-
-// one bond's geometry this step: length, its inverse, direction n, exp(i (theta - phi))
-// of a and b
-struct Geo {
-  double L, invL, ux, uy, pa_re, pa_im, pb_re, pb_im;
-};
-
-// one bond's result this step: forces, energy, and the break (mode -1: none)
-struct Out {
-  double T = 0.0, S = 0.0, M = 0.0, e = 0.0;
-  int mode = -1;
-  double bT = 0.0, bS = 0.0, bM = 0.0;
-};
-
-}    // namespace
-
-#define HMADEM_INLINE inline __attribute__((always_inline))
 
 namespace LAMMPS_NS {
-
-class BondHmademPFC : public Bond {
- public:
-  BondHmademPFC(LAMMPS *lmp);
-  ~BondHmademPFC() override;
-  void compute(int, int) override;
-  void settings(int, char **) override;
-  void coeff(int, char **) override;
-  void init_style() override;
-  double equilibrium_distance(int) override;
-  void write_restart(FILE *) override;
-  void read_restart(FILE *) override;
-  void write_restart_settings(FILE *) override;
-  void read_restart_settings(FILE *) override;
-  double single(int, double, int, int, double &) override;
-
-  int state_index() const { return istate; }
-  int state_cols() const { return ncols; }
-
- protected:
-  // coefficients, per type
-  double *kn, *ks, *sn, *ss, *mu, *lam, *kpn, *kps, *spt, *tpo, *gn, *gs, *gr;
-  std::vector<char> damped;       // per type: any dashpot > 0
-  std::vector<char> fast_type;    // per type: a contact bond (lambda 0) without dashpots
-  double thickness;
-  std::string breaks_file;
-  int breaks_fd;
-  double rmax_estimate;
-
-  int istate, ncols;
-
-  // the state in bond-list order (see refresh_cache), and when it was filled
-  std::vector<BondHot> hot;
-  std::vector<BondCold> cold;
-  bigint cache_ncalls;
-  int cache_n;
-  int **cache_list;
-  bool cache_dirty;
-
-  void allocate();
-  void open_breaks();
-  void find_state();
-  int slot_of(int i, tagint partner) const;
-  void refresh_cache();
-  void fill_entry(int n, int p, int q);
-  void store_entry(int n, bool all);
-  void init_entry(int n, int a, int b, double L, double pa_re, double pa_im, double pb_re, double pb_im);
-  void intact_law(int type, const Kin &k, BondCold &c, Out &o) const;
-  void contact_law(int type, int flag, const Kin &k, BondCold &c, Out &o) const;
-  void general_bond(int n, int type, int a, int b, const Geo &g, Out &o, std::string &brk);
-  void record_break(std::string &brk, int type, int a, int b, int mode, double bT, double bS, double bM);
-};
 
 /* ------------------------------------------------------------------------- */
 
@@ -697,15 +468,13 @@ void BondHmademPFC::compute(int eflag, int vflag)
   const int nbondlist = neighbor->nbondlist;
   if (nbondlist <= 0) return;
   refresh_cache();
-
   // LAMMPS's per-atom and bond-list 2d arrays are contiguous: row i at [0] + i * width
   const double *const x = atom->x[0];
   double *const f = atom->f[0];
   double *const torque = atom->torque[0];
   const double *const quat = atom->quat[0];
   const int *const bondlist = neighbor->bondlist[0];
-  const int nlocal = atom->nlocal;
-  const int newton_bond = force->newton_bond;
+  const int nlocal = atom->nlocal, newton_bond = force->newton_bond;
   const char *const fast = fast_type.data();
   const int ev = evflag;
   std::string brk;
@@ -746,8 +515,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
     double da = h.da, db = h.l0 - h.da;
     bool done = false;
     if (h.flag == 1 && fast[type]) {
-      // the common case, kept short: an intact contact bond without dashpots (the
-      // same equations as intact_law); at a break it is left to general_bond
+      // the common case: an intact undamped contact bond (intact_law's equations)
       const double ea_re = pa_re * h.ca_re - pa_im * h.ca_im;
       const double ea_im = pa_re * h.ca_im + pa_im * h.ca_re;
       const double eb_re = pb_re * h.cb_re - pb_im * h.cb_im;
@@ -765,7 +533,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
         done = true;
       }
     }
-    if (!done) {
+    if (!done) {    // any other bond, or a break: the general code
       const Geo g = {L, invL, ux, uy, pa_re, pa_im, pb_re, pb_im};
       general_bond(n, type, a, b, g, o, brk);
       da = h.da;
@@ -869,92 +637,4 @@ double BondHmademPFC::single(int type, double rsq, int i, int j, double &fforce)
   return 0.5 * k * Un * Un;
 }
 
-/* ---------------------------------------------------------------------------
-   compute ID group hmadem/pfc/breaks: global vector of 4 x nbondtypes counts,
-   for bond type T (1-based) at index 4 (T-1) + k: k = 0 intact, 1 broken in
-   tension, 2 in shear, 3 in bending (c_ID[4*(T-1)+k+1] in LAMMPS's 1-based
-   indexing). Counted from the per-bond state, so it survives restarts; the group
-   is ignored (all bonds). Bonds never computed yet count as intact.
---------------------------------------------------------------------------- */
-
-class ComputeHmademPFCBreaks : public Compute {
- public:
-  ComputeHmademPFCBreaks(LAMMPS *lmp, int narg, char **arg) : Compute(lmp, narg, arg)
-  {
-    if (narg != 3) error->all(FLERR, "compute hmadem/pfc/breaks takes no arguments");
-    vector_flag = 1;
-    size_vector = 4 * atom->nbondtypes;
-    extvector = 1;
-    vector = new double[size_vector];
-    local = new double[size_vector];
-  }
-  ~ComputeHmademPFCBreaks() override
-  {
-    delete[] vector;
-    delete[] local;
-  }
-  void init() override
-  {
-    if (!force->bond_match("hmadem/pfc"))
-      error->all(FLERR, "compute hmadem/pfc/breaks needs bond_style hmadem/pfc");
-  }
-  void compute_vector() override
-  {
-    invoked_vector = update->ntimestep;
-    for (int k = 0; k < size_vector; k++) local[k] = 0.0;
-    int flag, cols;
-    const int idx = atom->find_custom(STATE_NAME, flag, cols);
-    const int newton_bond = force->newton_bond;
-    for (int i = 0; i < atom->nlocal; i++) {
-      for (int m = 0; m < atom->num_bond[i]; m++) {
-        const int type = atom->bond_type[i][m];
-        if (type <= 0 || type > atom->nbondtypes) continue;
-        if (!newton_bond && atom->tag[i] > atom->bond_atom[i][m]) continue;
-        int k = 0;
-        if (idx >= 0 && flag == 1 && cols >= (m + 1) * NS) {
-          const int fl = (int) atom->darray[idx][i][m * NS + S_FLAG];
-          if (fl >= 2 && fl <= 4) k = fl - 1;
-        }
-        local[4 * (type - 1) + k] += 1.0;
-      }
-    }
-    MPI_Allreduce(local, vector, size_vector, MPI_DOUBLE, MPI_SUM, world);
-  }
-
- private:
-  double *local;
-};
-
 }    // namespace LAMMPS_NS
-
-/* ------------------------------------------------------------------------- */
-
-static Bond *pfc_bond_creator(LAMMPS *lmp)
-{
-  return new BondHmademPFC(lmp);
-}
-
-static Compute *pfc_breaks_creator(LAMMPS *lmp, int argc, char **argv)
-{
-  return new ComputeHmademPFCBreaks(lmp, argc, argv);
-}
-
-extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
-{
-  lammpsplugin_t plugin;
-  auto register_plugin = (lammpsplugin_regfunc) regfunc;
-  plugin.version = static_cast<LAMMPS *>(lmp)->version;
-  plugin.style = "bond";
-  plugin.name = "hmadem/pfc";
-  plugin.info = "hmadem: PFC2D contact and parallel bonds for 2d disks";
-  plugin.author = "hmadem developers";
-  plugin.creator.v1 = (lammpsplugin_factory1 *) &pfc_bond_creator;
-  plugin.handle = handle;
-  (*register_plugin)(&plugin, lmp);
-
-  plugin.style = "compute";
-  plugin.name = "hmadem/pfc/breaks";
-  plugin.info = "hmadem: counts of intact and broken hmadem/pfc bonds per type and mode";
-  plugin.creator.v2 = (lammpsplugin_factory2 *) &pfc_breaks_creator;
-  (*register_plugin)(&plugin, lmp);
-}

@@ -1,0 +1,96 @@
+/* hmadem: compute hmadem/pfc/breaks and the plugin entry point (lammpsplugin_init)
+   registering it and bond_style hmadem/pfc (pfc_bond.h). */
+
+#include "pfc_bond.h"
+
+namespace LAMMPS_NS {
+
+/* ---------------------------------------------------------------------------
+   compute ID group hmadem/pfc/breaks: global vector of 4 x nbondtypes counts,
+   for bond type T (1-based) at index 4 (T-1) + k: k = 0 intact, 1 broken in
+   tension, 2 in shear, 3 in bending (c_ID[4*(T-1)+k+1] in LAMMPS's 1-based
+   indexing). Counted from the per-bond state, so it survives restarts; the group
+   is ignored (all bonds). Bonds never computed yet count as intact.
+--------------------------------------------------------------------------- */
+
+class ComputeHmademPFCBreaks : public Compute {
+ public:
+  ComputeHmademPFCBreaks(LAMMPS *lmp, int narg, char **arg) : Compute(lmp, narg, arg)
+  {
+    if (narg != 3) error->all(FLERR, "compute hmadem/pfc/breaks takes no arguments");
+    vector_flag = 1;
+    size_vector = 4 * atom->nbondtypes;
+    extvector = 1;
+    vector = new double[size_vector];
+    local = new double[size_vector];
+  }
+  ~ComputeHmademPFCBreaks() override
+  {
+    delete[] vector;
+    delete[] local;
+  }
+  void init() override
+  {
+    if (!force->bond_match("hmadem/pfc"))
+      error->all(FLERR, "compute hmadem/pfc/breaks needs bond_style hmadem/pfc");
+  }
+  void compute_vector() override
+  {
+    invoked_vector = update->ntimestep;
+    for (int k = 0; k < size_vector; k++) local[k] = 0.0;
+    int flag, cols;
+    const int idx = atom->find_custom(STATE_NAME, flag, cols);
+    const int newton_bond = force->newton_bond;
+    for (int i = 0; i < atom->nlocal; i++) {
+      for (int m = 0; m < atom->num_bond[i]; m++) {
+        const int type = atom->bond_type[i][m];
+        if (type <= 0 || type > atom->nbondtypes) continue;
+        if (!newton_bond && atom->tag[i] > atom->bond_atom[i][m]) continue;
+        int k = 0;
+        if (idx >= 0 && flag == 1 && cols >= (m + 1) * NS) {
+          const int fl = (int) atom->darray[idx][i][m * NS + S_FLAG];
+          if (fl >= 2 && fl <= 4) k = fl - 1;
+        }
+        local[4 * (type - 1) + k] += 1.0;
+      }
+    }
+    MPI_Allreduce(local, vector, size_vector, MPI_DOUBLE, MPI_SUM, world);
+  }
+
+ private:
+  double *local;
+};
+
+}    // namespace LAMMPS_NS
+
+/* ------------------------------------------------------------------------- */
+
+static Bond *pfc_bond_creator(LAMMPS *lmp)
+{
+  return new BondHmademPFC(lmp);
+}
+
+static Compute *pfc_breaks_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new ComputeHmademPFCBreaks(lmp, argc, argv);
+}
+
+extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  lammpsplugin_t plugin;
+  auto register_plugin = (lammpsplugin_regfunc) regfunc;
+  plugin.version = static_cast<LAMMPS *>(lmp)->version;
+  plugin.style = "bond";
+  plugin.name = "hmadem/pfc";
+  plugin.info = "hmadem: PFC2D contact and parallel bonds for 2d disks";
+  plugin.author = "hmadem developers";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &pfc_bond_creator;
+  plugin.handle = handle;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "compute";
+  plugin.name = "hmadem/pfc/breaks";
+  plugin.info = "hmadem: counts of intact and broken hmadem/pfc bonds per type and mode";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &pfc_breaks_creator;
+  (*register_plugin)(&plugin, lmp);
+}
