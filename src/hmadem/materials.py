@@ -14,7 +14,6 @@ angles).
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import asdict, dataclass, field
 from importlib import resources
@@ -23,8 +22,12 @@ from typing import Any, Mapping
 
 from .errors import MaterialError
 from .safety import check_token
+from .units import PRESSURE_UNITS, split_unit
+from .validate import finite_number, positive_number
 
-_PRESSURE_UNITS = {"pa": 1.0, "kpa": 1e3, "mpa": 1e6, "gpa": 1e9}
+__all__ = ["Material", "Interface", "Mixture", "Library", "load_library", "parse_library",
+           "MAX_PRESSURE_PA"]
+
 
 
 @dataclass(frozen=True)
@@ -59,7 +62,8 @@ class Material:
         """Copy with another E (Pa), e.g. the matrix E*_AM at another frequency."""
         from dataclasses import replace
 
-        _positive(f"material {self.name!r}", "elastic_modulus", elastic_modulus)
+        positive_number(elastic_modulus, f"material {self.name!r}: elastic_modulus", "Pa",
+                        error=MaterialError)
         if not float(elastic_modulus) <= MAX_PRESSURE_PA:
             raise MaterialError(f"material {self.name!r}: elastic_modulus must be at most "
                                 f"{MAX_PRESSURE_PA:.0e} Pa, got {elastic_modulus!r}")
@@ -220,7 +224,7 @@ def _check_references(lib: Library) -> None:
 
 
 def _pressure(table: Mapping[str, Any], base: str, where: str, *, required: bool) -> float | None:
-    keys = [k for k in table if k.startswith(base + "_") and k[len(base) + 1 :] in _PRESSURE_UNITS]
+    keys = [k for k in table if (split_unit(k, PRESSURE_UNITS) or ("",))[0] == base]
     if len(keys) > 1:
         raise MaterialError(f"{where}: give {base} once, got {', '.join(sorted(keys))}")
     if not keys:
@@ -230,7 +234,7 @@ def _pressure(table: Mapping[str, Any], base: str, where: str, *, required: bool
             )
         return None
     key = keys[0]
-    value = _number(table[key], where, key) * _PRESSURE_UNITS[key[len(base) + 1 :]]
+    value = _number(table[key], where, key) * split_unit(key, PRESSURE_UNITS)[1]
     if not abs(value) <= MAX_PRESSURE_PA:
         raise MaterialError(f"{where}: {key} = {table[key]!r} is {value:.3g} Pa, beyond any "
                             f"material ({MAX_PRESSURE_PA:.0e} Pa at most)")
@@ -243,17 +247,7 @@ MAX_PRESSURE_PA = 1e15
 
 
 def _number(value: Any, where: str, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise MaterialError(f"{where}: {key} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise MaterialError(f"{where}: {key} must be finite, got {value!r}")
-    return value
-
-
-def _positive(where: str, key: str, value: float | None) -> None:
-    if value is not None and not value > 0:
-        raise MaterialError(f"{where}: {key} must be positive, got {value!r}")
+    return finite_number(value, f"{where}: {key}", error=MaterialError)
 
 
 _MATERIAL_KEYS = {"kind", "poisson_ratio", "friction_angle_deg", "density_kg_m3",
@@ -269,8 +263,7 @@ def _material(name: str, t: Mapping[str, Any], origin: str) -> Material:
     if kind not in ("aggregate", "matrix"):
         raise MaterialError(f"{where}: kind must be 'aggregate' or 'matrix', got {kind!r}")
     for key in t:
-        base_ok = any(key.startswith(b + "_") and key[len(b) + 1:] in _PRESSURE_UNITS
-                      for b in _MATERIAL_PRESSURES)
+        base_ok = (split_unit(key, PRESSURE_UNITS) or ("",))[0] in _MATERIAL_PRESSURES
         if not (base_ok or key in _MATERIAL_KEYS or key.startswith("paper_")):
             raise MaterialError(f"{where}: unknown field {key!r}")
     E = _pressure(t, "elastic_modulus", where, required=True)
@@ -279,7 +272,8 @@ def _material(name: str, t: Mapping[str, Any], origin: str) -> Material:
     ss = _pressure(t, "shear_strength", where, required=False)
     for key, v in (("elastic_modulus", E), ("tensile_strength", st),
                    ("compressive_strength", sc), ("shear_strength", ss)):
-        _positive(where, key, v)
+        if v is not None:
+            positive_number(v, f"{where}: {key}", "Pa", error=MaterialError)
     if "poisson_ratio" not in t:
         raise MaterialError(f"{where}: missing field poisson_ratio")
     nu = _number(t["poisson_ratio"], where, "poisson_ratio")
@@ -288,7 +282,7 @@ def _material(name: str, t: Mapping[str, Any], origin: str) -> Material:
     if "density_kg_m3" not in t:
         raise MaterialError(f"{where}: missing field density_kg_m3")
     rho = _number(t["density_kg_m3"], where, "density_kg_m3")
-    _positive(where, "density_kg_m3", rho)
+    positive_number(rho, f"{where}: density_kg_m3", error=MaterialError)
     phi = None
     if "friction_angle_deg" in t:
         phi = _number(t["friction_angle_deg"], where, "friction_angle_deg")
@@ -308,5 +302,5 @@ def _interface(name: str, t: Mapping[str, Any], origin: str) -> Interface:
         if key not in t:
             raise MaterialError(f"{where}: missing field {key}")
     sb = _pressure(t, "bond_strength", where, required=True)
-    _positive(where, "bond_strength", sb)
+    positive_number(sb, f"{where}: bond_strength", "Pa", error=MaterialError)
     return Interface(name, str(t["aggregate"]), str(t["matrix"]), sb, str(t.get("source", "")))
