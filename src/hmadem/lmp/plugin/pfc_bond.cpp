@@ -1,182 +1,12 @@
-/* ---------------------------------------------------------------------------
-   hmadem: PFC2D's contact and parallel bonds as a LAMMPS bond style (plugin).
+/* hmadem: bond_style hmadem/pfc, the bond style's methods (declarations, equations
+   and the state layout: pfc_bond.h; docs/pfc-bond.md). */
 
-   bond_style hmadem/pfc [thickness t] [breaks FILE]
-   bond_coeff T kn ks Sn Ss mu lambda kpn kps sigma_pt tau_po gamma_n gamma_s gamma_r
-   compute    ID all hmadem/pfc/breaks      (global vector, see below)
+#include "pfc_bond.h"
 
-   2D disks rotating about z (atom_style bpm/sphere: quat, omega, torque, radius),
-   SI units. Full description, equations and test coverage: docs/pfc-bond.md.
-
-   Coefficients (per bond type), in this order:
-     kn, ks       N/m    contact springs (normal, shear) at the contact point
-     Sn, Ss       N      contact-bond tensile / shear strength (<= 0: never breaks);
-                         used only when lambda == 0 (contact bond)
-     mu           -      friction coefficient of the contact left after a break
-                         (and of the compression-only contact beside a parallel bond)
-     lambda       -      parallel-bond radius multiplier: R_p = lambda min(Ri, Rj);
-                         0 = contact bond (no beam)
-     kpn, kps     Pa/m   parallel-bond normal / shear stiffness per area
-     sigma_pt     Pa     parallel-bond tensile strength (<= 0: never breaks)
-     tau_po       Pa     parallel-bond shear strength (<= 0: never breaks)
-     gamma_n      N s/m  normal dashpot of an intact bond
-     gamma_s      N s/m  shear dashpot of an intact bond
-     gamma_r      N m s  rotational dashpot of an intact bond (relative spin)
-
-   Kinematics (a = lower atom ID, b = higher, r = x_b - x_a, L = |r|, n = r / L,
-   t = z x n; reference L0, phi0, theta0 taken when the bond is first computed):
-     alpha_a = theta_a - theta_a0 - (phi - phi0), alpha_b likewise (rotation of
-     each disk relative to the bond line), d_a = L0 Ra/(Ra+Rb), d_b = L0 Rb/(Ra+Rb)
-     Un = L - L0 (tension +), Us = -(d_a alpha_a + d_b alpha_b), dtheta = alpha_b - alpha_a
-   Contact bond (lambda = 0): T = kn Un, S = ks Us; breaks if T >= Sn (tension)
-     or |S| >= Ss (shear).
-   Parallel bond (lambda > 0): A = 2 R_p t, I = 2 R_p^3 t / 3;
-     Tp = kpn A Un, Sp = kps A Us, Mp = kpn I dtheta, plus the frictional contact
-     (compression-only kn, incremental ks limited by mu |Fn|);
-     breaks if Tp/A + |Mp| R_p/I >= sigma_pt (tension, or bending when the moment
-     term is the larger) or |Sp|/A >= tau_po (shear).
-   Forces: on a: +T n + S (L0/L) t; on b: the opposite; torques tau_a = d_a S + M,
-   tau_b = d_b S - M (exactly conservative for intact bonds without dashpots).
-   After a break the pair stays a frictional contact computed here (the bond keeps
-   its type, so the special list never changes): compression-only kn with the
-   normal dashpot, shear incremental ks limited by mu Fn, carried over from the
-   bond at the break.
-
-   Per-bond state: fix property/atom d2_hmadem_pfc_state (ID HMADEM_PFC_STATE),
-   NS doubles per bond slot of each atom: it migrates with atoms and goes into
-   binary restarts (load the plugin before read_restart).
---------------------------------------------------------------------------- */
-
-#include "atom.h"
-#include "bond.h"
-#include "comm.h"
-#include "compute.h"
-#include "domain.h"
-#include "error.h"
-#include "fix.h"
-#include "force.h"
-#include "lammps.h"
-#include "memory.h"
-#include "modify.h"
-#include "neighbor.h"
-#include "update.h"
-#include "utils.h"
-
-#include <mpi.h>
-
-#include <cmath>
-#include <cstdio>
-#include <cstring>
 #include <fcntl.h>
-#include <string>
 #include <unistd.h>
-#include <vector>
-
-#if __has_include("lammpsplugin.h")
-#include "lammpsplugin.h"
-#else
-// the plugin record of LAMMPS's src/PLUGIN/lammpsplugin.h (the wheel does not ship it)
-extern "C" {
-typedef void *(lammpsplugin_factory1)(void *);
-typedef void *(lammpsplugin_factory2)(void *, int, char **);
-typedef struct {
-  const char *version;
-  const char *style;
-  const char *name;
-  const char *info;
-  const char *author;
-  union {
-    lammpsplugin_factory1 *v1;
-    lammpsplugin_factory2 *v2;
-  } creator;
-  void *handle;
-} lammpsplugin_t;
-typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
-void lammpsplugin_init(void *, void *, void *);
-}
-#endif
-
-using namespace LAMMPS_NS;
-
-namespace {
-
-// state layout per bond slot
-enum {
-  S_FLAG = 0,    // 0 uninitialised, 1 intact, 2 + mode broken (mode 0 tension, 1 shear, 2 bending)
-  S_PARTNER,     // sum of the two atom IDs (checked: slots that moved are re-initialised)
-  S_L0,          // reference length (m)
-  S_CA_RE,       // exp(-i (theta_a0 - phi0)), the reference of atom a
-  S_CA_IM,
-  S_CB_RE,       // exp(-i (theta_b0 - phi0)), the reference of atom b
-  S_CB_IM,
-  S_SC,          // shear force of the frictional contact (N), S convention
-  S_AA_PREV,     // alpha_a at the previous evaluation (for the contact increments)
-  S_AB_PREV,     // alpha_b at the previous evaluation
-  S_DA,          // d_a = L0 Ra / (Ra + Rb), the lever arm of atom a (m)
-  S_RMIN,        // min(Ra, Rb) (m)
-  S_LC,          // contact reference length min(L0, Ra + Rb) (m)
-  NS
-};
-
-enum { MODE_TENSION = 0, MODE_SHEAR = 1, MODE_BENDING = 2, NMODES = 3 };
-const char *const MODE_NAMES[NMODES] = {"tension", "shear", "bending"};
-
-const char *const STATE_FIX_ID = "HMADEM_PFC_STATE";
-const char *const STATE_NAME = "hmadem_pfc_state";    // d2_ prefix in the fix command
-
-inline double wrap_pi(double x) { return std::remainder(x, 2.0 * M_PI); }
-
-// the angle of the unit complex number (c, s): for c > 0 and |s| <= 0.05 by the series
-// of asin (relative error < 1e-16, no division), else atan2. Bonds rotate little, and
-// atan2 would be most of a bond's cost.
-inline double angle_of(double s, double c)
-{
-  if (c > 0.0 && fabs(s) <= 0.05) {
-    const double s2 = s * s;
-    return s * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0 + s2 * (63.0 / 2816.0))))));
-  }
-  return atan2(s, c);
-}
-
-}    // namespace
 
 namespace LAMMPS_NS {
-
-class BondHmademPFC : public Bond {
- public:
-  BondHmademPFC(LAMMPS *lmp);
-  ~BondHmademPFC() override;
-  void compute(int, int) override;
-  void settings(int, char **) override;
-  void coeff(int, char **) override;
-  void init_style() override;
-  double equilibrium_distance(int) override;
-  void write_restart(FILE *) override;
-  void read_restart(FILE *) override;
-  void write_restart_settings(FILE *) override;
-  void read_restart_settings(FILE *) override;
-  double single(int, double, int, int, double &) override;
-
-  int state_index() const { return istate; }
-  int state_cols() const { return ncols; }
-
- protected:
-  // coefficients, per type
-  double *kn, *ks, *sn, *ss, *mu, *lam, *kpn, *kps, *spt, *tpo, *gn, *gs, *gr;
-  std::vector<char> damped;    // per type: any dashpot > 0
-  double thickness;
-  std::string breaks_file;
-  int breaks_fd;
-  double rmax_estimate;
-
-  int istate, ncols;
-  std::vector<int> slot_cache;    // 2 per bondlist entry
-
-  void allocate();
-  void open_breaks();
-  void find_state();
-  int find_slot(int i, tagint partner, int &cache);
-};
 
 /* ------------------------------------------------------------------------- */
 
@@ -191,6 +21,10 @@ BondHmademPFC::BondHmademPFC(LAMMPS *lmp) : Bond(lmp)
   rmax_estimate = 0.0;
   istate = -1;
   ncols = 0;
+  cache_ncalls = -1;
+  cache_n = 0;
+  cache_list = nullptr;
+  cache_dirty = true;
   kn = ks = sn = ss = mu = lam = kpn = kps = spt = tpo = gn = gs = gr = nullptr;
 }
 
@@ -315,6 +149,8 @@ void BondHmademPFC::init_style()
   damped.assign(atom->nbondtypes + 1, 0);
   for (int i = 1; i <= atom->nbondtypes; i++)
     damped[i] = (gn[i] > 0.0 || gs[i] > 0.0 || gr[i] > 0.0) ? 1 : 0;
+  fast_type.assign(atom->nbondtypes + 1, 0);
+  for (int i = 1; i <= atom->nbondtypes; i++) fast_type[i] = (lam[i] == 0.0 && !damped[i]) ? 1 : 0;
 
   ncols = NS * atom->bond_per_atom;
   Fix *fix = modify->get_fix_by_id(STATE_FIX_ID);
@@ -323,6 +159,7 @@ void BondHmademPFC::init_style()
                                 ncols));
   }
   find_state();
+  cache_dirty = true;    // a new run: the bonds or their slots may have changed
 
   // largest radius, for equilibrium_distance()
   double rmax = 0.0;
@@ -348,78 +185,324 @@ double BondHmademPFC::equilibrium_distance(int /*i*/)
 
 /* ------------------------------------------------------------------------- */
 
-int BondHmademPFC::find_slot(int i, tagint partner, int &cache)
+// the slot of atom i that holds its bond with the atom of ID partner, or -1
+int BondHmademPFC::slot_of(int i, tagint partner) const
 {
-  tagint *ba = atom->bond_atom[i];
-  if (cache >= 0 && cache < atom->num_bond[i] && ba[cache] == partner) return cache;
+  const tagint *ba = atom->bond_atom[i];
   const int nb = atom->num_bond[i];
   for (int m = 0; m < nb; m++)
-    if (ba[m] == partner) {
-      cache = m;
-      return m;
-    }
-  cache = -1;
+    if (ba[m] == partner) return m;
   return -1;
 }
 
+/* ---------------------------------------------------------------------------
+   The bond-list-order copy of the state. The per-atom slots stay the state of
+   record (they migrate, go into restarts, feed the breaks compute and single()):
+   every change made here is written through to them at once, so nothing needs
+   writing back before atoms migrate. The copy is dropped whenever the bond list
+   may have changed (a neighbour-list build, a new run) and each entry is filled
+   again from the slots when its bond is next computed.
+--------------------------------------------------------------------------- */
+
+void BondHmademPFC::refresh_cache()
+{
+  const int nb = neighbor->nbondlist;
+  if (!cache_dirty && neighbor->ncalls == cache_ncalls && nb == cache_n &&
+      neighbor->bondlist == cache_list)
+    return;
+  if ((int) hot.size() < nb) {
+    hot.resize(nb + nb / 8 + 64);
+    cold.resize(hot.size());
+  }
+  for (int n = 0; n < nb; n++) hot[n].p = -1;    // filled on first use
+  cache_ncalls = neighbor->ncalls;
+  cache_n = nb;
+  cache_list = neighbor->bondlist;
+  cache_dirty = false;
+}
+
+// fill entry n for the bond-list pair (p, q) from the slot the state is read from:
+// p's when p is local and holds the bond, else q's (as the slots are kept equal)
+void BondHmademPFC::fill_entry(int n, int p, int q)
+{
+  BondHot &h = hot[n];
+  BondCold &c = cold[n];
+  const tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  h.p = p;
+  h.q = q;
+  h.swap = (tag[p] > tag[q]) ? 1 : 0;
+  const int sp = (p < nlocal) ? slot_of(p, tag[q]) : -1;
+  const int sq = (q < nlocal) ? slot_of(q, tag[p]) : -1;
+  c.i2 = c.s2 = -1;
+  if (sp >= 0) {
+    c.i1 = p; c.s1 = sp;
+    if (sq >= 0) { c.i2 = q; c.s2 = sq; }
+  } else if (sq >= 0) {
+    c.i1 = q; c.s1 = sq;
+  } else {
+    h.flag = -1;    // no local atom holds this bond: nothing to compute here
+    return;
+  }
+  const double *st = &atom->darray[istate][c.i1][c.s1 * NS];
+  const double partner = (double) (tag[p] + tag[q]);    // ID sum: the same in both slots
+  if (st[S_FLAG] == 0.0 || st[S_PARTNER] != partner) {
+    h.flag = 0;    // new bond (or its slot changed partner): set up when computed
+    return;
+  }
+  h.flag = (int) st[S_FLAG];
+  h.l0 = st[S_L0];
+  h.ca_re = st[S_CA_RE]; h.ca_im = st[S_CA_IM];
+  h.cb_re = st[S_CB_RE]; h.cb_im = st[S_CB_IM];
+  h.da = st[S_DA];
+  c.lc = st[S_LC]; c.sc = st[S_SC];
+  c.aa_prev = st[S_AA_PREV]; c.ab_prev = st[S_AB_PREV];
+  c.rmin = st[S_RMIN];
+}
+
+// write entry n through to its slots: the whole state (all) or only what a step
+// changes (flag, contact shear force, last rotations)
+void BondHmademPFC::store_entry(int n, bool all)
+{
+  const BondHot &h = hot[n];
+  const BondCold &c = cold[n];
+  double **state = atom->darray[istate];
+  for (int k = 0; k < 2; k++) {
+    const int i = k ? c.i2 : c.i1;
+    if (i < 0) break;
+    double *st = &state[i][(k ? c.s2 : c.s1) * NS];
+    st[S_FLAG] = (double) h.flag;
+    st[S_SC] = c.sc;
+    st[S_AA_PREV] = c.aa_prev;
+    st[S_AB_PREV] = c.ab_prev;
+    if (!all) continue;
+    st[S_PARTNER] = (double) (atom->tag[h.p] + atom->tag[h.q]);
+    st[S_L0] = h.l0;
+    st[S_CA_RE] = h.ca_re; st[S_CA_IM] = h.ca_im;
+    st[S_CB_RE] = h.cb_re; st[S_CB_IM] = h.cb_im;
+    st[S_DA] = h.da;
+    st[S_RMIN] = c.rmin;
+    st[S_LC] = c.lc;
+  }
+}
+
 /* ------------------------------------------------------------------------- */
+
+// the intact bond's own law (contact bond or parallel beam); sets o.mode on a break
+HMADEM_INLINE void BondHmademPFC::intact_law(int type, const Kin &k, BondCold &c, Out &o) const
+{
+  if (lam[type] == 0.0) {
+    // contact bond
+    double T = kn[type] * k.Un;
+    double S = ks[type] * k.Us;
+    o.e = 0.5 * (T * k.Un + S * k.Us);
+    const bool bt = (sn[type] > 0.0 && T >= sn[type]);
+    const bool bs = (ss[type] > 0.0 && fabs(S) >= ss[type]);
+    if (bt || bs) {
+      if (bt && bs)
+        o.mode = (T / sn[type] >= fabs(S) / ss[type]) ? MODE_TENSION : MODE_SHEAR;
+      else
+        o.mode = bt ? MODE_TENSION : MODE_SHEAR;
+      o.bT = T; o.bS = S; o.bM = 0.0;
+      c.sc = S;    // carried over to the frictional contact
+      c.aa_prev = k.alpha_a;
+      c.ab_prev = k.alpha_b;
+      o.e = 0.0;    // from here on: the frictional contact alone
+    } else {
+      o.T = T + gn[type] * k.vn;
+      o.S = S + gs[type] * k.vs;
+      o.M = gr[type] * k.wrel;
+    }
+    return;
+  }
+  // parallel bond: beam + frictional compression-only contact
+  const double Rp = lam[type] * c.rmin;
+  const double A = 2.0 * Rp * thickness;
+  const double I = 2.0 * Rp * Rp * Rp * thickness / 3.0;
+  const double Tp = kpn[type] * A * k.Un;
+  const double Sp = kps[type] * A * k.Us;
+  const double Mp = kpn[type] * I * k.dth;
+  const double sig_n = Tp / A, sig_m = fabs(Mp) * Rp / I;
+  const double tau = fabs(Sp) / A;
+  const bool bt = (spt[type] > 0.0 && sig_n + sig_m >= spt[type]);
+  const bool bs = (tpo[type] > 0.0 && tau >= tpo[type]);
+  if (bt || bs) {
+    if (bt && bs)
+      o.mode = ((sig_n + sig_m) / spt[type] >= tau / tpo[type])
+          ? (sig_m > sig_n ? MODE_BENDING : MODE_TENSION)
+          : MODE_SHEAR;
+    else if (bt)
+      o.mode = (sig_m > sig_n) ? MODE_BENDING : MODE_TENSION;
+    else
+      o.mode = MODE_SHEAR;
+    o.bT = Tp; o.bS = Sp; o.bM = Mp;
+  } else {
+    o.T = Tp + gn[type] * k.vn;
+    o.S = Sp + gs[type] * k.vs;
+    o.M = Mp + gr[type] * k.wrel;
+    o.e = 0.5 * (Tp * k.Un + Sp * k.Us + Mp * k.dth);
+  }
+}
+
+// the frictional contact: beside an intact parallel bond, or what is left after a break
+HMADEM_INLINE void BondHmademPFC::contact_law(int type, int flag, const Kin &k, BondCold &c, Out &o) const
+{
+  const double dUs = -(k.da * wrap_pi(k.alpha_a - c.aa_prev) + k.db * wrap_pi(k.alpha_b - c.ab_prev));
+  const double gap = k.L - c.lc;
+  double Sc = c.sc;
+  double Tc = 0.0;
+  if (gap < 0.0) {
+    Tc = kn[type] * gap;
+    o.e += 0.5 * Tc * gap;
+    if (flag >= 2) {
+      Tc += gn[type] * k.vn;
+      if (Tc > 0.0) Tc = 0.0;
+    }
+    Sc += ks[type] * dUs;
+    const double lim = mu[type] * fabs(Tc);
+    if (Sc > lim) Sc = lim;
+    else if (Sc < -lim) Sc = -lim;
+  } else {
+    Sc = 0.0;
+  }
+  if (ks[type] > 0.0) o.e += 0.5 * Sc * Sc / ks[type];
+  o.T += Tc;
+  o.S += Sc;
+  c.sc = Sc;
+  c.aa_prev = k.alpha_a;
+  c.ab_prev = k.alpha_b;
+}
+
+// a new bond: its references from the current configuration
+void BondHmademPFC::init_entry(int n, int a, int b, double L, double pa_re, double pa_im,
+                               double pb_re, double pb_im)
+{
+  BondHot &h = hot[n];
+  BondCold &c = cold[n];
+  const double Ra = atom->radius[a], Rb = atom->radius[b];
+  h.flag = 1;
+  h.l0 = L;
+  h.ca_re = pa_re; h.ca_im = -pa_im;
+  h.cb_re = pb_re; h.cb_im = -pb_im;
+  h.da = L * Ra / (Ra + Rb);
+  c.sc = 0.0;
+  c.aa_prev = 0.0; c.ab_prev = 0.0;
+  c.rmin = std::min(Ra, Rb);
+  c.lc = std::min(L, Ra + Rb);    // touching, or L0 if created overlapping
+}
+
+void BondHmademPFC::record_break(std::string &brk, int type, int a, int b, int mode, double bT,
+                                 double bS, double bM)
+{
+  double **x = atom->x;
+  brk += fmt::format("{} {} {} {} {} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n", update->ntimestep, type,
+                     atom->tag[a], atom->tag[b], MODE_NAMES[mode], 0.5 * (x[a][0] + x[b][0]),
+                     0.5 * (x[a][1] + x[b][1]), bT, bS, bM);
+}
+
+/* ------------------------------------------------------------------------- */
+
+// any bond but an intact, undamped contact bond far from breaking: a new bond, a break,
+// a parallel bond, a broken bond's contact, dashpots. Returns the forces T, S, the moment
+// M and the energy e of bond n between a (lower ID) and b, given its geometry g.
+__attribute__((noinline)) void BondHmademPFC::general_bond(int n, int type, int a, int b, const Geo &g,
+                                                          Out &o, std::string &brk)
+{
+  BondHot &h = hot[n];
+  BondCold &c = cold[n];
+  Kin k;
+  k.L = g.L;
+  k.pa_re = g.pa_re; k.pa_im = g.pa_im;
+  k.pb_re = g.pb_re; k.pb_im = g.pb_im;
+  int wr = 0;    // what to write through to the slots: 0 nothing, 1 the step's changes, 2 all
+  if (h.flag == 0) {
+    init_entry(n, a, b, k.L, k.pa_re, k.pa_im, k.pb_re, k.pb_im);
+    wr = 2;
+  }
+  const double L0 = h.l0;
+  // exp(i alpha) = exp(i (theta - phi)) * exp(-i (theta0 - phi0))
+  const double ea_re = k.pa_re * h.ca_re - k.pa_im * h.ca_im;
+  const double ea_im = k.pa_re * h.ca_im + k.pa_im * h.ca_re;
+  const double eb_re = k.pb_re * h.cb_re - k.pb_im * h.cb_im;
+  const double eb_im = k.pb_re * h.cb_im + k.pb_im * h.cb_re;
+  angles_of(ea_im, ea_re, eb_im, eb_re, k.alpha_a, k.alpha_b);
+  k.da = h.da;
+  k.db = L0 - k.da;
+  k.Un = k.L - L0;
+  k.Us = -(k.da * k.alpha_a + k.db * k.alpha_b);
+  k.dth = k.alpha_b - k.alpha_a;
+
+  // relative velocities: normal, shear at the contact point (dUs/dt), spin; read
+  // only when a dashpot of this type needs them
+  k.vn = k.vs = k.wrel = 0.0;
+  if (damped[type]) {
+    double **v = atom->v, **omega = atom->omega;
+    const double dvx = v[b][0] - v[a][0], dvy = v[b][1] - v[a][1];
+    k.vn = dvx * g.ux + dvy * g.uy;
+    const double dphidt = (-dvx * g.uy + dvy * g.ux) * g.invL;
+    const double wa = omega[a][2], wb = omega[b][2];
+    k.vs = L0 * dphidt - k.da * wa - k.db * wb;
+    k.wrel = wb - wa;
+  }
+
+  int flag = h.flag;
+  if (flag == 1) {
+    intact_law(type, k, c, o);
+    if (o.mode >= 0) {
+      flag = h.flag = 2 + o.mode;
+      wr = std::max(wr, 1);
+      if (force->newton_bond || a < atom->nlocal) record_break(brk, type, a, b, o.mode, o.bT, o.bS, o.bM);
+    }
+  }
+  if (flag >= 2 || (flag == 1 && lam[type] > 0.0)) {
+    contact_law(type, flag, k, c, o);
+    wr = std::max(wr, 1);
+  }
+  if (wr) store_entry(n, wr == 2);
+}
 
 void BondHmademPFC::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
   if (istate < 0) find_state();
-
-  double **x = atom->x;
-  double **v = atom->v;
-  double **f = atom->f;
-  double **omega = atom->omega;
-  double **torque = atom->torque;
-  double **quat = atom->quat;
-  double *radius = atom->radius;
-  tagint *tag = atom->tag;
-  const int nlocal = atom->nlocal;
-  const int newton_bond = force->newton_bond;
-  int **bondlist = neighbor->bondlist;
   const int nbondlist = neighbor->nbondlist;
-  double **state = atom->darray[istate];
-  const bigint step = update->ntimestep;
-
-  if ((int) slot_cache.size() < 2 * nbondlist) slot_cache.resize(2 * nbondlist + 1024, -1);
+  if (nbondlist <= 0) return;
+  refresh_cache();
+  // LAMMPS's per-atom and bond-list 2d arrays are contiguous: row i at [0] + i * width
+  const double *const x = atom->x[0];
+  double *const f = atom->f[0];
+  double *const torque = atom->torque[0];
+  const double *const quat = atom->quat[0];
+  const int *const bondlist = neighbor->bondlist[0];
+  const int nlocal = atom->nlocal, newton_bond = force->newton_bond;
+  const char *const fast = fast_type.data();
+  const int ev = evflag;
   std::string brk;
 
   const int PF = 8;    // prefetch distance (bonds): the partner's data is a random access
   for (int n = 0; n < nbondlist; n++) {
     if (n + PF < nbondlist) {
-      const int jn = bondlist[n + PF][1];
-      __builtin_prefetch(x[jn], 0, 1);
-      __builtin_prefetch(quat[jn], 0, 1);
-      __builtin_prefetch(f[jn], 1, 1);
-      __builtin_prefetch(torque[jn], 1, 1);
-      __builtin_prefetch(&tag[jn], 0, 1);
+      const int jn = bondlist[3 * (n + PF) + 1];
+      __builtin_prefetch(x + 3 * jn, 0, 1);
+      __builtin_prefetch(quat + 4 * jn, 0, 1);
+      __builtin_prefetch(f + 3 * jn, 1, 1);
+      __builtin_prefetch(torque + 3 * jn, 1, 1);
+      if (n + 4 * PF < nbondlist) __builtin_prefetch(&hot[n + 4 * PF], 0, 0);
     }
-    const int type = bondlist[n][2];
+    const int *bl = bondlist + 3 * n;
+    const int type = bl[2];
     if (type <= 0) continue;
-    // the state is read from the bondlist's own atom (always local: the rows are then
-    // read in order) and copied to the partner's slot when it changes
-    const int p = bondlist[n][0], q = bondlist[n][1];
-    int sp = (p < nlocal) ? find_slot(p, tag[q], slot_cache[2 * n]) : -1;
-    int sq = -1;    // the partner's slot: looked up only when the state must be copied
-    if (sp < 0) {
-      sq = (q < nlocal) ? find_slot(q, tag[p], slot_cache[2 * n + 1]) : -1;
-      if (sq < 0) continue;
-    }
-    double *st = (sp >= 0) ? &state[p][sp * NS] : &state[q][sq * NS];
-
+    BondHot &h = hot[n];
+    if (h.p != bl[0] || h.q != bl[1]) fill_entry(n, bl[0], bl[1]);
+    if (h.flag < 0) continue;
     // the physics is written for a = lower atom ID, b = higher (the same on every rank)
-    int a = p, b = q;
-    if (tag[a] > tag[b]) std::swap(a, b);
-    const double partner = (double) (tag[a] + tag[b]);    // ID sum: the same in both slots
+    const int a = h.swap ? h.q : h.p, b = h.swap ? h.p : h.q;
 
-    const double rx = x[b][0] - x[a][0], ry = x[b][1] - x[a][1];
+    const double rx = x[3 * b] - x[3 * a], ry = x[3 * b + 1] - x[3 * a + 1];
     const double L = sqrt(rx * rx + ry * ry);
     const double invL = 1.0 / L;
     const double ux = rx * invL, uy = ry * invL;    // n = exp(i phi)
-    const double *qa = quat[a], *qb = quat[b];
+    const double *qa = quat + 4 * a, *qb = quat + 4 * b;
     // exp(i theta) from a unit quaternion of a rotation about z: (q0^2 - q3^2, 2 q0 q3)
     // (fix nve/bpm/sphere keeps it normalised, and q1 = q2 = 0 in 2d)
     const double za_re = qa[0] * qa[0] - qa[3] * qa[3], za_im = 2.0 * qa[0] * qa[3];
@@ -428,162 +511,48 @@ void BondHmademPFC::compute(int eflag, int vflag)
     const double pa_re = za_re * ux + za_im * uy, pa_im = za_im * ux - za_re * uy;
     const double pb_re = zb_re * ux + zb_im * uy, pb_im = zb_im * ux - zb_re * uy;
 
-    bool changed = false;
-    if (st[S_FLAG] == 0.0 || st[S_PARTNER] != partner) {
-      const double Ra = radius[a], Rb = radius[b];
-      st[S_FLAG] = 1.0;
-      st[S_PARTNER] = partner;
-      st[S_L0] = L;
-      st[S_CA_RE] = pa_re; st[S_CA_IM] = -pa_im;
-      st[S_CB_RE] = pb_re; st[S_CB_IM] = -pb_im;
-      st[S_SC] = 0.0;
-      st[S_AA_PREV] = 0.0; st[S_AB_PREV] = 0.0;
-      st[S_DA] = L * Ra / (Ra + Rb);
-      st[S_RMIN] = std::min(Ra, Rb);
-      st[S_LC] = std::min(L, Ra + Rb);    // touching, or L0 if created overlapping
-      changed = true;
-    }
-    const double L0 = st[S_L0];
-    // exp(i alpha) = exp(i (theta - phi)) * exp(-i (theta0 - phi0))
-    const double ea_re = pa_re * st[S_CA_RE] - pa_im * st[S_CA_IM];
-    const double ea_im = pa_re * st[S_CA_IM] + pa_im * st[S_CA_RE];
-    const double eb_re = pb_re * st[S_CB_RE] - pb_im * st[S_CB_IM];
-    const double eb_im = pb_re * st[S_CB_IM] + pb_im * st[S_CB_RE];
-    const double alpha_a = angle_of(ea_im, ea_re);
-    const double alpha_b = angle_of(eb_im, eb_re);
-
-    const double da = st[S_DA], db = L0 - da;
-    const double Un = L - L0;
-    const double Us = -(da * alpha_a + db * alpha_b);
-    const double dth = alpha_b - alpha_a;
-
-    // relative velocities: normal, shear at the contact point (dUs/dt), spin; read
-    // only when a dashpot of this type needs them
-    double vn = 0.0, vs = 0.0, wrel = 0.0;
-    if (damped[type]) {
-      const double dvx = v[b][0] - v[a][0], dvy = v[b][1] - v[a][1];
-      vn = dvx * ux + dvy * uy;
-      const double dphidt = (-dvx * uy + dvy * ux) * invL;
-      const double wa = omega[a][2], wb = omega[b][2];
-      vs = L0 * dphidt - da * wa - db * wb;
-      wrel = wb - wa;
-    }
-
-    double T = 0.0, S = 0.0, M = 0.0, ebond = 0.0;
-    int flag = (int) st[S_FLAG];
-    int broke_mode = -1;
-    double bT = 0.0, bS = 0.0, bM = 0.0;
-    const double gap = L - st[S_LC];
-
-    if (flag == 1) {
-      if (lam[type] == 0.0) {
-        // contact bond
-        T = kn[type] * Un;
-        S = ks[type] * Us;
-        ebond = 0.5 * (T * Un + S * Us);
-        const bool bt = (sn[type] > 0.0 && T >= sn[type]);
-        const bool bs = (ss[type] > 0.0 && fabs(S) >= ss[type]);
-        if (bt || bs) {
-          if (bt && bs)
-            broke_mode = (T / sn[type] >= fabs(S) / ss[type]) ? MODE_TENSION : MODE_SHEAR;
-          else
-            broke_mode = bt ? MODE_TENSION : MODE_SHEAR;
-          bT = T; bS = S; bM = 0.0;
-          st[S_SC] = S;    // carried over to the frictional contact
-          st[S_AA_PREV] = alpha_a;
-          st[S_AB_PREV] = alpha_b;
-          T = S = ebond = 0.0;    // from here on: the frictional contact alone
-        } else {
-          T += gn[type] * vn;
-          S += gs[type] * vs;
-          M = gr[type] * wrel;
-        }
-      } else {
-        // parallel bond: beam + frictional compression-only contact
-        const double Rp = lam[type] * st[S_RMIN];
-        const double A = 2.0 * Rp * thickness;
-        const double I = 2.0 * Rp * Rp * Rp * thickness / 3.0;
-        const double Tp = kpn[type] * A * Un;
-        const double Sp = kps[type] * A * Us;
-        const double Mp = kpn[type] * I * dth;
-        const double sig_n = Tp / A, sig_m = fabs(Mp) * Rp / I;
-        const double tau = fabs(Sp) / A;
-        const bool bt = (spt[type] > 0.0 && sig_n + sig_m >= spt[type]);
-        const bool bs = (tpo[type] > 0.0 && tau >= tpo[type]);
-        if (bt || bs) {
-          if (bt && bs)
-            broke_mode = ((sig_n + sig_m) / spt[type] >= tau / tpo[type])
-                ? (sig_m > sig_n ? MODE_BENDING : MODE_TENSION)
-                : MODE_SHEAR;
-          else if (bt)
-            broke_mode = (sig_m > sig_n) ? MODE_BENDING : MODE_TENSION;
-          else
-            broke_mode = MODE_SHEAR;
-          bT = Tp; bS = Sp; bM = Mp;
-        } else {
-          T = Tp + gn[type] * vn;
-          S = Sp + gs[type] * vs;
-          M = Mp + gr[type] * wrel;
-          ebond = 0.5 * (Tp * Un + Sp * Us + Mp * dth);
-        }
-      }
-      if (broke_mode >= 0) {
-        flag = 2 + broke_mode;
-        st[S_FLAG] = (double) flag;
-        changed = true;
-        if (newton_bond || a < nlocal) {
-          brk += fmt::format("{} {} {} {} {} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n", step, type,
-                             tag[a], tag[b], MODE_NAMES[broke_mode], 0.5 * (x[a][0] + x[b][0]),
-                             0.5 * (x[a][1] + x[b][1]), bT, bS, bM);
-        }
+    Out o;
+    double da = h.da, db = h.l0 - h.da;
+    bool done = false;
+    if (h.flag == 1 && fast[type]) {
+      // the common case: an intact undamped contact bond (intact_law's equations)
+      const double ea_re = pa_re * h.ca_re - pa_im * h.ca_im;
+      const double ea_im = pa_re * h.ca_im + pa_im * h.ca_re;
+      const double eb_re = pb_re * h.cb_re - pb_im * h.cb_im;
+      const double eb_im = pb_re * h.cb_im + pb_im * h.cb_re;
+      double alpha_a, alpha_b;
+      angles_of(ea_im, ea_re, eb_im, eb_re, alpha_a, alpha_b);
+      const double Un = L - h.l0;
+      const double Us = -(da * alpha_a + db * alpha_b);
+      const double T = kn[type] * Un, S = ks[type] * Us;
+      if (!((sn[type] > 0.0 && T >= sn[type]) || (ss[type] > 0.0 && fabs(S) >= ss[type]))) {
+        o.T = T + 0.0;    // + the zero dashpot terms, as intact_law adds them
+        o.S = S + 0.0;
+        o.M = 0.0;
+        if (ev) o.e = 0.5 * (T * Un + S * Us);
+        done = true;
       }
     }
-
-    // frictional contact: beside an intact parallel bond, or what is left after a break
-    if (flag >= 2 || (flag == 1 && lam[type] > 0.0)) {
-      const double dUs = -(da * wrap_pi(alpha_a - st[S_AA_PREV]) + db * wrap_pi(alpha_b - st[S_AB_PREV]));
-      double Sc = st[S_SC];
-      double Tc = 0.0;
-      if (gap < 0.0) {
-        Tc = kn[type] * gap;
-        ebond += 0.5 * Tc * gap;
-        if (flag >= 2) {
-          Tc += gn[type] * vn;
-          if (Tc > 0.0) Tc = 0.0;
-        }
-        Sc += ks[type] * dUs;
-        const double lim = mu[type] * fabs(Tc);
-        if (Sc > lim) Sc = lim;
-        else if (Sc < -lim) Sc = -lim;
-      } else {
-        Sc = 0.0;
-      }
-      if (ks[type] > 0.0) ebond += 0.5 * Sc * Sc / ks[type];
-      T += Tc;
-      S += Sc;
-      st[S_SC] = Sc;
-      st[S_AA_PREV] = alpha_a;
-      st[S_AB_PREV] = alpha_b;
-      changed = true;
-    }
-    if (changed && sp >= 0 && q < nlocal) {
-      sq = find_slot(q, tag[p], slot_cache[2 * n + 1]);
-      if (sq >= 0) memcpy(&state[q][sq * NS], st, NS * sizeof(double));
+    if (!done) {    // any other bond, or a break: the general code
+      const Geo g = {L, invL, ux, uy, pa_re, pa_im, pb_re, pb_im};
+      general_bond(n, type, a, b, g, o, brk);
+      da = h.da;
+      db = h.l0 - h.da;
     }
 
     // forces: on a, +T n + S (L0/L) t, t = (-uy, ux); on b the opposite
-    const double Sf = S * L0 * invL;
-    const double fx = T * ux - Sf * uy;
-    const double fy = T * uy + Sf * ux;
+    const double Sf = o.S * h.l0 * invL;
+    const double fx = o.T * ux - Sf * uy;
+    const double fy = o.T * uy + Sf * ux;
     if (newton_bond || a < nlocal) {
-      f[a][0] += fx; f[a][1] += fy;
-      torque[a][2] += da * S + M;
+      f[3 * a] += fx; f[3 * a + 1] += fy;
+      torque[3 * a + 2] += da * o.S + o.M;
     }
     if (newton_bond || b < nlocal) {
-      f[b][0] -= fx; f[b][1] -= fy;
-      torque[b][2] += db * S - M;
+      f[3 * b] -= fx; f[3 * b + 1] -= fy;
+      torque[3 * b + 2] += db * o.S - o.M;
     }
-    if (evflag) ev_tally_xyz(a, b, nlocal, newton_bond, ebond, fx, fy, 0.0, -rx, -ry, 0.0);
+    if (ev) ev_tally_xyz(a, b, nlocal, newton_bond, o.e, fx, fy, 0.0, -rx, -ry, 0.0);
   }
 
   if (!brk.empty() && breaks_fd >= 0) {
@@ -652,8 +621,7 @@ double BondHmademPFC::single(int type, double rsq, int i, int j, double &fforce)
   int p = (i < atom->nlocal) ? i : j;
   int q = (p == i) ? j : i;
   if (p >= atom->nlocal) return 0.0;
-  int cache = -1;
-  const int s = find_slot(p, atom->tag[q], cache);
+  const int s = slot_of(p, atom->tag[q]);
   if (s < 0) return 0.0;
   double *st = &atom->darray[istate][p][s * NS];
   svector[0] = st[S_FLAG];
@@ -669,92 +637,4 @@ double BondHmademPFC::single(int type, double rsq, int i, int j, double &fforce)
   return 0.5 * k * Un * Un;
 }
 
-/* ---------------------------------------------------------------------------
-   compute ID group hmadem/pfc/breaks: global vector of 4 x nbondtypes counts,
-   for bond type T (1-based) at index 4 (T-1) + k: k = 0 intact, 1 broken in
-   tension, 2 in shear, 3 in bending (c_ID[4*(T-1)+k+1] in LAMMPS's 1-based
-   indexing). Counted from the per-bond state, so it survives restarts; the group
-   is ignored (all bonds). Bonds never computed yet count as intact.
---------------------------------------------------------------------------- */
-
-class ComputeHmademPFCBreaks : public Compute {
- public:
-  ComputeHmademPFCBreaks(LAMMPS *lmp, int narg, char **arg) : Compute(lmp, narg, arg)
-  {
-    if (narg != 3) error->all(FLERR, "compute hmadem/pfc/breaks takes no arguments");
-    vector_flag = 1;
-    size_vector = 4 * atom->nbondtypes;
-    extvector = 1;
-    vector = new double[size_vector];
-    local = new double[size_vector];
-  }
-  ~ComputeHmademPFCBreaks() override
-  {
-    delete[] vector;
-    delete[] local;
-  }
-  void init() override
-  {
-    if (!force->bond_match("hmadem/pfc"))
-      error->all(FLERR, "compute hmadem/pfc/breaks needs bond_style hmadem/pfc");
-  }
-  void compute_vector() override
-  {
-    invoked_vector = update->ntimestep;
-    for (int k = 0; k < size_vector; k++) local[k] = 0.0;
-    int flag, cols;
-    const int idx = atom->find_custom(STATE_NAME, flag, cols);
-    const int newton_bond = force->newton_bond;
-    for (int i = 0; i < atom->nlocal; i++) {
-      for (int m = 0; m < atom->num_bond[i]; m++) {
-        const int type = atom->bond_type[i][m];
-        if (type <= 0 || type > atom->nbondtypes) continue;
-        if (!newton_bond && atom->tag[i] > atom->bond_atom[i][m]) continue;
-        int k = 0;
-        if (idx >= 0 && flag == 1 && cols >= (m + 1) * NS) {
-          const int fl = (int) atom->darray[idx][i][m * NS + S_FLAG];
-          if (fl >= 2 && fl <= 4) k = fl - 1;
-        }
-        local[4 * (type - 1) + k] += 1.0;
-      }
-    }
-    MPI_Allreduce(local, vector, size_vector, MPI_DOUBLE, MPI_SUM, world);
-  }
-
- private:
-  double *local;
-};
-
 }    // namespace LAMMPS_NS
-
-/* ------------------------------------------------------------------------- */
-
-static Bond *pfc_bond_creator(LAMMPS *lmp)
-{
-  return new BondHmademPFC(lmp);
-}
-
-static Compute *pfc_breaks_creator(LAMMPS *lmp, int argc, char **argv)
-{
-  return new ComputeHmademPFCBreaks(lmp, argc, argv);
-}
-
-extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
-{
-  lammpsplugin_t plugin;
-  auto register_plugin = (lammpsplugin_regfunc) regfunc;
-  plugin.version = static_cast<LAMMPS *>(lmp)->version;
-  plugin.style = "bond";
-  plugin.name = "hmadem/pfc";
-  plugin.info = "hmadem: PFC2D contact and parallel bonds for 2d disks";
-  plugin.author = "hmadem developers";
-  plugin.creator.v1 = (lammpsplugin_factory1 *) &pfc_bond_creator;
-  plugin.handle = handle;
-  (*register_plugin)(&plugin, lmp);
-
-  plugin.style = "compute";
-  plugin.name = "hmadem/pfc/breaks";
-  plugin.info = "hmadem: counts of intact and broken hmadem/pfc bonds per type and mode";
-  plugin.creator.v2 = (lammpsplugin_factory2 *) &pfc_breaks_creator;
-  (*register_plugin)(&plugin, lmp);
-}
