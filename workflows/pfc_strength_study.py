@@ -1,10 +1,11 @@
 """What sets the HMA compressive strength: one lever at a time on the calibrated model.
 
-    python workflows/pfc_strength_study.py CALIBRATED_DIR OUT [--mixture ac5_neat]
-        [--variants as_calibrated interface_unbreakable ...]
+    python workflows/pfc_strength_study.py CALIBRATIONS OUT [--mixture ac5_neat]
+        [--variants as_calibrated interface_unbreakable ...] [--radius-mm 0.5]
 
-CALIBRATED_DIR is the OUT of ``workflows/pfc_strength.py`` (its pfc_strength.json gives
-the calibrated factors). Each variant changes ONE thing of the calibrated HMA model and
+CALIBRATIONS: pfc calibrations, "bundled" (src/hmadem/data/calibrations_pfc.json) or a
+cache folder (OUT/cache of ``workflows/pfc_strength.py``, or of ``hmadem calibrate
+--bond-model pfc``). Each variant changes ONE thing of the calibrated HMA model and
 compresses it to failure; none is a calibration (Table 5 stays a prediction). The table
 says which bonds broke by the peak, by type and mode, and the peak stress.
 """
@@ -17,13 +18,12 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from hmadem.assembly.build import assemble
-from hmadem.image.synth import SynthParams, synthesize
+from hmadem.calibrate_pfc import PfcRunner
+from hmadem.lmp.build import BuildOptions, build_micro
 from hmadem.materials import load_library
-from hmadem.micro import MicroOptions, mixture_micro, scaled
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from pfc_strength import COMPRESSION_RATE, MM, Runner  # noqa: E402
+from pfc_strength import COMPRESSION_RATE, MM, predict  # noqa: E402
 
 BIG = 1e6  #: strength multiplier that no load reaches
 
@@ -49,35 +49,29 @@ VARIANTS = {
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("calibrated")
+    ap.add_argument("calibrations")
     ap.add_argument("out")
     ap.add_argument("--mixture", default="ac5_neat")
     ap.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
+    ap.add_argument("--radius-mm", type=float, default=0.5)
     args = ap.parse_args(argv)
-    rows = {r["mixture"]: r for r in
-            json.loads((Path(args.calibrated) / "pfc_strength.json").read_text())["rows"]}
-    cal = rows[args.mixture]
-    r = cal["radius_m"]
-    mix = load_library().mixture(args.mixture)
-    micro = scaled(mixture_micro(mix, MicroOptions(radius=r)),
-                   matrix=(cal["stiffness_scale"], cal["strength_scale"], cal["shear_strength_scale"]),
-                   aggregate=(cal["aggregate_stiffness_scale"], 1, 1),
-                   interface_strength=cal["interface_strength_scale"])
-    sec = synthesize(SynthParams(width_mm=25, height_mm=50, target_fraction=0.5, seed=1,
-                                 min_size_mm=2.0))
-    hma = assemble(sec.labels, sec.m_per_px, radius=r)
+    r = args.radius_mm * MM
+    lib = load_library()
+    mix = lib.mixture(args.mixture)
+    micro, _ = build_micro(mix, BuildOptions.of(radius_m=r, bond_model="pfc"),
+                           calibration=args.calibrations)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    runner = Runner(out, r)
+    runner = PfcRunner(out, say=print)
     table = []
     for name in args.variants:
         change, kw = VARIANTS[name]
-        kw = {"rate_m_s": COMPRESSION_RATE, **kw}
-        res = runner.run(f"{args.mixture}-{name}", hma, mix, change(micro), "uniaxial", **kw)
-        table.append({"variant": name, "peak_stress_pa": res.peak_stress_pa,
-                      "broken_at_peak": dict(res.broken_bonds_at_peak),
-                      "broken_by_mode_end": res.extra.get("broken_bonds_by_mode"),
-                      "quasi_static": res.quasi_static})
+        row = predict(args.mixture, lib, runner, None, r, kw.get("rate_m_s", COMPRESSION_RATE),
+                      micro=change(micro), tag=name)
+        table.append({"variant": name, "peak_stress_pa": row["s_i_pa"],
+                      "broken_at_peak": row["hma_broken_bonds_at_peak"],
+                      "broken_by_mode_end": row["hma_broken_by_mode"],
+                      "quasi_static": row["hma_quasi_static"], "rate_m_s": row["hma_rate_m_s"]})
         (out / "study.json").write_text(json.dumps({"mixture": args.mixture, "rows": table},
                                                     indent=1))
     print(f"\n{'variant':28s} {'peak MPa':>9s} {'broken at peak (agg/mat/itf)':>30s}")

@@ -39,9 +39,11 @@ a run in which a bond broke would not measure an elastic modulus.
 
 The calibration specimen should be what the models are: the same R (``radius``) and,
 since a regular lattice's strength depends on its size in disks, about the same disk
-count (``n_particles``). The interface has no calibration of its own here (no virtual
-bond test yet): a mixture's interface takes the matrix's stiffness and common strength
-factors (:func:`hmadem.micro.scaled`), untested.
+count (``n_particles``). These are bpm calibrations (``bond_model = "bpm"`` in the
+record): the interface has no calibration of its own here, so a mixture's interface
+takes the matrix's stiffness and common strength factors (:func:`hmadem.micro.scaled`),
+untested. hmadem's PFC bonds are calibrated by :mod:`hmadem.calibrate_pfc`, the
+interface included (its own strength factor, by the virtual bond test).
 
 Results are cached by the hash of their inputs (material, options, hmadem version) in
 ``cache_dir/<material>-<hash>/calibration.json``.
@@ -64,6 +66,9 @@ from .errors import InputError, RunError
 from .materials import Interface, Library, Material, Mixture
 from .safety import check_path, check_token
 
+
+#: the bond model these calibrations are for (hmadem.calibrate_pfc: "pfc")
+BOND_MODEL = "bpm"
 
 #: what the stiffness calibration matches (CalibrationOptions.match)
 MATCH_CHOICES = ("E", "G", "compromise")
@@ -357,6 +362,7 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         target_poisson_ratio=material.poisson_ratio, poisson_ratio=nu,
         modulus_converged=modulus_ok, strength_converged=strength_ok,
         iterations=tuple(iterations), notes=tuple(notes), options=options.to_dict(), key=key,
+        bond_model=BOND_MODEL,
     )
 
 
@@ -437,10 +443,11 @@ def _model_writer(material: Material, mixture: Mixture, options: CalibrationOpti
     as the bundled calibrations were made (plates of the aggregate's density)."""
     from .assembly.build import AssembleOptions, default_density
     from .lmp.build import BuildOptions, SinglePhase, build_model
+    from .lmp.coeffs import CoeffOptions
 
     source = SinglePhase(material.kind, count=options.n_particles, aspect=options.aspect)
     build = BuildOptions(assembly=AssembleOptions(radius=options.radius, density=default_density()),
-                         figure=False)
+                         coefficients=CoeffOptions(bond_model=BOND_MODEL), figure=False)
 
     def write(model_dir: Path, micro):
         return build_model(model_dir, source, mixture, build, micro=micro,

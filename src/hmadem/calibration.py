@@ -6,10 +6,14 @@ its virtual tests hit the lab, and how well they did. This module only stores an
 reads them, so that building a calibrated model (:func:`hmadem.lmp.build.build_model`)
 does not depend on the calibration runner:
 
-- :func:`load_calibrations` -- ``"bundled"`` (src/hmadem/data/calibrations.json) or a
-  cache folder of ``hmadem calibrate``;
-- :func:`calibrated_scales` -- a mixture's per-phase scales, as
-  :func:`hmadem.micro.scaled` takes them.
+- :func:`load_calibrations` -- ``"bundled"`` (by bond model: src/hmadem/data/
+  calibrations.json for bpm, calibrations_pfc.json for pfc) or a cache folder of
+  ``hmadem calibrate``; :func:`write_calibration_file` writes the bundled schema;
+- :func:`calibrated_scales` -- a mixture's per-phase scales (and the interface's own,
+  where calibrated), as :func:`hmadem.micro.scaled` takes them.
+
+Every record says which bond model it was found with (``bond_model``): scales of one
+model mean nothing for the other, so applying them across is an InputError.
 """
 
 from __future__ import annotations
@@ -23,32 +27,37 @@ from typing import Any, Mapping
 from .errors import InputError
 from .materials import Mixture
 
-__all__ = ["BUNDLED", "Calibration", "calibrated_scales", "load_calibrations", "mixture_scales"]
+__all__ = ["BUNDLED", "BUNDLED_FILES", "Calibration", "calibrated_scales", "load_calibrations",
+           "mixture_scales", "read_calibration_file", "write_calibration_file"]
 
 
 @dataclass(frozen=True)
 class Calibration:
     """A phase's calibrated scales and how well its virtual tests hit the targets."""
 
-    material: str
-    kind: str
+    material: str  #: a material's name, or an interface's (kind "interface")
+    kind: str  #: "matrix", "aggregate" or "interface"
     stiffness_scale: float
-    strength_scale: float  #: on Sn and Ss (the first compressive-strength lever)
+    strength_scale: float  #: on Sn and Ss (the interface: on sigma_pt and tau_po)
     shear_strength_scale: float  #: on Ss alone (the second lever)
-    target_modulus_pa: float
-    modulus_pa: float
-    modulus_error: float
-    target_strength_pa: float
+    target_modulus_pa: float | None  #: None for an interface
+    modulus_pa: float | None
+    modulus_error: float | None
+    target_strength_pa: float  #: sigma_c of a phase, sigma_b of an interface
     strength_pa: float | None
     strength_error: float | None
-    target_poisson_ratio: float
+    target_poisson_ratio: float | None
     poisson_ratio: float | None
-    modulus_converged: bool
+    modulus_converged: bool | None
     strength_converged: bool | None
     iterations: tuple[Mapping[str, Any], ...]
     notes: tuple[str, ...]
     options: Mapping[str, Any]
     key: str
+    bond_model: str = "bpm"  #: the bond model the scales were found with (coeffs.BOND_MODELS)
+    target_tensile_strength_pa: float | None = None  #: sigma_t, where it was a target
+    tensile_strength_pa: float | None = None
+    tensile_strength_converged: bool | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -60,6 +69,7 @@ class Calibration:
     def from_dict(cls, d: Mapping[str, Any]) -> "Calibration":
         d = dict(d)
         d.setdefault("shear_strength_scale", 1.0)  # caches written before the second lever
+        d.setdefault("bond_model", DEFAULT_BOND_MODEL)  # records written before bond models
         d["iterations"] = tuple(d["iterations"])
         d["notes"] = tuple(d["notes"])
         return cls(**d)
@@ -71,63 +81,152 @@ class Calibration:
         return (self.stiffness_scale, self.strength_scale, self.shear_strength_scale)
 
 
-def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture) -> dict[str, tuple[float, ...]]:
+def _check_model(c: Calibration, bond_model: str | None, who: str) -> None:
+    if bond_model is not None and c.bond_model != bond_model:
+        raise InputError(f"calibration: {who} {c.material!r} was calibrated with bond model "
+                         f"{c.bond_model!r}, the model uses {bond_model!r}; calibrate it with "
+                         f"--bond-model {bond_model} (or build with --bond-model {c.bond_model})")
+
+
+def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture, *,
+                      bond_model: str | None = None) -> dict[str, tuple[float, ...]]:
     """Per-phase (stiffness, strength, shear_strength) scales of ``mixture`` for
-    :func:`hmadem.micro.scaled`."""
+    :func:`hmadem.micro.scaled`, and ``"interface"``: (stiffness, strength) when the
+    calibrations hold one for ``mixture.interface`` (else the interface takes the
+    matrix's factors, as :func:`hmadem.micro.scaled` does without one). ``bond_model``
+    given: every calibration used must be of that bond model (InputError otherwise)."""
     out = {}
     for role in ("aggregate", "matrix"):
         name = getattr(mixture, role).name
         if name not in calibrations:
             raise InputError(f"calibrated_scales(): no calibration for {role} {name!r}")
+        _check_model(calibrations[name], bond_model, role)
         out[role] = calibrations[name].scales
+    itf = calibrations.get(mixture.interface.name)
+    if itf is not None:
+        _check_model(itf, bond_model, "interface")
+        for role in ("aggregate", "matrix"):
+            _check_model(itf, calibrations[getattr(mixture, role).name].bond_model, f"interface of the {role}")
+        if itf.stiffness_scale != out["matrix"][0]:
+            raise InputError(f"calibrated_scales(): interface {itf.material!r} has stiffness factor "
+                             f"{itf.stiffness_scale:g}, the matrix {out['matrix'][0]:g}: the interface's "
+                             "stiffness follows the matrix's (hmadem.micro.scaled)")
+        out["interface"] = (itf.stiffness_scale, itf.strength_scale)
     return out
 
 
-#: the calibrations shipped with hmadem (src/hmadem/data/calibrations.json), made by
-#: ``python workflows/calibrate_presets.py`` at the paper's specimen (5,000 disks,
-#: R = 0.25 mm)
+#: the calibrations shipped with hmadem, by bond model (src/hmadem/data/): bpm ones made
+#: by ``python workflows/calibrate_presets.py``, pfc ones (phases and interfaces) by
+#: ``hmadem calibrate --bond-model pfc ... --write``, both at the models' R = 0.5 mm
 BUNDLED = "bundled"
+BUNDLED_FILES = {"bpm": "data/calibrations.json", "pfc": "data/calibrations_pfc.json"}
+#: what ``bond_model=None`` loads (the bond model of the calibrations written before
+#: records had one)
+DEFAULT_BOND_MODEL = "bpm"
 
 
-def load_calibrations(source: str | os.PathLike = BUNDLED) -> dict[str, Calibration]:
-    """Finished calibrations by material name: ``"bundled"`` for hmadem's own, or a
-    cache folder of :func:`calibrate` (every ``*/calibration.json`` in it)."""
+def read_calibration_file(text: str, where: str) -> dict[str, Calibration]:
+    """The calibrations of one calibrations file (the bundled schema: "calibrations" by
+    material and, optionally, "interfaces" by interface name; "bond_model" for all)."""
+    try:
+        data = json.loads(text)
+        model = data.get("bond_model", DEFAULT_BOND_MODEL)
+        out = {}
+        for section in ("calibrations", "interfaces"):
+            for name, d in (data.get(section) or {}).items():
+                if name in out:
+                    raise InputError(f"load_calibrations(): {where} names {name!r} twice")
+                out[name] = Calibration.from_dict({"bond_model": model, **d})
+    except (ValueError, TypeError, KeyError, AttributeError) as exc:
+        raise InputError(f"load_calibrations(): {where} is not a calibrations file ({exc})") from exc
+    return out
+
+
+def write_calibration_file(path: str | os.PathLike, calibrations: Mapping[str, Calibration], *,
+                           about: str, command: str, date: str) -> None:
+    """Write ``calibrations`` (one bond model) in the bundled schema: phases under
+    "calibrations", interfaces under "interfaces"; the runs' folders (``run_dir``, paths
+    of the machine that made them) are left out."""
+    from . import __version__
+    from .io import write_json
+
+    def portable(c: Calibration) -> dict[str, Any]:
+        return _without_run_dirs(c.to_dict())
+
+    models = {c.bond_model for c in calibrations.values()}
+    if len(models) != 1:
+        raise InputError(f"write_calibration_file(): one bond model per file, got {sorted(models)}")
+    write_json(path, {
+        "about": about, "hmadem_version": __version__, "date": date, "command": command,
+        "bond_model": models.pop(),
+        "calibrations": {n: portable(c) for n, c in calibrations.items() if c.kind != "interface"},
+        "interfaces": {n: portable(c) for n, c in calibrations.items() if c.kind == "interface"}})
+
+
+def _without_run_dirs(v: Any) -> Any:
+    if isinstance(v, Mapping):
+        return {k: _without_run_dirs(x) for k, x in v.items() if k != "run_dir"}
+    if isinstance(v, (list, tuple)):
+        return [_without_run_dirs(x) for x in v]
+    return v
+
+
+def load_calibrations(source: str | os.PathLike = BUNDLED, *,
+                      bond_model: str | None = None) -> dict[str, Calibration]:
+    """Finished calibrations by material (or interface) name: ``"bundled"`` for
+    hmadem's own of ``bond_model`` (None: bpm's), or a cache folder of ``hmadem
+    calibrate`` (every ``*/calibration.json`` in it; ``bond_model`` given: only those
+    of that bond model)."""
     if str(source) == BUNDLED:
         from importlib.resources import files
 
+        model = bond_model or DEFAULT_BOND_MODEL
+        if model not in BUNDLED_FILES:
+            raise InputError(f"load_calibrations(): no bundled calibrations for bond model "
+                             f"{model!r}; known: {', '.join(sorted(BUNDLED_FILES))}")
         try:
-            data = json.loads(files("hmadem").joinpath("data/calibrations.json").read_text())
-        except (OSError, ValueError) as exc:
-            raise InputError(f"load_calibrations(): hmadem's bundled calibrations cannot be "
+            text = files("hmadem").joinpath(BUNDLED_FILES[model]).read_text()
+        except OSError as exc:
+            raise InputError(f"load_calibrations(): hmadem's bundled {model} calibrations cannot be "
                              f"read ({exc}); reinstall hmadem, or give a cache folder") from exc
-        return {name: Calibration.from_dict(d) for name, d in data["calibrations"].items()}
+        return read_calibration_file(text, f"bundled {BUNDLED_FILES[model]}")
     root = Path(source)
     if not root.is_dir():
         raise InputError(f"load_calibrations(): {root} is not a folder of calibrations "
                          "(hmadem calibrate --cache DIR), nor 'bundled'")
-    out = {}
+    out, others = {}, set()
     for f in sorted(root.glob("*/calibration.json")):
         c = Calibration.from_dict(json.loads(f.read_text()))
+        if bond_model is not None and c.bond_model != bond_model:
+            others.add(c.bond_model)
+            continue
         out[c.material] = c
     if not out:
-        raise InputError(f"load_calibrations(): no calibration.json under {root}")
+        held = f" (it holds {', '.join(sorted(others))} ones)" if others else ""
+        raise InputError(f"load_calibrations(): no {bond_model + ' ' if bond_model else ''}"
+                         f"calibration.json under {root}{held}")
     return out
 
 
 def mixture_scales(calibration: str | os.PathLike | Mapping[str, Any] | None,
-                   mixture: Mixture) -> dict[str, tuple[float, ...]] | None:
+                   mixture: Mixture, *, bond_model: str | None = None) -> dict[str, tuple[float, ...]] | None:
     """Per-phase scales of ``mixture`` from ``calibration``: None (none), ``"bundled"``
-    or a cache folder (:func:`load_calibrations`), or the scales themselves
-    ({"aggregate": (k, S[, Ss]), "matrix": (...)}, checked and returned as tuples)."""
+    or a cache folder (:func:`load_calibrations` of ``bond_model``, each calibration
+    checked to be of it), or the scales themselves ({"aggregate": (k, S[, Ss]),
+    "matrix": (...)[, "interface": (k, S)]}, checked and returned as tuples)."""
     if calibration is None:
         return None
     if isinstance(calibration, Mapping):
         out = {}
-        for role in ("aggregate", "matrix"):
+        for role in ("aggregate", "matrix", "interface"):
             f = calibration.get(role)
-            if f is None or isinstance(f, (str, bytes)) or len(tuple(f)) not in (2, 3):
+            if role == "interface" and f is None:
+                continue
+            sizes = (2,) if role == "interface" else (2, 3)
+            if f is None or isinstance(f, (str, bytes)) or len(tuple(f)) not in sizes:
                 raise InputError(f"calibration: {role} scales must be (stiffness, strength"
-                                 f"[, shear_strength]), got {f!r}")
+                                 f"{'' if role == 'interface' else '[, shear_strength]'}), got {f!r}")
             out[role] = tuple(float(v) for v in f)
         return out
-    return calibrated_scales(load_calibrations(calibration), mixture)
+    return calibrated_scales(load_calibrations(calibration, bond_model=bond_model), mixture,
+                             bond_model=bond_model)

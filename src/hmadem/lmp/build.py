@@ -203,9 +203,11 @@ def build_micro(mixture: Mixture, options: BuildOptions = BuildOptions(), *,
         micro = mixture_micro(mixture, options.micro_options())
     elif not isinstance(micro, MixtureMicro):
         raise InputError(f"build_model(): micro must be a MixtureMicro, got {type(micro).__name__}")
-    scales = mixture_scales(calibration, mixture)
-    if scales:
-        micro = scaled(micro, aggregate=scales["aggregate"], matrix=scales["matrix"])
+    scales = mixture_scales(calibration, mixture, bond_model=options.coefficients.bond_model)
+    if scales:  # "bundled": the file of the model's bond model; a mismatch is an InputError
+        itf = scales.get("interface")
+        micro = scaled(micro, aggregate=scales["aggregate"], matrix=scales["matrix"],
+                       interface_strength=None if itf is None else itf[1])
     return micro, scales
 
 
@@ -244,8 +246,9 @@ def build_model(path: str | os.PathLike, source: Section | SinglePhase, mixture:
     :class:`SinglePhase`. ``mixture``: the :class:`~hmadem.materials.Mixture` whose
     Eqs. 9-17 give the micro parameters (``micro`` replaces them, e.g. a sweep's
     multiplied ones). ``calibration``: per-phase scales applied on top --
-    ``"bundled"`` (hmadem's own calibrations), a calibration cache folder, a mapping
-    {"aggregate": (k, S[, Ss]), "matrix": (...)}, or None (Eqs. 9-17 as they are);
+    ``"bundled"`` (hmadem's own calibrations of the model's bond model), a calibration
+    cache folder, a mapping {"aggregate": (k, S[, Ss]), "matrix": (...)[, "interface":
+    (k, S)]}, or None (Eqs. 9-17 as they are);
     the scales are recorded in model.json's provenance.calibration.
     ``options``: :class:`BuildOptions` (``BuildOptions.of(radius_m=..., shape=...)``).
     The disk densities are the micro parameters' unless ``options.assembly.density``
