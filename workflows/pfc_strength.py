@@ -61,7 +61,7 @@ def predict(name: str, lib, runner: PfcRunner, calibration, radius: float, rate:
                          calibration=calibration, micro=micro,
                          provenance={"workflow": "pfc_strength", "tag": tag})
     res, rec = runner.run_model(f"{name}-{tag}", d / "model", "uniaxial", rate_m_s=rate)
-    v_i = folder.meta["provenance"].get("aggregate_fraction") or folder.meta.get("aggregate_fraction")
+    v_i = folder.aggregate_fraction  # disks: aggregate / specimen, as the assembly counts
     s_c = float(corrected_strength(res.peak_stress_pa, v_i))
     return {"mixture": name, "radius_m": radius, "v_i": v_i, "s_i_pa": res.peak_stress_pa,
             "s_c_pa": s_c, "measured_ics_pa": MEASURED_ICS_PA[name],

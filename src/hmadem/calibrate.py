@@ -67,7 +67,8 @@ from .materials import Interface, Library, Material, Mixture
 from .safety import check_path, check_token
 
 
-#: the bond model these calibrations are for (hmadem.calibrate_pfc: "pfc")
+#: the bond model these calibrations are for (hmadem.calibrate_pfc: "pfc"); the
+#: records say it by Calibration's default
 BOND_MODEL = "bpm"
 
 #: what the stiffness calibration matches (CalibrationOptions.match)
@@ -362,7 +363,6 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
         target_poisson_ratio=material.poisson_ratio, poisson_ratio=nu,
         modulus_converged=modulus_ok, strength_converged=strength_ok,
         iterations=tuple(iterations), notes=tuple(notes), options=options.to_dict(), key=key,
-        bond_model=BOND_MODEL,
     )
 
 

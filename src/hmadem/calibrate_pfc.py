@@ -12,8 +12,9 @@ Table 5 with them; ``hmadem calibrate --bond-model pfc`` writes them to a file):
 2. matrix tensile strength sigma_t: the direct-tension dogbone (Sect. 3.4.2, Eq. 4)
    moves the common strength factor on Sn and Ss;
 3. matrix compressive strength sigma_c: the 25 x 50 mm specimen in compression moves
-   Ss alone (a log secant; where Ss does not move sigma_c, the lattice fails in tension,
-   and the closest tested factor is kept, reported as not converged);
+   Ss alone (a log secant). Where no matrix bond broke in shear in a run that fell
+   short of sigma_c, a larger Ss would give the very same run: the lattice fails in
+   tension, the factor tested is kept and the miss reported (not converged);
 4. the aggregate (:func:`pfc_aggregate`): stiffness by the closed form (checked by the
    static solve), strengths Eq. 13's: no aggregate bond breaks in these tests;
 5. the interface (:func:`calibrate_pfc_interface`): the dogbone with an aggregate block
@@ -225,17 +226,21 @@ def _stiffness(material: Material, runner: PfcRunner, options: PfcCalibrationOpt
     micro1 = mixture_micro(one, MicroOptions(radius=options.radius))
     rect = single_phase(material.kind, options.width, options.height, options.radius)
     k = lattice_stiffness_scale(material)
-    for n in range(2):
-        e, nu = _static_modulus(runner, f"{material.name}-{n + 1}", rect, one,
+
+    def static(k: float, method: str) -> tuple[float, float, float]:
+        e, nu = _static_modulus(runner, f"{material.name}-{len(iterations) + 1}", rect, one,
                                 scaled(micro1, stiffness=k))
         err = e / material.elastic_modulus - 1
-        iterations.append({"target": "modulus", "method": "closed form" if n == 0 else "static",
-                           "stiffness_scale": k, "modulus_pa": e, "error": err, "poisson_ratio": nu})
+        iterations.append({"target": "modulus", "method": method, "stiffness_scale": k,
+                           "modulus_pa": e, "error": err, "poisson_ratio": nu})
         runner.say(f"  {material.name}: static E at k x {k:.5g}: {e / 1e6:.5g} MPa ({100 * err:+.2f} %)")
-        if abs(err) <= 0.1 * options.modulus_tol or n == 1:
-            return k, e, nu
+        return e, nu, err
+
+    e, nu, err = static(k, "closed form")
+    if abs(err) > 0.1 * options.modulus_tol:  # E is linear in k: one correction is exact
         k /= 1 + err
-    raise AssertionError("unreachable")
+        e, nu, err = static(k, "static")
+    return k, e, nu
 
 
 def pfc_aggregate(material: Material, folder: str | os.PathLike,
@@ -382,6 +387,9 @@ def _compressive(material, runner, options, rect, one, micro, record, fixed):
             return b, hist[-1][1], True
         if len(hist) >= 2 and hist[-1][1] == hist[-2][1]:
             break  # Ss does not move sigma_c: a tension-governed lattice
+        shear = ((rec["broken_by_mode"] or {}).get("matrix") or {}).get("shear")
+        if shear == 0 and hist[-1][1] < target:
+            break  # no bond reached Ss in the whole run: a larger Ss gives the same run
         slope = 1.0
         if len(hist) >= 2 and hist[-1][0] != hist[-2][0]:
             (b1, s1), (b2, s2) = hist[-2], hist[-1]

@@ -26,6 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cache", default="hmadem-calibration", help="cache folder [hmadem-calibration]")
     p.add_argument("--write", metavar="FILE", help="also write the calibrations to FILE (the "
                    "bundled schema: src/hmadem/data/calibrations[_pfc].json)")
+    p.add_argument("--about", metavar="TEXT", help="the written file's 'about' line")
     p.add_argument("--materials-file", action="append", default=[], metavar="TOML")
     p.add_argument("--particles", type=int, default=1459,
                    help="bpm: disks in the specimen: about the models' [1459: 25 x 50 mm at R = 0.5 mm; "
@@ -105,7 +106,8 @@ def run(args: argparse.Namespace) -> int:
         write_calibration_file(
             args.write, cals, date=time.strftime("%Y-%m-%d", time.gmtime()),
             command="hmadem " + " ".join(shlex.quote(a) for a in sys.argv[1:]),
-            about=f"{args.bond_model} calibrations made by hmadem calibrate at R = {args.radius_mm:g} mm")
+            about=args.about or f"{args.bond_model} calibrations made by hmadem calibrate at "
+                                f"R = {args.radius_mm:g} mm")
     if args.json:
         emit_json({n: c.to_dict() for n, c in cals.items()})
     else:
