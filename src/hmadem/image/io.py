@@ -7,7 +7,6 @@ corner of the image; x runs right along columns, y runs down along rows.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 from dataclasses import dataclass
@@ -17,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ImageError, InputError
+from ..io import atomic_file, file_sha256  # file_sha256 re-exported: hmadem.image.file_sha256
 from ..units import INCH, MM
 
 __all__ = [
@@ -355,24 +355,10 @@ def crop_window(
     return image[y0:y1, x0:x1].copy()
 
 
-def file_sha256(path: str | os.PathLike) -> str:
-    """Hex SHA-256 of a file's bytes (to record which image a result came from)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"file_sha256(): {path} is not a file")
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def write_png(path: str | os.PathLike, array: np.ndarray) -> None:
     """Write a grey ``(H, W)``, RGB ``(H, W, 3)`` or RGBA array (uint8/uint16) as PNG,
     atomically."""
     import cv2
-
-    from ..io import atomic_file
 
     arr = np.asarray(array)
     if arr.dtype == bool:

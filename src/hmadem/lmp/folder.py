@@ -40,8 +40,7 @@ from ..assembly.figures import plot_assembly
 from ..assembly.model import ATOM_TYPE_NAMES, BOND_TYPE_NAMES, Assembly
 from ..assembly.rigid import check_mode, rigid_assembly
 from ..errors import InputError
-from ..image.io import file_sha256
-from ..io import atomic_dir, write_json
+from ..io import atomic_dir, file_sha256, write_json
 from ..micro import MicroOptions
 from ..safety import check_path
 from ..validate import positive_number

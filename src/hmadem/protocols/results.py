@@ -1,6 +1,6 @@
 """Results of a virtual test, and the analysis of its time series (pure functions).
 
-Everything here works on the DataFrame of :func:`hmadem.lmp.driver.read_timeseries`
+Everything here works on the DataFrame of :func:`hmadem.lmp.runfolder.read_timeseries`
 (SI, column names with units) and needs no LAMMPS, so it is tested on synthetic
 series.
 
@@ -12,7 +12,7 @@ Quasi-static checks (:func:`quasi_static_metrics`):
   stress exceeds ``loaded_fraction`` of the peak: below that the ratio of two small
   forces means nothing). A run is flagged when the imbalance at the peak exceeds
   ``max_imbalance`` (default 2 %).
-- the *instantaneous* imbalance (``instant.txt``, the plate forces sampled every
+- the *instantaneous* imbalance (``instant.txt``, :func:`hmadem.lmp.runfolder.read_instant`, the plate forces sampled every
   ``inst_every`` steps with no averaging; the rows are window averages of about half
   the specimen's fundamental period, which can halve an oscillation): its maximum
   over the rows that matter (``imbalance_instant_max``) is the figure the run is
@@ -35,6 +35,10 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["LOADED_FRACTION", "MAX_IMBALANCE", "TestResult", "broken_counts", "elastic_rows",
+           "finite_or_none", "instant_imbalance", "linear_fit", "peak_row",
+           "quasi_static_metrics", "run_facts", "window"]
+
 #: imbalance at the peak above which a run is not quasi-static
 MAX_IMBALANCE = 0.02
 #: rows below this fraction of the peak stress do not enter the run-wide checks
@@ -51,6 +55,13 @@ class TestResult:
     peak_stress_pa: largest mean plate stress, F / (W t); strain_at_peak: plate
     strain there; its_pa, ics_pa: IDT strengths (Eqs. 2-3); idt_modulus_pa: Eq. 1.
     Quasi-static checks: see :func:`quasi_static_metrics`.
+
+    results.json of a run folder is ``to_dict()`` of one TestResult (written once, by
+    :func:`hmadem.lmp.runfolder.write_results` from
+    :func:`hmadem.protocols._run.run_and_record`): these fields by name, ``warnings`` a
+    list, ``broken_bonds`` / ``broken_bonds_at_peak`` {aggregate, matrix, interface,
+    total}, ``extra`` the protocol's details (timestep, deck, rate_choice, fit windows,
+    ...). Summaries, reports and sweeps read it and recompute none of it.
     """
 
     __test__ = False  # not a pytest test class despite its name
@@ -150,32 +161,6 @@ def peak_row(df, column: str = "stress_pa") -> int:
     return int(np.nanargmax(df[column].to_numpy()))
 
 
-INSTANT_COLUMNS = ("step", "time_s", "strain_plate", "force_top_n", "force_bottom_n",
-                   "stress_pa", "ke_j")
-
-
-def read_instant(path) -> Any:
-    """instant.txt of a run (lammps_inputs/output.in) as a DataFrame with ``imbalance``;
-    None when the file is missing or empty (runs of older decks)."""
-    import pandas as pd
-    from pathlib import Path
-
-    p = Path(path)
-    if not p.is_file() or p.stat().st_size == 0:
-        return None
-    df = pd.read_csv(p, sep=r"\s+", comment="#", header=None, names=list(INSTANT_COLUMNS),
-                     engine="python")
-    if not len(df):
-        return None
-    df = df.drop_duplicates(subset="step", keep="last").sort_values("step").reset_index(drop=True)
-    mean = 0.5 * (df["force_top_n"] + df["force_bottom_n"])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        df["imbalance"] = np.where(mean.abs() > 0,
-                                   (df["force_top_n"] - df["force_bottom_n"]).abs() / mean.abs(),
-                                   np.nan)
-    return df
-
-
 def instant_imbalance(inst, t0: float, t1: float, *, min_stress: float = 0.0) -> tuple[float | None, int]:
     """(max instantaneous imbalance, samples) of the samples with t0 <= time <= t1 and
     stress >= ``min_stress`` (below a fraction of the load the ratio of two small forces
@@ -195,7 +180,7 @@ def quasi_static_metrics(df, *, peak: int | None = None, column: str = "stress_p
                          window_s: tuple[float, float] | None = None) -> dict[str, Any]:
     """Imbalance and kinetic/stored energy at the peak and over the loaded rows.
 
-    With ``instant`` (:func:`read_instant`), the run is judged on the largest
+    With ``instant`` (:func:`hmadem.lmp.runfolder.read_instant`), the run is judged on the largest
     instantaneous imbalance over ``window_s`` (t0, t1) -- by default the loaded part of
     the loading branch up to the peak (stress >= ``loaded_fraction`` x peak); else on the
     row average at the peak."""

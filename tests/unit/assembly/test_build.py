@@ -1,4 +1,3 @@
-from pathlib import Path
 
 import dataclasses
 
@@ -12,13 +11,13 @@ from hmadem.assembly.model import (AGGREGATE, BOND_AGGREGATE, BOND_INTERFACE, BO
                                    INTERFACE, MATRIX, PLATE_BOTTOM, PLATE_TOP)
 from hmadem.errors import InputError
 
-DATA = Path(__file__).parents[2] / "data" / "assembly"
+from datafiles import BLOCK_6X10
 MM = 1e-3
 
 
 @pytest.fixture(scope="module")
 def block():
-    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    labels = np.loadtxt(BLOCK_6X10, dtype=np.uint8)
     assert labels.shape == (10, 6)
     return assemble(labels, 1 * MM, radius=0.5 * MM)
 
@@ -214,7 +213,7 @@ def test_synthetic_section_fraction():
 def test_options_object_equals_keywords(block):
     from hmadem.assembly.build import AssembleOptions
 
-    labels = np.loadtxt(DATA / "block_6x10.txt", dtype=np.uint8)
+    labels = np.loadtxt(BLOCK_6X10, dtype=np.uint8)
     opts = AssembleOptions(radius=0.5 * MM, plates=False, thickness=0.02)
     a = assemble(labels, 1 * MM, opts)
     b = assemble(labels, 1 * MM, radius=0.5 * MM, plates=False, thickness=0.02)

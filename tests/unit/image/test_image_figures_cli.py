@@ -101,6 +101,14 @@ def test_cli_synth_failures_leave_nothing(tmp_path, capsys, argv, message):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_cli_synth_output_that_cannot_be_made_is_one_line(capsys):
+    """Issue 13: ``-o /proc/x/out`` was a FileNotFoundError traceback."""
+    assert main(["synth", "--width-mm", "5", "--height-mm", "5", "--min-size-mm", "1",
+                 "-o", "/proc/hmadem-no-such/out"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["hmadem synth: error: /proc/hmadem-no-such: No such file or directory"]
+
+
 @pytest.fixture()
 def small_scan(tmp_path_factory):
     d = tmp_path_factory.mktemp("scan")
@@ -138,12 +146,10 @@ def test_cli_segment_failures_leave_nothing(tmp_path, capsys, small_scan):
 
 
 def test_cli_failure_while_writing_rolls_back(tmp_path, capsys, small_scan, monkeypatch):
-    import hmadem.image.figures as figures
-
     def broken(*args, **kwargs):
         raise ImageError("plotting failed on purpose")
 
-    monkeypatch.setattr(figures, "plot_phase_map", broken)
+    monkeypatch.setattr("hmadem.commands.segment.plot_phase_map", broken)
     out = tmp_path / "out"
     assert main(["segment", str(small_scan), "--mm-per-px", "0.1", "-o", str(out)]) == 1
     assert "plotting failed on purpose" in capsys.readouterr().err
