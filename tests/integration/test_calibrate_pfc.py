@@ -19,7 +19,8 @@ MIX = "ac5_neat"
 
 
 def _tiny() -> PfcCalibrationOptions:
-    return PfcCalibrationOptions(width=6e-3, height=12e-3, neck_width=6e-3, max_iterations=1)
+    return PfcCalibrationOptions(width=10e-3, height=20e-3, neck_width=6e-3, max_iterations=1,
+                                 max_rejections=0)
 
 
 def _build(path, bond_model, calibration):
@@ -46,13 +47,18 @@ def test_tiny_pfc_calibration_of_a_mixture(tmp_path):
     dem = [i for i in mat.iterations if i["target"] == "modulus" and "quasi_static" in i]
     assert len(dem) == 1 and dem[0]["quasi_static"] and dem[0]["broken_bonds"]["total"] == 0
     assert abs(mat.modulus_error) <= 0.05
-    assert mat.tensile_strength_pa > 0 and mat.strength_pa > mat.tensile_strength_pa
-    comp = [i for i in mat.iterations if i["target"] == "compressive_strength"]
-    assert comp and all(i["quasi_static"] for i in comp)
+    assert mat.tensile_strength_pa > 0
+    (comp,) = [i for i in mat.iterations if i["target"] == "compressive_strength"]
+    # a compression failing its quasi-static check is recorded, never applied
+    assert comp["rejected"] == (comp["quasi_static"] is False)
+    if comp["rejected"]:
+        assert mat.strength_pa is None and not mat.strength_converged
+    else:
+        assert mat.strength_pa == comp["value_pa"] > mat.tensile_strength_pa
     assert agg.strength_pa is None and abs(agg.modulus_error) < 1e-6
     assert itf.kind == "interface" and itf.stiffness_scale == mat.stiffness_scale
     assert itf.target_strength_pa == mix.interface.bond_strength and itf.strength_pa > 0
-    assert any("interface" in line and "bond" in line for line in lines)
+    assert any(f"{mix.interface.name}-bond-1" in line for line in lines)
     # cached: read back, no new runs
     n_runs = len(list((tmp_path / "cache").rglob("results.json")))
     assert calibrate_pfc([MIX], tmp_path / "cache", options=_tiny()) == cals
@@ -66,8 +72,8 @@ def test_tiny_pfc_calibration_of_a_mixture(tmp_path):
     from hmadem.micro import MicroOptions, mixture_micro
 
     eq = mixture_micro(mix, MicroOptions(radius=0.5e-3)).interface
-    assert micro["interface"]["sigma_pt"] == pytest.approx(eq.sigma_pt * itf.strength_scale, rel=1e-12)
-    assert micro["matrix"]["ss"] == pytest.approx(
+    assert micro["interface"]["sigma_pt_pa"] == pytest.approx(eq.sigma_pt * itf.strength_scale, rel=1e-12)
+    assert micro["matrix"]["ss_n"] == pytest.approx(
         mixture_micro(mix, MicroOptions(radius=0.5e-3)).matrix.ss * mat.strength_scale
         * mat.shear_strength_scale, rel=1e-12)
 
