@@ -63,7 +63,16 @@ from typing import Any, Mapping
 from . import __version__
 from .calibration import BUNDLED, Calibration, calibrated_scales, load_calibrations  # noqa: F401
 from .errors import InputError, RunError
-from .materials import Interface, Library, Material, Mixture
+from .assembly.build import AssembleOptions, default_density
+from .lmp.build import BuildOptions, SinglePhase, build_model
+from .lmp.coeffs import CoeffOptions
+from .materials import Interface, Library, Material, Mixture, load_library
+from . import protocols
+from .io import write_json
+from .lmp.driver import DEFAULT_RATE_M_S
+from .micro import MicroOptions, mixture_micro, scaled
+from .protocols.quasi_elastic import UNBREAKABLE_SCALE
+from .protocols.static import static_plate_test
 from .safety import check_path, check_token
 
 
@@ -166,8 +175,6 @@ def calibrate(material: str | Material, cache_dir: str | os.PathLike, *,
     Runs go to ``cache_dir/<material>-<key>/``; a finished calibration there is read
     back instead of run again. ``log`` is a callable taking one line per iteration.
     """
-    from .materials import load_library
-
     if isinstance(material, str):
         material = (library or load_library()).material(material)
     check_token(material.name, "material name")
@@ -180,161 +187,166 @@ def calibrate(material: str | Material, cache_dir: str | os.PathLike, *,
     folder.mkdir(parents=True, exist_ok=True)
     say = log or (lambda line: None)
     cal = _calibrate(material, folder, options, key, progress, say)
-    from .io import write_json
-
     write_json(done, cal.to_dict())
     return cal
 
 
 def _calibrate(material: Material, folder: Path, options: CalibrationOptions, key: str,
                progress: bool | None, say) -> Calibration:
-    from . import protocols
-    from .micro import MicroOptions, mixture_micro, scaled
+    return _Calibrator(material, folder, options, progress, say).calibrate(key)
 
-    mixture = single_phase_mixture(material)
-    micro0 = mixture_micro(mixture, MicroOptions(radius=options.radius))
-    write = _model_writer(material, mixture, options)
-    iterations: list[dict[str, Any]] = []
 
-    from .protocols.quasi_elastic import UNBREAKABLE_SCALE
+class _Calibrator:
+    """One material's calibration: the stiffness scale (static solve, DEM check or DEM
+    iterations), then the strength scales; every run recorded in ``iterations``."""
 
-    slow = {"modulus": 1.0, "uniaxial": 1.0}  # plate-speed factor after rejections
+    def __init__(self, material: Material, folder: Path, options: CalibrationOptions,
+                 progress: bool | None, say):
+        self.material, self.folder, self.options = material, folder, options
+        self.progress, self.say = progress, say
+        self.micro0 = mixture_micro(single_phase_mixture(material), MicroOptions(radius=options.radius))
+        self.write = _model_writer(material, single_phase_mixture(material), options)
+        self.iterations: list[dict[str, Any]] = []
+        self.slow = {"modulus": 1.0, "uniaxial": 1.0}  # plate-speed factor after rejections
 
-    def run(protocol: str, k: float, s: float, n: int, ss: float = 1.0):
+    def calibrate(self, key: str) -> Calibration:
+        material, options = self.material, self.options
+        k, e, nu, target_e, modulus_ok = self.stiffness()
+        scales, sc, strength_ok = self.strength(k)
+        notes = _notes(material, nu, sc)
+        if strength_ok is False:
+            notes.append(_strength_note(self.iterations))
+        target_s = material.compressive_strength
+        return Calibration(
+            material=material.name, kind=material.kind, stiffness_scale=k,
+            strength_scale=scales["strength"], shear_strength_scale=scales["shear_strength"],
+            target_modulus_pa=target_e, modulus_pa=e, modulus_error=e / target_e - 1.0,
+            target_strength_pa=target_s, strength_pa=sc,
+            strength_error=None if sc is None else sc / target_s - 1.0,
+            target_poisson_ratio=material.poisson_ratio, poisson_ratio=nu,
+            modulus_converged=modulus_ok, strength_converged=strength_ok,
+            iterations=tuple(self.iterations), notes=tuple(notes), options=options.to_dict(), key=key,
+        )
+
+    def run(self, protocol: str, k: float, s: float, n: int, ss: float = 1.0):
         """One test with stiffness scale k, strength scale s (Sn, Ss), shear scale ss;
         a run failing its quasi-static check is run again at half the speed (at most
         MAX_REJECTIONS times); returns (result, rejected runs)."""
-        rejected = []
+        options, rejected = self.options, []
         for attempt in range(MAX_REJECTIONS + 1):
             tag = f"{protocol}-{n}" + (f"-r{attempt}" if attempt else "")
-            model_dir = folder / f"model-{tag}"
-            run_dir = folder / f"run-{tag}"
+            model_dir, run_dir = self.folder / f"model-{tag}", self.folder / f"run-{tag}"
             shutil.rmtree(model_dir, ignore_errors=True)
             shutil.rmtree(run_dir, ignore_errors=True)
             u = UNBREAKABLE_SCALE if protocol == "modulus" else 1.0
-            write(model_dir, scaled(micro0, stiffness=k, matrix=(1.0, s * u, ss),
-                                    aggregate=(1.0, s * u, ss)))
+            self.write(model_dir, scaled(self.micro0, stiffness=k, matrix=(1.0, s * u, ss),
+                                         aggregate=(1.0, s * u, ss)))
             fn = protocols.modulus if protocol == "modulus" else protocols.uniaxial
             overrides = dict(options.modulus_settings if protocol == "modulus" else options.strength_settings)
-            if slow[protocol] != 1.0:
-                from .lmp.driver import DEFAULT_RATE_M_S
-
+            if self.slow[protocol] != 1.0:
                 base = overrides.get("rate_m_s") or DEFAULT_RATE_M_S[protocol]
-                overrides["rate_m_s"] = base * slow[protocol]
-            if progress is not None:
-                overrides.setdefault("progress", progress)
+                overrides["rate_m_s"] = base * self.slow[protocol]
+            if self.progress is not None:
+                overrides.setdefault("progress", self.progress)
             res = fn(model_dir, run_dir, **overrides)
             if res.quasi_static is not False or attempt == MAX_REJECTIONS:
                 return res, rejected
             rejected.append({"rate_m_s": res.rate_m_s, "imbalance_instant_max": res.imbalance_instant_max,
                              "imbalance_at_peak": res.imbalance_at_peak, "run_dir": res.run_dir})
-            say(f"{material.name}: {protocol} run rejected (not quasi-static: max instantaneous "
-                f"imbalance {100 * (res.imbalance_instant_max or res.imbalance_at_peak or 0):.2f} %); "
-                "again at half the speed")
-            slow[protocol] *= 0.5
+            self.say(f"{self.material.name}: {protocol} run rejected (not quasi-static: max "
+                     f"instantaneous imbalance "
+                     f"{100 * (res.imbalance_instant_max or res.imbalance_at_peak or 0):.2f} %); "
+                     "again at half the speed")
+            self.slow[protocol] *= 0.5
         return res, rejected
 
-    # 1. stiffness scale: E is linear in it (the target follows the lattice's nu when
-    # G or a compromise is matched: modulus_target)
-    target_e = material.elastic_modulus
-    k, e, nu = 1.0, math.nan, None
-    modulus_ok = False
-    accepted = None
-    if options.modulus_method == "static":
-        from .protocols.static import static_plate_test
+    def stiffness(self):
+        """1. The stiffness scale: E is linear in it (the target follows the lattice's nu
+        when G or a compromise is matched: modulus_target). Returns (k, E, nu, target E,
+        converged)."""
+        material, options = self.material, self.options
+        k, e, nu, target_e, modulus_ok, accepted = 1.0, math.nan, None, material.elastic_modulus, False, None
+        if options.modulus_method == "static":
+            k, e, nu, target_e, modulus_ok = self.static_stiffness()
+            accepted = (k, e, nu)
+        dem_runs = range(options.max_iterations) if options.modulus_method == "dem" else (
+            range(1) if options.dem_check else range(0))
+        for n in dem_runs:
+            res, rejected = self.run("modulus", k, 1.0, n)
+            e = float(res.modulus_pa) if res.modulus_pa else math.nan  # None: too few rows to fit
+            nu = res.poisson_ratio
+            target_e = modulus_target(material.elastic_modulus, material.poisson_ratio, nu, options.match)
+            err = e / target_e - 1.0
+            ok = res.quasi_static is not False and res.elastic is not False and math.isfinite(e)
+            self.iterations.append({
+                "target": "modulus", "stiffness_scale": k, "strength_scale": 1.0,
+                "shear_strength_scale": 1.0, "modulus_pa": e, "error": err, "poisson_ratio": nu,
+                "quasi_static": res.quasi_static, "elastic": res.elastic,
+                "broken_bonds": dict(res.broken_bonds or {}),
+                "imbalance_instant_max": res.imbalance_instant_max,
+                "static_modulus_pa": res.static_modulus_pa,
+                "static_difference_percent": res.static_difference_percent,
+                "rate_m_s": res.rate_m_s, "rejected_runs": rejected, "rejected": not ok,
+                "run_dir": res.run_dir})
+            self.say(f"{material.name}: modulus run {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
+                     f"({100 * err:+.2f} %)" + ("" if ok else " REJECTED (not quasi-static or a bond broke)"))
+            if not ok:
+                continue
+            accepted = (k, e, nu)
+            if options.modulus_method == "static":  # the check run: recorded, k stays
+                modulus_ok = modulus_ok and abs(err) <= options.modulus_tol
+                break
+            if abs(err) <= options.modulus_tol:
+                modulus_ok = True
+                break
+            if n + 1 < options.max_iterations:  # the scale returned is always a tested one
+                k *= target_e / e
+        if accepted is not None:  # the scale returned is a tested, accepted one
+            k, e, nu = accepted
+        return k, e, nu, target_e, modulus_ok
 
+    def static_stiffness(self):
+        """The stiffness scale on the exact static plate test (one step is exact)."""
+        material, options = self.material, self.options
+        k, e, nu, target_e, ok = 1.0, math.nan, None, material.elastic_modulus, False
         for n in range(options.max_iterations):
-            model_dir = folder / f"model-static-{n}"
+            model_dir = self.folder / f"model-static-{n}"
             shutil.rmtree(model_dir, ignore_errors=True)
-            write(model_dir, scaled(micro0, stiffness=k))
+            self.write(model_dir, scaled(self.micro0, stiffness=k))
             st = static_plate_test(model_dir)
             e, nu = float(st["modulus_pa"]), float(st["poisson_ratio"])
             target_e = modulus_target(material.elastic_modulus, material.poisson_ratio, nu, options.match)
             err = e / target_e - 1.0
-            iterations.append({"target": "modulus", "method": "static", "stiffness_scale": k,
-                               "strength_scale": 1.0, "shear_strength_scale": 1.0,
-                               "modulus_pa": e, "error": err, "poisson_ratio": nu})
-            say(f"{material.name}: static modulus {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
-                f"({100 * err:+.2f} %)")
-            accepted = (k, e, nu)
+            self.iterations.append({"target": "modulus", "method": "static", "stiffness_scale": k,
+                                    "strength_scale": 1.0, "shear_strength_scale": 1.0,
+                                    "modulus_pa": e, "error": err, "poisson_ratio": nu})
+            self.say(f"{material.name}: static modulus {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
+                     f"({100 * err:+.2f} %)")
             if abs(err) <= 0.1 * options.modulus_tol:
-                modulus_ok = True
-                break
-            k *= target_e / e  # E is linear in k: one step is exact
-    dem_runs = range(options.max_iterations) if options.modulus_method == "dem" else (
-        range(1) if options.dem_check else range(0))
-    for n in dem_runs:
-        res, rejected = run("modulus", k, 1.0, n)
-        e = float(res.modulus_pa) if res.modulus_pa else math.nan  # None: too few rows to fit
-        nu = res.poisson_ratio
-        target_e = modulus_target(material.elastic_modulus, material.poisson_ratio, nu, options.match)
-        err = e / target_e - 1.0
-        ok = res.quasi_static is not False and res.elastic is not False and math.isfinite(e)
-        iterations.append({"target": "modulus", "stiffness_scale": k, "strength_scale": 1.0,
-                           "shear_strength_scale": 1.0,
-                           "modulus_pa": e, "error": err, "poisson_ratio": nu,
-                           "quasi_static": res.quasi_static, "elastic": res.elastic,
-                           "broken_bonds": dict(res.broken_bonds or {}),
-                           "imbalance_instant_max": res.imbalance_instant_max,
-                           "static_modulus_pa": res.static_modulus_pa,
-                           "static_difference_percent": res.static_difference_percent,
-                           "rate_m_s": res.rate_m_s, "rejected_runs": rejected,
-                           "rejected": not ok, "run_dir": res.run_dir})
-        say(f"{material.name}: modulus run {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
-            f"({100 * err:+.2f} %)" + ("" if ok else " REJECTED (not quasi-static or a bond broke)"))
-        if not ok:
-            continue
-        if options.modulus_method == "static":  # the check run: recorded, k stays
-            modulus_ok = modulus_ok and abs(err) <= options.modulus_tol
-            accepted = (k, e, nu)
-            break
-        accepted = (k, e, nu)
-        if abs(err) <= options.modulus_tol:
-            modulus_ok = True
-            break
-        if n + 1 < options.max_iterations:  # the scale returned is always a tested one
-            k *= target_e / e
-    if accepted is not None:  # the scale returned is a tested, accepted one
-        k, e, nu = accepted
-    modulus_err = e / target_e - 1.0
+                return k, e, nu, target_e, True
+            if n + 1 < options.max_iterations:
+                k *= target_e / e  # E is linear in k
+        return k, e, nu, target_e, ok
 
-    # 2. strength: the scale of both bond strengths first; where sigma_c does not
-    # follow it (shear-governed failure, see the module's docstring), Ss alone
-    target_s = material.compressive_strength
-    scales = {"strength": 1.0, "shear_strength": 1.0}
-    lever, sc, strength_ok = "strength", None, None
-    runs: list[tuple[float, float, float]] = []  # (strength, shear_strength, sigma_c)
-    if options.calibrate_strength:
+    def strength(self, k: float):
+        """2. The strength: the scale of both bond strengths first; where sigma_c does not
+        follow it (shear-governed failure, see the module's docstring), Ss alone.
+        Returns (scales, sigma_c, converged)."""
+        target_s = self.material.compressive_strength
+        scales = {"strength": 1.0, "shear_strength": 1.0}
+        lever, sc, strength_ok = "strength", None, None
+        runs: list[tuple[float, float, float]] = []  # (strength, shear_strength, sigma_c)
+        if not self.options.calibrate_strength:
+            return scales, sc, strength_ok
         strength_ok = False
-        for n in range(options.max_iterations):
+        for n in range(self.options.max_iterations):
             a, b = scales["strength"], scales["shear_strength"]
-            try:
-                res, rejected = run("uniaxial", k, a, n, b)
-            except RunError as exc:  # e.g. a blow-up: recorded, the calibration ends there
-                iterations.append({"target": "compressive_strength", "stiffness_scale": k,
-                                   "strength_scale": a, "shear_strength_scale": b,
-                                   "failed": str(exc)})
-                say(f"{material.name}: strength run {n + 1}: S x {a:.5g}, Ss x {b:.5g} failed: {exc}")
-                break
+            res = self.strength_run(k, a, b, n, lever)
+            if res is None or res.quasi_static is False:
+                break  # a failed run, or slower runs were tried already (run()): stop here
             sc = float(res.peak_stress_pa)
-            err = sc / target_s - 1.0
-            iterations.append({"target": "compressive_strength", "stiffness_scale": k,
-                               "strength_scale": a, "shear_strength_scale": b, "lever": lever,
-                               "strength_pa": sc, "error": err,
-                               "strain_at_peak": res.strain_at_peak,
-                               "quasi_static": res.quasi_static,
-                               "imbalance_at_peak": res.imbalance_at_peak,
-                               "imbalance_instant_max": res.imbalance_instant_max,
-                               "rate_m_s": res.rate_m_s, "rejected_runs": rejected,
-                               "rejected": res.quasi_static is False,
-                               "run_dir": res.run_dir})
-            say(f"{material.name}: strength run {n + 1}: S x {a:.5g}, Ss x {b:.5g} -> sigma_c = "
-                f"{sc / 1e6:.5g} MPa ({100 * err:+.2f} %)"
-                + (" REJECTED (not quasi-static)" if res.quasi_static is False else ""))
-            if res.quasi_static is False:
-                break  # slower runs were tried already (run()); do not calibrate on it
             runs.append((a, b, sc))
-            if abs(err) <= options.strength_tol:
+            if abs(sc / target_s - 1.0) <= self.options.strength_tol:
                 strength_ok = True
                 break
             new_lever = _choose_lever(runs, lever)
@@ -351,19 +363,32 @@ def _calibrate(material: Material, folder: Path, options: CalibrationOptions, ke
             # not matched: keep the run that came closest, not an untried pair of scales
             a, b, sc = min(runs, key=lambda r: abs(r[2] / target_s - 1.0))
             scales = {"strength": a, "shear_strength": b}
-    notes = _notes(material, nu, sc)
-    if strength_ok is False:
-        notes.append(_strength_note(iterations))
-    return Calibration(
-        material=material.name, kind=material.kind, stiffness_scale=k,
-        strength_scale=scales["strength"], shear_strength_scale=scales["shear_strength"],
-        target_modulus_pa=target_e, modulus_pa=e, modulus_error=modulus_err,
-        target_strength_pa=target_s, strength_pa=sc,
-        strength_error=None if sc is None else sc / target_s - 1.0,
-        target_poisson_ratio=material.poisson_ratio, poisson_ratio=nu,
-        modulus_converged=modulus_ok, strength_converged=strength_ok,
-        iterations=tuple(iterations), notes=tuple(notes), options=options.to_dict(), key=key,
-    )
+        return scales, sc, strength_ok
+
+    def strength_run(self, k: float, a: float, b: float, n: int, lever: str):
+        """One compression with strength scale a and shear scale b, recorded; None if it
+        failed (e.g. a blow-up: recorded, the calibration ends there)."""
+        name, target_s = self.material.name, self.material.compressive_strength
+        try:
+            res, rejected = self.run("uniaxial", k, a, n, b)
+        except RunError as exc:
+            self.iterations.append({"target": "compressive_strength", "stiffness_scale": k,
+                                    "strength_scale": a, "shear_strength_scale": b, "failed": str(exc)})
+            self.say(f"{name}: strength run {n + 1}: S x {a:.5g}, Ss x {b:.5g} failed: {exc}")
+            return None
+        sc = float(res.peak_stress_pa)
+        err = sc / target_s - 1.0
+        self.iterations.append({
+            "target": "compressive_strength", "stiffness_scale": k, "strength_scale": a,
+            "shear_strength_scale": b, "lever": lever, "strength_pa": sc, "error": err,
+            "strain_at_peak": res.strain_at_peak, "quasi_static": res.quasi_static,
+            "imbalance_at_peak": res.imbalance_at_peak,
+            "imbalance_instant_max": res.imbalance_instant_max, "rate_m_s": res.rate_m_s,
+            "rejected_runs": rejected, "rejected": res.quasi_static is False, "run_dir": res.run_dir})
+        self.say(f"{name}: strength run {n + 1}: S x {a:.5g}, Ss x {b:.5g} -> sigma_c = "
+                 f"{sc / 1e6:.5g} MPa ({100 * err:+.2f} %)"
+                 + (" REJECTED (not quasi-static)" if res.quasi_static is False else ""))
+        return res
 
 
 def _next_scale(history: list[tuple[float, float]], target: float) -> float:
@@ -441,10 +466,6 @@ def _model_writer(material: Material, mixture: Mixture, options: CalibrationOpti
     ``options.n_particles`` disks of ``material``, through the one build chain
     (:func:`hmadem.lmp.build.build_model`). The densities are the library's defaults,
     as the bundled calibrations were made (plates of the aggregate's density)."""
-    from .assembly.build import AssembleOptions, default_density
-    from .lmp.build import BuildOptions, SinglePhase, build_model
-    from .lmp.coeffs import CoeffOptions
-
     source = SinglePhase(material.kind, count=options.n_particles, aspect=options.aspect)
     build = BuildOptions(assembly=AssembleOptions(radius=options.radius, density=default_density()),
                          coefficients=CoeffOptions(bond_model=BOND_MODEL), figure=False)

@@ -14,11 +14,6 @@ SRC = ROOT / "src" / "hmadem"
 MAX_FUNCTION_LINES = 100
 MAX_MODULE_LINES = 700
 
-# The lead removes these two markers once the branches of issue 13 are merged: until
-# then other helpers' parts of the package still break the contract and the limits.
-_PENDING = pytest.mark.xfail(strict=False, reason="issue 13: the other helpers' branches "
-                             "fix the rest of the violations; the lead removes this marker")
-
 
 def _lint_imports() -> list[str]:
     exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
@@ -27,7 +22,6 @@ def _lint_imports() -> list[str]:
     return [exe, "--config", str(ROOT / "pyproject.toml"), "--no-cache"]
 
 
-@_PENDING
 def test_the_import_contract_is_kept():
     """Layers (apps > sweep > post > protocols > lmp > assembly > image > library), no
     cycles inside any package, independent subcommands: see [tool.importlinter]."""
@@ -99,7 +93,6 @@ def test_size_check_counts_functions_and_modules(tmp_path):
                                          f"{tmp_path.name}/long.py: module is 701 lines"]
 
 
-@_PENDING
 def test_no_function_over_100_lines_and_no_module_over_700_lines():
     found = size_violations()
     assert not found, "\n".join(found)
