@@ -4,7 +4,7 @@ strength scale: how the bundled strengths of 16 Dec 2026 were made.
 
     python workflows/calibration_strength_runs.py OUTDIR MATERIAL S [--rate-m-s 0.0049]
 
-Builds the specimen exactly as hmadem.calibrate does (single_phase_by_count with the
+Builds the specimen exactly as hmadem.calibrate does (build_model of a SinglePhase with the
 bundled calibration's n_particles, radius and aspect; its stiffness scale; Sn and Ss
 times S), compresses it to failure with protocols.uniaxial at --rate-m-s, and prints the
 run as a calibration iteration (S, sigma_c, error, rate, quasi-static figures, bonds
@@ -21,15 +21,16 @@ import json
 import sys
 from pathlib import Path
 
+from hmadem import protocols
+from hmadem.assembly.build import AssembleOptions, default_density
+from hmadem.calibrate import load_calibrations, single_phase_mixture
+from hmadem.lmp.build import BuildOptions, SinglePhase, build_model
+from hmadem.lmp.coeffs import CoeffOptions
+from hmadem.materials import load_library
+from hmadem.micro import MicroOptions, mixture_micro, scaled
+
 
 def main(argv: list[str] | None = None) -> int:
-    from hmadem import protocols
-    from hmadem.assembly.build import single_phase_by_count
-    from hmadem.assembly.writer import write_model
-    from hmadem.calibrate import load_calibrations, single_phase_mixture
-    from hmadem.materials import load_library
-    from hmadem.micro import MicroOptions, mixture_micro, scaled
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
     ap.add_argument("outdir")
     ap.add_argument("material")
@@ -42,11 +43,12 @@ def main(argv: list[str] | None = None) -> int:
     mix = single_phase_mixture(mat)
     micro = scaled(mixture_micro(mix, MicroOptions(radius=o["radius_m"])), stiffness=k,
                    matrix=(1.0, s, 1.0), aggregate=(1.0, s, 1.0))
-    asm = single_phase_by_count(o["n_particles"], radius=o["radius_m"], aspect=o["aspect"], kind=mat.kind)
+    source = SinglePhase(mat.kind, count=o["n_particles"], aspect=o["aspect"])
+    build = BuildOptions(assembly=AssembleOptions(radius=o["radius_m"], density=default_density()),
+                         coefficients=CoeffOptions(bond_model="bpm"), figure=False, overwrite=True)
     root = Path(args.outdir) / mat.name
     tag = f"s{s:g}-v{args.rate_m_s:g}"
-    write_model(root / f"model-{tag}", asm, micro, {"calibration": True}, mixture=mix, figure=False,
-                overwrite=True)
+    build_model(root / f"model-{tag}", source, mix, build, micro=micro, provenance={"calibration": True})
     u = protocols.uniaxial(root / f"model-{tag}", root / f"run-{tag}", overwrite=True, progress=False,
                            rate_m_s=args.rate_m_s)
     it = {"target": "compressive_strength", "stiffness_scale": k, "strength_scale": s,
