@@ -32,7 +32,7 @@ def run_case(name: str) -> dict:
     from hmadem.assembly.build import assemble, density_from_micro
     from hmadem.assembly.figures import plot_assembly
     from hmadem.assembly.lattice import hex_disk, hex_rect
-    from hmadem.assembly.writer import write_model
+    from hmadem.lmp.folder import write_model
     from hmadem.image.synth import SynthParams, synthesize
     from hmadem.lmp.coeffs import write_coefficients
     from hmadem.lmp.datafile import write_data

@@ -37,7 +37,8 @@ from pathlib import Path
 def build(out: Path, width_mm: float, height_mm: float, radius_m: float, seed: int = 1) -> Path:
     if (out / "model.json").is_file():
         return out
-    from hmadem.assembly import assemble, write_model
+    from hmadem.assembly import assemble
+    from hmadem.lmp.folder import write_model
     from hmadem.image.synth import SynthParams, synthesize
     from hmadem.materials import load_library
     from hmadem.micro import MicroOptions, mixture_micro

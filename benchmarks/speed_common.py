@@ -30,7 +30,7 @@ def build(seed: int = 1, mixture: str = "ac5_neat", radius_mm: float = 0.5,
           width_mm: float = 25.0, height_mm: float = 50.0, damping_ratio: float = 0.1,
           tag: str = "") -> Path:
     from hmadem.assembly.build import assemble, density_from_micro
-    from hmadem.assembly.writer import write_model
+    from hmadem.lmp.folder import write_model
     from hmadem.image.synth import SynthParams, synthesize
     from hmadem.lmp.coeffs import CoeffOptions
     from hmadem.materials import load_library

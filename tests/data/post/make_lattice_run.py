@@ -135,7 +135,7 @@ def write_lattice_run(out: str | Path, *, nx: int = 7, ny: int = 9, radius: floa
                    ((1, "aggregate"), (2, "matrix"), (3, "interface"))})
     n_spec = int(np.sum(types < 4))
     kr = {1: 1e8, 2: 3e7, 3: 3e7}  # bond normal stiffness per bond type, N/m
-    # the shape of hmadem.assembly.writer.model_sidecar, trimmed to what post reads
+    # the shape of hmadem.lmp.folder.model_sidecar, trimmed to what post reads
     model = {
         "sidecar_version": 1,
         "geometry": {"builder": "make_lattice_run", "shape": "rectangle", "kind": "uniaxial",
