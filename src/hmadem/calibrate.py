@@ -204,8 +204,9 @@ class _Calibrator:
                  progress: bool | None, say):
         self.material, self.folder, self.options = material, folder, options
         self.progress, self.say = progress, say
-        self.micro0 = mixture_micro(single_phase_mixture(material), MicroOptions(radius=options.radius))
-        self.write = _model_writer(material, single_phase_mixture(material), options)
+        mixture = single_phase_mixture(material)
+        self.micro0 = mixture_micro(mixture, MicroOptions(radius=options.radius))
+        self.write = _model_writer(material, mixture, options)
         self.iterations: list[dict[str, Any]] = []
         self.slow = {"modulus": 1.0, "uniaxial": 1.0}  # plate-speed factor after rejections
 
@@ -267,8 +268,8 @@ class _Calibrator:
         material, options = self.material, self.options
         k, e, nu, target_e, modulus_ok, accepted = 1.0, math.nan, None, material.elastic_modulus, False, None
         if options.modulus_method == "static":
-            k, e, nu, target_e, modulus_ok = self.static_stiffness()
-            accepted = (k, e, nu)
+            accepted, k, target_e, modulus_ok = self.static_stiffness()
+            e, nu = accepted[1], accepted[2]
         dem_runs = range(options.max_iterations) if options.modulus_method == "dem" else (
             range(1) if options.dem_check else range(0))
         for n in dem_runs:
@@ -306,9 +307,11 @@ class _Calibrator:
         return k, e, nu, target_e, modulus_ok
 
     def static_stiffness(self):
-        """The stiffness scale on the exact static plate test (one step is exact)."""
+        """The stiffness scale on the exact static plate test (one step is exact).
+        Returns ((k, E, nu) of the last solve, the scale to go on with, target E,
+        converged)."""
         material, options = self.material, self.options
-        k, e, nu, target_e, ok = 1.0, math.nan, None, material.elastic_modulus, False
+        k, accepted, target_e = 1.0, (1.0, math.nan, None), material.elastic_modulus
         for n in range(options.max_iterations):
             model_dir = self.folder / f"model-static-{n}"
             shutil.rmtree(model_dir, ignore_errors=True)
@@ -322,11 +325,11 @@ class _Calibrator:
                                     "modulus_pa": e, "error": err, "poisson_ratio": nu})
             self.say(f"{material.name}: static modulus {n + 1}: k x {k:.5g} -> E = {e / 1e6:.5g} MPa "
                      f"({100 * err:+.2f} %)")
+            accepted = (k, e, nu)
             if abs(err) <= 0.1 * options.modulus_tol:
-                return k, e, nu, target_e, True
-            if n + 1 < options.max_iterations:
-                k *= target_e / e  # E is linear in k
-        return k, e, nu, target_e, ok
+                return accepted, k, target_e, True
+            k *= target_e / e  # E is linear in k: one step is exact
+        return accepted, k, target_e, False
 
     def strength(self, k: float):
         """2. The strength: the scale of both bond strengths first; where sigma_c does not
