@@ -159,6 +159,7 @@ class Run:
             raise InputError(f"run folder {run_dir} exists and is not empty; choose another, "
                              "pass overwrite, or resume")
         self.settings = settings
+        settings.mass_damping_per_s()  # a damping without its period: refused before the run
         self.coeffs_override = coeffs
         self.extra_vars = check_extra_vars(
             extra_vars, "resume: run.json extra_vars" if resume else "extra_vars")
@@ -307,6 +308,7 @@ class Run:
             "restart_every": self.restart_every, "rate_m_s": rate,
             "ramp_strain": s.ramp_strain, "max_strain": s.max_strain,
             "stop_fraction": s.stop_fraction, "max_chunks": s.max_chunks or 0,
+            "mass_damping_per_s": s.mass_damping_per_s(),
             "mass_file": (run_dir / "mass_factors.txt"
                           if (s.density_scaling and not self.resume) else "none"),
             **self.deck.variables(s),

@@ -3,6 +3,7 @@ options class of every protocol (:mod:`hmadem.protocols.registry`)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -35,7 +36,13 @@ class RunSettings:
     most (None: enough for max_strain). allow_unstable: accept dt above the stable
     step (to provoke a blow-up on purpose). progress: tqdm bar (None: when stderr is a
     terminal). width_m, height_m: override the load-bearing width and the specimen
-    height of the stress and plate strain.
+    height of the stress and plate strain. low_mode_damping: damping ratio zeta of the
+    specimen's fundamental mode given by a mass-proportional force relative to the
+    plates' affine velocity field (deck variable ``mass_damping_per_s`` =
+    4 pi zeta / T1; it damps a mode of frequency w by zeta w1 / w, so the high modes and
+    the stable step are left alone, and steady loading feels nothing; 0: none).
+    fundamental_period_s: T1, s (None: the static solve's, which the uniaxial and
+    modulus protocols make; the others need it given).
     """
 
     rate_m_s: float | None = None
@@ -61,14 +68,20 @@ class RunSettings:
     progress: bool | None = None
     width_m: float | None = None
     height_m: float | None = None
+    low_mode_damping: float = 0.0
+    fundamental_period_s: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("rate_m_s", "gauge_m", "dt_s", "width_m", "height_m", "max_strain",
-                     "ramp_strain", "target_strain", "row_strain"):
+                     "ramp_strain", "target_strain", "row_strain", "fundamental_period_s"):
             if getattr(self, name) is not None or name.endswith("strain"):
                 positive_number(getattr(self, name), f"RunSettings(): {name}")
         if not (isinstance(self.stop_fraction, (int, float)) and 0 < self.stop_fraction < 1):
             raise InputError(f"RunSettings(): stop_fraction must be in (0, 1), got {self.stop_fraction!r}")
+        if not (isinstance(self.low_mode_damping, (int, float)) and not isinstance(self.low_mode_damping, bool)
+                and 0 <= self.low_mode_damping <= 1):
+            raise InputError(f"RunSettings(): low_mode_damping must be a damping ratio in [0, 1], "
+                             f"got {self.low_mode_damping!r}")
         if not (isinstance(self.safety, (int, float)) and 0 < self.safety <= 1):
             raise InputError(f"RunSettings(): safety must be in (0, 1], got {self.safety!r}")
         for name in ("nout", "nevery", "max_chunks"):
@@ -85,6 +98,15 @@ class RunSettings:
                 raise InputError(f"RunSettings(): {name} must be an integer >= 0, got {v!r}")
         if self.nout is not None and self.nevery is not None and self.nout % self.nevery:
             raise InputError(f"RunSettings(): nevery ({self.nevery}) must divide nout ({self.nout})")
+
+    def mass_damping_per_s(self) -> float:
+        """The deck's ``mass_damping_per_s``, 1/s: 4 pi zeta / T1 (0 without damping)."""
+        if not self.low_mode_damping:
+            return 0.0
+        if self.fundamental_period_s is None:
+            raise InputError("RunSettings(): low_mode_damping needs fundamental_period_s (the "
+                             "uniaxial and modulus protocols take it from their static solve)")
+        return float(4.0 * math.pi * self.low_mode_damping / self.fundamental_period_s)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -86,6 +86,8 @@ def run_and_record(deck: DeckSpec, analyse: Callable[..., dict[str, Any]], model
     static = None
     if protocol in ("uniaxial", "modulus") and not resume:
         static = _static_check(model_dir, coeffs, s.target_strain if protocol == "modulus" else 1e-4)
+    if s.low_mode_damping and s.fundamental_period_s is None and (static or {}).get("fundamental_period_s"):
+        s = replace(s, fundamental_period_s=float(static["fundamental_period_s"]))
     given = s.rate_m_s is not None
     choice: dict[str, Any] = {
         "fixed_default_m_s": default,
