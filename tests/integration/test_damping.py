@@ -70,3 +70,27 @@ def test_damping_needs_the_fundamental_period(tmp_path_factory, tmp_path):
     with pytest.raises(InputError, match="needs fundamental_period_s"):
         idt(disk, tmp_path / "run", progress=False, low_mode_damping=0.1)
     assert not (tmp_path / "run").exists()
+
+
+def test_cli_takes_the_damping(lattice, tmp_path):
+    """`hmadem run --low-mode-damping` reaches the run (run.json's settings and deck
+    variable); a ratio outside [0, 1] is one line on stderr, exit 1, nothing written."""
+    import json
+    import subprocess
+
+    out = tmp_path / "cli"
+    cmd = [sys.executable, "-m", "hmadem.cli", "run", "modulus", str(lattice), "-o", str(out),
+           "--no-progress", "--json"]
+    proc = subprocess.run(cmd + ["--low-mode-damping", "0.25"], capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    rec = json.loads((out / "run.json").read_text())
+    assert rec["settings"]["low_mode_damping"] == 0.25
+    assert float(rec["deck_variables"]["mass_damping_per_s"]) == pytest.approx(
+        4 * math.pi * 0.25 / rec["settings"]["fundamental_period_s"], rel=1e-12)
+    bad = subprocess.run(cmd[:7] + [str(tmp_path / "bad"), "--low-mode-damping", "-1"],
+                         capture_output=True, text=True, timeout=600)
+    assert bad.returncode != 0
+    assert "low_mode_damping must be a damping ratio" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "bad").exists()

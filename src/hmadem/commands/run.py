@@ -12,7 +12,8 @@ _VALUE_OPTIONS = (("output", "--output"), ("rate_m_s", "--rate-m-s"),
                   ("max_strain", "--max-strain"), ("stop_fraction", "--stop-fraction"),
                   ("target_strain", "--target-strain"), ("dt", "--dt"), ("safety", "--safety"),
                   ("dump_every", "--dump-every"), ("bond_dump_every", "--bond-dump-every"),
-                  ("restart_every", "--restart-every"), ("coeffs", "--coeffs"))
+                  ("restart_every", "--restart-every"), ("coeffs", "--coeffs"),
+                  ("low_mode_damping", "--low-mode-damping"))
 _FLAG_OPTIONS = (("density_scaling", "--density-scaling"), ("resume", "--resume"),
                  ("overwrite", "--overwrite"), ("no_progress", "--no-progress"),
                  ("json", "--json"))
@@ -82,6 +83,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dt", type=float, default=None, help="time step, s (default: chosen)")
     p.add_argument("--safety", type=float, default=None,
                    help="fraction of the critical time step (0.7)")
+    p.add_argument("--low-mode-damping", type=float, default=None, metavar="ZETA",
+                   help="damping ratio of the specimen's fundamental mode, by a force on the "
+                        "motion relative to the plates' (uniaxial, modulus; default 0: none; "
+                        "docs/virtual-tests.md)")
     p.add_argument("--density-scaling", action="store_true",
                    help="scale up the masses of stiff disks (larger step; see docs)")
     p.add_argument("--dump-every", type=int, default=0, metavar="N",
@@ -111,7 +116,8 @@ def _settings(args: argparse.Namespace):
     for arg, field in (("rate_m_s", "rate_m_s"), ("max_strain", "max_strain"),
                        ("stop_fraction", "stop_fraction"), ("target_strain", "target_strain"),
                        ("dt", "dt_s"), ("safety", "safety"),
-                       ("restart_every", "restart_every_chunks")):
+                       ("restart_every", "restart_every_chunks"),
+                       ("low_mode_damping", "low_mode_damping")):
         v = getattr(args, arg)
         if v is not None:
             kw[field] = v
