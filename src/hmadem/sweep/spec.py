@@ -99,6 +99,9 @@ PROTOCOLS = tuple(n for n in registry.names() if registry.get(n).specimen in SPE
 #: fields of a protocol's options class a point sets itself: the plate speed comes from
 #: the point's ``loading_rate_m_s``; ``progress`` is not a parameter
 OPTION_SKIP = ("rate_m_s", "progress")
+#: run options added after point identities were first written, with the default that
+#: leaves them out of a point's identity (see _resolve_run)
+LATER_OPTIONS: Mapping[str, Any] = {"low_mode_damping": 0.0, "fundamental_period_s": None}
 #: ``loading_rate_m_s = "auto"``: the protocol chooses the plate speed (its default,
 #: adapted when the run fails its quasi-static check) and records how
 AUTO_RATE = "auto"
@@ -635,9 +638,12 @@ def _synth_options(options: dict[str, Any], fraction: float, seed: int,
 
 
 def _resolve_run(protocol: str, run: Mapping[str, Any]) -> dict[str, Any]:
-    """Run options checked (and defaults filled in) by the protocol's options class."""
-    return dataclass_options(registry.get(protocol).options, run, f"run ({protocol})",
-                             skip=OPTION_SKIP)
+    """Run options checked (and defaults filled in) by the protocol's options class;
+    the options of :data:`LATER_OPTIONS` at their default are left out, so that the
+    points of sweeps made before those options existed keep their identity."""
+    out = dataclass_options(registry.get(protocol).options, run, f"run ({protocol})",
+                            skip=OPTION_SKIP)
+    return {k: v for k, v in out.items() if not (k in LATER_OPTIONS and v == LATER_OPTIONS[k])}
 
 
 def _rate(v: Any) -> float | None:

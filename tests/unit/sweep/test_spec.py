@@ -324,3 +324,18 @@ section = {source = "synthetic", fraction = 0.3, seed = 2, width_mm = 6, height_
     disk, rect = s.points
     assert disk.section.diameter_mm == 10.0 and disk.section.width_mm is None
     assert rect.section.width_mm == 6.0 and rect.section.fraction == 0.3
+
+
+def test_later_run_options_at_their_default_keep_the_point_identity():
+    """low_mode_damping came after sweeps had written their points: at its default (0)
+    it is not part of the identity, so an older store's points keep their folders; any
+    other value is, and reaches the point's run options."""
+    axes = {"section.seed": [1]}
+    plain_id = parse_spec({"base": base_dict(), "axes": axes}).ids[0]
+    zero = parse_spec({"base": base_dict(run={"low_mode_damping": 0.0}), "axes": axes})
+    assert zero.ids[0] == plain_id
+    assert "low_mode_damping" not in zero.points[0].run
+    assert "fundamental_period_s" not in zero.points[0].run
+    damped = parse_spec({"base": base_dict(run={"low_mode_damping": 0.2}), "axes": axes})
+    assert damped.ids[0] != plain_id
+    assert damped.points[0].run["low_mode_damping"] == 0.2
