@@ -1,7 +1,7 @@
 """Convergence in R: E and S of one section at R = 0.5, 0.25 and 0.127 mm.
 
     python benchmarks/speed_convergence.py [--size 12.5x25] [--aggregate rigid]
-        [--seed 1] [--mixture ac5_neat] [--jobs 2]
+        [--seed 1] [--mixture ac5_neat] [--jobs 2] [--low-mode-damping ZETA]
 
 Prints E (modulus test) and S (uniaxial peak) per R, their change from the previous
 R, steps, wall time and U (measured in the same run).
@@ -29,9 +29,11 @@ def main() -> int:
     ap.add_argument("--radii", type=float, nargs="+", default=[0.5, 0.25, 0.127])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--low-mode-damping", type=float, default=0.0, metavar="ZETA",
+                    help="RunSettings.low_mode_damping of every run (docs/virtual-tests.md)")
     a = ap.parse_args()
     w, h = (float(v) for v in a.size.split("x"))
-    jobs = [(a.mixture, a.seed, a.aggregate, t, w, h, r) for r in a.radii
+    jobs = [(a.mixture, a.seed, a.aggregate, t, w, h, r, a.low_mode_damping) for r in a.radii
             for t in ("modulus", "uniaxial")]
     for j in jobs:
         build(seed=j[1], mixture=j[0], radius_mm=j[6], aggregate=j[2], width_mm=w, height_mm=h)
@@ -43,7 +45,8 @@ def main() -> int:
     for r_, j in zip(rows, jobs):
         r_["radius_mm"] = j[6]
     print(f"U = {U:.1f} s (before {u0:.1f}, after {u1:.1f}); section {a.size} mm, {a.mixture} "
-          f"seed {a.seed}, aggregate {a.aggregate}, pfc bonds, {a.jobs} runs at a time")
+          f"seed {a.seed}, aggregate {a.aggregate}, pfc bonds, low_mode_damping {a.low_mode_damping:g}, "
+          f"{a.jobs} runs at a time")
     prev = {}
     print(f"{'R mm':>6s} {'test':8s} {'disks':>6s} {'value':>10s} {'change':>8s} {'qs':>3s} "
           f"{'steps':>7s} {'wall s':>7s} {'U':>5s}")

@@ -24,10 +24,11 @@ from speed_common import CACHE, build, unit  # noqa: E402
 def one(job):
     from hmadem import protocols
 
-    mixture, seed, agg, test, w, h, r = job
+    mixture, seed, agg, test, w, h, r, *rest = job
+    zeta = rest[0] if rest else 0.0  # low_mode_damping (speed_convergence.py)
     d = build(seed=seed, mixture=mixture, radius_mm=r, aggregate=agg, width_mm=w, height_mm=h)
-    out = CACHE / "runs" / f"{d.name}_{test}"
-    res = getattr(protocols, test)(d, out, overwrite=True, progress=False)
+    out = CACHE / "runs" / (f"{d.name}_{test}" + (f"_lmd{zeta:g}" if zeta else ""))
+    res = getattr(protocols, test)(d, out, overwrite=True, progress=False, low_mode_damping=zeta)
     return {"mixture": mixture, "seed": seed, "aggregate": agg, "test": test,
             "modulus_pa": res.modulus_pa, "peak_stress_pa": res.peak_stress_pa,
             "quasi_static": res.quasi_static, "imbalance_at_peak": res.imbalance_at_peak,

@@ -42,14 +42,11 @@ class IDTCoefficients:
     source: str = ""
 
     def __post_init__(self) -> None:
+        # the checks of every Eq. 1-6 input (lab.checks)
         for name in ("beta1", "beta2", "gamma1", "gamma2"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise InputError(f"IDTCoefficients(): {name} must be a finite number, got {v!r}")
+            single_value("IDTCoefficients", name, as_array("IDTCoefficients", name, getattr(self, name)))
         for name in ("strip_width_m", "diameter_m", "gauge_m"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise InputError(f"IDTCoefficients(): {name} must be positive, got {v!r}")
+            positive_scalar("IDTCoefficients", name, getattr(self, name))
         if self.determinant == 0:
             raise InputError("IDTCoefficients(): beta1*gamma2 - beta2*gamma1 must not be 0")
 
