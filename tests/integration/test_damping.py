@@ -37,6 +37,7 @@ def test_damping_leaves_the_modulus_and_sets_the_fundamental_ratio(lattice, tmp_
     assert abs(damped.static_difference_percent) < 1.0
     assert damped.quasi_static and damped.broken_bonds["total"] == 0
     rec = read_run_record(tmp_path / "damped")
+    assert "specimen hmadem/low_mode" in (tmp_path / "damped" / "log.lammps").read_text()
     t1 = rec["settings"]["fundamental_period_s"]
     assert t1 == pytest.approx(damped.extra["static"]["fundamental_period_s"], rel=1e-12)
     assert float(rec["deck_variables"]["mass_damping_per_s"]) == pytest.approx(4 * math.pi * 0.3 / t1, rel=1e-12)
@@ -94,3 +95,64 @@ def test_cli_takes_the_damping(lattice, tmp_path):
     assert "low_mode_damping must be a damping ratio" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "bad").exists()
+
+
+def _damping_forces(fix_lines: str, plugin: Path | None) -> tuple[np.ndarray, dict]:
+    """Forces of one ``run 0`` on 40 free disks (random sizes and velocities, no pair
+    forces) with the given damping fix, and the atoms' state (sorted by id)."""
+    from hmadem.lmp.engine import Engine
+
+    with Engine() as e:
+        if plugin is not None:
+            e.command(f"plugin load {plugin}")
+        e.commands("""units si
+dimension 2
+boundary f f p
+atom_style sphere
+region box block 0 0.01 0 0.02 -5e-4 5e-4
+create_box 1 box
+create_atoms 1 random 40 4711 NULL
+variable d atom 1e-4+1e-4*random(0,1,99)
+set group all diameter v_d
+set group all density 2400
+variable vx atom normal(0,0.01,7)
+variable vy atom normal(0,0.01,8)
+velocity all set v_vx v_vy 0.0
+pair_style zero 1e-3
+pair_coeff * *
+fix plane all enforce2d
+variable vy_top equal -0.0125
+variable y_min0 equal 0.002
+variable R equal 1e-4
+variable H0 equal 0.017
+variable mass_damping_per_s equal 3.0e4
+fix nve all nve/sphere disc
+timestep 1e-9""")
+        e.commands(fix_lines)
+        e.command("run 0 post no")
+        lmp = e.lmp
+        o = np.argsort(lmp.numpy.extract_atom("id"))
+        state = {k: np.array(lmp.numpy.extract_atom(k))[o].copy() for k in ("f", "x", "v", "rmass")}
+        return state.pop("f")[:, :2], state
+
+
+def test_plugin_fix_is_the_deck_formula_and_the_closed_form():
+    """fix hmadem/low_mode (the plugin; the driver's) and the deck's fallback without
+    the plugin, fix addforce with the same formula in two atom-style variables, both give
+    the closed form f = -g m (v - (0, vtop (y - y_bot) / H0)) on every disk."""
+    from hmadem.lmp.plugin import ensure_plugin
+
+    g, ybot, h0, vtop = 3.0e4, 0.002 - 1e-4, 0.017, -0.0125
+    fc, st = _damping_forces(f"fix d all hmadem/low_mode {g!r} {ybot!r} {h0!r} v_vy_top",
+                             ensure_plugin())
+    fa, _ = _damping_forces(
+        "variable fx atom -v_mass_damping_per_s*mass*vx\n"
+        "variable fy atom -v_mass_damping_per_s*mass*(vy-v_vy_top*(y-(v_y_min0-v_R))/v_H0)\n"
+        "fix d all addforce v_fx v_fy 0.0", None)
+    m = st["rmass"][:, None]
+    v = st["v"][:, :2]
+    y = st["x"][:, 1]
+    expected = -g * m * np.column_stack([v[:, 0], v[:, 1] - vtop * (y - ybot) / h0])
+    assert np.ptp(st["rmass"]) > 0 and np.abs(expected).max() > 0
+    np.testing.assert_allclose(fc, expected, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(fa, expected, rtol=1e-13, atol=0)

@@ -317,8 +317,10 @@ class Run:
             v["restart"] = self.restart_from[0]
             v["work0_j"] = recalled_work(run_dir, self.restart_from[1])
         v["bond_model"] = self.bond_model
-        if self.bond_model == "pfc":
-            v["plugin"] = _plugin(self.bond_model)
+        if self.bond_model == "pfc" or s.low_mode_damping:  # the plugin has the damping's fix
+            from .plugin import ensure_plugin
+
+            v["plugin"] = ensure_plugin()
         v.update(self.extra_vars)
         self.variables = v
 

@@ -1,8 +1,8 @@
-"""hmadem's LAMMPS plugin: ``bond_style hmadem/pfc`` (PFC2D contact and parallel bonds)
-and ``compute hmadem/pfc/breaks``. Equations, coefficients and deck lines:
-docs/pfc-bond.md.
+"""hmadem's LAMMPS plugin: ``bond_style hmadem/pfc`` (PFC2D contact and parallel bonds),
+``compute hmadem/pfc/breaks`` and ``fix hmadem/low_mode`` (the low-mode damping of
+lammps_inputs/common.in). Equations, coefficients and deck lines: docs/pfc-bond.md.
 
-:func:`ensure_plugin` compiles ``pfc_bond.cpp`` and ``pfc_breaks.cpp`` (with
+:func:`ensure_plugin` compiles ``pfc_bond.cpp``, ``pfc_breaks.cpp`` and ``low_mode.cpp`` (with
 ``pfc_bond.h``, shipped as package data) once with the
 mpich wheel's ``mpicxx`` against the headers and ``liblammps.so.0`` of the installed
 LAMMPS wheel and caches the shared object under a key of the LAMMPS version and the
@@ -50,7 +50,7 @@ BREAK_MODES = ("tension", "shear", "bending")
 #: ``bond_style hmadem/pfc`` instead of bpm/rotational (pair granular stays for unbonded pairs)
 REQUIRED_SETTINGS = {k: v for k, v in EXPECTED_SETTINGS.items() if k != "bond_style"}
 
-SOURCES = ("pfc_bond.cpp", "pfc_breaks.cpp")
+SOURCES = ("pfc_bond.cpp", "pfc_breaks.cpp", "low_mode.cpp")
 #: headers the sources include (part of the cache key, not compiled alone)
 HEADERS = ("pfc_bond.h",)
 #: compiler flags (part of the cache key). Hidden visibility lets the compiler inline the

@@ -1,5 +1,6 @@
 /* hmadem: compute hmadem/pfc/breaks and the plugin entry point (lammpsplugin_init)
-   registering it and bond_style hmadem/pfc (pfc_bond.h). */
+   registering it, bond_style hmadem/pfc (pfc_bond.h) and fix hmadem/low_mode
+   (low_mode.cpp). */
 
 #include "pfc_bond.h"
 
@@ -75,6 +76,9 @@ static Compute *pfc_breaks_creator(LAMMPS *lmp, int argc, char **argv)
   return new ComputeHmademPFCBreaks(lmp, argc, argv);
 }
 
+// low_mode.cpp
+LAMMPS_NS::Fix *hmadem_low_mode_creator(LAMMPS_NS::LAMMPS *lmp, int argc, char **argv);
+
 extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
   lammpsplugin_t plugin;
@@ -92,5 +96,11 @@ extern "C" __attribute__((visibility("default"))) void lammpsplugin_init(void *l
   plugin.name = "hmadem/pfc/breaks";
   plugin.info = "hmadem: counts of intact and broken hmadem/pfc bonds per type and mode";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &pfc_breaks_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "hmadem/low_mode";
+  plugin.info = "hmadem: mass-proportional damping relative to the plates' affine motion";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &hmadem_low_mode_creator;
   (*register_plugin)(&plugin, lmp);
 }
