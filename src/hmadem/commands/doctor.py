@@ -44,9 +44,10 @@ def run(args: argparse.Namespace) -> int:
         pl = report["plugin"]
         if not pl["ok"]:
             report["problems"].append(
-                "hmadem/pfc two-disk checks failed: force errors "
+                "hmadem plugin two-disk checks failed: force errors "
                 f"{pl['pull_rel_err']:.3g} (contact), {pl['parallel_pull_rel_err']:.3g} "
-                f"(parallel), breaks at Sn: {pl['breaks_in_tension']}")
+                f"(parallel), {pl['low_mode_rel_err']:.3g} (low-mode damping), breaks at Sn: "
+                f"{pl['breaks_in_tension']}")
     except EngineError as exc:
         report["plugin"] = {"loaded": False, "error": str(exc).splitlines()[0]}
         report["problems"].append(str(exc).splitlines()[0])
@@ -76,11 +77,11 @@ def run(args: argparse.Namespace) -> int:
                   f"disk mass error {bc['disk_mass_rel_error']:.1e}")
         pl = report.get("plugin", {})
         if pl.get("loaded"):
-            print(f"plugin              {pl['plugin']} (bond_style hmadem/pfc; decks: "
-                  "-var bond_model pfc -var plugin PATH)")
+            print(f"plugin              {pl['plugin']} (bond_style hmadem/pfc, fix "
+                  "hmadem/low_mode; decks: -var plugin PATH)")
             print(f"plugin checks       forces rel. error {pl['pull_rel_err']:.1e} (contact), "
-                  f"{pl['parallel_pull_rel_err']:.1e} (parallel); breaks at Sn: "
-                  f"{'yes' if pl['breaks_in_tension'] else 'NO'}")
+                  f"{pl['parallel_pull_rel_err']:.1e} (parallel), {pl['low_mode_rel_err']:.1e} "
+                  f"(low-mode damping); breaks at Sn: {'yes' if pl['breaks_in_tension'] else 'NO'}")
         print("status              " + ("OK" if report["ok"] else "PROBLEMS"))
         for p in report["problems"]:
             print(f"  - {p}", file=sys.stderr)

@@ -88,7 +88,7 @@ def test_doctor_ok_and_json(capsys):
     assert report["mpi_support"] is True
     pl = report["plugin"]
     assert pl["loaded"] and pl["ok"] and pl["breaks_in_tension"]
-    assert max(pl["pull_rel_err"], pl["parallel_pull_rel_err"]) < 1e-9
+    assert max(pl["pull_rel_err"], pl["parallel_pull_rel_err"], pl["low_mode_rel_err"]) < 1e-9
     assert Path(pl["plugin"]).is_file()
 
 

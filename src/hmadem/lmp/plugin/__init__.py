@@ -257,8 +257,9 @@ def self_check() -> dict:
     doctor``: a contact bond (kn) and a parallel bond (lambda 1, kpn; A = 2 R t, t = 1 m,
     its contact springs act in compression only) pulled by 1e-7 m carry kn x 1e-7 and
     kpn A x 1e-7 to 1e-9, and the contact bond pulled past Sn / kn breaks in tension.
+    The damping's fix hmadem/low_mode gives -g m v on a moving disk to 1e-9.
     Returns ``{"plugin", "ok", "pull_rel_err", "parallel_pull_rel_err",
-    "breaks_in_tension"}``; build errors propagate as EngineError."""
+    "breaks_in_tension", "low_mode_rel_err"}``; build errors propagate as EngineError."""
     from ...safety import safe_path
     from ..engine import Engine
 
@@ -290,6 +291,26 @@ def self_check() -> dict:
                 if coeffs is contact:
                     e.commands([f"set atom 2 x {2 * r + 1.01 * sn / kn!r}", "run 0 post no"])
                     out["breaks_in_tension"] = e.scalar("v_nt") == 1.0
-    out["ok"] = bool(max(out["pull_rel_err"], out["parallel_pull_rel_err"]) <= 1e-9
-                     and out["breaks_in_tension"])
+        out["low_mode_rel_err"] = _low_mode_check(so, data)
+    out["ok"] = bool(max(out["pull_rel_err"], out["parallel_pull_rel_err"],
+                         out["low_mode_rel_err"]) <= 1e-9 and out["breaks_in_tension"])
     return out
+
+
+def _low_mode_check(so: Path, data: Path) -> float:
+    """fix hmadem/low_mode on the two disks at rest but for disk 2 moving at vy, the top
+    plate at rest: disk 2 feels -g m vy (relative error)."""
+    from ...safety import safe_path
+    from ..engine import Engine
+
+    g, vy = 1.0e3, 0.01
+    with Engine() as e:
+        e.commands([plugin_load_command(so), "units si", "dimension 2", "boundary f f p",
+                    "atom_style bpm/sphere", "newton on off", "special_bonds lj 0 1 1 coul 1 1 1",
+                    f"read_data {safe_path(data)}", "comm_modify vel yes", "pair_style zero 0.0012",
+                    "pair_coeff * *", "bond_style zero", "bond_coeff *", "velocity all set 0 0 0",
+                    f"set atom 2 vy {vy!r}", "variable vtop equal 0.0",
+                    f"fix d all hmadem/low_mode {g!r} -0.01 0.02 v_vtop",
+                    "variable fy2 equal fy[2]", "variable m2 equal mass[2]", "run 0 post no"])
+        expected = -g * e.scalar("v_m2") * vy
+        return abs(e.scalar("v_fy2") - expected) / abs(expected)
