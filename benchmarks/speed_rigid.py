@@ -49,10 +49,12 @@ def main() -> int:
     ap.add_argument("--reuse", default=None,
                     help="a --json file of an earlier run: its rows of the aggregates not "
                          "run now are reused (same sections and settings)")
+    ap.add_argument("--low-mode-damping", type=float, default=0.0, metavar="ZETA",
+                    help="RunSettings.low_mode_damping of every run (docs/virtual-tests.md)")
     a = ap.parse_args()
     w, h = (float(v) for v in a.size.split("x"))
-    jobs = [(m, s, agg, t, w, h, a.radius_mm) for m in a.mixtures for s in a.seeds
-            for t in a.tests for agg in a.aggregates]
+    jobs = [(m, s, agg, t, w, h, a.radius_mm, a.low_mode_damping) for m in a.mixtures
+            for s in a.seeds for t in a.tests for agg in a.aggregates]
     for j in jobs:   # build serially (cached)
         build(seed=j[1], mixture=j[0], radius_mm=j[6], aggregate=j[2], width_mm=w, height_mm=h)
     u0 = unit()
@@ -69,7 +71,8 @@ def main() -> int:
                 r_["U_s"] = old["U_s"]
                 rows.append(r_)
     print(f"U = {U:.1f} s (before {u0:.1f}, after {u1:.1f}); {a.jobs} runs at a time; "
-          f"sections {a.size} mm, R = {a.radius_mm} mm, pfc bonds")
+          f"sections {a.size} mm, R = {a.radius_mm} mm, pfc bonds, low_mode_damping "
+          f"{a.low_mode_damping:g}")
     print(f"{'mixture':12s} {'seed':>4s} {'test':8s} {'agg':6s} {'E MPa':>8s} {'S MPa':>8s} "
           f"{'qs':>3s} {'imb%':>5s} {'dt ns':>6s} {'steps':>7s} {'wall s':>7s} {'U':>5s}")
     for r_ in rows:
