@@ -275,8 +275,8 @@ def broken_curve(run: RunDir):
 #: as they are: a summary never recomputes them
 RESULT_KEYS = ("modulus_pa", "poisson_ratio", "peak_force_n", "its_pa", "ics_pa",
                "idt_modulus_pa", "idt_poisson_ratio", "imbalance_at_peak", "imbalance_max",
-               "imbalance_instant_max", "ke_ratio_at_peak", "ke_ratio_max", "quasi_static",
-               "quasi_static_basis")
+               "imbalance_instant_max", "imbalance_instant_p99", "imbalance_instant_fraction_over",
+               "ke_ratio_at_peak", "ke_ratio_max", "quasi_static", "quasi_static_basis")
 
 
 def _protocol_results(run: RunDir) -> dict[str, Any]:

@@ -19,7 +19,11 @@ Quasi-static checks (:func:`quasi_static_metrics`):
   judged on when the file exists -- over the fitted window for the modulus test,
   over the loaded part of the loading branch up to the peak for a compression
   (``quasi_static_basis`` says which figure decided). The row figures stay as
-  second figures.
+  second figures, and so do the 99th percentile of the same samples
+  (``imbalance_instant_p99``) and the fraction of them above the limit
+  (``imbalance_instant_fraction_over``): on brittle two-phase models the maximum is one
+  or two samples of a bond-break avalanche's force wave, which no loading rate removes
+  (docs/virtual-tests.md, "Low-mode damping"), while the percentile follows the loading.
 - ``ke_ratio`` = kinetic energy / stored energy, with the stored energy estimated as
   F_top d / 2 (exact for a linear elastic specimen with its plate contacts, and for
   one damaged by bond breaking, which unloads to the origin).
@@ -85,6 +89,8 @@ class TestResult:
     imbalance_max: float | None = None
     imbalance_instant_max: float | None = None
     imbalance_instant_samples: int | None = None
+    imbalance_instant_p99: float | None = None
+    imbalance_instant_fraction_over: float | None = None
     samples_per_period: float | None = None
     quasi_static_basis: str | None = None
     static_modulus_pa: float | None = None
@@ -161,16 +167,21 @@ def peak_row(df, column: str = "stress_pa") -> int:
     return int(np.nanargmax(df[column].to_numpy()))
 
 
-def instant_imbalance(inst, t0: float, t1: float, *, min_stress: float = 0.0) -> tuple[float | None, int]:
-    """(max instantaneous imbalance, samples) of the samples with t0 <= time <= t1 and
+def instant_samples(inst, t0: float, t1: float, *, min_stress: float = 0.0) -> np.ndarray:
+    """The finite instantaneous imbalances of the samples with t0 <= time <= t1 and
     stress >= ``min_stress`` (below a fraction of the load the ratio of two small forces
-    means nothing)."""
+    means nothing); empty without ``inst``."""
     if inst is None:
-        return None, 0
+        return np.empty(0)
     t = inst["time_s"].to_numpy()
     sel = (t >= t0) & (t <= t1) & (inst["stress_pa"].to_numpy() >= min_stress)
     v = inst["imbalance"].to_numpy()[sel]
-    v = v[np.isfinite(v)]
+    return v[np.isfinite(v)]
+
+
+def instant_imbalance(inst, t0: float, t1: float, *, min_stress: float = 0.0) -> tuple[float | None, int]:
+    """(max instantaneous imbalance, samples) of :func:`instant_samples`."""
+    v = instant_samples(inst, t0, t1, min_stress=min_stress)
     return (float(v.max()) if len(v) else None), int(len(v))
 
 
@@ -216,8 +227,11 @@ def quasi_static_metrics(df, *, peak: int | None = None, column: str = "stress_p
             min_stress = loaded_fraction * float(df["stress_pa"].iloc[i])
         else:
             min_stress = 0.0
-        m, n = instant_imbalance(instant, *window_s, min_stress=min_stress)
+        v = instant_samples(instant, *window_s, min_stress=min_stress)
+        m, n = (float(v.max()) if len(v) else None), int(len(v))
         out["imbalance_instant_max"], out["imbalance_instant_samples"] = m, n
+        out["imbalance_instant_p99"] = float(np.percentile(v, 99)) if len(v) else None
+        out["imbalance_instant_fraction_over"] = float(np.mean(v > max_imbalance)) if len(v) else None
         if m is not None:
             out["quasi_static"] = bool(m <= max_imbalance)
             out["quasi_static_basis"] = ("max instantaneous imbalance over "

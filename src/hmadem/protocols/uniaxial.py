@@ -46,9 +46,14 @@ def analyse_uniaxial(df, info: Mapping[str, Any], *, max_imbalance: float = R.MA
         what = ("largest instantaneous imbalance up to the peak" if fig is not None
                 else "imbalance at the peak")
         fig = fig if fig is not None else out["imbalance_at_peak"]
+        # the percentile tells a loading too fast (most samples over) from a few
+        # bond-break spikes (docs/virtual-tests.md, "Low-mode damping")
+        spread = ("" if out.get("imbalance_instant_p99") is None else
+                  f" (99th percentile {100 * out['imbalance_instant_p99']:.3g} %, "
+                  f"{100 * out['imbalance_instant_fraction_over']:.2g} % of the samples over)")
         warnings.append(
             f"{what} {100 * (fig if fig is not None else float('nan')):.3g} % > "
-            f"{100 * max_imbalance:g} %: not quasi-static; lower rate_m_s")
+            f"{100 * max_imbalance:g} %{spread}: not quasi-static; lower rate_m_s")
     if fit is None:
         warnings.append("fewer than 3 rows on the loading branch: no modulus (lower row_strain)")
     if out["broken_bonds"].get("total", 0) == 0:

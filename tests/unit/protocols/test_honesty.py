@@ -134,3 +134,19 @@ def test_table4_source_rejection_and_both_corrections():
     assert tg["value_own_c_percent"] == pytest.approx(abs(by[1.0]["ours_own_c_vs_measured_percent"]))
     assert tg["rejected_rows"] == ["ac5_neat 5 Hz"]
     assert tg["comparison_with_paper_dem"]["n"] == 1
+
+
+def test_one_spike_sets_the_max_but_not_the_percentile():
+    """A single avalanche spike in a quiet run: the maximum (the figure the run is judged
+    on) sees it and fails the run; the 99th percentile and the fraction over the limit,
+    reported beside it, show that it is one sample."""
+    rows = _rows()
+    inst = _instant(rows, amp=0.001)
+    inst.loc[inst.index[400], "imbalance"] = 0.05
+    m = R.quasi_static_metrics(rows, instant=inst)
+    assert m["imbalance_instant_max"] == 0.05 and not m["quasi_static"]
+    n = m["imbalance_instant_samples"]
+    assert m["imbalance_instant_fraction_over"] == pytest.approx(1 / n)
+    assert m["imbalance_instant_p99"] < 0.002
+    steady = R.quasi_static_metrics(rows, instant=_instant(rows, amp=0.03))
+    assert steady["imbalance_instant_fraction_over"] > 0.3 and steady["imbalance_instant_p99"] > 0.02
