@@ -25,10 +25,13 @@ def one(job):
     from hmadem import protocols
 
     mixture, seed, agg, test, w, h, r, *rest = job
-    zeta = rest[0] if rest else 0.0  # low_mode_damping (speed_convergence.py)
+    zeta = rest[0] if rest else 0.0  # low_mode_damping
+    rate = rest[1] if len(rest) > 1 else None  # a fixed plate speed (None: adaptive default)
     d = build(seed=seed, mixture=mixture, radius_mm=r, aggregate=agg, width_mm=w, height_mm=h)
-    out = CACHE / "runs" / (f"{d.name}_{test}" + (f"_lmd{zeta:g}" if zeta else ""))
-    res = getattr(protocols, test)(d, out, overwrite=True, progress=False, low_mode_damping=zeta)
+    out = CACHE / "runs" / (f"{d.name}_{test}" + (f"_lmd{zeta:g}" if zeta else "")
+                            + (f"_v{rate:g}" if rate else ""))
+    res = getattr(protocols, test)(d, out, overwrite=True, progress=False, low_mode_damping=zeta,
+                                   rate_m_s=rate)
     return {"mixture": mixture, "seed": seed, "aggregate": agg, "test": test,
             "modulus_pa": res.modulus_pa, "peak_stress_pa": res.peak_stress_pa,
             "quasi_static": res.quasi_static, "imbalance_at_peak": res.imbalance_at_peak,
@@ -51,9 +54,11 @@ def main() -> int:
                          "run now are reused (same sections and settings)")
     ap.add_argument("--low-mode-damping", type=float, default=0.0, metavar="ZETA",
                     help="RunSettings.low_mode_damping of every run (docs/virtual-tests.md)")
+    ap.add_argument("--rate-m-s", type=float, default=None,
+                    help="one plate speed for every run (default: the protocols' adaptive one)")
     a = ap.parse_args()
     w, h = (float(v) for v in a.size.split("x"))
-    jobs = [(m, s, agg, t, w, h, a.radius_mm, a.low_mode_damping) for m in a.mixtures
+    jobs = [(m, s, agg, t, w, h, a.radius_mm, a.low_mode_damping, a.rate_m_s) for m in a.mixtures
             for s in a.seeds for t in a.tests for agg in a.aggregates]
     for j in jobs:   # build serially (cached)
         build(seed=j[1], mixture=j[0], radius_mm=j[6], aggregate=j[2], width_mm=w, height_mm=h)
@@ -72,7 +77,7 @@ def main() -> int:
                 rows.append(r_)
     print(f"U = {U:.1f} s (before {u0:.1f}, after {u1:.1f}); {a.jobs} runs at a time; "
           f"sections {a.size} mm, R = {a.radius_mm} mm, pfc bonds, low_mode_damping "
-          f"{a.low_mode_damping:g}")
+          f"{a.low_mode_damping:g}, rate {a.rate_m_s or 'adaptive'}")
     print(f"{'mixture':12s} {'seed':>4s} {'test':8s} {'agg':6s} {'E MPa':>8s} {'S MPa':>8s} "
           f"{'qs':>3s} {'imb%':>5s} {'dt ns':>6s} {'steps':>7s} {'wall s':>7s} {'U':>5s}")
     for r_ in rows:
