@@ -88,9 +88,10 @@ class RunRecord:
     timestep: ts.TimestepReport = field(repr=False)
 
 
-def _plugin(bond_model: str) -> Path | None:
-    """The hmadem/pfc bond style's plugin (built on first use), None for bpm."""
-    if bond_model != "pfc":
+def _plugin(bond_model: str, low_mode_damping: float = 0.0) -> Path | None:
+    """hmadem's plugin (built on first use) when the run needs it: for the hmadem/pfc
+    bond style or the low-mode damping's fix; else None."""
+    if bond_model != "pfc" and not low_mode_damping:
         return None
     from .plugin import ensure_plugin
 
@@ -317,10 +318,9 @@ class Run:
             v["restart"] = self.restart_from[0]
             v["work0_j"] = recalled_work(run_dir, self.restart_from[1])
         v["bond_model"] = self.bond_model
-        if self.bond_model == "pfc" or s.low_mode_damping:  # the plugin has the damping's fix
-            from .plugin import ensure_plugin
-
-            v["plugin"] = ensure_plugin()
+        plugin = _plugin(self.bond_model, s.low_mode_damping)
+        if plugin is not None:
+            v["plugin"] = plugin
         v.update(self.extra_vars)
         self.variables = v
 

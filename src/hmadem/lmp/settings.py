@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from ..errors import InputError
-from ..validate import positive_number
+from ..validate import is_number, positive_number
 from . import timestep as ts
 
 __all__ = ["RunSettings"]
@@ -78,8 +78,7 @@ class RunSettings:
                 positive_number(getattr(self, name), f"RunSettings(): {name}")
         if not (isinstance(self.stop_fraction, (int, float)) and 0 < self.stop_fraction < 1):
             raise InputError(f"RunSettings(): stop_fraction must be in (0, 1), got {self.stop_fraction!r}")
-        if not (isinstance(self.low_mode_damping, (int, float)) and not isinstance(self.low_mode_damping, bool)
-                and 0 <= self.low_mode_damping <= 1):
+        if not (is_number(self.low_mode_damping) and 0 <= self.low_mode_damping <= 1):
             raise InputError(f"RunSettings(): low_mode_damping must be a damping ratio in [0, 1], "
                              f"got {self.low_mode_damping!r}")
         if not (isinstance(self.safety, (int, float)) and 0 < self.safety <= 1):
