@@ -6,7 +6,8 @@ bonds. With ``aggregate="rigid"`` each triangulated aggregate region of the mode
 (aggregate disks joined by aggregate-aggregate bonds, bond type 1, that are edges of
 bonded triangles; see :func:`aggregate_bodies`) becomes one rigid body: its disks get a molecule ID of their own (>= :data:`MOLECULE_BODY0`) in
 model.data, its internal bonds are dropped, and the decks (lammps_inputs/common.in)
-integrate it with ``fix rigid/small molecule``, exclude the pairs inside it and keep
+integrate it with ``fix rigid molecule`` (or ``fix rigid/small``, deck variable
+``rigid_global 0``), exclude the pairs inside it and keep
 the interface bonds (type 3) acting on it. The time step then comes from the
 deformable phases (:mod:`hmadem.lmp.timestep` treats the bodies).
 

@@ -61,7 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="bond style: bpm (LAMMPS bpm/rotational) or pfc (hmadem's plugin "
                           "hmadem/pfc, PFC2D's contact and parallel bonds; docs/pfc-bond.md)")
     mod.add_argument("--aggregate", choices=("rigid", "bonded"), default="bonded",
-                     help="aggregate particles as rigid bodies (fix rigid/small; the matrix "
+                     help="aggregate particles as rigid bodies (fix rigid; the matrix "
                           "sets the time step; docs/speed.md) or as bonded disks (default bonded)")
     mod.add_argument("--damping-ratio", type=float, default=0.1,
                      help="fraction of critical damping of contacts and bonds (default 0.1)")

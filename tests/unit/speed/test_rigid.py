@@ -107,12 +107,12 @@ def test_body_frequency_closed_form():
     assert lam_free > 100 * lam
 
 
-# ------------------------------------------------------------------ rigid/small and quat
+# ------------------------------------------------------------------ rigid fixes and quat
 # bond_style hmadem/pfc and bpm/rotational read each disk's rotation from atom->quat.
-# fix rigid/small of this LAMMPS (22 Jul 2025) sets the quat of bpm/sphere atoms from
-# the body's orientation every step; this test guards that (a body's disks that looked
-# unrotated would strain their interface bonds spuriously).
-def _spin(tmp_path: Path, omega: float, steps: int, dt: float):
+# fix rigid (the decks' default) and fix rigid/small of this LAMMPS (22 Jul 2025) set the
+# quat of bpm/sphere atoms from the body's orientation every step; this test guards that
+# (a body's disks that looked unrotated would strain their interface bonds spuriously).
+def _spin(tmp_path: Path, omega: float, steps: int, dt: float, style: str = "rigid/small"):
     xy = hex_xy(3, 3) + 0.01
     asm = Assembly(xy, np.full(len(xy), R), np.ones(len(xy), dtype=np.int64),
                    np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64),
@@ -125,7 +125,7 @@ def _spin(tmp_path: Path, omega: float, steps: int, dt: float):
                 "pair_style zero 0.002", "pair_coeff * *", "comm_modify vel yes cutoff 0.01",
                 f"variable vx atom {-omega!r}*(y-{c[1]!r})", f"variable vy atom {omega!r}*(x-{c[0]!r})",
                 "velocity all set v_vx v_vy 0.0", f"set group all omega 0 0 {omega!r}",
-                "fix body all rigid/small molecule", "fix plane all enforce2d",
+                f"fix body all {style} molecule", "fix plane all enforce2d",
                 # one body of all atoms: the thermo temperature would have < 0 dof
                 "compute_modify thermo_temp extra/dof -30",
                 f"timestep {dt!r}", f"run {steps // 2}", f"run {steps - steps // 2} pre no post no"])
@@ -137,9 +137,10 @@ def _spin(tmp_path: Path, omega: float, steps: int, dt: float):
     return q, x, xy, np.asarray(c)
 
 
-def test_rigid_small_turns_the_disks_quat_theta_equals_omega_t(tmp_path):
+@pytest.mark.parametrize("style", ["rigid", "rigid/small"])
+def test_rigid_fix_turns_the_disks_quat_theta_equals_omega_t(tmp_path, style):
     omega, dt, steps = 50.0, 1e-5, 1000            # 0.5 rad
-    q, x, x0, c = _spin(tmp_path, omega, steps, dt)
+    q, x, x0, c = _spin(tmp_path, omega, steps, dt, style)
     theta = 2 * np.arctan2(q[:, 3], q[:, 0])
     assert np.allclose(theta, omega * steps * dt, atol=1e-7)
     assert np.allclose(q[:, 1:3], 0.0, atol=1e-12)
