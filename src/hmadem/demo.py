@@ -120,6 +120,8 @@ def run_demo(outdir: str | os.PathLike, options: DemoOptions = DemoOptions(), *,
         "quasi_static_modulus": mod.quasi_static,
         "quasi_static_uniaxial": uni.quasi_static,
         "imbalance_at_peak_uniaxial": uni.imbalance_at_peak,
+        "imbalance_instant_max_uniaxial": uni.imbalance_instant_max,
+        "imbalance_instant_p99_uniaxial": uni.imbalance_instant_p99,
         "n_disks": n_disks,
         "calibrated": calibration is not None,
         "calibration_scales": None if calibration is None else

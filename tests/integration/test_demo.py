@@ -28,6 +28,9 @@ def test_tiny_demo_end_to_end(tmp_path):
     assert 391e6 < r["modulus_pa"] < 50e9 and r["compressive_strength_pa"] > 0
     saved = json.loads((tmp_path / "d" / "demo.json").read_text())
     assert saved["modulus_pa"] == r["modulus_pa"]
+    # the compression's quasi-static figures: the largest instantaneous imbalance and
+    # its 99th percentile, which tells a few bond-break spikes from a too-fast loading
+    assert 0 <= r["imbalance_instant_p99_uniaxial"] <= r["imbalance_instant_max_uniaxial"]
     html = (tmp_path / "d" / "report.html").read_text()
     assert html.count("<img") >= 4
     # the calibration went into the model's provenance

@@ -63,6 +63,15 @@ def run(args: argparse.Namespace) -> int:
     print(f"compressive strength = {r['compressive_strength_pa'] / 1e6:10.3f} MPa   corrected S_c (Eq. 22) = "
           f"{r['corrected_compressive_strength_pa'] / 1e6:8.3f} MPa")
     print(f"quasi-static checks: modulus {'pass' if r['quasi_static_modulus'] else 'FAIL'}, "
-          f"compression {'pass' if r['quasi_static_uniaxial'] else 'FAIL'}")
+          f"compression {'pass' if r['quasi_static_uniaxial'] else 'FAIL'}{_spread(r)}")
     print(f"report: {r['report']}   ({r['wall_time_s']:.0f} s)")
     return 0
+
+
+def _spread(r) -> str:
+    """The compression's largest and 99th-percentile instantaneous imbalance: a few
+    bond-break spikes (docs/virtual-tests.md) or a loading too fast."""
+    m, p = r.get("imbalance_instant_max_uniaxial"), r.get("imbalance_instant_p99_uniaxial")
+    if m is None or p is None:
+        return ""
+    return f" (largest instantaneous imbalance {100 * m:.2g} %, 99th percentile {100 * p:.2g} %)"
