@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -54,28 +54,8 @@ class CyclicAmplitudes:
     dh_r2: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "method": self.method,
-            "frequency_hz": self.frequency_hz,
-            "frequency_source": self.frequency_source,
-            "n_cycles": self.n_cycles,
-            "t_start_s": self.t_start_s,
-            "t_end_s": self.t_end_s,
-            "n_samples": self.n_samples,
-            "load_amplitude_n": self.load_amplitude_n,
-            "load_mean_n": self.load_mean_n,
-            "load_r2": self.load_r2,
-            "dv_amplitude_m": self.dv_amplitude_m,
-            "dh_amplitude_m": self.dh_amplitude_m,
-            "dv_phase_lag_deg": self.dv_phase_lag_deg,
-            "dh_phase_lag_deg": self.dh_phase_lag_deg,
-            "dv_inverted": self.dv_inverted,
-            "dh_inverted": self.dh_inverted,
-            "dv_drift_m_per_s": self.dv_drift_m_per_s,
-            "dh_drift_m_per_s": self.dh_drift_m_per_s,
-            "dv_r2": self.dv_r2,
-            "dh_r2": self.dh_r2,
-        }
+        """Every field under its own name (all plain scalars)."""
+        return asdict(self)
 
 
 def estimate_frequency(time_s: Any, signal: Any) -> float:
