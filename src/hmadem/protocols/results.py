@@ -181,7 +181,10 @@ def instant_samples(inst, t0: float, t1: float, *, min_stress: float = 0.0) -> n
 
 def instant_imbalance(inst, t0: float, t1: float, *, min_stress: float = 0.0) -> tuple[float | None, int]:
     """(max instantaneous imbalance, samples) of :func:`instant_samples`."""
-    v = instant_samples(inst, t0, t1, min_stress=min_stress)
+    return _max_and_count(instant_samples(inst, t0, t1, min_stress=min_stress))
+
+
+def _max_and_count(v: np.ndarray) -> tuple[float | None, int]:
     return (float(v.max()) if len(v) else None), int(len(v))
 
 
@@ -228,7 +231,7 @@ def quasi_static_metrics(df, *, peak: int | None = None, column: str = "stress_p
         else:
             min_stress = 0.0
         v = instant_samples(instant, *window_s, min_stress=min_stress)
-        m, n = (float(v.max()) if len(v) else None), int(len(v))
+        m, n = _max_and_count(v)
         out["imbalance_instant_max"], out["imbalance_instant_samples"] = m, n
         out["imbalance_instant_p99"] = float(np.percentile(v, 99)) if len(v) else None
         out["imbalance_instant_fraction_over"] = float(np.mean(v > max_imbalance)) if len(v) else None
