@@ -23,7 +23,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from speed_common import CACHE, ROOT, build, unit  # noqa: E402
 
 
-def loop_time(model: Path, dt: float, nprocs: int, steps: int, tag: str) -> dict:
+def loop_time(model: Path, dt: float, nprocs: int, steps: int, tag: str,
+              extra: dict | None = None) -> dict:
+    """``steps`` steps of in.uniaxial on ``model`` (``extra``: more deck variables): the
+    loop time per step, the decomposition and ghosts, the bond kernel's probe, and the
+    plate forces at the end (to compare runs)."""
     from hmadem.lmp.engine import run_deck
     from hmadem.lmp.plugin import ensure_plugin
 
@@ -32,7 +36,7 @@ def loop_time(model: Path, dt: float, nprocs: int, steps: int, tag: str) -> dict
     log = out / "log.lammps"
     v = {"data": model / "model.data", "coeffs": model / "coeffs.in", "out": out, "dt": dt,
          "decks": ROOT / "lammps_inputs", "bond_model": "pfc", "plugin": ensure_plugin(),
-         "nchunk": steps, "nout": 500, "max_chunks": 1, "rate_m_s": 0.02}
+         "nchunk": steps, "nout": 500, "max_chunks": 1, "rate_m_s": 0.02, **(extra or {})}
     t0 = time.perf_counter()
     run_deck(ROOT / "lammps_inputs" / "in.uniaxial", variables=v, log=log, nprocs=nprocs)
     wall = time.perf_counter() - t0
@@ -43,12 +47,14 @@ def loop_time(model: Path, dt: float, nprocs: int, steps: int, tag: str) -> dict
     ghost = re.findall(r"comm_modify vel yes cutoff ([0-9.eE+-]+)", text)
     bond = float(re.findall(r"^Bond\s+\|\s+[0-9.eE+-]+\s+\|\s+([0-9.eE+-]+)", text, re.M)[-1])
     nb = int(re.findall(r"^\s+(\d+) bonds$", text, re.M)[0])
+    forces = re.findall(r"^\s*\d+\s+\S+\s+\d+\s+(\S+)\s+(\S+)", text, re.M)
     return {"loop_s": loop, "per_step_s": loop / steps, "wall_s": wall,
             # machine-speed probe of this very run: the bond kernel's time per bond-step
             # (same code in every run; under load it swings 3x between runs)
             "bond_ns_per_bond_step": 1e9 * bond / (nb * steps) / nprocs,
             "grid": grid[-1] if grid else "?", "nghost_ave": float(ghosts[-1][0]) if ghosts else None,
-            "ghost_cutoff_m": float(ghost[-1]) if ghost else None}
+            "ghost_cutoff_m": float(ghost[-1]) if ghost else None,
+            "plate_forces": forces[-1] if forces else None}
 
 
 def main() -> int:
