@@ -146,7 +146,6 @@ class PfcRunner:
         """Run ``protocol`` on ``model_dir`` into ``model_dir/../run``, again slower
         while it fails its quasi-static check; returns (TestResult, log record)."""
         from . import protocols
-        from .protocols.results import MAX_IMBALANCE
 
         d = Path(model_dir).parent
         rejected: list[dict[str, Any]] = []
@@ -164,7 +163,7 @@ class PfcRunner:
                              "peak_stress_pa": res.peak_stress_pa, "run_dir": str(run_dir)})
             self.say(f"  {tag}: REJECTED at {res.rate_m_s:g} m/s (max instantaneous imbalance "
                      f"{100 * fig:.2f} %), again slower")
-            rate_m_s = float(f"{res.rate_m_s * min(0.5, 0.7 * MAX_IMBALANCE / fig):.3g}")
+            rate_m_s = protocols.slower_rate(res.rate_m_s, fig)
         rec = {"tag": tag, "protocol": protocol, "wall_s": wall, "rate_m_s": res.rate_m_s,
                "peak_stress_pa": res.peak_stress_pa, "modulus_pa": res.modulus_pa,
                "poisson_ratio": res.poisson_ratio, "static_modulus_pa": res.static_modulus_pa,

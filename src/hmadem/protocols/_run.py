@@ -25,7 +25,7 @@ from ..lmp.settings import RunSettings
 from . import results as R
 from .static import static_plate_test
 
-__all__ = ["MAX_RATE_ATTEMPTS", "RATE_TARGET_FRACTION", "model_geometry", "run_and_record",
+__all__ = ["MAX_RATE_ATTEMPTS", "RATE_TARGET_FRACTION", "model_geometry", "run_and_record", "slower_rate",
            "run_settings"]
 
 
@@ -47,6 +47,13 @@ MAX_RATE_ATTEMPTS = 3
 #: the plate speed: the force that accelerates the specimen, and the dashpot forces,
 #: scale with it)
 RATE_TARGET_FRACTION = 0.7
+
+
+def slower_rate(rate_m_s: float, imbalance: float) -> float:
+    """The plate speed to run a test again at after it failed its quasi-static check
+    with ``imbalance`` at ``rate_m_s``: the speed that brings the imbalance to
+    RATE_TARGET_FRACTION of the limit, at least halved (3 significant digits)."""
+    return float(f"{rate_m_s * min(0.5, RATE_TARGET_FRACTION * R.MAX_IMBALANCE / imbalance):.3g}")
 
 
 def _static_check(model_dir, coeffs, strain: float) -> dict[str, Any] | None:
@@ -123,7 +130,7 @@ def run_and_record(deck: DeckSpec, analyse: Callable[..., dict[str, Any]], model
             shutil.rmtree(kept, ignore_errors=True)
             Path(run_dir).resolve().rename(kept)
         choice["attempts"][-1]["run_dir"] = str(kept)
-        rate = float(f"{rate * min(0.5, RATE_TARGET_FRACTION * R.MAX_IMBALANCE / fig):.3g}")
+        rate = slower_rate(rate, fig)
     choice["rate_m_s"] = rate
     if len(choice["attempts"]) > 1:
         choice["how"] = (f"the fixed default {default:g} m/s failed the "
