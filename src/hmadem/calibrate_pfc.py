@@ -44,7 +44,7 @@ from typing import Any, Callable, Mapping
 
 from . import __version__
 from .calibration import Calibration
-from .errors import InputError
+from .errors import InputError, RunError
 from .materials import Library, Material, Mixture
 from .safety import check_path
 
@@ -60,7 +60,9 @@ class PfcCalibrationOptions:
     (m): the disks, the compression specimen and the dogbone's neck; *_rate_m_s: plate
     speeds (tension None: the driver's default); modulus_tol, strength_tol: relative
     tolerances; max_iterations: runs per strength target at most; max_rejections:
-    slower reruns of a run that fails its quasi-static check."""
+    slower reruns of a run that fails its quasi-static check; orientation: the
+    lattice's, ``"rows"`` or ``"columns"`` (:mod:`hmadem.assembly.lattice`), which
+    the models the calibration is for must share."""
 
     radius: float = 0.5e-3
     width: float = 25e-3
@@ -73,8 +75,12 @@ class PfcCalibrationOptions:
     strength_tol: float = 0.05
     max_iterations: int = 4
     max_rejections: int = 2
+    orientation: str = "rows"
 
     def __post_init__(self) -> None:
+        from .assembly.lattice import check_orientation
+
+        check_orientation(self.orientation, "PfcCalibrationOptions()")
         for name in ("radius", "width", "height", "neck_width", "modulus_rate_m_s",
                      "compression_rate_m_s", "modulus_tol", "strength_tol"):
             v = getattr(self, name)
@@ -93,6 +99,8 @@ class PfcCalibrationOptions:
         d = asdict(self)
         d["radius_m"] = d.pop("radius")
         d["width_m"], d["height_m"], d["neck_width_m"] = d.pop("width"), d.pop("height"), d.pop("neck_width")
+        if d["orientation"] == "rows":  # the default: the keys of the calibrations made before it existed
+            del d["orientation"]
         return d
 
     def rate(self, protocol: str) -> float | None:
@@ -199,8 +207,9 @@ def _cached(folder: Path, name: str, key: str, make: Callable[[], Calibration]) 
     return cal
 
 
-def _static_modulus(runner: PfcRunner, tag: str, asm, mixture, micro) -> tuple[float, float]:
-    """(E, nu) of the linear static plate test of the pfc model of ``asm``."""
+def _static(runner: PfcRunner, tag: str, asm, mixture, micro) -> dict[str, Any]:
+    """The linear static plate test of the pfc model of ``asm``
+    (:func:`hmadem.protocols.static.static_plate_test`)."""
     from .assembly.build import density_from_micro
     from .lmp.coeffs import CoeffOptions
     from .lmp.folder import write_model
@@ -210,8 +219,7 @@ def _static_modulus(runner: PfcRunner, tag: str, asm, mixture, micro) -> tuple[f
     write_model(d, replace(asm, density=density_from_micro(micro)), micro, {"tag": tag},
                 mixture=mixture, coeff_options=CoeffOptions(bond_model=BOND_MODEL),
                 figure=False, overwrite=True)
-    st = static_plate_test(d)
-    return float(st["modulus_pa"]), float(st["poisson_ratio"])
+    return static_plate_test(d)
 
 
 def _stiffness(material: Material, runner: PfcRunner, options: PfcCalibrationOptions,
@@ -223,12 +231,14 @@ def _stiffness(material: Material, runner: PfcRunner, options: PfcCalibrationOpt
 
     one = single_phase_mixture(material)
     micro1 = mixture_micro(one, MicroOptions(radius=options.radius))
-    rect = single_phase(material.kind, options.width, options.height, options.radius)
+    rect = single_phase(material.kind, options.width, options.height, options.radius,
+                        orientation=options.orientation)
     k = lattice_stiffness_scale(material)
 
     def static(k: float, method: str) -> tuple[float, float, float]:
-        e, nu = _static_modulus(runner, f"{material.name}-{len(iterations) + 1}", rect, one,
-                                scaled(micro1, stiffness=k))
+        st = _static(runner, f"{material.name}-{len(iterations) + 1}", rect, one,
+                     scaled(micro1, stiffness=k))
+        e, nu = float(st["modulus_pa"]), float(st["poisson_ratio"])
         err = e / material.elastic_modulus - 1
         iterations.append({"target": "modulus", "method": method, "stiffness_scale": k,
                            "modulus_pa": e, "error": err, "poisson_ratio": nu})
@@ -295,8 +305,9 @@ def _matrix(material: Material, runner: PfcRunner, options: PfcCalibrationOption
 
     one = single_phase_mixture(material)
     micro1 = mixture_micro(one, MicroOptions(radius=options.radius))
-    rect = single_phase(material.kind, options.width, options.height, options.radius)
-    bone = dogbone(options.neck_width, options.radius)
+    rect = single_phase(material.kind, options.width, options.height, options.radius,
+                        orientation=options.orientation)
+    bone = dogbone(options.neck_width, options.radius, orientation=options.orientation)
     its: list[dict[str, Any]] = []
 
     def micro(k, a, b):
@@ -374,10 +385,14 @@ def _compressive(material, runner, options, rect, one, micro, record, fixed):
     sigma_c, converged) of the closest tested, accepted run."""
     k, a = fixed
     target = material.compressive_strength
-    b, hist = 1.0, []
+    b, hist = _first_shear_scale(material, runner, rect, one, micro(1.0)), []
     for it in range(options.max_iterations):
-        res, rec = runner.run(f"{material.name}-compression-{it + 1}", rect, one, micro(b), "uniaxial",
-                              rate_m_s=options.compression_rate_m_s)
+        try:
+            res, rec = runner.run(f"{material.name}-compression-{it + 1}", rect, one, micro(b),
+                                  "uniaxial", rate_m_s=options.compression_rate_m_s)
+        except RunError as exc:  # e.g. disks spalling off the edges before the peak
+            runner.say(f"  {material.name}: compression at Ss x {b:.4g} stopped: {exc}")
+            break
         err = record("compressive_strength", res, rec, k, a, b, float(res.peak_stress_pa), target)
         if res.quasi_static is False:  # rejected even at the slowest rate tried: stop
             break
@@ -398,6 +413,27 @@ def _compressive(material, runner, options, rect, one, micro, record, fixed):
         return 1.0, None, False
     b, sc = min(hist, key=lambda h: abs(h[1] / target - 1))
     return b, sc, abs(sc / target - 1) <= options.strength_tol
+
+
+def _first_shear_scale(material, runner, rect, one, micro) -> float:
+    """The Ss factor to start the sigma_c search from: the linear static solve's first
+    break (each bond's own check, :func:`hmadem.protocols.static.bond_utilisation`) at
+    sigma_c by shear, when no bond breaks in tension below sigma_c; else 1 (a tension-
+    governed lattice: Ss does not set its first break). A perfect lattice fails at
+    its first break, so this is the DEM peak to within the dynamics (1.3 % on the
+    "columns" matrix lattice, docs/hma-strength.md)."""
+    st = _static(runner, f"{material.name}-first-break", rect, one, micro)
+    by = st.get("max_break_index_by_check")
+    if not by or not by["shear"] > 0:
+        return 1.0
+    per_pa = 1.0 / st["stress_pa"]  # index per Pa of stress (the solve is linear)
+    b = 1.0
+    if by["normal"] * per_pa * material.compressive_strength < 1.0:
+        b = min(max(by["shear"] * per_pa * material.compressive_strength, 0.05), 20.0)
+    runner.say(f"  {material.name}: static first break at Ss x 1: "
+               f"{1 / (by['normal'] * per_pa) / 1e6:.4g} MPa in tension, "
+               f"{1 / (by['shear'] * per_pa) / 1e6:.4g} MPa in shear; start at Ss x {b:.4g}")
+    return b
 
 
 def calibrate_pfc_interface(mixture: Mixture, matrix: Calibration, aggregate: Calibration,
@@ -429,7 +465,8 @@ def _interface(mixture, matrix, aggregate, runner, options, key) -> Calibration:
 
     itf = mixture.interface
     micro2 = mixture_micro(mixture, MicroOptions(radius=options.radius))
-    block = dogbone(options.neck_width, options.radius, insert=True)
+    block = dogbone(options.neck_width, options.radius, insert=True,
+                    orientation=options.orientation)
     target = itf.bond_strength
     c, its, tried = 1.0, [], []
     for it in range(options.max_iterations):

@@ -75,36 +75,51 @@ class Calibration:
         return cls(**d)
 
     @property
+    def orientation(self) -> str:
+        """The lattice orientation the calibration was made on (records without one:
+        "rows", the only lattice there was)."""
+        return (self.options or {}).get("orientation", "rows")
+
+    @property
     def scales(self) -> tuple[float, float, float]:
         """(stiffness, strength, shear_strength): what :func:`hmadem.micro.scaled` takes
         per phase."""
         return (self.stiffness_scale, self.strength_scale, self.shear_strength_scale)
 
 
-def _check_model(c: Calibration, bond_model: str | None, who: str) -> None:
+def _check_model(c: Calibration, bond_model: str | None, who: str,
+                 orientation: str | None = None) -> None:
     if bond_model is not None and c.bond_model != bond_model:
         raise InputError(f"calibration: {who} {c.material!r} was calibrated with bond model "
                          f"{c.bond_model!r}, the model uses {bond_model!r}; calibrate it with "
                          f"--bond-model {bond_model} (or build with --bond-model {c.bond_model})")
+    made_on = c.orientation
+    if orientation is not None and made_on != orientation and c.kind != "aggregate":
+        raise InputError(f"calibration: {who} {c.material!r} was calibrated on the {made_on!r} "
+                         f"lattice, the model uses {orientation!r}; calibrate it with --lattice "
+                         f"{orientation} (or build with --lattice {made_on})")
 
 
 def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture, *,
-                      bond_model: str | None = None) -> dict[str, tuple[float, ...]]:
+                      bond_model: str | None = None,
+                      orientation: str | None = None) -> dict[str, tuple[float, ...]]:
     """Per-phase (stiffness, strength, shear_strength) scales of ``mixture`` for
     :func:`hmadem.micro.scaled`, and ``"interface"``: (stiffness, strength) when the
     calibrations hold one for ``mixture.interface`` (else the interface takes the
     matrix's factors, as :func:`hmadem.micro.scaled` does without one). ``bond_model``
-    given: every calibration used must be of that bond model (InputError otherwise)."""
+    given: every calibration used must be of that bond model, ``orientation`` given: every
+    strength calibration made on that lattice orientation (InputError otherwise; the
+    lattice is elastically isotropic, so an aggregate's stiffness-only one fits both)."""
     out = {}
     for role in ("aggregate", "matrix"):
         name = getattr(mixture, role).name
         if name not in calibrations:
             raise InputError(f"calibrated_scales(): no calibration for {role} {name!r}")
-        _check_model(calibrations[name], bond_model, role)
+        _check_model(calibrations[name], bond_model, role, orientation)
         out[role] = calibrations[name].scales
     itf = calibrations.get(mixture.interface.name)
     if itf is not None:
-        _check_model(itf, bond_model, "interface")
+        _check_model(itf, bond_model, "interface", orientation)
         for role in ("aggregate", "matrix"):
             _check_model(itf, calibrations[getattr(mixture, role).name].bond_model, f"interface of the {role}")
         if itf.stiffness_scale != out["matrix"][0]:
@@ -209,7 +224,8 @@ def load_calibrations(source: str | os.PathLike = BUNDLED, *,
 
 
 def mixture_scales(calibration: str | os.PathLike | Mapping[str, Any] | None,
-                   mixture: Mixture, *, bond_model: str | None = None) -> dict[str, tuple[float, ...]] | None:
+                   mixture: Mixture, *, bond_model: str | None = None,
+                   orientation: str | None = None) -> dict[str, tuple[float, ...]] | None:
     """Per-phase scales of ``mixture`` from ``calibration``: None (none), ``"bundled"``
     or a cache folder (:func:`load_calibrations` of ``bond_model``, each calibration
     checked to be of it), or the scales themselves ({"aggregate": (k, S[, Ss]),
@@ -229,4 +245,4 @@ def mixture_scales(calibration: str | os.PathLike | Mapping[str, Any] | None,
             out[role] = tuple(float(v) for v in f)
         return out
     return calibrated_scales(load_calibrations(calibration, bond_model=bond_model), mixture,
-                             bond_model=bond_model)
+                             bond_model=bond_model, orientation=orientation)

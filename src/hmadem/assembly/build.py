@@ -257,7 +257,10 @@ def _rows(full: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _plates_rect(full: np.ndarray, radius: float, width: float,
-                 margin: float) -> tuple[np.ndarray, np.ndarray]:
+                 margin: float, orientation: str = "rows") -> tuple[np.ndarray, np.ndarray]:
+    if orientation == "columns":
+        return tuple(lattice.column_caps(full, radius, -margin, width + margin, side=side,
+                                         periodic=True) for side in ("bottom", "top"))
     bottom_row, top_row = _rows(full, radius)
     bottom = lattice.hex_row(-margin, width + margin, bottom_row[0, 1] - 2 * radius, radius,
                              x_ref=float(bottom_row[0, 0]))
@@ -267,12 +270,17 @@ def _plates_rect(full: np.ndarray, radius: float, width: float,
 
 
 def _strips_disk(full: np.ndarray, radius: float, centre_x: float,
-                 strip_width: float) -> tuple[np.ndarray, np.ndarray]:
-    bottom_row, top_row = _rows(full, radius)
+                 strip_width: float, orientation: str = "rows") -> tuple[np.ndarray, np.ndarray]:
     lo, hi = centre_x - 0.5 * strip_width, centre_x + 0.5 * strip_width
-    bottom = lattice.hex_row(lo, hi, bottom_row[0, 1] - 2 * radius, radius,
-                             x_ref=float(bottom_row[0, 0]))
-    top = lattice.hex_row(lo, hi, top_row[0, 1] + 2 * radius, radius, x_ref=float(top_row[0, 0]))
+    if orientation == "columns":  # caps over the columns: the strip follows the rim
+        bottom, top = (lattice.column_caps(full, radius, lo, hi, side=side, periodic=False)
+                       for side in ("bottom", "top"))
+    else:
+        bottom_row, top_row = _rows(full, radius)
+        bottom = lattice.hex_row(lo, hi, bottom_row[0, 1] - 2 * radius, radius,
+                                 x_ref=float(bottom_row[0, 0]))
+        top = lattice.hex_row(lo, hi, top_row[0, 1] + 2 * radius, radius,
+                              x_ref=float(top_row[0, 0]))
     if len(bottom) == 0 or len(top) == 0:
         raise InputError(f"strip_width {strip_width:g} m holds no disk of radius {radius:g} m; "
                          f"it must be at least {2 * radius:g} m")
@@ -353,7 +361,9 @@ class AssembleOptions:
     (see :func:`resolve_density`). plates: add the loading plates (rect) or strips
     (disk). strip_width: IDT strip width (default 19 mm x D/150 mm). plate_margin: how
     far the plates reach past each side of a rectangle (default 10 % of its width).
-    tol: relative tolerance of the touching test. require_two_phases: refuse a map
+    tol: relative tolerance of the touching test. orientation: the hexagonal
+    lattice's, ``'rows'`` (along x) or ``'columns'`` (along y; see
+    :mod:`hmadem.assembly.lattice`). require_two_phases: refuse a map
     whose disks find no aggregate or no matrix. keep_largest_cluster: drop floating
     islands. min_disks_across, max_disks: the size limits. box_pad: free space around
     everything in the LAMMPS box (default 10 % of the specimen size).
@@ -368,6 +378,7 @@ class AssembleOptions:
     strip_width: float | None = None
     plate_margin: float | None = None
     tol: float = 1e-6
+    orientation: str = "rows"
     require_two_phases: bool = True
     keep_largest_cluster: bool = True
     min_disks_across: int = 3
@@ -415,6 +426,7 @@ def assemble(labels: np.ndarray, m_per_px: float, options: AssembleOptions | Non
     labels = _check_labels(labels, who)
     s = _number(m_per_px, "m_per_px", who)
     r, t, tol = _check_common(o.radius, o.thickness, o.tol, who)
+    orient = lattice.check_orientation(o.orientation, who)
     if shape not in ("rect", "disk"):
         raise InputError(f"{who}: shape must be 'rect' or 'disk', got {shape!r}")
     rows, cols = labels.shape
@@ -424,14 +436,14 @@ def assemble(labels: np.ndarray, m_per_px: float, options: AssembleOptions | Non
     if shape == "rect":
         width, height = ww, wh
         _check_size(width, height, r, min_disks_across, max_disks, who)
-        full = lattice.hex_rect(width, height, r)
+        full = lattice.hex_rect(width, height, r, orientation=orient)
         off_x, bottom_y = wx, wy + wh  # model (0, 0) in the image frame
         geometry = {"shape": "rect", "width_m": width, "height_m": height}
     else:
         d = min(ww, wh)
         width = height = d
         _check_size(d, d, r, min_disks_across, max_disks, who)
-        full = lattice.hex_disk(d, r, centre=(0.5 * d, 0.5 * d))
+        full = lattice.hex_disk(d, r, centre=(0.5 * d, 0.5 * d), orientation=orient)
         off_x, bottom_y = wx + 0.5 * (ww - d), wy + 0.5 * (wh + d)
         geometry = {"shape": "disk", "diameter_m": d, "centre_m": [0.5 * d, 0.5 * d]}
 
@@ -464,11 +476,11 @@ def assemble(labels: np.ndarray, m_per_px: float, options: AssembleOptions | Non
         if shape == "rect":
             margin = 0.1 * width if plate_margin is None else _number(
                 plate_margin, "plate_margin (m)", who, positive=False)
-            bottom, top = _plates_rect(full, r, width, margin)
+            bottom, top = _plates_rect(full, r, width, margin, orient)
             plate_info["plate_margin_m"] = float(margin)
         else:
             sw = _strip_width(strip_width, width, r, who)
-            bottom, top = _strips_disk(full, r, 0.5 * width, sw)
+            bottom, top = _strips_disk(full, r, 0.5 * width, sw, orient)
             plate_info["strip_width_m"] = float(sw)
 
     meta = {
@@ -478,7 +490,8 @@ def assemble(labels: np.ndarray, m_per_px: float, options: AssembleOptions | Non
         "m_per_px": s,
         "window_m": [wx, wy, ww, wh],
         "window_frame": "image (top-left origin, y down)",
-        "lattice": "hexagonal, rows along x",
+        "lattice": lattice.ORIENTATION_TEXT[orient],
+        "lattice_orientation": orient,
         "lattice_disks": int(len(full)),
         "dropped_outside": dropped_outside,
         "dropped_void": dropped_void,
@@ -522,6 +535,7 @@ def single_phase(
     plates: bool = True,
     plate_margin: float | None = None,
     tol: float = 1e-6,
+    orientation: str = "rows",
     min_disks_across: int = 3,
     max_disks: int = 3_000_000,
     box_pad: float | None = None,
@@ -535,18 +549,20 @@ def single_phase(
     w = _number(width, "width (m)", who)
     h = _number(height, "height (m)", who)
     r, t, tol = _check_common(radius, thickness, tol, who)
+    orient = lattice.check_orientation(orientation, who)
     _check_size(w, h, r, min_disks_across, max_disks, who)
-    full = lattice.hex_rect(w, h, r)
+    full = lattice.hex_rect(w, h, r, orientation=orient)
     spec = _specimen(full, np.full(len(full), ptype, dtype=np.int64), r, tol, False)
     bottom = top = None
     info: dict[str, Any] = {"plates": bool(plates)}
     if plates:
         margin = 0.1 * w if plate_margin is None else _number(plate_margin, "plate_margin (m)",
                                                              who, positive=False)
-        bottom, top = _plates_rect(full, r, w, margin)
+        bottom, top = _plates_rect(full, r, w, margin, orient)
         info["plate_margin_m"] = float(margin)
     meta = {"builder": "single_phase", "kind": kind, "shape": "rect", "width_m": w,
-            "height_m": h, "lattice": "hexagonal, rows along x", "lattice_disks": int(len(full)),
+            "height_m": h, "lattice": lattice.ORIENTATION_TEXT[orient],
+            "lattice_orientation": orient, "lattice_disks": int(len(full)),
             "dropped_outside": 0, "tol": tol, **info}
     return _finish(spec, r, t, resolve_density(density), bottom, top, (w, h), box_pad, meta)
 
@@ -561,6 +577,7 @@ def single_phase_disk(
     plates: bool = True,
     strip_width: float | None = None,
     tol: float = 1e-6,
+    orientation: str = "rows",
     min_disks_across: int = 3,
     max_disks: int = 3_000_000,
     box_pad: float | None = None,
@@ -571,18 +588,19 @@ def single_phase_disk(
     ptype = _single_kind(kind, who)
     d = _number(diameter, "diameter (m)", who)
     r, t, tol = _check_common(radius, thickness, tol, who)
+    orient = lattice.check_orientation(orientation, who)
     _check_size(d, d, r, min_disks_across, max_disks, who)
-    full = lattice.hex_disk(d, r, centre=(0.5 * d, 0.5 * d))
+    full = lattice.hex_disk(d, r, centre=(0.5 * d, 0.5 * d), orientation=orient)
     spec = _specimen(full, np.full(len(full), ptype, dtype=np.int64), r, tol, False)
     bottom = top = None
     info: dict[str, Any] = {"plates": bool(plates)}
     if plates:
         sw = _strip_width(strip_width, d, r, who)
-        bottom, top = _strips_disk(full, r, 0.5 * d, sw)
+        bottom, top = _strips_disk(full, r, 0.5 * d, sw, orient)
         info["strip_width_m"] = float(sw)
     meta = {"builder": "single_phase_disk", "kind": kind, "shape": "disk", "diameter_m": d,
-            "centre_m": [0.5 * d, 0.5 * d], "lattice": "hexagonal, rows along x",
-            "lattice_disks": int(len(full)), "dropped_outside": 0, "tol": tol, **info}
+            "centre_m": [0.5 * d, 0.5 * d], "lattice": lattice.ORIENTATION_TEXT[orient],
+            "lattice_orientation": orient, "lattice_disks": int(len(full)), "dropped_outside": 0, "tol": tol, **info}
     return _finish(spec, r, t, resolve_density(density), bottom, top, (d, d), box_pad, meta)
 
 

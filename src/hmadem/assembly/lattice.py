@@ -1,8 +1,14 @@
 """Hexagonal lattices of touching disks, and the elastic constants of such a lattice.
 
-All lengths are in metres. Rows run along x, row spacing is ``sqrt(3) R`` and
-odd rows are shifted by ``R``, so every interior disk touches six neighbours at
-centre distance ``2 R``. Everything is vectorised numpy: ~300,000 disks for a
+All lengths are in metres. In the ``"rows"`` orientation (the default) rows run along
+x, row spacing is ``sqrt(3) R`` and odd rows are shifted by ``R``, so every interior
+disk touches six neighbours at centre distance ``2 R`` and its bonds point at 0 and
++-60 degrees from x. The ``"columns"`` orientation is the same lattice turned by 90
+degrees: columns run along y, column spacing ``sqrt(3) R``, bonds at 90 and +-30
+degrees. The lattice is elastically isotropic, so the orientation changes neither E
+nor nu, but its strength depends on it (docs/hma-strength.md): loaded along y, the
+"rows" lattice fails by tension in its horizontal bonds, the "columns" lattice, whose
+bonds are all compressed, by shear. Everything is vectorised numpy: ~300,000 disks for a
 150 mm disk at R = 0.127 mm take a fraction of a second.
 
 - :func:`hex_rect` fills a rectangle ``[x0, x0 + width] x [y0, y0 + height]`` with
@@ -10,6 +16,8 @@ centre distance ``2 R``. Everything is vectorised numpy: ~300,000 disks for a
   left over by whole rows and columns is split evenly between opposite sides).
 - :func:`hex_disk` fills a circle of diameter ``D`` with disks lying wholly inside it,
   with one disk at the centre (the packing is symmetric about both axes through it).
+- :func:`column_caps` are the disks that cap each column of a "columns" lattice (its
+  plates and strips).
 - :func:`hex_row` is one row of touching disks (the plates and loading strips).
 - :func:`hex_lattice_moduli` gives E and nu of the regular lattice of springs Kn, Ks.
 """
@@ -26,18 +34,33 @@ from ..validate import positive_number
 SQRT3 = math.sqrt(3.0)
 #: relative slack when deciding whether a disk fits (floating-point guard)
 _FIT_EPS = 1e-9
+#: the lattice orientations (see the module docstring)
+ORIENTATIONS = ("rows", "columns")
+#: what model.json's meta says of each
+ORIENTATION_TEXT = {"rows": "hexagonal, rows along x", "columns": "hexagonal, columns along y"}
+
+
+def check_orientation(orientation: object, who: str) -> str:
+    """``orientation`` if it is one of :data:`ORIENTATIONS`, else InputError."""
+    if orientation not in ORIENTATIONS:
+        raise InputError(f"{who}: lattice orientation must be 'rows' or 'columns', got {orientation!r}")
+    return str(orientation)
 
 
 def hex_rect(width: float, height: float, radius: float, *,
-             origin: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+             origin: tuple[float, float] = (0.0, 0.0), orientation: str = "rows") -> np.ndarray:
     """Centres (N, 2), m, of touching disks of ``radius`` (m) inside a ``width`` x
     ``height`` (m) rectangle whose lower-left corner is ``origin`` (m).
 
     Disks lie wholly inside the rectangle. Row 0 is the lowest; rows alternate between
-    ``n`` disks and the disks shifted by ``R`` that still fit. Raises InputError when
-    not even one disk fits.
+    ``n`` disks and the disks shifted by ``R`` that still fit. ``orientation="columns"``
+    is the "rows" lattice of the ``height`` x ``width`` rectangle with x and y swapped.
+    Raises InputError when not even one disk fits.
     """
     who = "hex_rect()"
+    if check_orientation(orientation, who) == "columns":
+        p = hex_rect(height, width, radius)
+        return np.column_stack([p[:, 1] + origin[0], p[:, 0] + origin[1]])
     w = positive_number(width, f"{who}: width", "m")
     h = positive_number(height, f"{who}: height", "m")
     r = positive_number(radius, f"{who}: radius", "m")
@@ -64,14 +87,18 @@ def hex_rect(width: float, height: float, radius: float, *,
 
 
 def hex_disk(diameter: float, radius: float, *,
-             centre: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+             centre: tuple[float, float] = (0.0, 0.0), orientation: str = "rows") -> np.ndarray:
     """Centres (N, 2), m, of touching disks of ``radius`` (m) inside a circle of
     ``diameter`` (m) centred at ``centre`` (m); one disk sits at the centre.
 
     A disk is kept when its centre lies within ``D/2 - R`` of the centre, i.e. it lies
-    wholly inside the circle. Raises InputError when not even one disk fits.
+    wholly inside the circle. ``orientation="columns"``: the same disks turned by 90
+    degrees about the centre. Raises InputError when not even one disk fits.
     """
     who = "hex_disk()"
+    if check_orientation(orientation, who) == "columns":
+        p = hex_disk(diameter, radius)
+        return np.column_stack([p[:, 1] + centre[0], p[:, 0] + centre[1]])
     d = positive_number(diameter, f"{who}: diameter", "m")
     r = positive_number(radius, f"{who}: radius", "m")
     rho = 0.5 * d - r
@@ -106,6 +133,37 @@ def hex_row(x_from: float, x_to: float, y: float, radius: float, *, x_ref: float
     k = np.arange(k_lo, k_hi + 1)
     x = x_ref + 2 * r * k
     return np.column_stack([x, np.full(x.shape, float(y))])
+
+
+def column_caps(full: np.ndarray, radius: float, x_from: float, x_to: float, *,
+                side: str, periodic: bool) -> np.ndarray:
+    """Centres (N, 2), m, of the disks that cap a "columns" lattice ``full`` from above
+    (``side="top"``) or below (``"bottom"``): one disk ``2 R`` beyond the end disk of
+    each column whose x lies in ``[x_from, x_to]`` (m), so each sits straight over (or
+    under) a lattice disk and the caps of neighbouring columns touch. ``periodic``
+    continues the columns past the lattice's sides at their spacing ``sqrt(3) R``, with
+    the end heights of the columns of the same parity (a rectangle's plates)."""
+    r = positive_number(radius, "column_caps(): radius", "m")
+    if side not in ("top", "bottom"):
+        raise InputError(f"column_caps(): side must be 'top' or 'bottom', got {side!r}")
+    x, y = full[:, 0], full[:, 1]
+    pitch = SQRT3 * r
+    x_min = float(x.min())
+    col = np.rint((x - x_min) / pitch).astype(np.int64)
+    n_cols = int(col.max()) + 1
+    end = np.full(n_cols, -np.inf if side == "top" else np.inf)
+    (np.maximum if side == "top" else np.minimum).at(end, col, y)
+    sign = 1.0 if side == "top" else -1.0
+    if periodic:
+        parity_end = [end[0], end[1] if n_cols > 1 else end[0] + sign * r]
+        k = np.arange(math.ceil((x_from - x_min) / pitch - _FIT_EPS),
+                      math.floor((x_to - x_min) / pitch + _FIT_EPS) + 1)
+        ends = np.where(k % 2 == 0, parity_end[0], parity_end[1])
+    else:
+        k = np.arange(n_cols)
+        k = k[(x_min + pitch * k >= x_from - _FIT_EPS * r) & (x_min + pitch * k <= x_to + _FIT_EPS * r)]
+        ends = end[k]
+    return np.column_stack([x_min + pitch * k, ends + sign * 2 * r])
 
 
 def hex_count_rect(width: float, height: float, radius: float) -> int:

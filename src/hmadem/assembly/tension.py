@@ -71,11 +71,12 @@ def dogbone_labels(neck_width: float, m_per_px: float, *, grip_length: float | N
 
 def dogbone(neck_width: float, radius: float, *, insert: bool = False,
             grip_length: float | None = None, thickness: float = 1.0,
-            density: Mapping[Any, float] | None = None) -> Assembly:
+            density: Mapping[Any, float] | None = None, orientation: str = "rows") -> Assembly:
     """A direct-tension dogbone of disks of ``radius`` (m), neck ``neck_width`` (m), with
     bonded grips at both ends; ``insert`` casts an aggregate block across the neck (the
     interface bond test). ``meta`` records ``shape = "dogbone"`` and ``neck_width_m``,
-    which :mod:`hmadem.lmp.driver` uses as the load-bearing width W."""
+    which :mod:`hmadem.lmp.driver` uses as the load-bearing width W. ``orientation``:
+    the lattice's (:mod:`hmadem.assembly.lattice`)."""
     r = positive_number(radius, "dogbone(): radius", "m")
     w = positive_number(neck_width, "dogbone(): neck_width", "m")
     if w < 6 * r:
@@ -91,7 +92,7 @@ def dogbone(neck_width: float, radius: float, *, insert: bool = False,
     ny, nx = labels.shape
     asm = assemble(labels, s, radius=r, shape="rect", window=(0.0, 0.0, nx * s, ny * s),
                    thickness=thickness, density=density, plates=False,
-                   require_two_phases=insert)
+                   require_two_phases=insert, orientation=orientation)
     return _grips(asm, grip, w, insert)
 
 

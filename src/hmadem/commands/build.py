@@ -60,6 +60,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     mod.add_argument("--bond-model", choices=("bpm", "pfc"), default="bpm",
                      help="bond style: bpm (LAMMPS bpm/rotational) or pfc (hmadem's plugin "
                           "hmadem/pfc, PFC2D's contact and parallel bonds; docs/pfc-bond.md)")
+    mod.add_argument("--lattice", choices=("rows", "columns"), default="rows",
+                     help="the hexagonal lattice's orientation: rows along x (bonds at 0 and "
+                          "+-60 degrees) or columns along y (90 and +-30); same E and nu, not the "
+                          "same strength (docs/hma-strength.md) [rows]")
     mod.add_argument("--aggregate", choices=("rigid", "bonded"), default="bonded",
                      help="aggregate particles as rigid bodies (fix rigid; the matrix "
                           "sets the time step; docs/speed.md) or as bonded disks (default bonded)")
@@ -145,7 +149,7 @@ def _options(args, radius: float, shape: str):
 
     return BuildOptions(
         assembly=AssembleOptions(radius=radius, thickness=args.thickness_m, shape=shape,
-                                 plates=not args.no_plates,
+                                 plates=not args.no_plates, orientation=args.lattice,
                                  strip_width=None if args.strip_width_mm is None
                                  else args.strip_width_mm * MM),
         coefficients=CoeffOptions(damping_ratio=args.damping_ratio,

@@ -38,6 +38,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--compression-rate", type=float, default=None, metavar="M_S",
                    help="pfc: the plate speed of the compressions, m/s [0.005; slower after a "
                         "failed quasi-static check]")
+    p.add_argument("--lattice", choices=("rows", "columns"), default="rows",
+                   help="pfc: the hexagonal lattice's orientation, the one the models are built "
+                        "with (hmadem build --lattice) [rows]")
     p.add_argument("--match", choices=("E", "G", "compromise"), default="E",
                    help="bpm: what the stiffness matches: the lattice's nu is fixed (0.2), so E and "
                         "G = E / (2 (1 + nu)) cannot both be matched [E]")
@@ -55,7 +58,7 @@ def _calibrate(args: argparse.Namespace, lib, say) -> dict:
     if args.bond_model == "pfc":
         from ..calibrate_pfc import PfcCalibrationOptions, calibrate_pfc
 
-        kw = {"radius": args.radius_mm * MM}
+        kw = {"radius": args.radius_mm * MM, "orientation": args.lattice}
         if args.max_iterations is not None:
             kw["max_iterations"] = args.max_iterations
         if args.compression_rate is not None:
@@ -63,7 +66,11 @@ def _calibrate(args: argparse.Namespace, lib, say) -> dict:
         return calibrate_pfc(args.materials, args.cache, library=lib,
                              options=PfcCalibrationOptions(**kw), say=say)
     from ..calibrate import CalibrationOptions, calibrate
+    from ..errors import InputError
 
+    if args.lattice != "rows":
+        raise InputError("calibrate: --lattice columns is for --bond-model pfc (the bpm "
+                         "calibrations are made on the rows lattice)")
     opts = CalibrationOptions(n_particles=args.particles, radius=args.radius_mm * MM,
                               max_iterations=args.max_iterations or 5,
                               calibrate_strength=not args.modulus_only, match=args.match,

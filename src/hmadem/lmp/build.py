@@ -204,7 +204,8 @@ def build_micro(mixture: Mixture, options: BuildOptions = BuildOptions(), *,
         micro = mixture_micro(mixture, options.micro_options())
     elif not isinstance(micro, MixtureMicro):
         raise InputError(f"build_model(): micro must be a MixtureMicro, got {type(micro).__name__}")
-    scales = mixture_scales(calibration, mixture, bond_model=options.coefficients.bond_model)
+    scales = mixture_scales(calibration, mixture, bond_model=options.coefficients.bond_model,
+                            orientation=options.assembly.orientation)
     if scales:  # "bundled": the file of the model's bond model; a mismatch is an InputError
         itf = scales.get("interface")
         micro = scaled(micro, aggregate=scales["aggregate"], matrix=scales["matrix"],
@@ -223,8 +224,8 @@ def build_assembly(source: Section | SinglePhase, options: AssembleOptions) -> A
         raise InputError(f"build_model(): source must be a Section or a SinglePhase, "
                          f"got {type(source).__name__}")
     common = {"thickness": o.thickness, "density": o.density, "plates": o.plates, "tol": o.tol,
-              "min_disks_across": o.min_disks_across, "max_disks": o.max_disks,
-              "box_pad": o.box_pad}
+              "orientation": o.orientation, "min_disks_across": o.min_disks_across,
+              "max_disks": o.max_disks, "box_pad": o.box_pad}
     if o.shape == "disk":
         return single_phase_disk(source.phase, source.diameter_m or IDT_DEFAULT_DIAMETER_M,
                                  o.radius, strip_width=o.strip_width, **common)

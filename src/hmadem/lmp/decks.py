@@ -99,7 +99,7 @@ DRIVER_VARIABLES = frozenset({
     "nchunk", "dump_every", "bond_dump_every", "restart_every", "rate_m_s", "ramp_strain",
     "max_strain", "stop_fraction", "max_chunks", "mass_file", "target_strain", "gauge_m",
     "restart", "work0_j", "driver", "restart_name", "protocol", "resuming", "scaling",
-    "stop_rule", "log", "bond_model", "plugin", "mass_damping_per_s"})
+    "stop_rule", "log", "bond_model", "plugin", "mass_damping_per_s", "lattice"})
 
 
 def deck_spec(deck: "DeckSpec | str") -> DeckSpec:

@@ -318,6 +318,7 @@ class Run:
             v["restart"] = self.restart_from[0]
             v["work0_j"] = recalled_work(run_dir, self.restart_from[1])
         v["bond_model"] = self.bond_model
+        v["lattice"] = self.model.lattice_orientation
         plugin = _plugin(self.bond_model, s.low_mode_damping)
         if plugin is not None:
             v["plugin"] = plugin

@@ -66,7 +66,7 @@ SIDECAR_VERSION = 1
 _GEOMETRY_KEYS = ("builder", "shape", "kind", "width_m", "height_m", "diameter_m", "centre_m",
                   "window_m", "window_frame", "m_per_px", "image_shape_px",
                   "specimen_extent_m", "strip_width_m", "plate_margin_m", "plates", "box_m",
-                  "lattice", "tol", "neck_width_m", "grip_length_m", "grip_width_m", "insert")
+                  "lattice", "lattice_orientation", "tol", "neck_width_m", "grip_length_m", "grip_width_m", "insert")
 _RIGID_KEYS = ("rigid_bodies", "rigid_body_disks", "rigid_body_extent_max_m", "rigid_bonds_removed")
 
 
@@ -304,6 +304,15 @@ class ModelFolder:
             raise InputError(f"{self.sidecar_path}: bond_model must be one of "
                              f"{sorted(BOND_MODELS)}, got {name!r}")
         return name
+
+    @property
+    def lattice_orientation(self) -> str:
+        """"rows" or "columns" (:mod:`hmadem.assembly.lattice`; models older than the
+        choice: "rows")."""
+        from ..assembly.lattice import check_orientation
+
+        return check_orientation(self.geometry.get("lattice_orientation", "rows"),
+                                 f"{self.sidecar_path}: geometry")
 
     @property
     def aggregate(self) -> str:

@@ -14,8 +14,9 @@ from .runfolder import read_timeseries
 __all__ = ["SPALL_LIMIT", "Progress", "StopState", "diagnose"]
 
 #: fraction of the disks a failing specimen may shed (spalling) before the peak
-#: without the run being called a blow-up
-SPALL_LIMIT = 0.005
+#: without the run being called a blow-up (1 %: the "columns" lattice sheds the end
+#: segments of its edge columns, 8 of 1,454 disks, at 99 % of the peak)
+SPALL_LIMIT = 0.01
 
 
 class StopState:

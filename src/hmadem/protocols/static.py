@@ -56,7 +56,8 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
     y0, y1 = p[spec, 1].min(), p[spec, 1].max()
     x0, x1 = p[spec, 0].min(), p[spec, 0].max()
     h0 = y1 - y0 + 2 * r
-    width = len(spec) * 2 * math.sqrt(3) * r * r / (y1 - y0 + math.sqrt(3) * r)
+    pitch = math.sqrt(3) if md.lattice_orientation == "rows" else 1.0  # as common.in's W
+    width = len(spec) * 2 * math.sqrt(3) * r * r / (y1 - y0 + pitch * r)
     xc = 0.5 * (x0 + x1)
     disp = strain * h0
 
@@ -121,6 +122,7 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
         "bonds_past_threshold": util["past"],
         "max_break_index": util["max"],
         "first_break_strain": (strain / util["max"]) if util["max"] else None,
+        "max_break_index_by_check": util["max_by_check"],
         # the specimen as a bar between two held plates: c = sqrt(E_plate / rho),
         # fundamental axial period 2 H / c
         "density_kg_m3": rho,
@@ -134,22 +136,17 @@ def bond_utilisation(m, springs, u: np.ndarray) -> dict[str, Any]:
 
     For LAMMPS's bpm/rotational (bond_coeff with fcr, fcs, tcb): the break index is
     Fr / Fcr + |Fs| / Fcs + |Tb| / Tcb with Fr signed (tension positive), the linear sum
-    the bond style breaks on at 1. The linear solution scales with the imposed strain,
-    so the strain of the first break is strain / max index. Returns ``past`` (bonds
-    with index > 1, by type name, and ``total``) and ``max`` (the largest index); both
-    None when the coefficients carry no strengths (another bond style)."""
+    the bond style breaks on at 1. For hmadem/pfc, each check alone on the bond's own
+    share, as the plugin does: a contact bond (Sn > 0) max(Fn / Sn, |Fs| / Ss) with Fn =
+    kn dUn in tension only; a parallel bond max(sigma_max / sigma_pt, tau_max / tau_po),
+    sigma_max = kpn dUn + kpn |dtheta| R_p, tau_max = kps |dUs|. The linear solution
+    scales with the imposed strain, so the strain of the first break is strain / max
+    index. Returns ``past`` (bonds with index > 1, by type name, and ``total``), ``max``
+    (the largest index) and, for pfc, ``max_by_check`` (the largest normal and shear
+    index: which check breaks first); None when the coefficients carry no strengths."""
     bonds = np.sort(np.asarray(m.bonds, dtype=np.int64).reshape(-1, 2), axis=1)
     if not len(bonds):
-        return {"past": {}, "max": None}
-    fcr, fcs, tcb = (np.full(len(bonds), np.nan) for _ in range(3))
-    kr, ks, kb = (np.zeros(len(bonds)) for _ in range(3))
-    for t in np.unique(m.bond_types):
-        c = springs.bond.get(int(t), {})
-        if not all(k in c for k in ("fcr", "fcs", "tcb")):
-            return {"past": None, "max": None}
-        sel = m.bond_types == t
-        fcr[sel], fcs[sel], tcb[sel] = c["fcr"], c["fcs"], c["tcb"]
-        kr[sel], ks[sel], kb[sel] = c["kr"], c["ks"], c.get("kb", 0.0)
+        return {"past": {}, "max": None, "max_by_check": None}
     a, b = bonds[:, 0], bonds[:, 1]
     d = m.positions[a] - m.positions[b]
     length = np.linalg.norm(d, axis=1)
@@ -159,7 +156,28 @@ def bond_utilisation(m, springs, u: np.ndarray) -> dict[str, Any]:
     elong = nx * du[:, 0] + ny * du[:, 1]
     slip = -ny * du[:, 0] + nx * du[:, 1] - m.radii[a] * ua[:, 2] - m.radii[b] * ub[:, 2]
     bend = ua[:, 2] - ub[:, 2]
-    index = kr * elong / fcr + np.abs(ks * slip) / fcs + np.abs(kb * bend) / tcb
+    i_n, i_s = np.zeros(len(bonds)), np.zeros(len(bonds))
+    pfc = False
+    for t in np.unique(m.bond_types):
+        c = springs.bond.get(int(t), {})
+        sel = m.bond_types == t
+        if c.get("bond_model") == "pfc":
+            pfc = True
+            if c["sn"] > 0:  # contact bond
+                i_n[sel] = np.maximum(c["kn"] * elong[sel], 0.0) / c["sn"]
+                i_s[sel] = np.abs(c["ks"] * slip[sel]) / c["ss"]
+            elif c["lam"] > 0 and c["sigma_pt"] > 0:  # parallel bond
+                rp = c["lam"] * np.minimum(m.radii[a[sel]], m.radii[b[sel]])
+                i_n[sel] = c["kpn"] * (elong[sel] + np.abs(bend[sel]) * rp) / c["sigma_pt"]
+                i_s[sel] = c["kps"] * np.abs(slip[sel]) / c["tau_po"]
+        elif all(k in c for k in ("fcr", "fcs", "tcb")):
+            i_n[sel] = (c["kr"] * elong[sel] / c["fcr"]
+                        + np.abs(c.get("kb", 0.0) * bend[sel]) / c["tcb"])
+            i_s[sel] = np.abs(c["ks"] * slip[sel]) / c["fcs"]
+        else:
+            return {"past": None, "max": None, "max_by_check": None}
+    index = np.maximum(i_n, i_s) if pfc else i_n + i_s
     past = {name: int(np.sum((index > 1.0) & (m.bond_types == t))) for t, name in BOND_TYPE_NAMES.items()}
     past["total"] = int(sum(past.values()))
-    return {"past": past, "max": float(index.max())}
+    by_check = {"normal": float(i_n.max()), "shear": float(i_s.max())} if pfc else None
+    return {"past": past, "max": float(index.max()), "max_by_check": by_check}

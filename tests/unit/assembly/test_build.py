@@ -231,3 +231,34 @@ def test_options_object_equals_keywords(block):
         assemble(labels, 1 * MM, {"radius": 0.5 * MM})
     with pytest.raises(dataclasses.FrozenInstanceError):
         opts.radius = 1.0
+
+
+def test_columns_lattice_specimens_with_their_plates():
+    """orientation="columns": the same phase map on the lattice turned by 90 degrees;
+    the plates cap every column (each plate disk straight over or under a specimen
+    disk, the plate disks touching), the meta says which lattice it is."""
+    labels = np.ones((100, 60), np.uint8)
+    labels[30:70, 20:40] = 2
+    asm = assemble(labels, 0.1 * MM, radius=0.25 * MM, orientation="columns")
+    assert asm.meta["lattice_orientation"] == "columns"
+    assert asm.meta["lattice"] == "hexagonal, columns along y"
+    spec = asm.positions[asm.types <= INTERFACE]
+    xs = np.unique(np.round(spec[:, 0], 12))
+    np.testing.assert_allclose(np.diff(xs), np.sqrt(3) * 0.25 * MM, atol=1e-11)
+    for plate, sign in ((PLATE_TOP, 1), (PLATE_BOTTOM, -1)):
+        p = asm.positions[asm.types == plate]
+        np.testing.assert_allclose(np.hypot(*np.diff(p, axis=0).T), 0.5 * MM, rtol=1e-9)
+        assert p[:, 0].min() < 0 and p[:, 0].max() > 6 * MM  # the plate margin
+        d = np.min(np.linalg.norm(p[:, None, :] - spec[None], axis=2), axis=1)
+        over = (p[:, 0] > xs[0] - 1e-9) & (p[:, 0] < xs[-1] + 1e-9)
+        np.testing.assert_allclose(d[over], 0.5 * MM, rtol=1e-9)
+    np.testing.assert_array_equal(np.bincount(asm.types)[1:4] > 0, [True, True, True])
+    one = single_phase("matrix", 6 * MM, 10 * MM, 0.5 * MM, orientation="columns")
+    assert one.meta["lattice_orientation"] == "columns"
+    disk = single_phase_disk("matrix", 10 * MM, 0.5 * MM, orientation="columns")
+    top = disk.positions[disk.types == PLATE_TOP]
+    gap = np.min(np.linalg.norm(top[:, None, :] - disk.positions[disk.types <= INTERFACE][None], axis=2))
+    assert gap == pytest.approx(1.0 * MM, rel=1e-9)
+    assert single_phase("matrix", 6 * MM, 10 * MM, 0.5 * MM).meta["lattice_orientation"] == "rows"
+    with pytest.raises(InputError, match="orientation"):
+        single_phase("matrix", 6 * MM, 10 * MM, 0.5 * MM, orientation="hex")

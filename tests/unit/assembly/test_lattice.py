@@ -97,3 +97,56 @@ def test_lattice_moduli_limits():
     lam, mu = m["lame_lambda_pa"], m["shear_modulus_pa"]
     assert math.isclose(m["youngs_modulus_pa"], 4 * mu * (lam + mu) / (lam + 2 * mu))
     assert math.isclose(m["poisson_ratio"], lam / (lam + 2 * mu))
+
+
+# ----------------------------------------------------------------------------- "columns"
+def test_columns_is_the_rows_lattice_turned_by_90_degrees():
+    """The "columns" lattice of W x H is the "rows" lattice of H x W with x and y
+    swapped: same disks, columns sqrt3 R apart along x, bonds at 90 and +-30 degrees."""
+    r = 0.5e-3
+    rows = hex_rect(10e-3, 6e-3, r)
+    cols = hex_rect(6e-3, 10e-3, r, orientation="columns", origin=(1e-3, 2e-3))
+    np.testing.assert_allclose(cols - [1e-3, 2e-3], rows[:, ::-1], atol=1e-15)
+    assert cols[:, 0].min() >= 1e-3 + r - 1e-12 and cols[:, 0].max() <= 7e-3 - r + 1e-12
+    assert cols[:, 1].min() >= 2e-3 + r - 1e-12 and cols[:, 1].max() <= 12e-3 - r + 1e-12
+    xs = np.unique(np.round(cols[:, 0], 12))
+    np.testing.assert_allclose(np.diff(xs), SQRT3 * r, rtol=1e-9)
+    pairs, deg = _neighbours(cols, r)
+    d = cols[pairs[:, 1]] - cols[pairs[:, 0]]
+    angles = np.unique(np.round(np.degrees(np.arctan2(d[:, 1], d[:, 0])) % 180, 6))
+    np.testing.assert_allclose(angles, [30.0, 90.0, 150.0])
+    assert deg.max() == 6
+    # a disk turned about its centre disk
+    dk = hex_disk(8e-3, r, centre=(4e-3, 4e-3), orientation="columns")
+    np.testing.assert_allclose(np.sort(dk[:, 0]), np.sort(hex_disk(8e-3, r, centre=(4e-3, 4e-3))[:, 1]))
+
+
+def test_column_caps_sit_over_every_column_and_touch_each_other():
+    from hmadem.assembly.lattice import column_caps
+
+    r = 0.5e-3
+    full = hex_rect(6e-3, 10e-3, r, orientation="columns")
+    top = column_caps(full, r, -1e-3, 7e-3, side="top", periodic=True)
+    bottom = column_caps(full, r, -1e-3, 7e-3, side="bottom", periodic=True)
+    for caps, sign in ((top, 1), (bottom, -1)):
+        assert caps[:, 0].min() >= -1e-3 - 1e-12 and caps[:, 0].max() <= 7e-3 + 1e-12
+        # neighbouring caps touch (the columns' ends alternate by R)
+        np.testing.assert_allclose(np.hypot(*np.diff(caps, axis=0).T), 2 * r, rtol=1e-9)
+        # each lattice column's end disk has its cap straight over (under) it
+        for x in np.unique(np.round(full[:, 0], 12)):
+            col = full[np.isclose(full[:, 0], x)]
+            end = col[:, 1].max() if sign > 0 else col[:, 1].min()
+            cap = caps[np.isclose(caps[:, 0], x)]
+            assert len(cap) == 1 and cap[0, 1] == pytest.approx(end + sign * 2 * r, abs=1e-15)
+    # not periodic: only the lattice's own columns in the range (a strip)
+    strip = column_caps(full, r, 2e-3, 4e-3, side="top", periodic=False)
+    assert len(strip) >= 1 and np.all((strip[:, 0] >= 2e-3) & (strip[:, 0] <= 4e-3))
+    with pytest.raises(InputError, match="side"):
+        column_caps(full, r, 0, 1e-3, side="left", periodic=True)
+
+
+def test_orientation_must_be_rows_or_columns():
+    with pytest.raises(InputError, match="orientation must be 'rows' or 'columns'"):
+        hex_rect(6e-3, 10e-3, 0.5e-3, orientation="diagonal")
+    with pytest.raises(InputError, match="orientation"):
+        hex_disk(6e-3, 0.5e-3, orientation=None)
