@@ -3,7 +3,7 @@
 compressive strength of Table 5 (nothing here is fitted to Tables 4 or 5).
 
     python workflows/pfc_strength.py OUT [--radius-mm 0.5] [--mixtures ac5_neat ...]
-        [--calibrations bundled|DIR] [--compression-rate 0.005]
+        [--calibrations bundled|DIR] [--compression-rate 0.005] [--lattice rows|columns]
 
 1-4. the calibration, by :func:`hmadem.calibrate_pfc.calibrate_pfc` (its docstring has
    the steps: E by the lattice's closed form and the static solve, checked by a DEM
@@ -50,20 +50,20 @@ def hma_section(width: float = 25 * MM, height: float = 50 * MM) -> Section:
 
 
 def predict(name: str, lib, runner: PfcRunner, calibration, radius: float, rate: float,
-            micro=None, tag: str = "hma") -> dict:
+            micro=None, tag: str = "hma", orientation: str = "rows") -> dict:
     """Build the HMA model of mixture ``name`` with ``calibration`` (a source for
     build_model) and compress it: S_i, S_c (Eq. 22), the measured ICS, broken bonds."""
     mix = lib.mixture(name)
     d = runner.next_folder(f"{name}-{tag}")
     folder = build_model(d / "model", hma_section(), mix,
                          BuildOptions.of(radius_m=radius, bond_model="pfc", figure=False,
-                                         overwrite=True),
+                                         overwrite=True, orientation=orientation),
                          calibration=calibration, micro=micro,
                          provenance={"workflow": "pfc_strength", "tag": tag})
     res, rec = runner.run_model(f"{name}-{tag}", d / "model", "uniaxial", rate_m_s=rate)
     v_i = folder.aggregate_fraction  # disks: aggregate / specimen, as the assembly counts
     s_c = float(corrected_strength(res.peak_stress_pa, v_i))
-    return {"mixture": name, "radius_m": radius, "v_i": v_i, "s_i_pa": res.peak_stress_pa,
+    return {"mixture": name, "radius_m": radius, "lattice": orientation, "v_i": v_i, "s_i_pa": res.peak_stress_pa,
             "s_c_pa": s_c, "measured_ics_pa": MEASURED_ICS_PA[name],
             "s_c_vs_measured": s_c / MEASURED_ICS_PA[name] - 1,
             "calibration": folder.meta["provenance"].get("calibration"), **{
@@ -80,6 +80,8 @@ def main(argv=None) -> int:
     ap.add_argument("--calibrations", help="pfc calibrations to use ('bundled' or a cache "
                     "folder) instead of calibrating into OUT/cache")
     ap.add_argument("--compression-rate", type=float, default=COMPRESSION_RATE)
+    ap.add_argument("--lattice", choices=("rows", "columns"), default="rows",
+                    help="the lattice orientation of the calibration specimens and the HMA model")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -91,12 +93,14 @@ def main(argv=None) -> int:
     if source is None:
         source = out / "cache"
         calibrate_pfc(args.mixtures, source, library=lib, say=say,
-                      options=PfcCalibrationOptions(radius=r, compression_rate_m_s=args.compression_rate))
+                      options=PfcCalibrationOptions(radius=r, compression_rate_m_s=args.compression_rate,
+                                                    orientation=args.lattice))
     cals = load_calibrations(source, bond_model="pfc")
     runner = PfcRunner(out / "hma", say=say)
     rows = []
     for name in args.mixtures:
-        row = predict(name, lib, runner, source, r, args.compression_rate)
+        row = predict(name, lib, runner, source, r, args.compression_rate,
+                      orientation=args.lattice)
         mix = lib.mixture(name)
         for role, key in (("matrix", mix.matrix.name), ("interface", mix.interface.name)):
             c = cals[key]

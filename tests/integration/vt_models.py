@@ -21,16 +21,17 @@ def _micro(mix, strength: float = 1.0, kinds=("matrix",)):
 
 
 def lattice_model(out: Path, width: float, height: float, *, strength: float = 1.0,
-                  mixture: str = "ac5_neat", **coeff_options) -> Path:
-    """A single-phase matrix lattice (rows along x) with plates; ``strength``
-    multiplies the contact-bond strengths (1e6: elastic, no bond breaks)."""
+                  mixture: str = "ac5_neat", orientation: str = "rows", **coeff_options) -> Path:
+    """A single-phase matrix lattice (rows along x, or ``orientation="columns"``) with
+    plates; ``strength`` multiplies the contact-bond strengths (1e6: elastic, no bond
+    breaks)."""
     from hmadem.assembly import single_phase
     from hmadem.lmp.folder import write_model
     from hmadem.lmp.coeffs import CoeffOptions
     from hmadem.materials import load_library
 
     mix = load_library().mixture(mixture)
-    asm = single_phase("matrix", width, height, R,
+    asm = single_phase("matrix", width, height, R, orientation=orientation,
                        density={"aggregate": mix.aggregate.density, "matrix": mix.matrix.density})
     write_model(out, asm, _micro(mix, strength), {"test": "lattice"}, mixture=mix,
                 coeff_options=CoeffOptions(**coeff_options), figure=False)

@@ -256,35 +256,37 @@ def _rows(full: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     return full[y <= y.min() + tol], full[y >= y.max() - tol]
 
 
+def _with_radius(centres: np.ndarray, radius: float) -> np.ndarray:
+    return np.column_stack([centres, np.full(len(centres), radius)])
+
+
 def _plates_rect(full: np.ndarray, radius: float, width: float,
                  margin: float, orientation: str = "rows") -> tuple[np.ndarray, np.ndarray]:
+    """The bottom and top plates, rows (N, 3) of x, y, radius (m)."""
     if orientation == "columns":
-        return tuple(lattice.column_caps(full, radius, -margin, width + margin, side=side,
-                                         periodic=True) for side in ("bottom", "top"))
+        return tuple(lattice.column_caps(full, radius, -margin, width + margin, side=side)
+                     for side in ("bottom", "top"))
     bottom_row, top_row = _rows(full, radius)
     bottom = lattice.hex_row(-margin, width + margin, bottom_row[0, 1] - 2 * radius, radius,
                              x_ref=float(bottom_row[0, 0]))
     top = lattice.hex_row(-margin, width + margin, top_row[0, 1] + 2 * radius, radius,
                           x_ref=float(top_row[0, 0]))
-    return bottom, top
+    return _with_radius(bottom, radius), _with_radius(top, radius)
 
 
 def _strips_disk(full: np.ndarray, radius: float, centre_x: float,
-                 strip_width: float, orientation: str = "rows") -> tuple[np.ndarray, np.ndarray]:
+                 strip_width: float) -> tuple[np.ndarray, np.ndarray]:
+    # either orientation: flat strips over the disks reaching furthest, one strip disk
+    # straight over (under) the one nearest the vertical diameter
+    bottom_row, top_row = _rows(full, radius)
     lo, hi = centre_x - 0.5 * strip_width, centre_x + 0.5 * strip_width
-    if orientation == "columns":  # caps over the columns: the strip follows the rim
-        bottom, top = (lattice.column_caps(full, radius, lo, hi, side=side, periodic=False)
-                       for side in ("bottom", "top"))
-    else:
-        bottom_row, top_row = _rows(full, radius)
-        bottom = lattice.hex_row(lo, hi, bottom_row[0, 1] - 2 * radius, radius,
-                                 x_ref=float(bottom_row[0, 0]))
-        top = lattice.hex_row(lo, hi, top_row[0, 1] + 2 * radius, radius,
-                              x_ref=float(top_row[0, 0]))
+    bottom, top = (lattice.hex_row(lo, hi, row[0, 1] + sign * 2 * radius, radius,
+                                   x_ref=float(row[np.argmin(np.abs(row[:, 0] - centre_x)), 0]))
+                   for row, sign in ((bottom_row, -1), (top_row, 1)))
     if len(bottom) == 0 or len(top) == 0:
         raise InputError(f"strip_width {strip_width:g} m holds no disk of radius {radius:g} m; "
                          f"it must be at least {2 * radius:g} m")
-    return bottom, top
+    return _with_radius(bottom, radius), _with_radius(top, radius)
 
 
 def _finish(spec: dict[str, Any], radius: float, thickness: float, density: dict[int, float],
@@ -292,12 +294,14 @@ def _finish(spec: dict[str, Any], radius: float, thickness: float, density: dict
             box_pad: float | None, meta: dict[str, Any]) -> Assembly:
     parts_xy = [spec["positions"]]
     parts_t = [spec["types"]]
-    if bottom is not None:
-        parts_xy += [bottom, top]
+    parts_r = [np.full(len(spec["positions"]), float(radius))]
+    if bottom is not None:  # plates: rows of x, y, radius
+        parts_xy += [bottom[:, :2], top[:, :2]]
         parts_t += [np.full(len(bottom), PLATE_BOTTOM), np.full(len(top), PLATE_TOP)]
+        parts_r += [bottom[:, 2], top[:, 2]]
     positions = np.concatenate(parts_xy).astype(float)
     types = np.concatenate(parts_t).astype(np.int64)
-    radii = np.full(len(positions), float(radius))
+    radii = np.concatenate(parts_r).astype(float)
     pad = 0.1 * max(size) if box_pad is None else _number(box_pad, "box_pad", "assemble()",
                                                           positive=False)
     lo = (positions - radii[:, None]).min(axis=0) - pad
@@ -480,7 +484,7 @@ def assemble(labels: np.ndarray, m_per_px: float, options: AssembleOptions | Non
             plate_info["plate_margin_m"] = float(margin)
         else:
             sw = _strip_width(strip_width, width, r, who)
-            bottom, top = _strips_disk(full, r, 0.5 * width, sw, orient)
+            bottom, top = _strips_disk(full, r, 0.5 * width, sw)
             plate_info["strip_width_m"] = float(sw)
 
     meta = {
@@ -596,7 +600,7 @@ def single_phase_disk(
     info: dict[str, Any] = {"plates": bool(plates)}
     if plates:
         sw = _strip_width(strip_width, d, r, who)
-        bottom, top = _strips_disk(full, r, 0.5 * d, sw, orient)
+        bottom, top = _strips_disk(full, r, 0.5 * d, sw)
         info["strip_width_m"] = float(sw)
     meta = {"builder": "single_phase_disk", "kind": kind, "shape": "disk", "diameter_m": d,
             "centre_m": [0.5 * d, 0.5 * d], "lattice": lattice.ORIENTATION_TEXT[orient],

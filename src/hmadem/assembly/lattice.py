@@ -16,8 +16,7 @@ bonds are all compressed, by shear. Everything is vectorised numpy: ~300,000 dis
   left over by whole rows and columns is split evenly between opposite sides).
 - :func:`hex_disk` fills a circle of diameter ``D`` with disks lying wholly inside it,
   with one disk at the centre (the packing is symmetric about both axes through it).
-- :func:`column_caps` are the disks that cap each column of a "columns" lattice (its
-  plates and strips).
+- :func:`column_caps` is the plate over (or under) a "columns" lattice.
 - :func:`hex_row` is one row of touching disks (the plates and loading strips).
 - :func:`hex_lattice_moduli` gives E and nu of the regular lattice of springs Kn, Ks.
 """
@@ -135,35 +134,41 @@ def hex_row(x_from: float, x_to: float, y: float, radius: float, *, x_ref: float
     return np.column_stack([x, np.full(x.shape, float(y))])
 
 
+#: radius of the plate disks over the shorter columns of a "columns" lattice / R
+CAP_SHORT_RADIUS = 0.8
+
+
 def column_caps(full: np.ndarray, radius: float, x_from: float, x_to: float, *,
-                side: str, periodic: bool) -> np.ndarray:
-    """Centres (N, 2), m, of the disks that cap a "columns" lattice ``full`` from above
-    (``side="top"``) or below (``"bottom"``): one disk ``2 R`` beyond the end disk of
-    each column whose x lies in ``[x_from, x_to]`` (m), so each sits straight over (or
-    under) a lattice disk and the caps of neighbouring columns touch. ``periodic``
-    continues the columns past the lattice's sides at their spacing ``sqrt(3) R``, with
-    the end heights of the columns of the same parity (a rectangle's plates)."""
+                side: str) -> np.ndarray:
+    """The plate over (``side="top"``) or under (``"bottom"``) a rectangle of the
+    "columns" lattice ``full``: rows (N, 3) of x, y, radius (m), one plate disk straight
+    over (under) the end disk of each column, continued past the lattice's sides at the
+    column spacing ``sqrt(3) R`` over ``[x_from, x_to]`` (m).
+
+    The columns' ends alternate by R. Over the longer columns the plate disk has the
+    lattice's R, over the shorter ones :data:`CAP_SHORT_RADIUS` x R: each touches only
+    its own column's end disk (a plate disk of radius R there would also touch the
+    neighbouring end disks, at +-30 degrees). So every column is loaded, along vertical
+    normals only, and a frictionless plate leaves the lateral expansion free, as the
+    flat plate on the "rows" lattice does."""
     r = positive_number(radius, "column_caps(): radius", "m")
     if side not in ("top", "bottom"):
         raise InputError(f"column_caps(): side must be 'top' or 'bottom', got {side!r}")
     x, y = full[:, 0], full[:, 1]
+    sign = 1.0 if side == "top" else -1.0
     pitch = SQRT3 * r
     x_min = float(x.min())
     col = np.rint((x - x_min) / pitch).astype(np.int64)
-    n_cols = int(col.max()) + 1
-    end = np.full(n_cols, -np.inf if side == "top" else np.inf)
-    (np.maximum if side == "top" else np.minimum).at(end, col, y)
-    sign = 1.0 if side == "top" else -1.0
-    if periodic:
-        parity_end = [end[0], end[1] if n_cols > 1 else end[0] + sign * r]
-        k = np.arange(math.ceil((x_from - x_min) / pitch - _FIT_EPS),
-                      math.floor((x_to - x_min) / pitch + _FIT_EPS) + 1)
-        ends = np.where(k % 2 == 0, parity_end[0], parity_end[1])
-    else:
-        k = np.arange(n_cols)
-        k = k[(x_min + pitch * k >= x_from - _FIT_EPS * r) & (x_min + pitch * k <= x_to + _FIT_EPS * r)]
-        ends = end[k]
-    return np.column_stack([x_min + pitch * k, ends + sign * 2 * r])
+    reach = np.full(int(col.max()) + 1, -np.inf)
+    np.maximum.at(reach, col, sign * y)
+    far = reach.max()
+    long_parity = int(np.flatnonzero(reach >= far - _FIT_EPS * r)[0] % 2)
+    k = np.arange(math.ceil((x_from - x_min) / pitch - _FIT_EPS),
+                  math.floor((x_to - x_min) / pitch + _FIT_EPS) + 1)
+    long = (k % 2) == long_parity
+    rc = np.where(long, r, CAP_SHORT_RADIUS * r)
+    end = np.where(long, far, far - r)  # the shorter columns end R short
+    return np.column_stack([x_min + pitch * k, sign * (end + r + rc), rc])
 
 
 def hex_count_rect(width: float, height: float, radius: float) -> int:

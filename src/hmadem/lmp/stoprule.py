@@ -76,7 +76,10 @@ class StopState:
                 return "atoms_lost_after_peak"
             # a failing specimen spalls: a few disks whose bonds broke fly off its free
             # sides near the peak. That is not a blow-up; many lost disks, or lost disks
-            # with no bond broken, are.
+            # with no bond broken, are, unless the stress is already below its peak (an
+            # edge column of the "columns" lattice splitting off as the specimen fails).
+            if self.broken > 0 and lost > max(SPALL_LIMIT * natoms0, 2) and s < self.peak:
+                return "atoms_lost_after_peak"
             if not (self.broken > 0 and lost <= max(SPALL_LIMIT * natoms0, 2)):
                 raise RunError(
                     f"blow-up at step {row['step']}: {lost} atom(s) left the box before the "

@@ -56,7 +56,8 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
     y0, y1 = p[spec, 1].min(), p[spec, 1].max()
     x0, x1 = p[spec, 0].min(), p[spec, 0].max()
     h0 = y1 - y0 + 2 * r
-    pitch = math.sqrt(3) if md.lattice_orientation == "rows" else 1.0  # as common.in's W
+    rows = md.lattice_orientation == "rows"  # common.in's lattice_pitch and pin_half
+    pitch, pin_half = (math.sqrt(3), 1.01) if rows else (1.0, 1.01 * math.sqrt(3))
     width = len(spec) * 2 * math.sqrt(3) * r * r / (y1 - y0 + pitch * r)
     xc = 0.5 * (x0 + x1)
     disp = strain * h0
@@ -67,7 +68,7 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
     for i in np.concatenate([bot, top]):
         fixed[3 * i:3 * i + 3] = True
     u[3 * top + 1] = -disp
-    pins = spec[(np.abs(p[spec, 0] - xc) <= 1.01 * r)
+    pins = spec[(np.abs(p[spec, 0] - xc) <= pin_half * r)
                 & ((np.abs(p[spec, 1] - y0) <= 0.5 * r) | (np.abs(p[spec, 1] - y1) <= 0.5 * r))]
     fixed[3 * pins] = True
     free = np.flatnonzero(~fixed)

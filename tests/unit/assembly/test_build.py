@@ -245,17 +245,17 @@ def test_columns_lattice_specimens_with_their_plates():
     spec = asm.positions[asm.types <= INTERFACE]
     xs = np.unique(np.round(spec[:, 0], 12))
     np.testing.assert_allclose(np.diff(xs), np.sqrt(3) * 0.25 * MM, atol=1e-11)
-    for plate, sign in ((PLATE_TOP, 1), (PLATE_BOTTOM, -1)):
-        p = asm.positions[asm.types == plate]
-        np.testing.assert_allclose(np.hypot(*np.diff(p, axis=0).T), 0.5 * MM, rtol=1e-9)
+    for plate in (PLATE_TOP, PLATE_BOTTOM):
+        sel = asm.types == plate
+        p, rp = asm.positions[sel], asm.radii[sel]
         assert p[:, 0].min() < 0 and p[:, 0].max() > 6 * MM  # the plate margin
-        d = np.min(np.linalg.norm(p[:, None, :] - spec[None], axis=2), axis=1)
+        gap = np.min(np.linalg.norm(p[:, None, :] - spec[None], axis=2), axis=1) - rp - 0.25 * MM
         over = (p[:, 0] > xs[0] - 1e-9) & (p[:, 0] < xs[-1] + 1e-9)
-        np.testing.assert_allclose(d[over], 0.5 * MM, rtol=1e-9)
+        np.testing.assert_allclose(gap[over], 0, atol=1e-12)  # one over every column
     np.testing.assert_array_equal(np.bincount(asm.types)[1:4] > 0, [True, True, True])
     one = single_phase("matrix", 6 * MM, 10 * MM, 0.5 * MM, orientation="columns")
     assert one.meta["lattice_orientation"] == "columns"
-    disk = single_phase_disk("matrix", 10 * MM, 0.5 * MM, orientation="columns")
+    disk = single_phase_disk("matrix", 20 * MM, 0.5 * MM, orientation="columns")
     top = disk.positions[disk.types == PLATE_TOP]
     gap = np.min(np.linalg.norm(top[:, None, :] - disk.positions[disk.types <= INTERFACE][None], axis=2))
     assert gap == pytest.approx(1.0 * MM, rel=1e-9)

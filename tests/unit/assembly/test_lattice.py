@@ -121,28 +121,28 @@ def test_columns_is_the_rows_lattice_turned_by_90_degrees():
     np.testing.assert_allclose(np.sort(dk[:, 0]), np.sort(hex_disk(8e-3, r, centre=(4e-3, 4e-3))[:, 1]))
 
 
-def test_column_caps_sit_over_every_column_and_touch_each_other():
-    from hmadem.assembly.lattice import column_caps
+def test_column_caps_load_every_column_along_vertical_normals_only():
+    from hmadem.assembly.lattice import CAP_SHORT_RADIUS, column_caps
 
     r = 0.5e-3
     full = hex_rect(6e-3, 10e-3, r, orientation="columns")
-    top = column_caps(full, r, -1e-3, 7e-3, side="top", periodic=True)
-    bottom = column_caps(full, r, -1e-3, 7e-3, side="bottom", periodic=True)
-    for caps, sign in ((top, 1), (bottom, -1)):
+    for side, sign in (("top", 1), ("bottom", -1)):
+        caps = column_caps(full, r, -1e-3, 7e-3, side=side)
         assert caps[:, 0].min() >= -1e-3 - 1e-12 and caps[:, 0].max() <= 7e-3 + 1e-12
-        # neighbouring caps touch (the columns' ends alternate by R)
-        np.testing.assert_allclose(np.hypot(*np.diff(caps, axis=0).T), 2 * r, rtol=1e-9)
-        # each lattice column's end disk has its cap straight over (under) it
-        for x in np.unique(np.round(full[:, 0], 12)):
-            col = full[np.isclose(full[:, 0], x)]
-            end = col[:, 1].max() if sign > 0 else col[:, 1].min()
-            cap = caps[np.isclose(caps[:, 0], x)]
-            assert len(cap) == 1 and cap[0, 1] == pytest.approx(end + sign * 2 * r, abs=1e-15)
-    # not periodic: only the lattice's own columns in the range (a strip)
-    strip = column_caps(full, r, 2e-3, 4e-3, side="top", periodic=False)
-    assert len(strip) >= 1 and np.all((strip[:, 0] >= 2e-3) & (strip[:, 0] <= 4e-3))
+        np.testing.assert_allclose(np.diff(caps[:, 0]), SQRT3 * r, rtol=1e-9)
+        np.testing.assert_allclose(np.sort(np.unique(caps[:, 2])), [CAP_SHORT_RADIUS * r, r])
+        # every lattice column's end disk touches the plate disk straight over (under)
+        # it, and no other: vertical contact normals only
+        gap = np.linalg.norm(caps[:, None, :2] - full[None], axis=2) - caps[:, 2:3] - r
+        touch = np.argwhere(gap <= 1e-9 * r)
+        cols = np.unique(np.round(full[:, 0], 9))
+        assert len(touch) == len(cols)
+        np.testing.assert_allclose(caps[touch[:, 0], 0], full[touch[:, 1], 0], atol=1e-15)
+        assert np.sort(gap, axis=1)[:, 1].min() > 0.05 * r  # the next nearest is clear
+        # and the plate disks do not overlap each other
+        assert np.all(np.hypot(*np.diff(caps[:, :2], axis=0).T) > caps[1:, 2] + caps[:-1, 2])
     with pytest.raises(InputError, match="side"):
-        column_caps(full, r, 0, 1e-3, side="left", periodic=True)
+        column_caps(full, r, 0, 1e-3, side="left")
 
 
 def test_orientation_must_be_rows_or_columns():

@@ -41,6 +41,14 @@ def test_a_few_disks_spalling_off_a_failing_specimen_is_not_a_blow_up():
     assert st.update(row(2.0e6, intact=900), BONDS0, 1997, 2000, S) == "atoms_lost_after_peak"
 
 
+def test_many_lost_disks_past_the_peak_end_the_test():
+    """An edge column splitting off a failing specimen: more disks than SPALL_LIMIT lost,
+    bonds broken, the stress below its peak (by less than the stop fraction)."""
+    st = _StopState()
+    st.update(row(3e6), BONDS0, 2000, 2000, S)
+    assert st.update(row(2.97e6, intact=950), BONDS0, 1950, 2000, S) == "atoms_lost_after_peak"
+
+
 def test_lost_disks_without_failure_or_too_many_are_a_blow_up():
     with pytest.raises(RunError, match="left the box"):
         _StopState().update(row(1e6), BONDS0, 1999, 2000, S)  # no bond broke
