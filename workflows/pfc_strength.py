@@ -95,7 +95,7 @@ def main(argv=None) -> int:
         calibrate_pfc(args.mixtures, source, library=lib, say=say,
                       options=PfcCalibrationOptions(radius=r, compression_rate_m_s=args.compression_rate,
                                                     orientation=args.lattice))
-    cals = load_calibrations(source, bond_model="pfc")
+    cals = load_calibrations(source, bond_model="pfc", orientation=args.lattice)
     runner = PfcRunner(out / "hma", say=say)
     rows = []
     for name in args.mixtures:

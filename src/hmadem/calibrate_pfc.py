@@ -353,8 +353,13 @@ def _matrix(material: Material, runner: PfcRunner, options: PfcCalibrationOption
     if tried:  # the factor kept is always a tested, accepted one
         a, t_val = min(tried, key=lambda h: abs(h[1] / material.tensile_strength - 1))
 
+    def stopped(b, exc):  # a run that ended in a RunError: kept, with why
+        its.append({"target": "compressive_strength", "stiffness_scale": k, "strength_scale": a,
+                    "shear_strength_scale": b, "value_pa": None, "error": None,
+                    "rejected": True, "stopped": str(exc)})
+
     b, sc, c_ok = _compressive(material, runner, options, rect, one, lambda bb: micro(k, a, bb),
-                               record, (k, a))
+                               record, (k, a), stopped)
     notes = [f"stiffness: the hexagonal lattice's closed form ({lattice_stiffness_scale(material):.4g}), "
              f"corrected by the static solve, checked by one DEM modulus run at "
              f"{options.modulus_rate_m_s:g} m/s with unbreakable bonds",
@@ -365,8 +370,9 @@ def _matrix(material: Material, runner: PfcRunner, options: PfcCalibrationOption
                      f"{material.poisson_ratio:g}; a hexagonal disk lattice cannot exceed 1/3, not matched")
     if not c_ok:
         notes.append("compressive strength not matched: " + ", ".join(
-            f"Ss x {i['shear_strength_scale']:.3g} -> {i['value_pa'] / 1e6:.3g} MPa"
-            f"{' (rejected)' if i['rejected'] else ''}"
+            f"Ss x {i['shear_strength_scale']:.3g} -> " + (
+                f"{i['value_pa'] / 1e6:.3g} MPa{' (rejected)' if i['rejected'] else ''}"
+                if i["value_pa"] is not None else f"stopped ({i['stopped']})")
             for i in its if i["target"] == "compressive_strength"))
     return Calibration(
         material=name, kind=material.kind, stiffness_scale=k, strength_scale=a,
@@ -380,9 +386,10 @@ def _matrix(material: Material, runner: PfcRunner, options: PfcCalibrationOption
         tensile_strength_converged=t_ok)
 
 
-def _compressive(material, runner, options, rect, one, micro, record, fixed):
-    """Ss factor b against sigma_c (log secant, clamped to [0.05, 20]); returns (b,
-    sigma_c, converged) of the closest tested, accepted run."""
+def _compressive(material, runner, options, rect, one, micro, record, fixed, stopped):
+    """Ss factor b against sigma_c (from the static solve's first break, then
+    :func:`_next_shear_scale`); returns (b, sigma_c, converged) of the closest tested,
+    accepted run."""
     k, a = fixed
     target = material.compressive_strength
     b, hist = _first_shear_scale(material, runner, rect, one, micro(1.0)), []
@@ -392,6 +399,7 @@ def _compressive(material, runner, options, rect, one, micro, record, fixed):
                                   "uniaxial", rate_m_s=options.compression_rate_m_s)
         except RunError as exc:  # e.g. disks spalling off the edges before the peak
             runner.say(f"  {material.name}: compression at Ss x {b:.4g} stopped: {exc}")
+            stopped(b, exc)
             break
         err = record("compressive_strength", res, rec, k, a, b, float(res.peak_stress_pa), target)
         if res.quasi_static is False:  # rejected even at the slowest rate tried: stop
@@ -404,15 +412,31 @@ def _compressive(material, runner, options, rect, one, micro, record, fixed):
         shear = ((rec["broken_by_mode"] or {}).get("matrix") or {}).get("shear")
         if shear == 0 and hist[-1][1] < target:
             break  # no bond reached Ss in the whole run: a larger Ss gives the same run
-        slope = 1.0
-        if len(hist) >= 2 and hist[-1][0] != hist[-2][0]:
-            (b1, s1), (b2, s2) = hist[-2], hist[-1]
-            slope = min(max(math.log(s2 / s1) / math.log(b2 / b1), 0.2), 2.0)
-        b = min(max(b * (target / hist[-1][1]) ** (1 / slope), 0.05), 20.0)
+        b = _next_shear_scale(hist, target)
     if not hist:
         return 1.0, None, False
     b, sc = min(hist, key=lambda h: abs(h[1] / target - 1))
     return b, sc, abs(sc / target - 1) <= options.strength_tol
+
+
+def _next_shear_scale(hist: list[tuple[float, float]], target: float) -> float:
+    """The next Ss factor from the (factor, sigma_c) runs so far: between the largest
+    factor that fell short and the smallest that overshot, linear interpolation
+    (sigma_c(b) is not smooth where broken bonds keep carrying load by friction: a
+    secant overshoots there); without such a bracket, the log secant of the last two
+    (slope clamped to [0.2, 2]), clamped to [0.05, 20]."""
+    below = [h for h in hist if h[1] < target]
+    above = [h for h in hist if h[1] > target]
+    if below and above:
+        (b1, s1), (b2, s2) = max(below), min(above)
+        if b1 < b2:
+            return b1 + (b2 - b1) * (target - s1) / (s2 - s1)
+    b, s = hist[-1]
+    slope = 1.0
+    if len(hist) >= 2 and hist[-1][0] != hist[-2][0]:
+        (b1, s1), (b2, s2) = hist[-2], hist[-1]
+        slope = min(max(math.log(s2 / s1) / math.log(b2 / b1), 0.2), 2.0)
+    return min(max(b * (target / s) ** (1 / slope), 0.05), 20.0)
 
 
 def _first_shear_scale(material, runner, rect, one, micro) -> float:

@@ -134,7 +134,9 @@ def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture,
 #: by ``python workflows/calibrate_presets.py``, pfc ones (phases and interfaces) by
 #: ``hmadem calibrate --bond-model pfc ... --write``, both at the models' R = 0.5 mm
 BUNDLED = "bundled"
-BUNDLED_FILES = {"bpm": "data/calibrations.json", "pfc": "data/calibrations_pfc.json"}
+BUNDLED_FILES = {("bpm", "rows"): "data/calibrations.json",
+                 ("pfc", "rows"): "data/calibrations_pfc.json",
+                 ("pfc", "columns"): "data/calibrations_pfc_columns.json"}
 #: what ``bond_model=None`` loads (the bond model of the calibrations written before
 #: records had one)
 DEFAULT_BOND_MODEL = "bpm"
@@ -187,24 +189,27 @@ def _without_run_dirs(v: Any) -> Any:
 
 
 def load_calibrations(source: str | os.PathLike = BUNDLED, *,
-                      bond_model: str | None = None) -> dict[str, Calibration]:
+                      bond_model: str | None = None,
+                      orientation: str | None = None) -> dict[str, Calibration]:
     """Finished calibrations by material (or interface) name: ``"bundled"`` for
-    hmadem's own of ``bond_model`` (None: bpm's), or a cache folder of ``hmadem
-    calibrate`` (every ``*/calibration.json`` in it; ``bond_model`` given: only those
-    of that bond model)."""
+    hmadem's own of ``bond_model`` (None: bpm's) on the lattice ``orientation`` (None:
+    "rows"), or a cache folder of ``hmadem calibrate`` (every ``*/calibration.json`` in
+    it; ``bond_model``, ``orientation`` given: only those of that bond model, made on
+    that orientation)."""
     if str(source) == BUNDLED:
         from importlib.resources import files
 
-        model = bond_model or DEFAULT_BOND_MODEL
-        if model not in BUNDLED_FILES:
+        key = (bond_model or DEFAULT_BOND_MODEL, orientation or "rows")
+        if key not in BUNDLED_FILES:
             raise InputError(f"load_calibrations(): no bundled calibrations for bond model "
-                             f"{model!r}; known: {', '.join(sorted(BUNDLED_FILES))}")
+                             f"{key[0]!r} on the {key[1]!r} lattice; bundled: "
+                             + ", ".join(f"{m} on {o}" for m, o in sorted(BUNDLED_FILES)))
         try:
-            text = files("hmadem").joinpath(BUNDLED_FILES[model]).read_text()
+            text = files("hmadem").joinpath(BUNDLED_FILES[key]).read_text()
         except OSError as exc:
-            raise InputError(f"load_calibrations(): hmadem's bundled {model} calibrations cannot be "
+            raise InputError(f"load_calibrations(): hmadem's bundled {key[0]} calibrations cannot be "
                              f"read ({exc}); reinstall hmadem, or give a cache folder") from exc
-        return read_calibration_file(text, f"bundled {BUNDLED_FILES[model]}")
+        return read_calibration_file(text, f"bundled {BUNDLED_FILES[key]}")
     root = Path(source)
     if not root.is_dir():
         raise InputError(f"load_calibrations(): {root} is not a folder of calibrations "
@@ -214,6 +219,9 @@ def load_calibrations(source: str | os.PathLike = BUNDLED, *,
         c = Calibration.from_dict(json.loads(f.read_text()))
         if bond_model is not None and c.bond_model != bond_model:
             others.add(c.bond_model)
+            continue
+        if orientation is not None and c.orientation != orientation and c.kind != "aggregate":
+            others.add(f"{c.orientation}-lattice")
             continue
         out[c.material] = c
     if not out:
@@ -244,5 +252,6 @@ def mixture_scales(calibration: str | os.PathLike | Mapping[str, Any] | None,
                                  f"{'' if role == 'interface' else '[, shear_strength]'}), got {f!r}")
             out[role] = tuple(float(v) for v in f)
         return out
-    return calibrated_scales(load_calibrations(calibration, bond_model=bond_model), mixture,
-                             bond_model=bond_model, orientation=orientation)
+    return calibrated_scales(load_calibrations(calibration, bond_model=bond_model,
+                                               orientation=orientation),
+                             mixture, bond_model=bond_model, orientation=orientation)

@@ -56,10 +56,7 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
     y0, y1 = p[spec, 1].min(), p[spec, 1].max()
     x0, x1 = p[spec, 0].min(), p[spec, 0].max()
     h0 = y1 - y0 + 2 * r
-    rows = md.lattice_orientation == "rows"  # common.in's lattice_pitch and pin_half
-    pitch, pin_half = (math.sqrt(3), 1.01) if rows else (1.0, 1.01 * math.sqrt(3))
-    width = len(spec) * 2 * math.sqrt(3) * r * r / (y1 - y0 + pitch * r)
-    xc = 0.5 * (x0 + x1)
+    width, pins = _width_and_pins(md.lattice_orientation, p, spec, r)
     disp = strain * h0
 
     # prescribed DOFs: every plate DOF (top plate y moved by -disp), pinned disks' x
@@ -68,8 +65,6 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
     for i in np.concatenate([bot, top]):
         fixed[3 * i:3 * i + 3] = True
     u[3 * top + 1] = -disp
-    pins = spec[(np.abs(p[spec, 0] - xc) <= pin_half * r)
-                & ((np.abs(p[spec, 1] - y0) <= 0.5 * r) | (np.abs(p[spec, 1] - y1) <= 0.5 * r))]
     fixed[3 * pins] = True
     free = np.flatnonzero(~fixed)
     fx = np.flatnonzero(fixed)
@@ -130,6 +125,20 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
         "wave_speed_m_s": wave,
         "fundamental_period_s": (2.0 * h0 / wave) if wave else None,
     }
+
+
+def _width_and_pins(orientation: str, p: np.ndarray, spec: np.ndarray,
+                    r: float) -> tuple[float, np.ndarray]:
+    """common.in's area-equivalent width W (m) and its pinned disks (the specimen disks
+    within pin_half R of the vertical centre line in the lowest and highest row)."""
+    rows = orientation == "rows"  # common.in's lattice_pitch and pin_half
+    pitch, pin_half = (math.sqrt(3), 1.01) if rows else (1.0, 1.01 * math.sqrt(3))
+    y0, y1 = p[spec, 1].min(), p[spec, 1].max()
+    xc = 0.5 * (p[spec, 0].min() + p[spec, 0].max())
+    width = len(spec) * 2 * math.sqrt(3) * r * r / (y1 - y0 + pitch * r)
+    pins = spec[(np.abs(p[spec, 0] - xc) <= pin_half * r)
+                & ((np.abs(p[spec, 1] - y0) <= 0.5 * r) | (np.abs(p[spec, 1] - y1) <= 0.5 * r))]
+    return width, pins
 
 
 def bond_utilisation(m, springs, u: np.ndarray) -> dict[str, Any]:
