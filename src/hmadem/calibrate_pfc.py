@@ -12,9 +12,13 @@ Table 5 with them; ``hmadem calibrate --bond-model pfc`` writes them to a file):
 2. matrix tensile strength sigma_t: the direct-tension dogbone (Sect. 3.4.2, Eq. 4)
    moves the common strength factor on Sn and Ss;
 3. matrix compressive strength sigma_c: the 25 x 50 mm specimen in compression moves
-   Ss alone (a log secant). Where no matrix bond broke in shear in a run that fell
-   short of sigma_c, a larger Ss would give the very same run: the lattice fails in
-   tension, the factor tested is kept and the miss reported (not converged);
+   Ss alone, starting from the factor that puts the linear static solve's first break
+   at sigma_c, then a log secant, or interpolation once two runs bracket the target.
+   Where no matrix bond broke in shear in a run that fell short of sigma_c, a larger
+   Ss would give the very same run: the lattice fails in tension (the "rows" lattice
+   does, for AC5-neat and 1.5 % CNF), the factor tested is kept and the miss reported
+   (not converged). On the "columns" lattice every bond is compressed and the first
+   break is in shear, so Ss sets sigma_c (``orientation``, docs/hma-strength.md);
 4. the aggregate (:func:`pfc_aggregate`): stiffness by the closed form (checked by the
    static solve), strengths Eq. 13's: no aggregate bond breaks in these tests;
 5. the interface (:func:`calibrate_pfc_interface`): the dogbone with an aggregate block
@@ -62,7 +66,9 @@ class PfcCalibrationOptions:
     tolerances; max_iterations: runs per strength target at most; max_rejections:
     slower reruns of a run that fails its quasi-static check; orientation: the
     lattice's, ``"rows"`` or ``"columns"`` (:mod:`hmadem.assembly.lattice`), which
-    the models the calibration is for must share."""
+    the models the calibration is for must share; low_mode_damping: zeta of the
+    compressions' low-mode damping (``RunSettings.low_mode_damping``; 0: none), for
+    models compressed with the same (docs/virtual-tests.md, "Low-mode damping")."""
 
     radius: float = 0.5e-3
     width: float = 25e-3
@@ -76,6 +82,7 @@ class PfcCalibrationOptions:
     max_iterations: int = 4
     max_rejections: int = 2
     orientation: str = "rows"
+    low_mode_damping: float = 0.0
 
     def __post_init__(self) -> None:
         from .assembly.lattice import check_orientation
@@ -86,6 +93,9 @@ class PfcCalibrationOptions:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"PfcCalibrationOptions(): {name} must be a positive number, got {v!r}")
+        z = self.low_mode_damping
+        if not (isinstance(z, (int, float)) and math.isfinite(z) and 0 <= z < 1):
+            raise InputError(f"PfcCalibrationOptions(): low_mode_damping must be in [0, 1), got {z!r}")
         t = self.tension_rate_m_s
         if t is not None and not (isinstance(t, (int, float)) and math.isfinite(t) and t > 0):
             raise InputError(f"PfcCalibrationOptions(): tension_rate_m_s must be positive or None, got {t!r}")
@@ -99,8 +109,9 @@ class PfcCalibrationOptions:
         d = asdict(self)
         d["radius_m"] = d.pop("radius")
         d["width_m"], d["height_m"], d["neck_width_m"] = d.pop("width"), d.pop("height"), d.pop("neck_width")
-        if d["orientation"] == "rows":  # the default: the keys of the calibrations made before it existed
-            del d["orientation"]
+        for name, default in (("orientation", "rows"), ("low_mode_damping", 0.0)):
+            if d[name] == default:  # the keys of the calibrations made before the option
+                del d[name]
         return d
 
     def rate(self, protocol: str) -> float | None:
@@ -396,7 +407,9 @@ def _compressive(material, runner, options, rect, one, micro, record, fixed, sto
     for it in range(options.max_iterations):
         try:
             res, rec = runner.run(f"{material.name}-compression-{it + 1}", rect, one, micro(b),
-                                  "uniaxial", rate_m_s=options.compression_rate_m_s)
+                                  "uniaxial", rate_m_s=options.compression_rate_m_s,
+                                  **({"low_mode_damping": options.low_mode_damping}
+                                     if options.low_mode_damping else {}))
         except RunError as exc:  # e.g. disks spalling off the edges before the peak
             runner.say(f"  {material.name}: compression at Ss x {b:.4g} stopped: {exc}")
             stopped(b, exc)
@@ -443,9 +456,10 @@ def _first_shear_scale(material, runner, rect, one, micro) -> float:
     """The Ss factor to start the sigma_c search from: the linear static solve's first
     break (each bond's own check, :func:`hmadem.protocols.static.bond_utilisation`) at
     sigma_c by shear, when no bond breaks in tension below sigma_c; else 1 (a tension-
-    governed lattice: Ss does not set its first break). A perfect lattice fails at
-    its first break, so this is the DEM peak to within the dynamics (1.3 % on the
-    "columns" matrix lattice, docs/hma-strength.md)."""
+    governed lattice: Ss does not set its first break). The DEM peak is at or above the
+    first break: on the 25 x 50 mm "columns" lattices of R = 0.5 mm within 0.2 % for
+    AC5-neat and 6.5 % CNF, 47 % above for 1.5 % CNF, whose shear-broken contacts go on
+    carrying load by friction (docs/hma-strength.md)."""
     st = _static(runner, f"{material.name}-first-break", rect, one, micro)
     by = st.get("max_break_index_by_check")
     if not by or not by["shear"] > 0:

@@ -214,16 +214,18 @@ def load_calibrations(source: str | os.PathLike = BUNDLED, *,
     if not root.is_dir():
         raise InputError(f"load_calibrations(): {root} is not a folder of calibrations "
                          "(hmadem calibrate --cache DIR), nor 'bundled'")
-    out, others = {}, set()
+    out, others, other_lattice = {}, set(), {}
     for f in sorted(root.glob("*/calibration.json")):
         c = Calibration.from_dict(json.loads(f.read_text()))
         if bond_model is not None and c.bond_model != bond_model:
             others.add(c.bond_model)
             continue
         if orientation is not None and c.orientation != orientation and c.kind != "aggregate":
-            others.add(f"{c.orientation}-lattice")
-            continue
+            other_lattice.setdefault(c.material, c)  # kept only if nothing else: the
+            continue                                 # check then names the lattice
         out[c.material] = c
+    for name, c in other_lattice.items():
+        out.setdefault(name, c)
     if not out:
         held = f" (it holds {', '.join(sorted(others))} ones)" if others else ""
         raise InputError(f"load_calibrations(): no {bond_model + ' ' if bond_model else ''}"

@@ -72,3 +72,41 @@ def test_pfc_dogbone_breaks_in_tension(tmp_path):
     assert modes["tension"] > 0 and modes["shear"] == 0 and modes["bending"] == 0
     assert 1.0 < res.peak_stress_pa / mat.tensile_strength < 1.35
     assert res.quasi_static
+
+
+def test_columns_lattice_build_with_its_bundled_calibration_and_run(section, tmp_path, capsys):
+    """`hmadem build --lattice columns --calibration bundled` takes the pfc calibrations
+    made on that lattice; model.json and the run say which lattice it is; the rows
+    lattice with a columns-only calibration folder is a one-line error."""
+    from hmadem.calibration import calibrated_scales, load_calibrations
+    from hmadem.materials import load_library
+
+    model = tmp_path / "m"
+    args = ["build", "--image", str(section), "--mm-per-px", "0.1", "--mixture", "ac5_neat",
+            "--radius-mm", "0.5", "--bond-model", "pfc", "--no-figure"]
+    assert main(args + ["--lattice", "columns", "--calibration", "bundled", "-o", str(model)]) == 0
+    side = json.loads((model / "model.json").read_text())
+    assert side["geometry"]["lattice_orientation"] == "columns"
+    cols = load_calibrations("bundled", bond_model="pfc", orientation="columns")
+    want = calibrated_scales(cols, load_library().mixture("ac5_neat"), bond_model="pfc",
+                             orientation="columns")
+    assert side["provenance"]["calibration"] == {k: list(v) for k, v in want.items()}
+    capsys.readouterr()
+    # a fixed speed (the default adapts it to the strict check, which break spikes fail)
+    assert main(["run", "uniaxial", str(model), "-o", str(tmp_path / "r"), "--rate-m-s", "0.02",
+                 "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["stopped_by"] in ("peak", "atoms_lost_after_peak") and res["broken_bonds"]["total"] > 0
+    run = json.loads((tmp_path / "r" / "run.json").read_text())
+    assert run["deck_variables"]["lattice"] == "columns"
+    # a folder holding only columns calibrations cannot calibrate a rows model
+    for name, c in cols.items():
+        d = tmp_path / "cache" / name
+        d.mkdir(parents=True)
+        (d / "calibration.json").write_text(json.dumps(c.to_dict()))
+    capsys.readouterr()
+    assert main(args + ["--lattice", "rows", "--calibration", str(tmp_path / "cache"),
+                        "-o", str(tmp_path / "bad")]) != 0
+    err = capsys.readouterr().err
+    assert "lattice" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "bad").exists()

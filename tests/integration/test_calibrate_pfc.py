@@ -145,3 +145,31 @@ def test_cli_pfc_calibration_of_the_aggregate_writes_the_file(tmp_path, capsys):
     assert got["limestone"].bond_model == "pfc" and got["limestone"].strength_pa is None
     assert got["limestone"].stiffness_scale == pytest.approx(
         lattice_stiffness_scale(load_library().material("limestone")), rel=0.05)
+
+
+def test_bundled_columns_calibrations_hold_what_they_claim():
+    """calibrations_pfc_columns.json: made on the "columns" lattice; E within 2 %,
+    sigma_t and sigma_b within 5 %, sigma_c within 5 % where converged (AC5-neat and
+    6.5 % CNF), and the 1.5 % CNF miss recorded as not converged, with its stopped run."""
+    cols = load_calibrations("bundled", bond_model="pfc", orientation="columns")
+    assert cols != load_calibrations("bundled", bond_model="pfc")
+    for c in cols.values():
+        assert c.bond_model == "pfc" and c.options["radius_m"] == 0.5e-3
+        if c.kind != "aggregate":
+            assert c.orientation == "columns"
+        if c.kind == "interface":
+            assert c.strength_converged and abs(c.strength_error) <= 0.05
+        else:
+            assert abs(c.modulus_error) <= 0.02
+    for name in ("ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5"):
+        c = cols[name]
+        assert c.tensile_strength_converged
+        assert abs(c.tensile_strength_pa / c.target_tensile_strength_pa - 1) <= 0.05
+        comp = [i for i in c.iterations if i["target"] == "compressive_strength"]
+        assert all(i["quasi_static"] and i["imbalance_instant_max"] <= 0.02
+                   for i in comp if not i["rejected"])
+    for name in ("ac5_neat", "ac5_cnf6_5"):
+        assert cols[name].strength_converged and abs(cols[name].strength_error) <= 0.05
+    miss = cols["ac5_cnf1_5"]
+    assert not miss.strength_converged and miss.strength_error > 0.05
+    assert any("stopped" in i for i in miss.iterations)

@@ -67,6 +67,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     mod.add_argument("--aggregate", choices=("rigid", "bonded"), default="bonded",
                      help="aggregate particles as rigid bodies (fix rigid; the matrix "
                           "sets the time step; docs/speed.md) or as bonded disks (default bonded)")
+    mod.add_argument("--calibration", metavar="SOURCE", default="none",
+                     help="per-phase calibration scales: 'bundled' (hmadem's own, of the bond "
+                          "model and lattice orientation), a cache DIR of hmadem calibrate, or "
+                          "'none' for Eqs. 9-17 as they are [none]")
     mod.add_argument("--damping-ratio", type=float, default=0.1,
                      help="fraction of critical damping of contacts and bonds (default 0.1)")
     mod.add_argument("--friction-method", default="angle", choices=("angle", "mohr_coulomb", "griffith"))
@@ -106,7 +110,8 @@ def run(args: argparse.Namespace) -> int:
         source = _from_synthetic(args, shape)
     else:
         source = _single(args, lib, mixture)
-    folder = build_model(args.output, source, mixture, options,
+    calibration = None if args.calibration == "none" else args.calibration
+    folder = build_model(args.output, source, mixture, options, calibration=calibration,
                          provenance={"command": "hmadem build"})
     side = folder.meta
     elapsed = time.perf_counter() - t0

@@ -41,6 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--lattice", choices=("rows", "columns"), default="rows",
                    help="pfc: the hexagonal lattice's orientation, the one the models are built "
                         "with (hmadem build --lattice) [rows]")
+    p.add_argument("--low-mode-damping", type=float, default=0.0, metavar="ZETA",
+                   help="pfc: the compressions' low-mode damping ratio, for models compressed "
+                        "with the same (hmadem run --low-mode-damping) [0: none]")
     p.add_argument("--match", choices=("E", "G", "compromise"), default="E",
                    help="bpm: what the stiffness matches: the lattice's nu is fixed (0.2), so E and "
                         "G = E / (2 (1 + nu)) cannot both be matched [E]")
@@ -58,7 +61,8 @@ def _calibrate(args: argparse.Namespace, lib, say) -> dict:
     if args.bond_model == "pfc":
         from ..calibrate_pfc import PfcCalibrationOptions, calibrate_pfc
 
-        kw = {"radius": args.radius_mm * MM, "orientation": args.lattice}
+        kw = {"radius": args.radius_mm * MM, "orientation": args.lattice,
+              "low_mode_damping": args.low_mode_damping}
         if args.max_iterations is not None:
             kw["max_iterations"] = args.max_iterations
         if args.compression_rate is not None:
@@ -68,9 +72,9 @@ def _calibrate(args: argparse.Namespace, lib, say) -> dict:
     from ..calibrate import CalibrationOptions, calibrate
     from ..errors import InputError
 
-    if args.lattice != "rows":
-        raise InputError("calibrate: --lattice columns is for --bond-model pfc (the bpm "
-                         "calibrations are made on the rows lattice)")
+    if args.lattice != "rows" or args.low_mode_damping:
+        raise InputError("calibrate: --lattice and --low-mode-damping are for --bond-model pfc "
+                         "(the bpm calibrations are made undamped on the rows lattice)")
     opts = CalibrationOptions(n_particles=args.particles, radius=args.radius_mm * MM,
                               max_iterations=args.max_iterations or 5,
                               calibrate_strength=not args.modulus_only, match=args.match,
