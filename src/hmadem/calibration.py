@@ -94,7 +94,7 @@ def _check_model(c: Calibration, bond_model: str | None, who: str,
                          f"{c.bond_model!r}, the model uses {bond_model!r}; calibrate it with "
                          f"--bond-model {bond_model} (or build with --bond-model {c.bond_model})")
     made_on = c.orientation
-    if orientation is not None and made_on != orientation and c.kind != "aggregate":
+    if orientation is not None and made_on != orientation:
         raise InputError(f"calibration: {who} {c.material!r} was calibrated on the {made_on!r} "
                          f"lattice, the model uses {orientation!r}; calibrate it with --lattice "
                          f"{orientation} (or build with --lattice {made_on})")
@@ -107,9 +107,9 @@ def calibrated_scales(calibrations: Mapping[str, Calibration], mixture: Mixture,
     :func:`hmadem.micro.scaled`, and ``"interface"``: (stiffness, strength) when the
     calibrations hold one for ``mixture.interface`` (else the interface takes the
     matrix's factors, as :func:`hmadem.micro.scaled` does without one). ``bond_model``
-    given: every calibration used must be of that bond model, ``orientation`` given: every
-    strength calibration made on that lattice orientation (InputError otherwise; the
-    lattice is elastically isotropic, so an aggregate's stiffness-only one fits both)."""
+    given: every calibration used must be of that bond model, ``orientation`` given: made
+    on that lattice orientation (InputError otherwise: even a stiffness factor differs,
+    by the static solve's edge correction, 1.5 % for limestone)."""
     out = {}
     for role in ("aggregate", "matrix"):
         name = getattr(mixture, role).name
@@ -220,7 +220,7 @@ def load_calibrations(source: str | os.PathLike = BUNDLED, *,
         if bond_model is not None and c.bond_model != bond_model:
             others.add(c.bond_model)
             continue
-        if orientation is not None and c.orientation != orientation and c.kind != "aggregate":
+        if orientation is not None and c.orientation != orientation:
             other_lattice.setdefault(c.material, c)  # kept only if nothing else: the
             continue                                 # check then names the lattice
         out[c.material] = c

@@ -155,8 +155,7 @@ def test_bundled_columns_calibrations_hold_what_they_claim():
     assert cols != load_calibrations("bundled", bond_model="pfc")
     for c in cols.values():
         assert c.bond_model == "pfc" and c.options["radius_m"] == 0.5e-3
-        if c.kind != "aggregate":
-            assert c.orientation == "columns"
+        assert c.orientation == "columns"
         if c.kind == "interface":
             assert c.strength_converged and abs(c.strength_error) <= 0.05
         else:

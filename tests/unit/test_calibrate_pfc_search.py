@@ -40,8 +40,9 @@ def test_a_calibration_of_the_other_lattice_is_refused():
     assert calibrated_scales(cols, mix, bond_model="pfc", orientation="columns")
     with pytest.raises(InputError, match="calibrated on the 'columns' lattice, the model uses 'rows'"):
         calibrated_scales(cols, mix, bond_model="pfc", orientation="rows")
-    # the aggregate's stiffness-only calibration fits both (the lattice is isotropic)
-    mixed = {**rows, mix.matrix.name: cols[mix.matrix.name], mix.interface.name: cols[mix.interface.name]}
-    assert calibrated_scales(mixed, mix, bond_model="pfc", orientation="columns")
+    # even the aggregate's stiffness-only one (its static edge correction differs)
+    mixed = {**cols, mix.aggregate.name: rows[mix.aggregate.name]}
+    with pytest.raises(InputError, match="aggregate 'limestone' was calibrated on the 'rows'"):
+        calibrated_scales(mixed, mix, bond_model="pfc", orientation="columns")
     with pytest.raises(InputError, match="no bundled calibrations for bond model 'bpm' on the 'columns'"):
         load_calibrations("bundled", bond_model="bpm", orientation="columns")

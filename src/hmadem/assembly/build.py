@@ -604,7 +604,8 @@ def single_phase_disk(
         info["strip_width_m"] = float(sw)
     meta = {"builder": "single_phase_disk", "kind": kind, "shape": "disk", "diameter_m": d,
             "centre_m": [0.5 * d, 0.5 * d], "lattice": lattice.ORIENTATION_TEXT[orient],
-            "lattice_orientation": orient, "lattice_disks": int(len(full)), "dropped_outside": 0, "tol": tol, **info}
+            "lattice_orientation": orient, "lattice_disks": int(len(full)), "dropped_outside": 0,
+            "tol": tol, **info}
     return _finish(spec, r, t, resolve_density(density), bottom, top, (d, d), box_pad, meta)
 
 
