@@ -141,7 +141,7 @@ def point_model(config: PointConfig, model_dir: Path) -> dict[str, Any]:
                          f"(width_mm and height_mm), got diameter_mm = {sec.diameter_mm:g}")
     options = BuildOptions(
         assembly=AssembleOptions(radius=config.radius_mm * MM, thickness=config.thickness_m,
-                                 shape=_SHAPES[shape]),
+                                 shape=_SHAPES[shape], orientation=config.lattice),
         coefficients=CoeffOptions(**dataclass_kwargs(CoeffOptions, config.coeffs)),
         figure=False, overwrite=True, **dict(config.micro))
     folder = build_model(model_dir, source, mixture_from_config(config), options,

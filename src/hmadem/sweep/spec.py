@@ -19,6 +19,7 @@ here, when the spec is loaded, with :mod:`hmadem.safety`. The format::
     stiffness_multiplier = 1.0     # scales every micro stiffness (kn, ks, kpn, kps)
     loading_rate_m_s = 0.05        # top-plate speed, m/s (the paper's 0.05), or "auto":
                                    # the protocol's default, adapted to pass its check
+    lattice = "rows"               # or "columns": the lattice turned by 90 degrees
     [base.section]                 # synthetic ...
     source = "synthetic"
     fraction = 0.5                 # aggregate area fraction asked for
@@ -59,6 +60,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+from ..assembly.lattice import check_orientation
 from ..errors import HmademError, InputError, MaterialError, UnsafeStringError
 from ..io import file_sha256, plain
 from ..image.segment import SegmentParams
@@ -127,6 +129,7 @@ _BASE_FIELDS: dict[str, tuple[str, Any]] = {
     "strength_multiplier": ("float+", 1.0),
     "stiffness_multiplier": ("float+", 1.0),
     "loading_rate_m_s": ("rate", 0.05),
+    "lattice": ("lattice", "rows"),
     "micro": ("table", {}),
     "coeffs": ("table", {}),
     "run": ("table", {}),
@@ -208,10 +211,13 @@ class PointConfig:
     coeffs: Mapping[str, Any]
     run: Mapping[str, Any]
     materials: Mapping[str, Any]
+    lattice: str = "rows"  #: the lattice orientation (hmadem.assembly.lattice)
 
     def to_dict(self) -> dict[str, Any]:
-        """The plain dict (JSON types only) that is hashed into the point's id."""
-        return {
+        """The plain dict (JSON types only) that is hashed into the point's id (the
+        lattice only when it is not the default "rows", which every point had before
+        the choice existed)."""
+        return {**({} if self.lattice == "rows" else {"lattice": self.lattice}),
             "protocol": self.protocol,
             "mixture": self.mixture,
             "section": self.section.to_dict(),
@@ -547,6 +553,7 @@ def _resolve_point(doc: Mapping[str, Any], ctx: _Context, label: str) -> PointCo
         loading_rate_m_s=_rate(doc.get("loading_rate_m_s", _BASE_FIELDS["loading_rate_m_s"][1])),
         micro=frozen(micro_opts),
         coeffs=frozen(coeff_opts), run=frozen(run), materials=frozen(materials),
+        lattice=check_orientation(doc.get("lattice", "rows"), "lattice"),
     )
 
 
@@ -682,6 +689,7 @@ def point_from_dict(d: Mapping[str, Any]) -> PointConfig:
             stiffness_multiplier=float(d["stiffness_multiplier"]),
             loading_rate_m_s=_rate(d["loading_rate_m_s"]), micro=frozen(d["micro"]),
             coeffs=frozen(d["coeffs"]), run=frozen(d["run"]), materials=frozen(d["materials"]),
+            lattice=check_orientation(d.get("lattice", "rows"), "lattice"),
         )
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, UnsafeStringError):

@@ -339,3 +339,21 @@ def test_later_run_options_at_their_default_keep_the_point_identity():
     damped = parse_spec({"base": base_dict(run={"low_mode_damping": 0.2}), "axes": axes})
     assert damped.ids[0] != plain_id
     assert damped.points[0].run["low_mode_damping"] == 0.2
+
+
+def test_the_lattice_orientation_is_a_base_key_whose_default_keeps_the_ids():
+    """lattice = "rows" (the default) is not part of the identity, so points written
+    before the choice keep their folders; "columns" is, round-trips, and reaches the
+    build (test_point); anything else is refused naming the key."""
+    axes = {"section.seed": [1]}
+    plain_id = parse_spec({"base": base_dict(), "axes": axes}).ids[0]
+    rows = parse_spec({"base": base_dict(lattice="rows"), "axes": axes})
+    assert rows.ids[0] == plain_id and "lattice" not in rows.points[0].to_dict()
+    cols = parse_spec({"base": base_dict(lattice="columns"), "axes": axes})
+    assert cols.ids[0] != plain_id and cols.points[0].lattice == "columns"
+    again = point_from_dict(json.loads(json.dumps(cols.points[0].to_dict())))
+    assert again == cols.points[0] and again.id == cols.ids[0]
+    both = parse_spec({"base": base_dict(), "axes": {"lattice": ["rows", "columns"]}})
+    assert [p.lattice for p in both.points] == ["rows", "columns"]
+    with pytest.raises(InputError, match="lattice"):
+        parse_spec({"base": base_dict(lattice="diagonal"), "axes": axes})
