@@ -468,8 +468,9 @@ def _first_shear_scale(material, runner, rect, one, micro) -> float:
     b = 1.0
     if by["normal"] * per_pa * material.compressive_strength < 1.0:
         b = min(max(by["shear"] * per_pa * material.compressive_strength, 0.05), 20.0)
-    runner.say(f"  {material.name}: static first break at Ss x 1: "
-               f"{1 / (by['normal'] * per_pa) / 1e6:.4g} MPa in tension, "
+    tension = (f"{1 / (by['normal'] * per_pa) / 1e6:.4g} MPa" if by["normal"] > 0
+               else "no bond")  # every bond compressed
+    runner.say(f"  {material.name}: static first break at Ss x 1: {tension} in tension, "
                f"{1 / (by['shear'] * per_pa) / 1e6:.4g} MPa in shear; start at Ss x {b:.4g}")
     return b
 

@@ -46,3 +46,22 @@ def test_a_calibration_of_the_other_lattice_is_refused():
         calibrated_scales(mixed, mix, bond_model="pfc", orientation="columns")
     with pytest.raises(InputError, match="no bundled calibrations for bond model 'bpm' on the 'columns'"):
         load_calibrations("bundled", bond_model="bpm", orientation="columns")
+
+
+def test_first_shear_scale_from_the_static_first_break(monkeypatch):
+    """Ss factor that puts the static first break at sigma_c when shear breaks first;
+    1 when tension breaks first; no division by zero when no bond is in tension."""
+    from types import SimpleNamespace
+
+    import hmadem.calibrate_pfc as cp
+
+    said = []
+    runner = SimpleNamespace(say=said.append)
+    m = SimpleNamespace(name="x", compressive_strength=3.1e6)
+    for by, want in (({"normal": 0.0, "shear": 0.02}, 0.02 / 6e4 * 3.1e6),
+                     ({"normal": 0.01, "shear": 0.02}, 0.02 / 6e4 * 3.1e6),
+                     ({"normal": 0.1, "shear": 0.02}, 1.0)):
+        monkeypatch.setattr(cp, "_static", lambda *a, by=by: {"max_break_index_by_check": by,
+                                                                "stress_pa": 6e4})
+        assert cp._first_shear_scale(m, runner, None, None, None) == pytest.approx(want)
+    assert "no bond in tension" in said[0] and "0.6 MPa in tension" in said[2]
