@@ -408,8 +408,7 @@ def _compressive(material, runner, options, rect, one, micro, record, fixed, sto
         try:
             res, rec = runner.run(f"{material.name}-compression-{it + 1}", rect, one, micro(b),
                                   "uniaxial", rate_m_s=options.compression_rate_m_s,
-                                  **({"low_mode_damping": options.low_mode_damping}
-                                     if options.low_mode_damping else {}))
+                                  low_mode_damping=options.low_mode_damping)
         except RunError as exc:  # e.g. disks spalling off the edges before the peak
             runner.say(f"  {material.name}: compression at Ss x {b:.4g} stopped: {exc}")
             stopped(b, exc)
@@ -432,12 +431,20 @@ def _compressive(material, runner, options, rect, one, micro, record, fixed, sto
     return b, sc, abs(sc / target - 1) <= options.strength_tol
 
 
+#: the Ss factors the sigma_c search may try
+_SHEAR_SCALE_RANGE = (0.05, 20.0)
+
+
+def _clamp_shear_scale(b: float) -> float:
+    return min(max(b, _SHEAR_SCALE_RANGE[0]), _SHEAR_SCALE_RANGE[1])
+
+
 def _next_shear_scale(hist: list[tuple[float, float]], target: float) -> float:
     """The next Ss factor from the (factor, sigma_c) runs so far: between the largest
     factor that fell short and the smallest that overshot, linear interpolation
     (sigma_c(b) is not smooth where broken bonds keep carrying load by friction: a
     secant overshoots there); without such a bracket, the log secant of the last two
-    (slope clamped to [0.2, 2]), clamped to [0.05, 20]."""
+    (slope clamped to [0.2, 2]), clamped to :data:`_SHEAR_SCALE_RANGE`."""
     below = [h for h in hist if h[1] < target]
     above = [h for h in hist if h[1] > target]
     if below and above:
@@ -449,7 +456,7 @@ def _next_shear_scale(hist: list[tuple[float, float]], target: float) -> float:
     if len(hist) >= 2 and hist[-1][0] != hist[-2][0]:
         (b1, s1), (b2, s2) = hist[-2], hist[-1]
         slope = min(max(math.log(s2 / s1) / math.log(b2 / b1), 0.2), 2.0)
-    return min(max(b * (target / s) ** (1 / slope), 0.05), 20.0)
+    return _clamp_shear_scale(b * (target / s) ** (1 / slope))
 
 
 def _first_shear_scale(material, runner, rect, one, micro) -> float:
@@ -467,7 +474,7 @@ def _first_shear_scale(material, runner, rect, one, micro) -> float:
     per_pa = 1.0 / st["stress_pa"]  # index per Pa of stress (the solve is linear)
     b = 1.0
     if by["normal"] * per_pa * material.compressive_strength < 1.0:
-        b = min(max(by["shear"] * per_pa * material.compressive_strength, 0.05), 20.0)
+        b = _clamp_shear_scale(by["shear"] * per_pa * material.compressive_strength)
     tension = (f"{1 / (by['normal'] * per_pa) / 1e6:.4g} MPa" if by["normal"] > 0
                else "no bond")  # every bond compressed
     runner.say(f"  {material.name}: static first break at Ss x 1: {tension} in tension, "
