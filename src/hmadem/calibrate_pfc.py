@@ -87,7 +87,11 @@ class PfcCalibrationOptions:
     def __post_init__(self) -> None:
         from .assembly.lattice import check_orientation
 
-        check_orientation(self.orientation, "PfcCalibrationOptions()")
+        if check_orientation(self.orientation, "PfcCalibrationOptions()") == "square":
+            raise InputError("PfcCalibrationOptions(): the square lattice cannot be calibrated: "
+                             "loaded along y its nu is 0 and no bond is stretched or sheared, so "
+                             "a one-phase square lattice does not fail in compression and Ss has "
+                             "no sigma_c to match; build it with --calibration none")
         for name in ("radius", "width", "height", "neck_width", "modulus_rate_m_s",
                      "compression_rate_m_s", "modulus_tol", "strength_tol"):
             v = getattr(self, name)

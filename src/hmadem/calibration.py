@@ -203,7 +203,10 @@ def load_calibrations(source: str | os.PathLike = BUNDLED, *,
         if key not in BUNDLED_FILES:
             raise InputError(f"load_calibrations(): no bundled calibrations for bond model "
                              f"{key[0]!r} on the {key[1]!r} lattice; bundled: "
-                             + ", ".join(f"{m} on {o}" for m, o in sorted(BUNDLED_FILES)))
+                             + ", ".join(f"{m} on {o}" for m, o in sorted(BUNDLED_FILES))
+                             + ("; the square lattice is not calibrated (Eqs. 11 and 13 hold "
+                                "on it as they stand): use --calibration none"
+                                if key[1] == "square" else ""))
         try:
             text = files("hmadem").joinpath(BUNDLED_FILES[key]).read_text()
         except OSError as exc:

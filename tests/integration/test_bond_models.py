@@ -110,3 +110,28 @@ def test_columns_lattice_build_with_its_bundled_calibration_and_run(section, tmp
     err = capsys.readouterr().err
     assert "lattice" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "bad").exists()
+
+
+def test_square_lattice_build_uncalibrated_and_run(section, tmp_path, capsys):
+    """`hmadem build --lattice square` builds the paper's pixel grid with Eqs. 9-17 as
+    they stand; asking it for bundled calibrations is a one-line error that says so and
+    leaves no folder behind; the uncalibrated model runs and says its lattice."""
+    model = tmp_path / "m"
+    args = ["build", "--image", str(section), "--mm-per-px", "0.1", "--mixture", "ac5_neat",
+            "--radius-mm", "0.5", "--bond-model", "pfc", "--no-figure", "--lattice", "square"]
+    capsys.readouterr()
+    assert main(args + ["--calibration", "bundled", "-o", str(tmp_path / "bad")]) != 0
+    err = capsys.readouterr().err
+    assert "square lattice is not calibrated" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "bad").exists()
+    assert main(args + ["-o", str(model)]) == 0
+    side = json.loads((model / "model.json").read_text())
+    assert side["geometry"]["lattice_orientation"] == "square"
+    capsys.readouterr()
+    assert main(["run", "uniaxial", str(model), "-o", str(tmp_path / "r"), "--rate-m-s", "0.02",
+                 "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["stopped_by"] in ("peak", "atoms_lost_after_peak")
+    assert res["broken_bonds"]["interface"] > 0
+    run = json.loads((tmp_path / "r" / "run.json").read_text())
+    assert run["deck_variables"]["lattice"] == "square"

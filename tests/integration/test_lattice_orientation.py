@@ -87,3 +87,49 @@ def test_static_first_break_is_the_dem_first_break(orientation, shear_scale, mod
     df = read_timeseries(tmp_path / "run" / "timeseries.txt")
     at = df.iloc[(df["step"] - int(lines[0][0])).abs().argmin()]
     assert at["stress_pa"] == pytest.approx(first_break_pa, rel=0.03)
+
+
+def test_square_lattice_modulus_and_no_compressive_failure(tmp_path):
+    """The square lattice (the paper's pixel grid) along its axes: E = kn / t and nu = 0
+    from the contact stiffness of Eq. 11 alone (no calibration), the DEM and the static
+    solve within 0.5 %, the deck's width the lattice's own (2 R per column); and a
+    one-phase square lattice compressed to 1 % strain breaks no bond (no bond is
+    stretched or sheared), which is why it cannot be calibrated against sigma_c."""
+    from hmadem.assembly.lattice import square_lattice_moduli
+    from hmadem.calibrate_pfc import PfcCalibrationOptions
+    from hmadem.errors import EngineError, InputError
+    from hmadem.lmp.engine import run_deck
+    from hmadem.lmp.folder import ModelFolder
+    from hmadem.protocols import modulus, uniaxial
+    from hmadem.protocols.static import static_plate_test
+
+    model = vt_models.lattice_model(tmp_path / "m", 0.025, 0.010, strength=1e6,
+                                    orientation="square", bond_model="pfc")
+    md = ModelFolder(model)
+    assert md.lattice_orientation == "square"
+    theory = square_lattice_moduli(KR, KS, 1.0)
+    r = modulus(model, tmp_path / "run", progress=False)
+    st = static_plate_test(model)
+    assert st["modulus_pa"] == pytest.approx(theory["youngs_modulus_pa"], rel=1e-6)
+    assert r.modulus_pa == pytest.approx(theory["youngs_modulus_pa"], rel=0.005)
+    assert abs(r.poisson_ratio) < 1e-6
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert info["info"]["width_m"] == pytest.approx(st["width_m"], rel=1e-12)
+    xs = md.arrays().positions[md.arrays().mobile, 0]
+    assert st["width_m"] == pytest.approx(xs.max() - xs.min() + 2 * vt_models.R, rel=1e-12)
+    # the plain deck: a lattice it does not know quits with a message naming it
+    variables = {**info["deck_variables"], "lattice": "hexagon", "out": str(tmp_path / "bad")}
+    (tmp_path / "bad").mkdir()
+    with pytest.raises(EngineError, match="exited with code 2"):
+        run_deck(variables["decks"] + "/in.modulus", variables=variables,
+                 log=tmp_path / "bad" / "log.lammps")
+    assert ("hmadem: ERROR lattice must be rows, columns or square, got hexagon"
+            in (tmp_path / "bad" / "log.lammps").read_text())
+
+    weak = vt_models.lattice_model(tmp_path / "w", 0.006, 0.012, orientation="square",
+                                   bond_model="pfc")
+    res = uniaxial(weak, tmp_path / "comp", progress=False, rate_m_s=0.005, max_strain=0.01)
+    assert res.stopped_by == "max_strain" and res.broken_bonds["total"] == 0
+    assert res.peak_stress_pa == pytest.approx(0.01 * KR, rel=0.02)  # still linear
+    with pytest.raises(InputError, match="square lattice cannot be calibrated"):
+        PfcCalibrationOptions(orientation="square")

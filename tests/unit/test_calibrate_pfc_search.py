@@ -26,7 +26,7 @@ def test_next_shear_scale_interpolates_inside_a_bracket():
 def test_orientation_is_an_option_whose_default_keeps_the_old_keys():
     assert "orientation" not in PfcCalibrationOptions().to_dict()
     assert PfcCalibrationOptions(orientation="columns").to_dict()["orientation"] == "columns"
-    with pytest.raises(InputError, match="orientation must be 'rows' or 'columns'"):
+    with pytest.raises(InputError, match="lattice must be 'rows', 'columns' or 'square'"):
         PfcCalibrationOptions(orientation="diagonal")
 
 

@@ -440,14 +440,14 @@ def assemble(labels: np.ndarray, m_per_px: float, options: AssembleOptions | Non
     if shape == "rect":
         width, height = ww, wh
         _check_size(width, height, r, min_disks_across, max_disks, who)
-        full = lattice.hex_rect(width, height, r, orientation=orient)
+        full = lattice.fill_rect(width, height, r, orientation=orient)
         off_x, bottom_y = wx, wy + wh  # model (0, 0) in the image frame
         geometry = {"shape": "rect", "width_m": width, "height_m": height}
     else:
         d = min(ww, wh)
         width = height = d
         _check_size(d, d, r, min_disks_across, max_disks, who)
-        full = lattice.hex_disk(d, r, centre=(0.5 * d, 0.5 * d), orientation=orient)
+        full = lattice.fill_disk(d, r, centre=(0.5 * d, 0.5 * d), orientation=orient)
         off_x, bottom_y = wx + 0.5 * (ww - d), wy + 0.5 * (wh + d)
         geometry = {"shape": "disk", "diameter_m": d, "centre_m": [0.5 * d, 0.5 * d]}
 
@@ -555,7 +555,7 @@ def single_phase(
     r, t, tol = _check_common(radius, thickness, tol, who)
     orient = lattice.check_orientation(orientation, who)
     _check_size(w, h, r, min_disks_across, max_disks, who)
-    full = lattice.hex_rect(w, h, r, orientation=orient)
+    full = lattice.fill_rect(w, h, r, orientation=orient)
     spec = _specimen(full, np.full(len(full), ptype, dtype=np.int64), r, tol, False)
     bottom = top = None
     info: dict[str, Any] = {"plates": bool(plates)}
@@ -594,7 +594,7 @@ def single_phase_disk(
     r, t, tol = _check_common(radius, thickness, tol, who)
     orient = lattice.check_orientation(orientation, who)
     _check_size(d, d, r, min_disks_across, max_disks, who)
-    full = lattice.hex_disk(d, r, centre=(0.5 * d, 0.5 * d), orientation=orient)
+    full = lattice.fill_disk(d, r, centre=(0.5 * d, 0.5 * d), orientation=orient)
     spec = _specimen(full, np.full(len(full), ptype, dtype=np.int64), r, tol, False)
     bottom = top = None
     info: dict[str, Any] = {"plates": bool(plates)}

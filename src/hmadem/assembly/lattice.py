@@ -1,4 +1,4 @@
-"""Hexagonal lattices of touching disks, and the elastic constants of such a lattice.
+"""Regular lattices of touching disks (hexagonal, or square), and their elastic constants.
 
 All lengths are in metres. In the ``"rows"`` orientation (the default) rows run along
 x, row spacing is ``sqrt(3) R`` and odd rows are shifted by ``R``, so every interior
@@ -8,9 +8,17 @@ degrees: columns run along y, column spacing ``sqrt(3) R``, bonds at 90 and +-30
 degrees. The lattice is elastically isotropic, so the orientation changes neither E
 nor nu, but its strength depends on it (docs/hma-strength.md): loaded along y, the
 "rows" lattice fails by tension in its horizontal bonds, the "columns" lattice, whose
-bonds are all compressed, by shear. Everything is vectorised numpy: ~300,000 disks for a
+bonds are all compressed, by shear. The ``"square"`` lattice is the paper's own: one
+disk per pixel of the scan (R = 0.127 mm is half of a 100 dpi pixel, 25 x 50 mm hold
+19,300 of them, "up to 20,000" in Sect. 4.3), rows and columns at 2 R, four bonds per
+disk along x and y. It is the lattice on which Eqs. 11 and 13 hold as they stand: along
+its axes E = kn / t (kn the contact's, Et for two disks of one phase in series) and a
+bond carries sigma 2 R t, so Sn = 2 sigma_t R t breaks at sigma_t. It is anisotropic
+(:func:`square_lattice_moduli`), and loaded along y it has nu = 0: no bond is stretched
+or sheared, so a one-phase square lattice does not fail in uniaxial compression. Everything is vectorised numpy: ~300,000 disks for a
 150 mm disk at R = 0.127 mm take a fraction of a second.
 
+- :func:`fill_rect` and :func:`fill_disk` pick the lattice by ``orientation``.
 - :func:`hex_rect` fills a rectangle ``[x0, x0 + width] x [y0, y0 + height]`` with
   disks lying wholly inside it; the lattice is centred in the rectangle (the slack
   left over by whole rows and columns is split evenly between opposite sides).
@@ -18,7 +26,9 @@ bonds are all compressed, by shear. Everything is vectorised numpy: ~300,000 dis
   with one disk at the centre (the packing is symmetric about both axes through it).
 - :func:`column_caps` is the plate over (or under) a "columns" lattice.
 - :func:`hex_row` is one row of touching disks (the plates and loading strips).
-- :func:`hex_lattice_moduli` gives E and nu of the regular lattice of springs Kn, Ks.
+- :func:`square_rect` and :func:`square_disk` are the square lattice's.
+- :func:`hex_lattice_moduli` gives E and nu of the regular lattice of springs Kn, Ks,
+  :func:`square_lattice_moduli` the square lattice's along its axes.
 """
 
 from __future__ import annotations
@@ -34,16 +44,82 @@ SQRT3 = math.sqrt(3.0)
 #: relative slack when deciding whether a disk fits (floating-point guard)
 _FIT_EPS = 1e-9
 #: the lattice orientations (see the module docstring)
-ORIENTATIONS = ("rows", "columns")
+ORIENTATIONS = ("rows", "columns", "square")
 #: what model.json's meta says of each
-ORIENTATION_TEXT = {"rows": "hexagonal, rows along x", "columns": "hexagonal, columns along y"}
+ORIENTATION_TEXT = {"rows": "hexagonal, rows along x", "columns": "hexagonal, columns along y",
+                    "square": "square, rows along x"}
+#: area of the lattice per disk / R^2
+CELL_AREA = {"rows": 2.0 * SQRT3, "columns": 2.0 * SQRT3, "square": 4.0}
 
 
 def check_orientation(orientation: object, who: str) -> str:
     """``orientation`` if it is one of :data:`ORIENTATIONS`, else InputError."""
     if orientation not in ORIENTATIONS:
-        raise InputError(f"{who}: lattice orientation must be 'rows' or 'columns', got {orientation!r}")
+        raise InputError(f"{who}: lattice must be 'rows', 'columns' or 'square', got {orientation!r}")
     return str(orientation)
+
+
+def _hexagonal(orientation: object, who: str) -> str:
+    if check_orientation(orientation, who) == "square":
+        raise InputError(f"{who}: the hexagonal lattice is 'rows' or 'columns'; the square "
+                         "lattice is square_rect()'s and square_disk()'s (or fill_rect()'s)")
+    return str(orientation)
+
+
+def fill_rect(width: float, height: float, radius: float, *,
+              origin: tuple[float, float] = (0.0, 0.0), orientation: str = "rows") -> np.ndarray:
+    """:func:`square_rect` for ``orientation="square"``, else :func:`hex_rect`."""
+    if check_orientation(orientation, "fill_rect()") == "square":
+        return square_rect(width, height, radius, origin=origin)
+    return hex_rect(width, height, radius, origin=origin, orientation=orientation)
+
+
+def fill_disk(diameter: float, radius: float, *,
+              centre: tuple[float, float] = (0.0, 0.0), orientation: str = "rows") -> np.ndarray:
+    """:func:`square_disk` for ``orientation="square"``, else :func:`hex_disk`."""
+    if check_orientation(orientation, "fill_disk()") == "square":
+        return square_disk(diameter, radius, centre=centre)
+    return hex_disk(diameter, radius, centre=centre, orientation=orientation)
+
+
+def square_rect(width: float, height: float, radius: float, *,
+                origin: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Centres (N, 2), m, of the square lattice (pitch 2 R) of disks of ``radius`` (m)
+    lying wholly inside a ``width`` x ``height`` (m) rectangle whose lower-left corner is
+    ``origin`` (m), centred in it; row by row from the lowest. Raises InputError when
+    not even one disk fits."""
+    who = "square_rect()"
+    w = positive_number(width, f"{who}: width", "m")
+    h = positive_number(height, f"{who}: height", "m")
+    r = positive_number(radius, f"{who}: radius", "m")
+    eps = _FIT_EPS * max(w, h)
+    if 2 * r > min(w, h) + eps:
+        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in {w:g} x {h:g} m")
+    n_cols = int(math.floor((w + eps) / (2 * r)))
+    n_rows = int(math.floor((h + eps) / (2 * r)))
+    x = origin[0] + 0.5 * (w - 2 * r * n_cols) + r + 2 * r * np.arange(n_cols)
+    y = origin[1] + 0.5 * (h - 2 * r * n_rows) + r + 2 * r * np.arange(n_rows)
+    yy, xx = np.meshgrid(y, x, indexing="ij")
+    return np.column_stack([xx.ravel(), yy.ravel()])
+
+
+def square_disk(diameter: float, radius: float, *,
+                centre: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Centres (N, 2), m, of the square lattice (pitch 2 R) of disks of ``radius`` (m)
+    lying wholly inside a circle of ``diameter`` (m) centred at ``centre`` (m), one disk
+    at the centre. Raises InputError when not even one disk fits."""
+    who = "square_disk()"
+    d = positive_number(diameter, f"{who}: diameter", "m")
+    r = positive_number(radius, f"{who}: radius", "m")
+    rho = 0.5 * d - r
+    eps = _FIT_EPS * d
+    if rho < -eps:
+        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in a circle of diameter {d:g} m")
+    k = np.arange(-int(math.floor((max(rho, 0.0) + eps) / (2 * r))),
+                  int(math.floor((max(rho, 0.0) + eps) / (2 * r))) + 1)
+    yy, xx = np.meshgrid(2 * r * k, 2 * r * k, indexing="ij")
+    keep = np.hypot(xx, yy).ravel() <= max(rho, 0.0) + eps
+    return np.column_stack([xx.ravel()[keep] + centre[0], yy.ravel()[keep] + centre[1]])
 
 
 def hex_rect(width: float, height: float, radius: float, *,
@@ -57,7 +133,7 @@ def hex_rect(width: float, height: float, radius: float, *,
     Raises InputError when not even one disk fits.
     """
     who = "hex_rect()"
-    if check_orientation(orientation, who) == "columns":
+    if _hexagonal(orientation, who) == "columns":
         p = hex_rect(height, width, radius)
         return np.column_stack([p[:, 1] + origin[0], p[:, 0] + origin[1]])
     w = positive_number(width, f"{who}: width", "m")
@@ -95,7 +171,7 @@ def hex_disk(diameter: float, radius: float, *,
     degrees about the centre. Raises InputError when not even one disk fits.
     """
     who = "hex_disk()"
-    if check_orientation(orientation, who) == "columns":
+    if _hexagonal(orientation, who) == "columns":
         p = hex_disk(diameter, radius)
         return np.column_stack([p[:, 1] + centre[0], p[:, 0] + centre[1]])
     d = positive_number(diameter, f"{who}: diameter", "m")
@@ -174,6 +250,20 @@ def column_caps(full: np.ndarray, radius: float, x_from: float, x_to: float, *,
 def hex_count_rect(width: float, height: float, radius: float) -> int:
     """Number of disks :func:`hex_rect` would place (without building them)."""
     return int(len(hex_rect(width, height, radius)))
+
+
+def square_lattice_moduli(kn: float, ks: float, thickness: float) -> dict[str, float]:
+    """E and nu along the axes of the square lattice of bonds with normal stiffness
+    ``kn`` and shear stiffness ``ks`` (N/m, per contact), disks of thickness ``t`` (m).
+
+    Stretched along x (or y), only the bonds along x carry load, each over a width of
+    2 R: E = kn / t (Pa) and nu = 0, whatever ks and R. The lattice is anisotropic: at
+    45 degrees to its axes the shear springs carry the load as well and E is lower."""
+    kn = float(kn)
+    t = positive_number(thickness, "square_lattice_moduli(): thickness", "m")
+    if kn <= 0 or float(ks) < 0:
+        raise InputError(f"square_lattice_moduli(): kn must be > 0 and ks >= 0, got {kn!r}, {ks!r}")
+    return {"youngs_modulus_pa": kn / t, "poisson_ratio": 0.0}
 
 
 def estimate_count(area: float, radius: float) -> float:

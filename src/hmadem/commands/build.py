@@ -10,7 +10,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "build",
         help="build a LAMMPS disk model (data file, coefficients, sidecar, figure)",
         description="Turn a section image (segmented here), a synthetic section, or a single "
-        "material into a hexagonal lattice of bonded disks typed aggregate / matrix / "
+        "material into a lattice of bonded disks typed aggregate / matrix / "
         "interface with loading plates, and write MODEL_DIR with model.data, coeffs.in, "
         "model.json and model.png. Lengths on the command line are in mm; the files are SI.",
     )
@@ -60,10 +60,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     mod.add_argument("--bond-model", choices=("bpm", "pfc"), default="bpm",
                      help="bond style: bpm (LAMMPS bpm/rotational) or pfc (hmadem's plugin "
                           "hmadem/pfc, PFC2D's contact and parallel bonds; docs/pfc-bond.md)")
-    mod.add_argument("--lattice", choices=("rows", "columns"), default="rows",
-                     help="the hexagonal lattice's orientation: rows along x (bonds at 0 and "
-                          "+-60 degrees) or columns along y (90 and +-30); same E and nu, not the "
-                          "same strength (docs/hma-strength.md) [rows]")
+    mod.add_argument("--lattice", choices=("rows", "columns", "square"), default="rows",
+                     help="the lattice: hexagonal with rows along x (bonds at 0 and +-60 "
+                          "degrees) or columns along y (90 and +-30), same E and nu, not the "
+                          "same strength; or square (the paper's one disk per pixel, bonds "
+                          "along x and y, nu = 0: Eqs. 11 and 13 hold on it as they stand); "
+                          "docs/hma-strength.md [rows]")
     mod.add_argument("--aggregate", choices=("rigid", "bonded"), default="bonded",
                      help="aggregate particles as rigid bodies (fix rigid; the matrix "
                           "sets the time step; docs/speed.md) or as bonded disks (default bonded)")

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..assembly.lattice import CELL_AREA
 from ..assembly.model import BOND_TYPE_NAMES, PLATE_BOTTOM, PLATE_TOP
 from ..errors import InputError
 from ..lmp import timestep as ts
@@ -131,11 +132,12 @@ def _width_and_pins(orientation: str, p: np.ndarray, spec: np.ndarray,
                     r: float) -> tuple[float, np.ndarray]:
     """common.in's area-equivalent width W (m) and its pinned disks (the specimen disks
     within pin_half R of the vertical centre line in the lowest and highest row)."""
-    rows = orientation == "rows"  # common.in's lattice_pitch and pin_half
-    pitch, pin_half = (math.sqrt(3), 1.01) if rows else (1.0, 1.01 * math.sqrt(3))
+    # common.in's lattice_pitch and pin_half
+    pitch, pin_half = {"rows": (math.sqrt(3), 1.01), "columns": (1.0, 1.01 * math.sqrt(3)),
+                       "square": (2.0, 1.01)}[orientation]
     y0, y1 = p[spec, 1].min(), p[spec, 1].max()
     xc = 0.5 * (p[spec, 0].min() + p[spec, 0].max())
-    width = len(spec) * 2 * math.sqrt(3) * r * r / (y1 - y0 + pitch * r)
+    width = len(spec) * CELL_AREA[orientation] * r * r / (y1 - y0 + pitch * r)
     pins = spec[(np.abs(p[spec, 0] - xc) <= pin_half * r)
                 & ((np.abs(p[spec, 1] - y0) <= 0.5 * r) | (np.abs(p[spec, 1] - y1) <= 0.5 * r))]
     return width, pins

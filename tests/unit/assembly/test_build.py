@@ -260,5 +260,30 @@ def test_columns_lattice_specimens_with_their_plates():
     gap = np.min(np.linalg.norm(top[:, None, :] - disk.positions[disk.types <= INTERFACE][None], axis=2))
     assert gap == pytest.approx(1.0 * MM, rel=1e-9)
     assert single_phase("matrix", 6 * MM, 10 * MM, 0.5 * MM).meta["lattice_orientation"] == "rows"
-    with pytest.raises(InputError, match="orientation"):
+    with pytest.raises(InputError, match="lattice must be"):
         single_phase("matrix", 6 * MM, 10 * MM, 0.5 * MM, orientation="hex")
+
+
+def test_square_lattice_specimens_with_their_plates():
+    """orientation="square": the pixel grid, four bonds per interior disk, a flat plate
+    disk straight over (under) every column, an IDT disk with strips; the meta says so."""
+    labels = np.ones((100, 60), np.uint8)
+    labels[30:70, 20:40] = 2
+    r = 0.25 * MM
+    asm = assemble(labels, 0.1 * MM, radius=r, orientation="square")
+    assert asm.meta["lattice_orientation"] == "square"
+    assert asm.meta["lattice"] == "square, rows along x"
+    spec = asm.positions[asm.types <= INTERFACE]
+    assert len(spec) == 12 * 20
+    deg = np.bincount(asm.bonds.ravel(), minlength=len(asm.positions))
+    assert deg[asm.types <= INTERFACE].max() == 4
+    np.testing.assert_array_equal(np.bincount(asm.bond_types)[1:4] > 0, [True, True, True])
+    for plate, sign in ((PLATE_TOP, 1), (PLATE_BOTTOM, -1)):
+        p = asm.positions[asm.types == plate]
+        end = spec[:, 1].max() if sign > 0 else spec[:, 1].min()
+        np.testing.assert_allclose(p[:, 1], end + sign * 2 * r, atol=1e-12)
+        over = p[(p[:, 0] > 0) & (p[:, 0] < 6 * MM)]
+        np.testing.assert_allclose(np.sort(over[:, 0]), np.unique(np.round(spec[:, 0], 12)), atol=1e-11)
+    disk = single_phase_disk("matrix", 20 * MM, 0.5 * MM, orientation="square")
+    assert disk.meta["lattice_orientation"] == "square" and (disk.types == PLATE_TOP).any()
+

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from hmadem.assembly.lattice import (SQRT3, estimate_count, hex_disk, hex_lattice_moduli,
-                                     hex_rect, hex_row)
+from hmadem.assembly.lattice import (SQRT3, estimate_count, fill_disk, fill_rect, hex_disk,
+                                     hex_lattice_moduli, hex_rect, hex_row, square_disk,
+                                     square_lattice_moduli, square_rect)
 from hmadem.errors import InputError
 
 R = 0.127e-3
@@ -145,8 +146,52 @@ def test_column_caps_load_every_column_along_vertical_normals_only():
         column_caps(full, r, 0, 1e-3, side="left")
 
 
-def test_orientation_must_be_rows_or_columns():
-    with pytest.raises(InputError, match="orientation must be 'rows' or 'columns'"):
+def test_orientation_must_be_a_known_lattice():
+    with pytest.raises(InputError, match="lattice must be 'rows', 'columns' or 'square'"):
         hex_rect(6e-3, 10e-3, 0.5e-3, orientation="diagonal")
-    with pytest.raises(InputError, match="orientation"):
+    with pytest.raises(InputError, match="lattice must be"):
         hex_disk(6e-3, 0.5e-3, orientation=None)
+
+
+def test_square_lattice_is_the_papers_pixel_grid():
+    """One disk per pixel: the paper's 25 x 50 mm at R = 0.127 mm (a 100 dpi pixel is
+    2 R = 0.254 mm) holds 98 x 196 = 19,208 disks, "up to 20,000" (Sect. 4.3); every
+    interior disk touches four neighbours, along x and y, and the lattice is centred."""
+    p = square_rect(25e-3, 50e-3, R)
+    assert len(p) == 98 * 196 == len(fill_rect(25e-3, 50e-3, R, orientation="square"))
+    pairs, deg = _neighbours(p, R)
+    assert deg.max() == 4 and np.count_nonzero(deg == 4) == 96 * 194
+    d = p[pairs[:, 1]] - p[pairs[:, 0]]
+    assert np.all(np.isclose(d[:, 0], 0, atol=1e-12) | np.isclose(d[:, 1], 0, atol=1e-12))
+    assert p[:, 0].min() - R == pytest.approx(25e-3 - (p[:, 0].max() + R), abs=1e-12)
+    assert p[:, 1].min() - R == pytest.approx(50e-3 - (p[:, 1].max() + R), abs=1e-12)
+    q = square_rect(6e-3, 10e-3, 0.5e-3, origin=(1.0, 2.0))
+    assert len(q) == 60 and q[:, 0].min() == pytest.approx(1.0005) and q[:, 1].max() == pytest.approx(2.0095)
+    with pytest.raises(InputError, match="does not fit"):
+        square_rect(0.5e-3, 10e-3, 0.5e-3)
+
+
+def test_square_disk_is_symmetric_with_a_centre_disk():
+    p = square_disk(10e-3, 0.5e-3, centre=(1.0, 1.0))
+    np.testing.assert_allclose(np.sort(np.round(p - 1.0, 12), axis=0),
+                               np.sort(np.round(1.0 - p, 12), axis=0), atol=1e-12)
+    assert np.min(np.hypot(*(p - 1.0).T)) == 0.0
+    assert np.max(np.hypot(*(p - 1.0).T)) <= 4.5e-3 + 1e-12
+    assert len(p) == len(fill_disk(10e-3, 0.5e-3, centre=(1.0, 1.0), orientation="square"))
+    _, deg = _neighbours(p, 0.5e-3)
+    assert deg.max() == 4
+
+
+def test_square_lattice_moduli_along_its_axes():
+    m = square_lattice_moduli(391e6, 130e6, 1.0)
+    assert m == {"youngs_modulus_pa": 391e6, "poisson_ratio": 0.0}
+    assert square_lattice_moduli(391e6, 0.0, 0.5)["youngs_modulus_pa"] == 782e6
+    with pytest.raises(InputError, match="kn must be > 0"):
+        square_lattice_moduli(0.0, 1.0, 1.0)
+
+
+def test_hex_functions_refuse_the_square_lattice():
+    with pytest.raises(InputError, match="square_rect"):
+        hex_rect(6e-3, 10e-3, 0.5e-3, orientation="square")
+    with pytest.raises(InputError, match="square_rect"):
+        hex_disk(6e-3, 0.5e-3, orientation="square")
