@@ -3,7 +3,7 @@
 compressive strength of Table 5 (nothing here is fitted to Tables 4 or 5).
 
     python workflows/pfc_strength.py OUT [--radius-mm 0.5] [--mixtures ac5_neat ...]
-        [--calibrations bundled|DIR] [--compression-rate 0.005] [--lattice rows|columns]
+        [--calibrations bundled|DIR|none] [--compression-rate 0.005] [--lattice rows|columns|square]
 
 1-4. the calibration, by :func:`hmadem.calibrate_pfc.calibrate_pfc` (its docstring has
    the steps: E by the lattice's closed form and the static solve, checked by a DEM
@@ -11,7 +11,8 @@ compressive strength of Table 5 (nothing here is fitted to Tables 4 or 5).
    against sigma_b by the dogbone with an aggregate block), cached in OUT/cache; or,
    with ``--calibrations``, pfc calibrations already made ("bundled":
    src/hmadem/data/calibrations_pfc.json, or a cache folder of ``hmadem calibrate
-   --bond-model pfc``);
+   --bond-model pfc``), or none (``--calibrations none``: Eqs. 9-17 as they stand, which
+   hold on the square lattice, ``--lattice square``, docs/hma-strength.md);
 5. the HMA model (the reproduction's seeded 25 x 50 mm section), built by
    :func:`hmadem.lmp.build.build_model` with those calibrations and compressed to
    failure at a rate that passes its instantaneous quasi-static check (a run that fails
@@ -77,11 +78,13 @@ def main(argv=None) -> int:
     ap.add_argument("out")
     ap.add_argument("--radius-mm", type=float, default=0.5)
     ap.add_argument("--mixtures", nargs="+", default=list(MEASURED_ICS_PA))
-    ap.add_argument("--calibrations", help="pfc calibrations to use ('bundled' or a cache "
-                    "folder) instead of calibrating into OUT/cache")
+    ap.add_argument("--calibrations", help="pfc calibrations to use ('bundled', a cache "
+                    "folder, or 'none' for Eqs. 9-17 as they stand: the square lattice's) "
+                    "instead of calibrating into OUT/cache")
     ap.add_argument("--compression-rate", type=float, default=COMPRESSION_RATE)
-    ap.add_argument("--lattice", choices=("rows", "columns"), default="rows",
-                    help="the lattice orientation of the calibration specimens and the HMA model")
+    ap.add_argument("--lattice", choices=("rows", "columns", "square"), default="rows",
+                    help="the lattice of the calibration specimens and the HMA model (square: "
+                         "give --calibrations none)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -95,14 +98,17 @@ def main(argv=None) -> int:
         calibrate_pfc(args.mixtures, source, library=lib, say=say,
                       options=PfcCalibrationOptions(radius=r, compression_rate_m_s=args.compression_rate,
                                                     orientation=args.lattice))
-    cals = load_calibrations(source, bond_model="pfc", orientation=args.lattice)
+    cals = ({} if source == "none" else
+            load_calibrations(source, bond_model="pfc", orientation=args.lattice))
     runner = PfcRunner(out / "hma", say=say)
     rows = []
     for name in args.mixtures:
-        row = predict(name, lib, runner, source, r, args.compression_rate,
-                      orientation=args.lattice)
+        row = predict(name, lib, runner, None if source == "none" else source, r,
+                      args.compression_rate, orientation=args.lattice)
         mix = lib.mixture(name)
         for role, key in (("matrix", mix.matrix.name), ("interface", mix.interface.name)):
+            if key not in cals:
+                continue
             c = cals[key]
             row[f"{role}_calibration"] = {"scales": list(c.scales), "modulus_error": c.modulus_error,
                                           "strength_error": c.strength_error,

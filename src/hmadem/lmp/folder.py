@@ -308,8 +308,8 @@ class ModelFolder:
 
     @property
     def lattice_orientation(self) -> str:
-        """"rows" or "columns" (:mod:`hmadem.assembly.lattice`; models older than the
-        choice: "rows")."""
+        """"rows", "columns" or "square" (:mod:`hmadem.assembly.lattice`; models older
+        than the choice: "rows")."""
         from ..assembly.lattice import check_orientation
 
         return check_orientation(self.geometry.get("lattice_orientation", "rows"),

@@ -19,7 +19,7 @@ here, when the spec is loaded, with :mod:`hmadem.safety`. The format::
     stiffness_multiplier = 1.0     # scales every micro stiffness (kn, ks, kpn, kps)
     loading_rate_m_s = 0.05        # top-plate speed, m/s (the paper's 0.05), or "auto":
                                    # the protocol's default, adapted to pass its check
-    lattice = "rows"               # or "columns": the lattice turned by 90 degrees
+    lattice = "rows"               # or "columns" (turned by 90 degrees), or "square"
     [base.section]                 # synthetic ...
     source = "synthetic"
     fraction = 0.5                 # aggregate area fraction asked for
