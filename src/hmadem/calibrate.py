@@ -32,10 +32,11 @@ tensile strength is not a target (no direct-tension protocol).
 
 Every run must pass its quasi-static check (:mod:`hmadem.protocols.results`: the largest
 instantaneous plate-force imbalance over the fitted window or up to the peak); a run
-that fails it is recorded as ``rejected`` and never accepted: it is run again at half
-the plate speed (at most MAX_REJECTIONS times per target). The modulus runs use bonds
-that cannot break (every strength x UNBREAKABLE_SCALE, as the quasi-elastic tests do):
-a run in which a bond broke would not measure an elastic modulus.
+that fails it is recorded as ``rejected`` and never accepted: it is run again slower
+(at least at half the plate speed; at most MAX_REJECTIONS times per run). The modulus
+runs use bonds that cannot break (every strength x UNBREAKABLE_SCALE, as the
+quasi-elastic tests do): a run in which a bond broke would not measure an elastic
+modulus.
 
 The calibration specimen should be what the models are: the same R (``radius``) and,
 since a regular lattice's strength depends on its size in disks, about the same disk
@@ -230,35 +231,31 @@ class _Calibrator:
         )
 
     def run(self, protocol: str, k: float, s: float, n: int, ss: float = 1.0):
-        """One test with stiffness scale k, strength scale s (Sn, Ss), shear scale ss;
-        a run failing its quasi-static check is run again at half the speed (at most
-        MAX_REJECTIONS times); returns (result, rejected runs)."""
-        options, rejected = self.options, []
-        for attempt in range(MAX_REJECTIONS + 1):
-            tag = f"{protocol}-{n}" + (f"-r{attempt}" if attempt else "")
-            model_dir, run_dir = self.folder / f"model-{tag}", self.folder / f"run-{tag}"
-            shutil.rmtree(model_dir, ignore_errors=True)
-            shutil.rmtree(run_dir, ignore_errors=True)
-            u = UNBREAKABLE_SCALE if protocol == "modulus" else 1.0
-            self.write(model_dir, scaled(self.micro0, stiffness=k, matrix=(1.0, s * u, ss),
-                                         aggregate=(1.0, s * u, ss)))
-            fn = protocols.modulus if protocol == "modulus" else protocols.uniaxial
-            overrides = dict(options.modulus_settings if protocol == "modulus" else options.strength_settings)
-            if self.slow[protocol] != 1.0:
-                base = overrides.get("rate_m_s") or DEFAULT_RATE_M_S[protocol]
-                overrides["rate_m_s"] = base * self.slow[protocol]
-            if self.progress is not None:
-                overrides.setdefault("progress", self.progress)
-            res = fn(model_dir, run_dir, **overrides)
-            if res.quasi_static is not False or attempt == MAX_REJECTIONS:
-                return res, rejected
-            rejected.append({"rate_m_s": res.rate_m_s, "imbalance_instant_max": res.imbalance_instant_max,
-                             "imbalance_at_peak": res.imbalance_at_peak, "run_dir": res.run_dir})
-            self.say(f"{self.material.name}: {protocol} run rejected (not quasi-static: max "
-                     f"instantaneous imbalance "
-                     f"{100 * (res.imbalance_instant_max or res.imbalance_at_peak or 0):.2f} %); "
-                     "again at half the speed")
-            self.slow[protocol] *= 0.5
+        """One test with stiffness scale k, strength scale s (Sn, Ss), shear scale ss; a
+        run failing its quasi-static check is run again slower (the protocol's own rate
+        adaptation, at most MAX_REJECTIONS times), and the protocol's later runs start
+        at the last speed tried; returns (result, rejected runs)."""
+        options, tag = self.options, f"{protocol}-{n}"
+        model_dir, run_dir = self.folder / f"model-{tag}", self.folder / f"run-{tag}"
+        shutil.rmtree(model_dir, ignore_errors=True)
+        shutil.rmtree(run_dir, ignore_errors=True)
+        u = UNBREAKABLE_SCALE if protocol == "modulus" else 1.0
+        self.write(model_dir, scaled(self.micro0, stiffness=k, matrix=(1.0, s * u, ss),
+                                     aggregate=(1.0, s * u, ss)))
+        fn = protocols.modulus if protocol == "modulus" else protocols.uniaxial
+        overrides = dict(options.modulus_settings if protocol == "modulus" else options.strength_settings)
+        base = overrides.get("rate_m_s") or DEFAULT_RATE_M_S[protocol]
+        overrides.update(rate_m_s=base * self.slow[protocol], rate_attempts=MAX_REJECTIONS + 1)
+        if self.progress is not None:
+            overrides.setdefault("progress", self.progress)
+        res = fn(model_dir, run_dir, **overrides)
+        rejected = [{k: a[k] for k in ("rate_m_s", "imbalance", "quasi_static", "run_dir")}
+                    for a in res.extra["rate_choice"]["attempts"][:-1]]
+        for a in rejected:
+            self.say(f"{self.material.name}: {protocol} run rejected (not quasi-static: "
+                     f"imbalance {100 * (a['imbalance'] or 0):.2f} % at {a['rate_m_s']:g} m/s); "
+                     "run again slower")
+        self.slow[protocol] = res.rate_m_s / base
         return res, rejected
 
     def stiffness(self):
@@ -435,7 +432,7 @@ def _notes(material: Material, nu: float | None, sc: float | None) -> list[str]:
     return notes
 
 
-#: runs again at half the plate speed after a failed quasi-static check, at most
+#: runs again slower (hmadem.protocols.slower_rate) after a failed quasi-static check, at most
 MAX_REJECTIONS = 2
 
 #: below this |d ln sigma_c / d ln scale| a strength lever is taken as ineffective

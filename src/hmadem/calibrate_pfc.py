@@ -134,8 +134,9 @@ def lattice_stiffness_scale(material: Material) -> float:
 class PfcRunner:
     """Writes a pfc model of an assembly into ``out/NN-tag/model``, runs a protocol on
     it into ``out/NN-tag/run`` and keeps a log of every run (``log``). A run that fails
-    its quasi-static check is kept beside (``run-rN`` holds the N-th rerun) and run again
-    slower."""
+    its quasi-static check is run again slower, up to ``max_rejections`` times (the
+    protocol's own rate adaptation, RunSettings.rate_attempts; the rejected runs stay
+    beside, in ``run.rejected-N``)."""
 
     def __init__(self, out: str | os.PathLike, *, max_rejections: int = 2,
                  say: Callable[[str], None] | None = None):
@@ -167,26 +168,21 @@ class PfcRunner:
     def run_model(self, tag: str, model_dir: Path, protocol: str, *,
                   rate_m_s: float | None = None, **kw: Any):
         """Run ``protocol`` on ``model_dir`` into ``model_dir/../run``, again slower
-        while it fails its quasi-static check; returns (TestResult, log record)."""
+        while it fails its quasi-static check (at most ``max_rejections`` times);
+        returns (TestResult, log record)."""
         from . import protocols
 
-        d = Path(model_dir).parent
-        rejected: list[dict[str, Any]] = []
-        for attempt in range(self.max_rejections + 1):
-            run_dir = d / ("run" if attempt == 0 else f"run-r{attempt}")
-            t0 = time.perf_counter()
-            res = getattr(protocols, protocol)(model_dir, run_dir, overwrite=True, progress=False,
-                                               rate_m_s=rate_m_s, **kw)
-            wall = time.perf_counter() - t0
-            fig = res.imbalance_instant_max if res.imbalance_instant_max is not None else res.imbalance_at_peak
-            if res.quasi_static is not False or attempt == self.max_rejections or not fig:
-                break
-            rejected.append({"rate_m_s": res.rate_m_s, "imbalance_instant_max": res.imbalance_instant_max,
-                             "imbalance_at_peak": res.imbalance_at_peak, "wall_s": wall,
-                             "peak_stress_pa": res.peak_stress_pa, "run_dir": str(run_dir)})
-            self.say(f"  {tag}: REJECTED at {res.rate_m_s:g} m/s (max instantaneous imbalance "
-                     f"{100 * fig:.2f} %), again slower")
-            rate_m_s = protocols.slower_rate(res.rate_m_s, fig)
+        t0 = time.perf_counter()
+        res = getattr(protocols, protocol)(model_dir, Path(model_dir).parent / "run", overwrite=True,
+                                           progress=False, rate_m_s=rate_m_s,
+                                           rate_attempts=self.max_rejections + 1, **kw)
+        wall = time.perf_counter() - t0
+        rejected = [{k: a[k] for k in ("rate_m_s", "imbalance", "quasi_static", "peak_stress_pa",
+                                       "run_dir")}
+                    for a in res.extra["rate_choice"]["attempts"][:-1]]
+        for a in rejected:
+            self.say(f"  {tag}: REJECTED at {a['rate_m_s']:g} m/s (imbalance "
+                     f"{100 * (a['imbalance'] or 0):.2f} %), run again slower")
         rec = {"tag": tag, "protocol": protocol, "wall_s": wall, "rate_m_s": res.rate_m_s,
                "peak_stress_pa": res.peak_stress_pa, "modulus_pa": res.modulus_pa,
                "poisson_ratio": res.poisson_ratio, "static_modulus_pa": res.static_modulus_pa,

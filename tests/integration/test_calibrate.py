@@ -1,6 +1,7 @@
 """Single-phase calibration on a tiny specimen: real LAMMPS runs, a few seconds each."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -127,8 +128,11 @@ def test_static_calibration_with_dem_check_and_rejection(tmp_path):
     assert len(static) == 2 and abs(static[-1]["error"]) < 1e-3
     (check,) = dem
     assert check["rejected_runs"], "0.2 m/s must fail the quasi-static check"
-    assert all(rr["rate_m_s"] >= 0.1 for rr in check["rejected_runs"])
-    assert check["rate_m_s"] < 0.2
+    rates = [rr["rate_m_s"] for rr in check["rejected_runs"]] + [check["rate_m_s"]]
+    assert rates[0] == 0.2 and len(rates) <= 3  # MAX_REJECTIONS = 2
+    assert all(b <= 0.5005 * a for a, b in zip(rates, rates[1:]))  # at least halved each time
+    for rr in check["rejected_runs"]:  # kept beside the accepted run
+        assert rr["quasi_static"] is False and Path(rr["run_dir"]).is_dir()
     assert check["elastic"] and check["broken_bonds"]["total"] == 0
     if not check["rejected"]:
         assert abs(check["static_difference_percent"]) < 1.0

@@ -19,6 +19,9 @@ class RunSettings:
     """How a virtual test is run (SI; None = chosen automatically).
 
     rate_m_s: top plate speed, m/s (None: the deck's default, :data:`hmadem.lmp.decks.DECKS`).
+    rate_attempts: runs a test may take when it fails its quasi-static check, each again
+    slower (:func:`hmadem.protocols.slower_rate`; None: 1 for a given rate_m_s, 3 for
+    the deck's default).
     max_strain: plate strain that ends a test. stop_fraction: a test to failure stops
     once a bond has broken and the stress has fallen below this fraction of its peak.
     ramp_strain: plate strain covered by the smooth start (uniaxial, IDT).
@@ -46,6 +49,7 @@ class RunSettings:
     """
 
     rate_m_s: float | None = None
+    rate_attempts: int | None = None
     max_strain: float = 0.05
     stop_fraction: float = 0.7
     ramp_strain: float = 1e-4
@@ -83,7 +87,7 @@ class RunSettings:
                              f"got {self.low_mode_damping!r}")
         if not (isinstance(self.safety, (int, float)) and 0 < self.safety <= 1):
             raise InputError(f"RunSettings(): safety must be in (0, 1], got {self.safety!r}")
-        for name in ("nout", "nevery", "max_chunks"):
+        for name in ("nout", "nevery", "max_chunks", "rate_attempts"):
             v = getattr(self, name)
             if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
                 raise InputError(f"RunSettings(): {name} must be a positive integer, got {v!r}")

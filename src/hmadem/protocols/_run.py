@@ -41,7 +41,8 @@ def run_settings(settings, overrides: Mapping[str, Any]) -> RunSettings:
     return replace(settings, **overrides) if overrides else settings
 
 
-#: the largest number of runs the adaptive default rate makes (see run_and_record)
+#: the largest number of runs the adaptive default rate makes (see run_and_record;
+#: RunSettings.rate_attempts sets another)
 MAX_RATE_ATTEMPTS = 3
 #: a rerun aims at this fraction of the imbalance limit (the imbalance is ~ linear in
 #: the plate speed: the force that accelerates the specimen, and the dashpot forces,
@@ -79,11 +80,13 @@ def run_and_record(deck: DeckSpec, analyse: Callable[..., dict[str, Any]], model
                    adapt_rate: bool = True) -> R.TestResult:
     """Run ``deck`` (the protocol's), analyse it, write results.json.
 
-    The plate speed: a given ``rate_m_s`` is used as it is. Otherwise the run starts at
-    the deck's default (``deck.default_rate_m_s``) and, when ``adapt_rate`` and the run fails
-    its quasi-static check, is run again at the speed that brings the imbalance it was
-    judged on to RATE_TARGET_FRACTION of the limit (the imbalance is about linear in the
-    speed; at least halved, at most MAX_RATE_ATTEMPTS runs). run.json's ``rate_choice``
+    The plate speed: the run starts at ``rate_m_s`` or the deck's default
+    (``deck.default_rate_m_s``) and, when ``adapt_rate`` and the run fails its
+    quasi-static check, is run again at the speed that brings the imbalance it was judged
+    on to RATE_TARGET_FRACTION of the limit (the imbalance is about linear in the speed;
+    at least halved), in ``rate_attempts`` runs at most (default: MAX_RATE_ATTEMPTS from
+    the deck's default, 1 from a given speed, which is then used as it is). Each rejected
+    run is kept beside, in ``RUN_DIR.rejected-N``. run.json's ``rate_choice``
     records every attempt, with the model's wave speed and fundamental period from the
     linear static solve (how often the instantaneous forces were sampled per period).
     """
@@ -96,20 +99,24 @@ def run_and_record(deck: DeckSpec, analyse: Callable[..., dict[str, Any]], model
     if s.low_mode_damping and s.fundamental_period_s is None and (static or {}).get("fundamental_period_s"):
         s = replace(s, fundamental_period_s=float(static["fundamental_period_s"]))
     given = s.rate_m_s is not None
+    # under MPI only rank 0 analyses the run, so the ranks could not agree on a rerun
+    # (the others would leave while rank 0 starts one, and it would hang): run once
+    parallel = mpi_size() > 1
+    attempts = 1 if (resume or not adapt_rate or parallel) else (
+        s.rate_attempts or (1 if given else MAX_RATE_ATTEMPTS))
+    how = "given by the user" if given else "the fixed default"
+    if attempts > 1:
+        how += ", adapted when it fails the check"
+    elif parallel and not given:
+        how += ", not adapted under MPI (give rate_m_s)"
     choice: dict[str, Any] = {
         "fixed_default_m_s": default,
-        "how": "given by the user" if given else "the fixed default, adapted when it fails the check",
+        "how": how,
         "wave_speed_m_s": (static or {}).get("wave_speed_m_s"),
         "fundamental_period_s": (static or {}).get("fundamental_period_s"),
         "attempts": [],
     }
     rate = s.rate_m_s or default
-    # under MPI only rank 0 analyses the run, so the ranks could not agree on a rerun
-    # (the others would leave while rank 0 starts one, and it would hang): run once
-    parallel = mpi_size() > 1
-    if parallel and not given:
-        choice["how"] = "the fixed default, not adapted under MPI (give rate_m_s)"
-    attempts = 1 if (given or resume or not adapt_rate or parallel) else MAX_RATE_ATTEMPTS
     for n in range(attempts):
         result = _run_once(deck, analyse, model_dir, run_dir, replace(s, rate_m_s=rate),
                            resume=resume, overwrite=overwrite or n > 0, coeffs=coeffs,
@@ -133,8 +140,9 @@ def run_and_record(deck: DeckSpec, analyse: Callable[..., dict[str, Any]], model
         rate = slower_rate(rate, fig)
     choice["rate_m_s"] = rate
     if len(choice["attempts"]) > 1:
-        choice["how"] = (f"the fixed default {default:g} m/s failed the "
-                         f"quasi-static check; adapted to {rate:g} m/s in "
+        start = choice["attempts"][0]["rate_m_s"]
+        choice["how"] = (f"{'the given' if given else 'the fixed default'} {start:g} m/s failed "
+                         f"the quasi-static check; adapted to {rate:g} m/s in "
                          f"{len(choice['attempts'])} runs")
     return _finish(protocol, run_dir, result, choice)
 
