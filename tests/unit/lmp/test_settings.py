@@ -1,4 +1,4 @@
-"""RunSettings: the low-mode damping's checks and its deck value (no LAMMPS)."""
+"""RunSettings: the low-mode damping's checks and its deck value, rate_attempts (no LAMMPS)."""
 
 import math
 
@@ -28,3 +28,10 @@ def test_low_mode_damping_without_a_period_is_refused():
         s.mass_damping_per_s()
     with pytest.raises(InputError, match="fundamental_period_s"):
         RunSettings(fundamental_period_s=-1.0)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.0, True, "3"])
+def test_rate_attempts_must_be_a_positive_integer(bad):
+    assert RunSettings(rate_attempts=3).rate_attempts == 3 and RunSettings().rate_attempts is None
+    with pytest.raises(InputError, match="rate_attempts must be a positive integer"):
+        RunSettings(rate_attempts=bad)
