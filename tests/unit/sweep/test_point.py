@@ -70,9 +70,10 @@ def test_a_second_attempt_reuses_the_intact_model(tmp_path, protocol):
     assert [c["resume"] for c in protocol] == [False, False]
 
 
-def test_the_lattice_orientation_reaches_the_model(tmp_path):
-    info = point.point_model(config(lattice="columns"), tmp_path / "m")
+@pytest.mark.parametrize("lattice", ["columns", "square"])
+def test_the_lattice_orientation_reaches_the_model(lattice, tmp_path):
+    info = point.point_model(config(lattice=lattice), tmp_path / "m")
     model = json.loads((tmp_path / "m" / "model.json").read_text())
-    assert model["geometry"]["lattice_orientation"] == "columns" and info["n_disks"] > 100
+    assert model["geometry"]["lattice_orientation"] == lattice and info["n_disks"] > 100
     point.point_model(config(), tmp_path / "r")
     assert json.loads((tmp_path / "r" / "model.json").read_text())["geometry"]["lattice_orientation"] == "rows"
