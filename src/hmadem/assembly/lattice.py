@@ -66,6 +66,30 @@ def _hexagonal(orientation: object, who: str) -> str:
     return str(orientation)
 
 
+def _rect_args(width: float, height: float, radius: float, who: str) -> tuple[float, ...]:
+    """width, height, radius (m) checked, and the fit tolerance; InputError when not
+    even one disk fits."""
+    w = positive_number(width, f"{who}: width", "m")
+    h = positive_number(height, f"{who}: height", "m")
+    r = positive_number(radius, f"{who}: radius", "m")
+    eps = _FIT_EPS * max(w, h)
+    if 2 * r > min(w, h) + eps:
+        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in {w:g} x {h:g} m")
+    return w, h, r, eps
+
+
+def _disk_args(diameter: float, radius: float, who: str) -> tuple[float, ...]:
+    """diameter, radius (m) checked, the radius rho >= 0 the centres may lie within,
+    and the fit tolerance; InputError when not even one disk fits."""
+    d = positive_number(diameter, f"{who}: diameter", "m")
+    r = positive_number(radius, f"{who}: radius", "m")
+    rho = 0.5 * d - r
+    eps = _FIT_EPS * d
+    if rho < -eps:
+        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in a circle of diameter {d:g} m")
+    return d, r, max(rho, 0.0), eps
+
+
 def fill_rect(width: float, height: float, radius: float, *,
               origin: tuple[float, float] = (0.0, 0.0), orientation: str = "rows") -> np.ndarray:
     """:func:`square_rect` for ``orientation="square"``, else :func:`hex_rect`."""
@@ -89,12 +113,7 @@ def square_rect(width: float, height: float, radius: float, *,
     ``origin`` (m), centred in it; row by row from the lowest. Raises InputError when
     not even one disk fits."""
     who = "square_rect()"
-    w = positive_number(width, f"{who}: width", "m")
-    h = positive_number(height, f"{who}: height", "m")
-    r = positive_number(radius, f"{who}: radius", "m")
-    eps = _FIT_EPS * max(w, h)
-    if 2 * r > min(w, h) + eps:
-        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in {w:g} x {h:g} m")
+    w, h, r, eps = _rect_args(width, height, radius, who)
     n_cols = int(math.floor((w + eps) / (2 * r)))
     n_rows = int(math.floor((h + eps) / (2 * r)))
     x = origin[0] + 0.5 * (w - 2 * r * n_cols) + r + 2 * r * np.arange(n_cols)
@@ -109,16 +128,11 @@ def square_disk(diameter: float, radius: float, *,
     lying wholly inside a circle of ``diameter`` (m) centred at ``centre`` (m), one disk
     at the centre. Raises InputError when not even one disk fits."""
     who = "square_disk()"
-    d = positive_number(diameter, f"{who}: diameter", "m")
-    r = positive_number(radius, f"{who}: radius", "m")
-    rho = 0.5 * d - r
-    eps = _FIT_EPS * d
-    if rho < -eps:
-        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in a circle of diameter {d:g} m")
-    k = np.arange(-int(math.floor((max(rho, 0.0) + eps) / (2 * r))),
-                  int(math.floor((max(rho, 0.0) + eps) / (2 * r))) + 1)
+    d, r, rho, eps = _disk_args(diameter, radius, who)
+    k_max = int(math.floor((rho + eps) / (2 * r)))
+    k = np.arange(-k_max, k_max + 1)
     yy, xx = np.meshgrid(2 * r * k, 2 * r * k, indexing="ij")
-    keep = np.hypot(xx, yy).ravel() <= max(rho, 0.0) + eps
+    keep = np.hypot(xx, yy).ravel() <= rho + eps
     return np.column_stack([xx.ravel()[keep] + centre[0], yy.ravel()[keep] + centre[1]])
 
 
@@ -136,12 +150,7 @@ def hex_rect(width: float, height: float, radius: float, *,
     if _hexagonal(orientation, who) == "columns":
         p = hex_rect(height, width, radius)
         return np.column_stack([p[:, 1] + origin[0], p[:, 0] + origin[1]])
-    w = positive_number(width, f"{who}: width", "m")
-    h = positive_number(height, f"{who}: height", "m")
-    r = positive_number(radius, f"{who}: radius", "m")
-    eps = _FIT_EPS * max(w, h)
-    if 2 * r > min(w, h) + eps:
-        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in {w:g} x {h:g} m")
+    w, h, r, eps = _rect_args(width, height, radius, who)
     n_cols = int(math.floor((w - 2 * r + eps) / (2 * r))) + 1
     n_rows = int(math.floor((h - 2 * r + eps) / (SQRT3 * r))) + 1
     slack_x = max(w - 2 * r - 2 * r * (n_cols - 1), 0.0)
@@ -174,13 +183,7 @@ def hex_disk(diameter: float, radius: float, *,
     if _hexagonal(orientation, who) == "columns":
         p = hex_disk(diameter, radius)
         return np.column_stack([p[:, 1] + centre[0], p[:, 0] + centre[1]])
-    d = positive_number(diameter, f"{who}: diameter", "m")
-    r = positive_number(radius, f"{who}: radius", "m")
-    rho = 0.5 * d - r
-    eps = _FIT_EPS * d
-    if rho < -eps:
-        raise InputError(f"{who}: a disk of radius {r:g} m does not fit in a circle of diameter {d:g} m")
-    rho = max(rho, 0.0)
+    d, r, rho, eps = _disk_args(diameter, radius, who)
     j_max = int(math.floor((rho + eps) / (SQRT3 * r)))
     j = np.arange(-j_max, j_max + 1)
     yj = SQRT3 * r * j
