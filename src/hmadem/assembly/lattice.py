@@ -8,15 +8,16 @@ degrees: columns run along y, column spacing ``sqrt(3) R``, bonds at 90 and +-30
 degrees. The lattice is elastically isotropic, so the orientation changes neither E
 nor nu, but its strength depends on it (docs/hma-strength.md): loaded along y, the
 "rows" lattice fails by tension in its horizontal bonds, the "columns" lattice, whose
-bonds are all compressed, by shear. The ``"square"`` lattice is, by its numbers, the paper's: one
-disk per pixel of the scan (R = 0.127 mm is half of a 100 dpi pixel, 25 x 50 mm hold
-19,208 of them, "up to 20,000" in Sect. 4.3), rows and columns at 2 R, four bonds per
-disk along x and y. It is the lattice on which Eqs. 11 and 13 hold as they stand: along
-its axes E = kn / t (kn the contact's, Et for two disks of one phase in series) and a
-bond carries sigma 2 R t, so Sn = 2 sigma_t R t breaks at sigma_t. It is anisotropic
-(:func:`square_lattice_moduli`), and loaded along y it has nu = 0: no bond is stretched
-or sheared, so a one-phase square lattice does not fail in uniaxial compression. Everything is vectorised numpy: ~300,000 disks for a
-150 mm disk at R = 0.127 mm take a fraction of a second.
+bonds are all compressed, by shear. The ``"square"`` lattice is, by its numbers, the
+paper's: one disk per pixel of the scan (R = 0.127 mm is half of a 100 dpi pixel,
+25 x 50 mm hold 19,208 of them, "up to 20,000" in Sect. 4.3), rows and columns at 2 R,
+four bonds per disk along x and y. It is the lattice on which Eqs. 11 and 13 hold as
+they stand: along its axes E = kn / t (kn the contact's, Et for two disks of one phase
+in series) and a bond carries sigma 2 R t, so Sn = 2 sigma_t R t breaks at sigma_t. It
+is anisotropic (:func:`square_lattice_moduli`), and loaded along y it has nu = 0: no
+bond is stretched or sheared, so a one-phase square lattice does not fail in uniaxial
+compression. Everything is vectorised numpy: ~300,000 disks for a 150 mm disk at
+R = 0.127 mm take a fraction of a second.
 
 - :func:`fill_rect` and :func:`fill_disk` pick the lattice by ``orientation``.
 - :func:`hex_rect` fills a rectangle ``[x0, x0 + width] x [y0, y0 + height]`` with

@@ -63,8 +63,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     mod.add_argument("--lattice", choices=("rows", "columns", "square"), default="rows",
                      help="the lattice: hexagonal with rows along x (bonds at 0 and +-60 "
                           "degrees) or columns along y (90 and +-30), same E and nu, not the "
-                          "same strength; or square (the paper's one disk per pixel, bonds "
-                          "along x and y, nu = 0: Eqs. 11 and 13 hold on it as they stand); "
+                          "same strength; or square (one disk per pixel, the paper's by its "
+                          "numbers; bonds along x and y, nu = 0, Eqs. 11 and 13 hold on it as "
+                          "they stand: build it with --calibration none); "
                           "docs/hma-strength.md [rows]")
     mod.add_argument("--aggregate", choices=("rigid", "bonded"), default="bonded",
                      help="aggregate particles as rigid bodies (fix rigid; the matrix "
