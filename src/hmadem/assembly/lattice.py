@@ -49,8 +49,6 @@ ORIENTATIONS = ("rows", "columns", "square")
 #: what model.json's meta says of each
 ORIENTATION_TEXT = {"rows": "hexagonal, rows along x", "columns": "hexagonal, columns along y",
                     "square": "square, rows along x"}
-#: area of the lattice per disk / R^2
-CELL_AREA = {"rows": 2.0 * SQRT3, "columns": 2.0 * SQRT3, "square": 4.0}
 
 
 def check_orientation(orientation: object, who: str) -> str:

@@ -22,11 +22,18 @@ from typing import Any
 
 import numpy as np
 
-from ..assembly.lattice import CELL_AREA
 from ..assembly.model import BOND_TYPE_NAMES, PLATE_BOTTOM, PLATE_TOP
 from ..errors import InputError
 from ..lmp import timestep as ts
 from ..lmp.folder import ModelFolder
+
+
+#: common.in's lattice_cell, lattice_pitch and pin_half by lattice: the area-equivalent
+#: width is N cell R^2 / (y_max - y_min + pitch R), the pinned disks those within
+#: pin_half R of the vertical centre line in the lowest and the highest row
+_DECK_LATTICE = {"rows": (2.0 * math.sqrt(3), math.sqrt(3), 1.01),
+                 "columns": (2.0 * math.sqrt(3), 1.0, 1.01 * math.sqrt(3)),
+                 "square": (4.0, 2.0, 1.01)}
 
 
 def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
@@ -57,7 +64,10 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
     y0, y1 = p[spec, 1].min(), p[spec, 1].max()
     x0, x1 = p[spec, 0].min(), p[spec, 0].max()
     h0 = y1 - y0 + 2 * r
-    width, pins = _width_and_pins(md.lattice_orientation, p, spec, r)
+    cell, pitch, pin_half = _DECK_LATTICE[md.lattice_orientation]
+    width = len(spec) * cell * r * r / (y1 - y0 + pitch * r)
+    pins = spec[(np.abs(p[spec, 0] - 0.5 * (x0 + x1)) <= pin_half * r)
+                & ((np.abs(p[spec, 1] - y0) <= 0.5 * r) | (np.abs(p[spec, 1] - y1) <= 0.5 * r))]
     disp = strain * h0
 
     # prescribed DOFs: every plate DOF (top plate y moved by -disp), pinned disks' x
@@ -126,21 +136,6 @@ def static_plate_test(model_dir: str | os.PathLike, *, strain: float = 150e-6,
         "wave_speed_m_s": wave,
         "fundamental_period_s": (2.0 * h0 / wave) if wave else None,
     }
-
-
-def _width_and_pins(orientation: str, p: np.ndarray, spec: np.ndarray,
-                    r: float) -> tuple[float, np.ndarray]:
-    """common.in's area-equivalent width W (m) and its pinned disks (the specimen disks
-    within pin_half R of the vertical centre line in the lowest and highest row)."""
-    # common.in's lattice_pitch and pin_half
-    pitch, pin_half = {"rows": (math.sqrt(3), 1.01), "columns": (1.0, 1.01 * math.sqrt(3)),
-                       "square": (2.0, 1.01)}[orientation]
-    y0, y1 = p[spec, 1].min(), p[spec, 1].max()
-    xc = 0.5 * (p[spec, 0].min() + p[spec, 0].max())
-    width = len(spec) * CELL_AREA[orientation] * r * r / (y1 - y0 + pitch * r)
-    pins = spec[(np.abs(p[spec, 0] - xc) <= pin_half * r)
-                & ((np.abs(p[spec, 1] - y0) <= 0.5 * r) | (np.abs(p[spec, 1] - y1) <= 0.5 * r))]
-    return width, pins
 
 
 def bond_utilisation(m, springs, u: np.ndarray) -> dict[str, Any]:
