@@ -72,15 +72,14 @@ class StopState:
             self.peak = s
         if natoms < natoms0:
             lost = natoms0 - natoms
-            if self.broken > 0 and s < 0.95 * self.peak:
-                return "atoms_lost_after_peak"
+            spalling = lost <= max(SPALL_LIMIT * natoms0, 2)
             # a failing specimen spalls: a few disks whose bonds broke fly off its free
             # sides near the peak. That is not a blow-up; many lost disks, or lost disks
             # with no bond broken, are, unless the stress is already below its peak (an
             # edge column of the "columns" lattice splitting off as the specimen fails).
-            if self.broken > 0 and lost > max(SPALL_LIMIT * natoms0, 2) and s < self.peak:
+            if self.broken > 0 and (s < 0.95 * self.peak or (not spalling and s < self.peak)):
                 return "atoms_lost_after_peak"
-            if not (self.broken > 0 and lost <= max(SPALL_LIMIT * natoms0, 2)):
+            if not (self.broken > 0 and spalling):
                 raise RunError(
                     f"blow-up at step {row['step']}: {lost} atom(s) left the box before the "
                     "peak (particles flying off: unstable time step or far too fast loading)"
