@@ -249,8 +249,7 @@ class _Calibrator:
         if self.progress is not None:
             overrides.setdefault("progress", self.progress)
         res = fn(model_dir, run_dir, **overrides)
-        rejected = [{k: a[k] for k in ("rate_m_s", "imbalance", "quasi_static", "run_dir")}
-                    for a in res.extra["rate_choice"]["attempts"][:-1]]
+        rejected = protocols.rejected_runs(res)
         for a in rejected:
             self.say(f"{self.material.name}: {protocol} run rejected (not quasi-static: "
                      f"imbalance {100 * (a['imbalance'] or 0):.2f} % at {a['rate_m_s']:g} m/s); "

@@ -177,9 +177,7 @@ class PfcRunner:
                                            progress=False, rate_m_s=rate_m_s,
                                            rate_attempts=self.max_rejections + 1, **kw)
         wall = time.perf_counter() - t0
-        rejected = [{k: a[k] for k in ("rate_m_s", "imbalance", "quasi_static", "peak_stress_pa",
-                                       "run_dir")}
-                    for a in res.extra["rate_choice"]["attempts"][:-1]]
+        rejected = protocols.rejected_runs(res)
         for a in rejected:
             self.say(f"  {tag}: REJECTED at {a['rate_m_s']:g} m/s (imbalance "
                      f"{100 * (a['imbalance'] or 0):.2f} %), run again slower")

@@ -365,8 +365,8 @@ class AssembleOptions:
     (see :func:`resolve_density`). plates: add the loading plates (rect) or strips
     (disk). strip_width: IDT strip width (default 19 mm x D/150 mm). plate_margin: how
     far the plates reach past each side of a rectangle (default 10 % of its width).
-    tol: relative tolerance of the touching test. orientation: the hexagonal
-    lattice's, ``'rows'`` (along x) or ``'columns'`` (along y; see
+    tol: relative tolerance of the touching test. orientation: the lattice,
+    hexagonal ``'rows'`` (along x) or ``'columns'`` (along y), or ``'square'`` (see
     :mod:`hmadem.assembly.lattice`). require_two_phases: refuse a map
     whose disks find no aggregate or no matrix. keep_largest_cluster: drop floating
     islands. min_disks_across, max_disks: the size limits. box_pad: free space around

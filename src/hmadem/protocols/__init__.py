@@ -14,7 +14,7 @@ All of them run LAMMPS through :mod:`hmadem.lmp.driver` with the plain decks of
 lammps_inputs/. SI units throughout. Importing this package loads numpy only.
 """
 
-from ._run import slower_rate
+from ._run import rejected_runs, slower_rate
 from .idt import analyse_idt, idt
 from .modulus import analyse_modulus, modulus
 from .quasi_elastic import QuasiElasticResult, quasi_elastic
@@ -27,5 +27,5 @@ from .uniaxial import analyse_uniaxial, uniaxial
 
 __all__ = ["PROTOCOLS", "Protocol", "QuasiElasticResult", "TestResult", "analyse_idt",
            "analyse_modulus", "analyse_uniaxial", "get_protocol", "idt", "modulus",
-           "quasi_elastic", "quasi_static_metrics", "slower_rate", "static_plate_test", "tension",
+           "quasi_elastic", "quasi_static_metrics", "rejected_runs", "slower_rate", "static_plate_test", "tension",
            "uniaxial"]

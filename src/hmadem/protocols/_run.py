@@ -25,8 +25,8 @@ from ..lmp.settings import RunSettings
 from . import results as R
 from .static import static_plate_test
 
-__all__ = ["MAX_RATE_ATTEMPTS", "RATE_TARGET_FRACTION", "model_geometry", "run_and_record", "slower_rate",
-           "run_settings"]
+__all__ = ["MAX_RATE_ATTEMPTS", "RATE_TARGET_FRACTION", "model_geometry", "rejected_runs",
+           "run_and_record", "slower_rate", "run_settings"]
 
 
 def run_settings(settings, overrides: Mapping[str, Any]) -> RunSettings:
@@ -55,6 +55,13 @@ def slower_rate(rate_m_s: float, imbalance: float) -> float:
     with ``imbalance`` at ``rate_m_s``: the speed that brings the imbalance to
     RATE_TARGET_FRACTION of the limit, at least halved (3 significant digits)."""
     return float(f"{rate_m_s * min(0.5, RATE_TARGET_FRACTION * R.MAX_IMBALANCE / imbalance):.3g}")
+
+
+def rejected_runs(result: R.TestResult) -> list[dict[str, Any]]:
+    """The runs :func:`run_and_record` rejected before ``result`` (its ``rate_choice``
+    attempts but the last): speed, imbalance, quasi_static, basis, modulus, peak stress
+    and the folder each was kept in."""
+    return [dict(a) for a in result.extra["rate_choice"]["attempts"][:-1]]
 
 
 def _static_check(model_dir, coeffs, strain: float) -> dict[str, Any] | None:
