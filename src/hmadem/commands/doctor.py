@@ -7,7 +7,7 @@ import argparse
 from ..errors import EngineError
 from ..lmp.checks import two_disk_bond_check
 from ..lmp.engine import Engine, lmp_executable, preload_mpi
-from ..lmp.plugin import self_check
+from ..lmp.plugin import plugin_record, self_check
 from ._common import emit_json
 
 __all__ = ["register", "run"]
@@ -20,8 +20,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Start LAMMPS through its Python module, list what it has, check every "
         "style hmadem needs and run a two-disk bond check (pull one bonded disk by a "
         "known distance, compare the bond force with Kr*dx); build (once, cached) and load "
-        "hmadem's plugin (bond_style hmadem/pfc) and run its two-disk checks, and print "
-        "its path for the plain decks (-var plugin PATH). Exit code 1 if anything is wrong.",
+        "hmadem's plugin (bond_style hmadem/pfc), verify its sha256 against the cache's "
+        "record, run its two-disk checks, and print its path for the plain decks (-var "
+        "plugin PATH) and its cache key (--json: the key's inputs). Exit code 1 if anything is wrong.",
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
@@ -40,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     except EngineError as exc:
         report["problems"].append(str(exc).splitlines()[0])
     try:
-        report["plugin"] = {"loaded": True, **self_check()}
+        report["plugin"] = {"loaded": True, **self_check(), **plugin_record()}
         pl = report["plugin"]
         if not pl["ok"]:
             report["problems"].append(
@@ -79,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
         if pl.get("loaded"):
             print(f"plugin              {pl['plugin']} (bond_style hmadem/pfc, fix "
                   "hmadem/low_mode; decks: -var plugin PATH)")
+            print(f"plugin build        key {pl['key']}, sha256 {pl['sha256'][:16]}... verified; "
+                  f"LAMMPS {pl['lammps_version']}, CPU features {', '.join(pl['cpu_features']) or 'none'}")
             print(f"plugin checks       forces rel. error {pl['pull_rel_err']:.1e} (contact), "
                   f"{pl['parallel_pull_rel_err']:.1e} (parallel), {pl['low_mode_rel_err']:.1e} "
                   f"(low-mode damping); breaks at Sn: {'yes' if pl['breaks_in_tension'] else 'NO'}")

@@ -5,9 +5,11 @@ lammps_inputs/common.in). Equations, coefficients and deck lines: docs/pfc-bond.
 :func:`ensure_plugin` compiles ``pfc_bond.cpp``, ``pfc_breaks.cpp`` and ``low_mode.cpp`` (with
 ``pfc_bond.h``, shipped as package data) once with the
 mpich wheel's ``mpicxx`` against the headers and ``liblammps.so.0`` of the installed
-LAMMPS wheel and caches the shared object under a key of the LAMMPS version and the
-source hash, in ``$HMADEM_CACHE`` or ``~/.cache/hmadem``. Concurrent first uses are
-safe: each compiles to a private temporary file and renames it into place.
+LAMMPS wheel (rpaths to its folders: no LD_LIBRARY_PATH) and caches the shared object
+in ``$HMADEM_CACHE`` or ``~/.cache/hmadem`` under a key of every build input (compiler,
+flags, CPU features, LAMMPS version, sources), with a sidecar of its sha256 checked
+before every use (:mod:`hmadem.lmp.plugin.cache`). Concurrent first uses are safe: one
+build per key under a lock, into a private temporary file renamed into place.
 
 Interface for the model builder and the decks::
 
@@ -20,20 +22,21 @@ Interface for the model builder and the decks::
 
 from __future__ import annotations
 
-import hashlib
+import contextlib
 import math
 import os
-import shutil
-import subprocess
-import sys
+import sys  # noqa: F401 (tests patch sys.executable through it)
 import tempfile
-from importlib import resources
 from pathlib import Path
 from typing import Mapping
 
 from ...errors import EngineError, InputError
 from ...safety import check_path
 from ..coeffs import EXPECTED_SETTINGS, PFC_BOND_ARGS, PFC_BOND_UNITS
+from .cache import (CPU_CXXFLAGS, CXXFLAGS, HEADERS, SOURCES, PluginCacheError, build_lock,  # noqa: F401
+                    cache_dir, check_folder, compile_flags, compile_into, file_name,
+                    find_compiler, key_inputs, key_of, lammps_dir, lammps_version,
+                    lammps_version_string, verify)
 
 #: LAMMPS style names registered by the plugin
 BOND_STYLE = "hmadem/pfc"
@@ -50,154 +53,74 @@ BREAK_MODES = ("tension", "shear", "bending")
 #: ``bond_style hmadem/pfc`` instead of bpm/rotational (pair granular stays for unbonded pairs)
 REQUIRED_SETTINGS = {k: v for k, v in EXPECTED_SETTINGS.items() if k != "bond_style"}
 
-SOURCES = ("pfc_bond.cpp", "pfc_breaks.cpp", "low_mode.cpp")
-#: headers the sources include (part of the cache key, not compiled alone)
-HEADERS = ("pfc_bond.h",)
-#: compiler flags (part of the cache key). Hidden visibility lets the compiler inline the
-#: style's own methods; only lammpsplugin_init is exported.
-CXXFLAGS = ("-O3", "-std=c++17", "-fPIC", "-shared", "-fvisibility=hidden",
-            "-fno-semantic-interposition", "-DLAMMPS_SMALLBIG")
-#: added when the CPU has AVX2 and FMA (x86-64 Linux): fused multiply-adds cut the bond
-#: loop's instructions by about 15 %. Never -march=native: the flags are part of the cache
-#: key, so a cache shared by different machines holds one build per instruction set.
-CPU_CXXFLAGS = ("-mavx2", "-mfma", "-ffp-contract=fast")
-
-
-def _cpu_flags() -> tuple[str, ...]:
-    import platform
-
-    if platform.machine() not in ("x86_64", "AMD64"):
-        return ()
-    try:
-        text = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        return ()
-    flags = next((ln.split(":", 1)[1].split() for ln in text.splitlines() if ln.startswith("flags")), [])
-    return CPU_CXXFLAGS if {"avx2", "fma"} <= set(flags) else ()
-
-
-def compile_flags() -> tuple[str, ...]:
-    """The compiler flags of this machine's build (part of the cache key)."""
-    return CXXFLAGS + _cpu_flags()
-
-
-def _source_dir() -> Path:
-    return Path(str(resources.files(__name__)))
-
-
-def _source_hash() -> str:
-    h = hashlib.sha256(" ".join(compile_flags()).encode())
-    for name in SOURCES + HEADERS:
-        p = _source_dir() / name
-        if not p.is_file():
-            raise EngineError(f"hmadem plugin source missing: {p} (reinstall hmadem)")
-        h.update(name.encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()[:16]
-
-
-def lammps_dir() -> Path:
-    """Folder of the installed LAMMPS wheel (holds include/lammps and liblammps.so.0)."""
-    from importlib import util
-
-    spec = util.find_spec("lammps")
-    if spec is None or not spec.origin:
-        raise EngineError("cannot build the hmadem plugin: the LAMMPS Python module is not "
-                          "installed (pip install 'lammps[mpi]')")
-    return Path(spec.origin).resolve().parent
-
-
-def lammps_version() -> str:
-    """The installed LAMMPS wheel's version (from its package metadata)."""
-    from importlib import metadata
-
-    try:
-        return metadata.version("lammps")
-    except metadata.PackageNotFoundError as exc:
-        raise EngineError("cannot build the hmadem plugin: the lammps wheel is not "
-                          "installed (pip install 'lammps[mpi]')") from exc
-
-
-def find_compiler() -> Path:
-    """The MPI C++ compiler wrapper: ``$HMADEM_MPICXX``, else the venv's ``mpicxx``
-    (mpich wheel), else one on PATH."""
-    env = os.environ.get("HMADEM_MPICXX")
-    cands = [Path(env)] if env else []
-    cands.append(Path(sys.executable).parent / "mpicxx")
-    which = shutil.which("mpicxx")
-    if which:
-        cands.append(Path(which))
-    for c in cands:
-        if c.is_file() and os.access(c, os.X_OK):
-            return c
-    raise EngineError("cannot build the hmadem plugin: no MPI C++ compiler (mpicxx) found "
-                      f"beside {sys.executable} or on PATH (pip install mpich; set HMADEM_MPICXX)")
-
-
-def cache_dir() -> Path:
-    env = os.environ.get("HMADEM_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "hmadem"
-
-
 def plugin_key() -> str:
-    ver = lammps_version().replace("/", "_").replace(" ", "_")
-    return f"lammps{ver}-{_source_hash()}"
+    """The cache key of this machine's build (:func:`hmadem.lmp.plugin.cache.key_inputs`)."""
+    return key_of(key_inputs())
 
 
 def plugin_path() -> Path:
-    """Where the cached shared object for this LAMMPS and these sources lives."""
-    return cache_dir() / f"hmadem_pfc-{plugin_key()}.so"
+    """Where the cached shared object for this LAMMPS, compiler, flags and sources lives."""
+    return _cache_folder() / file_name(key_inputs())
 
 
-def _compile(dest: Path) -> None:
-    ldir = lammps_dir()
-    inc = ldir / "include" / "lammps"
-    lib = ldir / "liblammps.so.0"
-    for what, p in (("LAMMPS header bond.h", inc / "bond.h"), ("LAMMPS header atom.h", inc / "atom.h")):
-        if not p.is_file():
-            raise EngineError(f"cannot build the hmadem plugin: {what} missing (looked in {inc})")
-    if not lib.is_file():
-        raise EngineError(f"cannot build the hmadem plugin: LAMMPS library missing ({lib})")
-    cxx = find_compiler()
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=dest.name + ".", suffix=".tmp", dir=dest.parent)
-    os.close(fd)
-    cmd = [str(cxx), *compile_flags(), f"-I{inc}", *[str(_source_dir() / s) for s in SOURCES], "-o", tmp, str(lib)]
-    env = dict(os.environ)
-    # the mpich wheel's wrapper needs its own lib folder to find libmpi at link time
+def _cache_folder() -> Path:
+    d = cache_dir().absolute()
     try:
-        res = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        os.unlink(tmp)
-        raise EngineError(f"cannot build the hmadem plugin: {cxx} failed to run: {exc}") from exc
-    if res.returncode != 0:
-        os.unlink(tmp)
-        err = (res.stderr or res.stdout).strip().splitlines()
-        first = next((ln for ln in err if "error" in ln), err[0] if err else "no output")
-        if "No such file" in first or "not found" in first:
-            raise EngineError(f"cannot build the hmadem plugin: {first.strip()}")
-        raise EngineError(f"cannot build the hmadem plugin ({cxx}): {first.strip()}",
-                          log_tail="\n".join(err[-30:]), deck=" ".join(cmd))
-    os.chmod(tmp, 0o755)
-    os.replace(tmp, dest)    # atomic: a concurrent builder's identical file is replaced whole
+        d.mkdir(mode=0o700, parents=True, exist_ok=True)
+    except OSError as exc:
+        raise EngineError(f"cannot create the hmadem plugin cache folder {d}: {exc.strerror} "
+                          "(set HMADEM_CACHE to a folder of your own)") from exc
+    check_folder(d)
+    return d
 
 
 def ensure_plugin(rebuild: bool = False) -> Path:
-    """Path of the compiled plugin, compiling it first if it is not cached.
+    """Path of the compiled plugin, verified (:func:`~hmadem.lmp.plugin.cache.verify`:
+    owner, mode, size and sha256 against its sidecar, CPU features), compiling it first
+    if it is not cached or fails verification (a planted, truncated or symlinked file is
+    rebuilt into place, never loaded).
 
     Raises :class:`~hmadem.errors.EngineError` with one line naming what is missing
-    (compiler, header, library) when it cannot be built.
+    (compiler, header, library) when it cannot be built, or why the cache folder is
+    refused (not yours, world-writable).
     """
-    dest = plugin_path()
-    if rebuild or not dest.is_file():
-        _compile(dest)
+    inputs = key_inputs()
+    d = _cache_folder()
+    dest, key = d / file_name(inputs), key_of(inputs)
+    if not rebuild:
+        with contextlib.suppress(PluginCacheError):
+            return Path(verify(dest, key)["path"])
+    with build_lock(d, dest.name):
+        if not rebuild:  # another process may have built it while this one waited
+            with contextlib.suppress(PluginCacheError):
+                return Path(verify(dest, key)["path"])
+        compile_into(dest, inputs)
+        try:
+            verify(dest, key)
+        except PluginCacheError as exc:
+            raise EngineError(f"hmadem plugin fails verification right after its build: {exc} "
+                              f"(is something else writing to {d}? set HMADEM_CACHE)") from exc
     return dest
+
+
+def plugin_record(path: str | os.PathLike | None = None) -> dict:
+    """The verified record of the plugin (:func:`ensure_plugin`'s when ``path`` is None):
+    path, key, key_inputs, sha256, size, lammps_version, cpu_features, verified."""
+    p = Path(path) if path is not None else ensure_plugin()
+    try:
+        return verify(p.absolute())
+    except PluginCacheError as exc:
+        raise EngineError(f"refusing to load the hmadem plugin: {exc} (run `hmadem doctor` "
+                          "to rebuild it in the cache)") from exc
 
 
 def plugin_load_command(path: str | os.PathLike | None = None) -> str:
     """The LAMMPS command that loads the plugin (``plugin load /abs/path.so``), the path
-    validated for LAMMPS (:func:`hmadem.safety.check_path`)."""
+    validated for LAMMPS (:func:`hmadem.safety.check_path`) and the file verified
+    against its sidecar (:func:`plugin_record`; EngineError, one line, if it fails)."""
     p = Path(path) if path is not None else ensure_plugin()
+    check_path(str(p.absolute()), "hmadem plugin path")
+    plugin_record(p)
     return f"plugin load {check_path(str(p.resolve()), 'hmadem plugin path')}"
 
 
