@@ -16,22 +16,78 @@ import secrets
 import shutil
 from collections.abc import Mapping
 from pathlib import Path, PurePath
-from typing import Any, Iterator
+from typing import Any, Iterable, Iterator
 
 from .errors import InputError
 
-__all__ = ["atomic_dir", "atomic_file", "file_sha256", "finite_or_none", "plain",
+__all__ = ["atomic_dir", "atomic_file", "check_output_dir", "file_sha256", "finite_or_none", "plain",
            "write_json"]
 
 
 @contextlib.contextmanager
-def atomic_dir(final: str | os.PathLike, *, overwrite: bool = False) -> Iterator[Path]:
+def atomic_dir(final: str | os.PathLike, *, overwrite: bool = False,
+               owned: Iterable[str] | None = None,
+               inputs: Iterable[str | os.PathLike] = ()) -> Iterator[Path]:
     """Yield a temporary folder beside ``final``; rename it to ``final`` on success.
 
     On any exception the temporary folder is removed and ``final`` is untouched.
-    With ``overwrite`` an existing ``final`` is replaced only after success.
+    ``final`` must not be a symbolic link (nothing is written or replaced through one).
+    An existing ``final`` is an error unless ``overwrite``; then it is replaced only
+    after success, and only if it holds nothing but regular files of the names this
+    output writes (``owned``, and whatever the new folder holds): a folder with other
+    files, subfolders or links is refused, naming them, and so is one holding one of
+    ``inputs`` (the files the output is made from). A second writer that finished
+    first is never replaced without ``overwrite``.
     """
     given = final
+    final = check_output_dir(final, overwrite=overwrite, owned=owned, inputs=inputs)
+    owned = set(owned or ())
+    made = _make_parents(final)
+    try:
+        tmp = _temp_dir(final.parent, f".{final.name}.")
+    except BaseException:
+        _remove_empty(made)
+        raise
+    try:
+        yield tmp
+        if final.exists() or os.path.islink(final):
+            if os.path.islink(final) or not final.is_dir():
+                raise InputError(f"output folder {given} was replaced by a link or a file "
+                                 "while the output was made; nothing written")
+            if not overwrite:
+                raise InputError(f"output folder {final} was written by another command while "
+                                 "this one ran; choose another or pass overwrite")
+            _check_replaceable(final, given, owned | {f.name for f in tmp.iterdir()})
+            old = _temp_dir(final.parent, f".{final.name}.old.")
+            os.rmdir(old)
+            final.rename(old)
+            try:
+                tmp.rename(final)
+            except BaseException:
+                old.rename(final)  # put the earlier folder back
+                raise
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            try:
+                tmp.rename(final)
+            except OSError as exc:  # another writer made it meanwhile (ENOTEMPTY/EEXIST)
+                raise InputError(f"output folder {final} was written by another command while "
+                                 f"this one ran ({exc.strerror}); choose another") from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        _remove_empty(made)
+        raise
+
+
+def check_output_dir(final: str | os.PathLike, *, overwrite: bool = False,
+                     owned: Iterable[str] | None = None,
+                     inputs: Iterable[str | os.PathLike | None] = ()) -> Path:
+    """The checks of :func:`atomic_dir` before anything is made (call it early, before
+    long work, to refuse a bad output folder at once); returns ``final`` resolved."""
+    given = final
+    if Path(final).is_symlink():  # Path drops a trailing slash, which lstat would follow
+        raise InputError(f"output folder {given} is a symbolic link; name the folder itself "
+                         "(hmadem does not write or replace through links)")
     final = Path(final).resolve()
     cwd = Path.cwd().resolve()
     if final == cwd or final in cwd.parents or final == Path(final.anchor):
@@ -43,30 +99,28 @@ def atomic_dir(final: str | os.PathLike, *, overwrite: bool = False) -> Iterator
         raise InputError(f"output folder {given} is a file; choose another name")
     if final.exists() and not overwrite:
         raise InputError(f"output folder {final} exists; choose another or pass overwrite")
-    made = _make_parents(final)
-    try:
-        tmp = _temp_dir(final.parent, f".{final.name}.")
-    except BaseException:
-        _remove_empty(made)
-        raise
-    try:
-        yield tmp
-        if final.exists():
-            old = _temp_dir(final.parent, f".{final.name}.old.")
-            os.rmdir(old)
-            final.rename(old)
-            try:
-                tmp.rename(final)
-            except BaseException:
-                old.rename(final)  # put the earlier folder back
-                raise
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            tmp.rename(final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        _remove_empty(made)
-        raise
+    inside = [Path(f) for f in inputs if f is not None
+              and (final == Path(f).resolve() or final in Path(f).resolve().parents)]
+    if inside:
+        raise InputError(f"output folder {given} holds the input {inside[0]}; replacing the "
+                         "folder would delete it: write the output elsewhere")
+    if final.exists() and owned:
+        _check_replaceable(final, given, set(owned))
+    return final
+
+
+def _check_replaceable(final: Path, given: Any, owned: set[str]) -> None:
+    """Refuse to replace ``final`` when it holds anything but regular files named in
+    ``owned`` (another program's files, subfolders, links)."""
+    foreign = sorted(f.name + ("/" if f.is_dir() and not f.is_symlink() else "")
+                     + (" (a link)" if f.is_symlink() else "")
+                     for f in final.iterdir() if f.name not in owned or f.is_symlink()
+                     or not f.is_file())
+    if foreign:
+        shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
+        raise InputError(f"output folder {given} holds {shown}, which this command does not "
+                         "write; overwrite replaces only its own output: move them or "
+                         "choose another folder")
 
 
 def _make_parents(final: Path) -> list[Path]:

@@ -25,3 +25,16 @@ def model_copy(tiny_model, tmp_path) -> Path:
     dst = tmp_path / "model"
     shutil.copytree(tiny_model, dst)
     return dst
+
+
+@pytest.fixture(scope="session")
+def full_run(tiny_model, tmp_path_factory) -> Path:
+    """A finished short uniaxial run of the tiny model (6 chunks, restarts every 2;
+    real LAMMPS, about a second). Read it, or copy it to tamper with."""
+    from hmadem.lmp.driver import run_protocol
+
+    from probes import fast
+
+    run = tmp_path_factory.mktemp("full") / "run"
+    run_protocol("uniaxial", tiny_model, run, fast())
+    return run

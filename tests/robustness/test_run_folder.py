@@ -39,13 +39,6 @@ def cut_run(tiny_model, tmp_path):
     return run
 
 
-@pytest.fixture(scope="module")
-def full_run(tiny_model, tmp_path_factory):
-    run = tmp_path_factory.mktemp("full") / "run"
-    run_protocol("uniaxial", tiny_model, run, fast())
-    return run
-
-
 def _rj(run):
     return json.loads((run / "run.json").read_text())
 

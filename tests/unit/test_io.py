@@ -32,7 +32,10 @@ def test_atomic_dir_refuses_existing_unless_overwrite(tmp_path):
     with pytest.raises(ValueError, match="exists"):
         with atomic_dir(tmp_path / "out"):
             pass
-    with atomic_dir(tmp_path / "out", overwrite=True) as tmp:
+    with pytest.raises(ValueError, match="old, which this command does not write"):
+        with atomic_dir(tmp_path / "out", overwrite=True) as tmp:
+            (tmp / "new").write_text("2")  # "old" is not this output's
+    with atomic_dir(tmp_path / "out", overwrite=True, owned=("old",)) as tmp:
         (tmp / "new").write_text("2")
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["new"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
@@ -64,7 +67,7 @@ def test_atomic_output_takes_the_umask_without_setting_it(tmp_path, monkeypatch)
         with atomic_dir(tmp_path / "d") as tmp:
             (tmp / "x").write_text("1")
         write_json(tmp_path / "d" / "r.json", {"a": 1})
-        with atomic_dir(tmp_path / "d", overwrite=True):
+        with atomic_dir(tmp_path / "d", overwrite=True, owned=("x", "r.json")):
             pass
     finally:
         real(old)

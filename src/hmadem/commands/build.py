@@ -93,8 +93,13 @@ def run(args: argparse.Namespace) -> int:
     from ..safety import check_path
     from ..units import MM
 
+    from ..io import check_output_dir
+    from ..lmp.folder import OWN_FILES
+
     t0 = time.perf_counter()
     check_path(args.output, "model folder (-o)")
+    check_output_dir(args.output, overwrite=args.overwrite, owned=OWN_FILES,
+                     inputs=[args.image] if args.image else [])
     lib = load_library(*args.materials)
     mixture = lib.mixture(args.mixture)
     if args.thickness_m is None or not args.thickness_m > 0:
@@ -194,10 +199,12 @@ def _from_synthetic(args, shape: str):
     if shape == "disk":
         if args.width_mm is not None or args.height_mm is not None:
             raise InputError("build: a synthetic disk takes --diameter-mm, not --width-mm/--height-mm")
-        params = SynthParams(diameter_mm=args.diameter_mm or 150.0, target_fraction=args.fraction,
+        params = SynthParams(diameter_mm=150.0 if args.diameter_mm is None else args.diameter_mm,
+                             target_fraction=args.fraction,
                              seed=args.seed, px_per_mm=args.px_per_mm)
     else:
-        params = SynthParams(width_mm=args.width_mm or 25.0, height_mm=args.height_mm or 50.0,
+        params = SynthParams(width_mm=25.0 if args.width_mm is None else args.width_mm,
+                             height_mm=50.0 if args.height_mm is None else args.height_mm,
                              target_fraction=args.fraction, seed=args.seed,
                              px_per_mm=args.px_per_mm)
     return Section.synthetic(params)

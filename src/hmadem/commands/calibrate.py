@@ -76,7 +76,7 @@ def _calibrate(args: argparse.Namespace, lib, say) -> dict:
         raise InputError("calibrate: --lattice and --low-mode-damping are for --bond-model pfc "
                          "(the bpm calibrations are made undamped on the rows lattice)")
     opts = CalibrationOptions(n_particles=args.particles, radius=args.radius_mm * MM,
-                              max_iterations=args.max_iterations or 5,
+                              max_iterations=5 if args.max_iterations is None else args.max_iterations,
                               calibrate_strength=not args.modulus_only, match=args.match,
                               modulus_method=args.modulus_method)
     return {name: calibrate(name, args.cache, library=lib, options=opts, log=say, progress=False)

@@ -10,7 +10,7 @@ from ..image.gradation import TABLE1_HMA, Gradation
 from ..image.io import Scale, crop_window, file_sha256, read_section, write_png
 from ..image.measure import measure
 from ..image.segment import SegmentParams, phase_map_from_mask, segment
-from ..io import atomic_dir, write_json
+from ..io import atomic_dir, check_output_dir, write_json
 from ..units import MM
 from ._common import emit_json
 
@@ -106,6 +106,10 @@ def run(args: argparse.Namespace) -> int:
     if (args.aggregate_value is not None or args.outside_value is not None) and not args.mask:
         raise InputError("--aggregate-value/--outside-value need --mask")
     image_path = Path(args.image)
+    own = ("phase_map.png", "labels.png", "measurements.json", "aggregates.csv",
+           "size_distribution.csv", "overlay.png")
+    inputs = [image_path, args.gradation]
+    check_output_dir(args.out, overwrite=args.overwrite, owned=own, inputs=inputs)
     if args.max_megapixels is not None and not args.max_megapixels > 0:
         raise InputError(f"--max-megapixels must be > 0, got {args.max_megapixels!r}")
     image = read_section(image_path, max_pixels=None if args.max_megapixels is None
@@ -149,9 +153,8 @@ def run(args: argparse.Namespace) -> int:
         "gradation": gradation.to_dict(),
         "measurements": summary,
     }
-    files = ["phase_map.png", "labels.png", "measurements.json", "aggregates.csv",
-             "size_distribution.csv", "overlay.png"]
-    with atomic_dir(args.out, overwrite=args.overwrite) as tmp:
+    files = list(own)
+    with atomic_dir(args.out, overwrite=args.overwrite, owned=own, inputs=inputs) as tmp:
         write_png(tmp / "phase_map.png", phase_map_rgb(phase_map))
         write_png(tmp / "labels.png", phase_map.labels)
         write_json(tmp / "measurements.json", record)

@@ -8,7 +8,7 @@ from ..errors import InputError
 from ..image.gradation import TABLE1_HMA, Gradation
 from ..image.io import write_png
 from ..image.synth import SynthParams, make_scan_like, render_kind, synthesize
-from ..io import atomic_dir, write_json
+from ..io import atomic_dir, check_output_dir, write_json
 from ._common import emit_json
 
 __all__ = ["register", "run"]
@@ -54,7 +54,11 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+_OWN = ("section.png", "labels.png", "truth.json", "scan.png")
+
+
 def run(args: argparse.Namespace) -> int:
+    check_output_dir(args.out, overwrite=args.overwrite, owned=_OWN, inputs=[args.gradation])
     gradation = Gradation.from_table(args.gradation) if args.gradation else TABLE1_HMA
     params = SynthParams(
         width_mm=args.width_mm, height_mm=args.height_mm, diameter_mm=args.diameter_mm,
@@ -71,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         scan = make_scan_like(section, seed=args.seed, background=args.background)
     truth = section.to_dict(polygons=True)
     files = ["section.png", "labels.png", "truth.json"] + (["scan.png"] if scan is not None else [])
-    with atomic_dir(args.out, overwrite=args.overwrite) as tmp:
+    with atomic_dir(args.out, overwrite=args.overwrite, owned=_OWN, inputs=[args.gradation]) as tmp:
         write_png(tmp / "section.png", section.image)
         write_png(tmp / "labels.png", section.labels)
         if scan is not None:

@@ -24,6 +24,7 @@ applications (above). Lengths are SI (m) throughout.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, Mapping
@@ -124,6 +125,10 @@ class SinglePhase:
             raise InputError(f"SinglePhase(): phase must be 'aggregate' or 'matrix', got {self.phase!r}")
         if (self.width_m is None) != (self.height_m is None):
             raise InputError("SinglePhase(): give both width_m and height_m (or neither, for count)")
+        for name in ("width_m", "height_m", "diameter_m"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"SinglePhase(): {name} must be a positive length in m, got {v!r}")
 
 
 # ----------------------------------------------------------------------------- options
@@ -227,7 +232,8 @@ def build_assembly(source: Section | SinglePhase, options: AssembleOptions) -> A
               "orientation": o.orientation, "min_disks_across": o.min_disks_across,
               "max_disks": o.max_disks, "box_pad": o.box_pad}
     if o.shape == "disk":
-        return single_phase_disk(source.phase, source.diameter_m or IDT_DEFAULT_DIAMETER_M,
+        d = IDT_DEFAULT_DIAMETER_M if source.diameter_m is None else source.diameter_m
+        return single_phase_disk(source.phase, d,
                                  o.radius, strip_width=o.strip_width, **common)
     common["plate_margin"] = o.plate_margin
     if source.width_m is not None:
@@ -270,6 +276,8 @@ def build_model(path: str | os.PathLike, source: Section | SinglePhase, mixture:
     if scales:
         prov["calibration"] = {role: list(f) for role, f in scales.items()}
     prov["build_options"] = options.to_dict()
+    image = (source.provenance.get("input") or {}).get("path") if isinstance(source, Section) else None
     return ModelFolder.write(path, asm, micro, prov, mixture=mixture,
                              coeff_options=options.coefficients, figure=options.figure,
-                             overwrite=options.overwrite, aggregate=options.aggregate)
+                             overwrite=options.overwrite, aggregate=options.aggregate,
+                             inputs=(image,) if image else ())

@@ -49,7 +49,7 @@ from .datafile import ModelArrays, read_data_file, write_data
 from .springs import Springs, parse_coefficients, read_coefficients
 
 __all__ = ["CHECKED_COEFF_FILE", "COEFF_FILE", "DATA_FILE", "FIGURE_FILE", "MODEL_FILES",
-           "ModelFolder", "SIDECAR_FILE", "SIDECAR_VERSION", "model_sidecar",
+           "ModelFolder", "OWN_FILES", "SIDECAR_FILE", "SIDECAR_VERSION", "model_sidecar",
            "read_json_object", "read_sidecar", "sidecar_calibration", "write_model"]
 
 DATA_FILE = "model.data"
@@ -60,6 +60,8 @@ FIGURE_FILE = "model.png"
 CHECKED_COEFF_FILE = "coeffs.checked.in"
 #: the files whose hashes say whether a model folder is the one built
 MODEL_FILES = (DATA_FILE, COEFF_FILE, SIDECAR_FILE)
+#: every file a model folder's writer makes (what overwrite may replace)
+OWN_FILES = (*MODEL_FILES, FIGURE_FILE)
 SIDECAR_VERSION = 1
 
 #: model.json "geometry" entries copied from the assembly's meta
@@ -173,13 +175,16 @@ def write_model(
     figure: bool = True,
     overwrite: bool = False,
     aggregate: str = "bonded",
+    inputs: tuple[str | os.PathLike, ...] = (),
 ) -> dict[str, Any]:
     """Write the model folder ``directory`` (see the module docstring); returns the
     sidecar dict as written. ``micro`` is the :class:`~hmadem.micro.MixtureMicro` for
     the assembly's R and t; ``mixture`` (optional) adds the macro properties to the
     sidecar; ``coeff_options`` is a :class:`~hmadem.lmp.coeffs.CoeffOptions`. The
     folder is built beside ``directory`` and renamed into place only when every file
-    is written; an existing folder is an error unless ``overwrite``. ``aggregate``:
+    is written; an existing folder is an error unless ``overwrite``, and even then one
+    holding anything but the model files (:data:`OWN_FILES`) or one of ``inputs`` (the
+    section image the model is made from) is refused. ``aggregate``:
     "bonded" (aggregate disks bonded like the rest) or "rigid" (each aggregate particle
     one rigid body, its internal bonds dropped: :mod:`hmadem.assembly.rigid`)."""
     check_mode(aggregate, "write_model()")
@@ -188,7 +193,7 @@ def write_model(
     bodies = None
     if aggregate == "rigid":
         assembly, bodies = rigid_assembly(assembly)
-    with atomic_dir(final, overwrite=overwrite) as tmp:
+    with atomic_dir(final, overwrite=overwrite, owned=OWN_FILES, inputs=inputs) as tmp:
         summary = write_data(assembly, tmp / DATA_FILE,
                              title=f"hmadem model {micro.name}", bodies=bodies)
         coeff = write_coefficients(tmp / COEFF_FILE, micro, radius=r, thickness=assembly.thickness,

@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import stat
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -33,7 +34,7 @@ from .folder import CHECKED_COEFF_FILE, read_json_object
 __all__ = [
     "GEOMETRY_FILES", "INSTANT_COLUMNS", "LOCK_FILE", "PARTIAL_RESTART", "PFC_BROKEN_COLUMNS",
     "RESULTS", "RUN_FILES", "RUN_RECORD", "RunFolderLock", "SERIES_COLUMNS",
-    "check_geometry_file", "clear_run_files", "latest_restart", "prune_restarts",
+    "check_geometry_file", "check_no_links", "clear_run_files", "latest_restart", "prune_restarts",
     "publish_restart", "read_instant", "read_json_object", "read_results", "read_run_record",
     "read_series_table", "read_timeseries", "recalled_work", "remember_work", "restarts",
     "truncate_after", "update_record", "write_results", "write_run_record",
@@ -384,6 +385,22 @@ def clear_run_files(run_dir: Path) -> None:
             f.unlink()
 
 
+def check_no_links(run_dir: Path) -> None:
+    """Refuse a run folder in which a file the run writes or appends to (run.json, the
+    tables, log.lammps, the lock, the restarts) is a symbolic link: LAMMPS and the
+    lock would write through it, outside the folder (or create a file where a dangling
+    link points)."""
+    own = set(RUN_FILES) | {INSTANT_TXT, LOCK_FILE}
+    links = sorted(f.name for f in Path(run_dir).iterdir() if f.is_symlink() and (
+        f.name in own or _RESTART.fullmatch(f.name)
+        or f.name.startswith((PARTIAL_RESTART, ".corrupt-restart."))))
+    if links:
+        raise InputError(f"run folder {run_dir}: {', '.join(links)} "
+                         f"{'is a symbolic link' if len(links) == 1 else 'are symbolic links'}; "
+                         "a run writes these files itself and does not write through links: "
+                         "remove the link(s) or use another folder")
+
+
 def is_empty(run_dir: Path) -> bool:
     """True when ``run_dir`` holds nothing but the run lock."""
     return all(f.name == LOCK_FILE for f in run_dir.iterdir())
@@ -392,13 +409,24 @@ def is_empty(run_dir: Path) -> bool:
 class RunFolderLock:
     """An exclusive lock on a run folder (``flock`` of ``.hmadem-run.lock``), held
     while a run writes there; a second run on the same folder is refused. The kernel
-    drops it when the process ends, however it ends."""
+    drops it when the process ends, however it ends. The lock file is never opened
+    through a symbolic link, and a run folder whose run files are links is refused
+    (:func:`check_no_links`) once the lock is held."""
 
     def __init__(self, run_dir: Path):
         import fcntl
 
         self.path = run_dir / LOCK_FILE
-        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        except OSError as exc:
+            if self.path.is_symlink():
+                check_no_links(run_dir)  # names every link, the lock among them
+            raise InputError(f"run folder {run_dir}: cannot open the lock {LOCK_FILE}: "
+                             f"{exc.strerror or exc}") from None
+        if not stat.S_ISREG(os.fstat(self.fd).st_mode):
+            os.close(self.fd)
+            raise InputError(f"run folder {run_dir}: {LOCK_FILE} is not a regular file; remove it")
         try:
             fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -410,6 +438,11 @@ class RunFolderLock:
             raise InputError(f"run folder {run_dir} is in use by another hmadem run"
                              f"{f' (pid {holder})' if holder else ''}; wait for it to end or "
                              "use another folder") from None
+        try:
+            check_no_links(run_dir)
+        except BaseException:
+            self.release()
+            raise
         try:  # the holder's pid, for the message above (a full disk may refuse it)
             os.ftruncate(self.fd, 0)
             os.pwrite(self.fd, f"{os.getpid()}\n".encode(), 0)
