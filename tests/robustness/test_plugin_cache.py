@@ -321,3 +321,19 @@ def test_concurrent_first_uses_build_once(cache_dir, tmp_path, good, monkeypatch
         paths = pool.map(_race, [(str(cache_dir), str(log))] * 4)
     assert len(set(paths)) == 1 and log.read_text().count("compile") == 1
     assert cache.verify(Path(paths[0]))["verified"]
+
+
+def test_doctor_with_a_planted_library_in_a_world_writable_cache(cache_dir, marker_lib):
+    """The issue's route: `hmadem doctor` on such a cache loads nothing, says why in one
+    line and exits 1."""
+    import sys
+
+    lib, marker = marker_lib
+    shutil.copyfile(lib, cache_dir / pfc.file_name(pfc.key_inputs()))
+    os.chmod(cache_dir, 0o777)
+    res = subprocess.run([str(Path(sys.executable).parent / "hmadem"), "doctor", "--json"],
+                         capture_output=True, text=True, env=dict(os.environ), timeout=600)
+    rep = json.loads(res.stdout)
+    assert res.returncode == 1 and rep["plugin"]["loaded"] is False
+    assert "world-writable: chmod o-w" in rep["plugin"]["error"] and str(cache_dir) in rep["plugin"]["error"]
+    assert not marker.exists()
