@@ -7,6 +7,7 @@ import json
 import sys
 from typing import Any
 
+from ..errors import InputError
 from ..io import finite_or_none
 from ..post.run import open_run, read_lab_curve, read_measured
 from ..post.summary import summarize_run
@@ -54,6 +55,15 @@ def open_runs(args: argparse.Namespace) -> list:
 
 def summaries(args: argparse.Namespace, runs: list, *, frames: bool = True) -> list[dict[str, Any]]:
     measured = read_measured(args.measured) if args.measured else {}
+    unmatched = sorted(set(measured) - {r.name for r in runs})
+    if measured and len(unmatched) == len(measured):
+        raise InputError(f"--measured {args.measured}: none of its run names "
+                         f"({', '.join(unmatched[:5])}) is a run given "
+                         f"({', '.join(r.name for r in runs[:5])}); the names are the run folders'")
+    if unmatched:
+        print(f"hmadem: warning: --measured {args.measured}: no run given for "
+              f"{', '.join(unmatched[:5])}{' ...' if len(unmatched) > 5 else ''}; those rows "
+              "are not used", file=sys.stderr)
     out = []
     for r in runs:
         s = summarize_run(r, secant_at=args.secant_microstrain * MICROSTRAIN,

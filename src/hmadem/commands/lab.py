@@ -19,6 +19,7 @@ from typing import Any
 from .. import lab
 from ..errors import InputError
 from ..lab import KIM_150MM, idt_coefficients
+from ..lab.checks import plausibility_warnings
 from ..units import KPA, MM, MPA, UM
 from ._common import emit_json
 
@@ -151,6 +152,8 @@ def _cmd_idt(args: argparse.Namespace) -> int:
             p_n, coeffs.strip_width_m, thickness, dv, dh, coeffs, signs="magnitude"
         )
         nu = lab.idt_poisson_ratio(dv, dh, coeffs, signs="magnitude")
+        _warn(plausibility_warnings(modulus_pa=e, thickness_m=thickness, dv_amplitude_m=dv,
+                                    dh_amplitude_m=dh))
         out = {
             "equation": "1",
             "modulus_pa": e,
@@ -175,6 +178,7 @@ def _cmd_idt(args: argparse.Namespace) -> int:
         args.record, thickness_m=thickness, coeffs=coeffs, frequency_hz=args.frequency_hz,
         n_cycles=args.cycles, method=args.method,
     )
+    _warn(res.warnings)
     if args.json:
         emit_json(res.to_dict())
         return 0
@@ -189,6 +193,13 @@ def _cmd_idt(args: argparse.Namespace) -> int:
     _print_geometry(coeffs)
     _strain_note(res.horizontal_microstrain)
     return 0
+
+
+def _warn(warnings) -> None:
+    import sys
+
+    for w in warnings:
+        print(f"hmadem lab: warning: {w}", file=sys.stderr)
 
 
 def _print_geometry(coeffs) -> None:
@@ -215,6 +226,7 @@ def _cmd_strength(args: argparse.Namespace) -> int:
         res = lab.reduce_strength(kind, p_n, **geom)
     else:
         res = lab.reduce_strength_record(args.record, kind, **geom)
+    _warn(res.warnings)
     if args.json:
         emit_json(res.to_dict())
         return 0

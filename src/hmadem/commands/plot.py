@@ -52,7 +52,8 @@ def register(subparsers: Any) -> None:
                    help="strain axis of curve (default %%)")
     p.add_argument("--quantity", choices=("modulus", "strength"), default="modulus",
                    help="measured-vs-predicted: modulus (E_c) or strength (S_c)")
-    p.add_argument("--dpi", type=int, default=150, help="PNG resolution (default 150)")
+    p.add_argument("--dpi", type=int, default=150,
+                   help="PNG resolution, dots per inch, 10 to 1200 (default 150)")
     add_run_options(p)
     p.set_defaults(func=run)
 
@@ -60,6 +61,7 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    F.check_dpi(args.dpi, "plot: --dpi")
     out = Path(args.output) if args.output else Path(f"{args.kind}.png")
     if out.suffix.lower() not in (".png", ".svg"):
         raise InputError(f"plot: the figure file must end in .png or .svg, got {out.name!r}")

@@ -148,7 +148,8 @@ def read_section(path: str | os.PathLike, *, max_pixels: int | None = None) -> n
     Returns the array as stored: ``(H, W)`` for grey, ``(H, W, 3)`` RGB for colour
     (OpenCV's BGR order is turned into RGB), ``(H, W, 4)`` RGBA with alpha; dtype
     ``uint8`` or ``uint16`` (or float for float TIFFs). The file is decoded with
-    OpenCV (``IMREAD_UNCHANGED``) from its bytes, so paths with any characters work.
+    OpenCV (``IMREAD_UNCHANGED``) from its bytes, so paths with any characters work;
+    a JPEG is turned as its EXIF orientation tag says (what a viewer shows).
 
     The size declared in the file's header is checked before decoding against
     ``max_pixels`` (default :data:`MAX_IMAGE_PIXELS`, or the environment variable
@@ -170,8 +171,13 @@ def read_section(path: str | os.PathLike, *, max_pixels: int | None = None) -> n
     _check_header_size(path, data, _max_pixels(max_pixels))
     _check_complete(path, data)
     buf = np.frombuffer(data, dtype=np.uint8)
+    # IMREAD_UNCHANGED ignores a JPEG's EXIF orientation: a phone or scanner photo
+    # would be modelled turned. A JPEG has no alpha and 8 bits, so ANYCOLOR|ANYDEPTH
+    # reads the same pixels, turned as the EXIF tag says.
+    flags = (cv2.IMREAD_ANYCOLOR | cv2.IMREAD_ANYDEPTH) if data[:3] == b"\xff\xd8\xff" \
+        else cv2.IMREAD_UNCHANGED
     try:
-        img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+        img = cv2.imdecode(buf, flags)
     except cv2.error as exc:  # pragma: no cover - OpenCV normally returns None
         raise ImageError(f"read_section(): OpenCV cannot decode {path}: {exc}") from None
     if img is None:

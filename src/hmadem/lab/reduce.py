@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
-from .checks import positive_scalar
+from .checks import plausibility_warnings, positive_scalar
 from .cyclic import CyclicAmplitudes, cyclic_amplitudes
 from .equations import (KIM_150MM, IDTCoefficients, circle_area, idt_dynamic_modulus,
                         idt_poisson_ratio, indirect_compressive_strength,
@@ -37,11 +37,14 @@ class IDTModulusResult:
     coefficients: IDTCoefficients
     amplitudes: CyclicAmplitudes
     source: str = ""
+    #: values outside what a lab test gives (a unit mistake, most often)
+    warnings: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "source": self.source,
             "equation": "1",
+            "warnings": list(self.warnings),
             "modulus_pa": self.modulus_pa,
             "poisson_ratio": self.poisson_ratio,
             "frequency_hz": self.frequency_hz,
@@ -101,6 +104,9 @@ def reduce_idt_modulus_record(
         coefficients=coeffs,
         amplitudes=amps,
         source=rec.source,
+        warnings=plausibility_warnings(modulus_pa=float(e), thickness_m=d,
+                                       dv_amplitude_m=float(amps.dv_amplitude_m),
+                                       dh_amplitude_m=float(amps.dh_amplitude_m)),
     )
 
 
@@ -137,11 +143,20 @@ class StrengthResult:
     area_m2: float | None = None
     time_at_peak_s: float | None = None
     source: str = ""
+    #: values outside what a lab test gives (a unit mistake, most often)
+    warnings: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.warnings:
+            object.__setattr__(self, "warnings", plausibility_warnings(
+                diameter_m=self.diameter_m, thickness_m=self.thickness_m,
+                area_m2=self.area_m2, strength_pa=self.strength_pa))
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "source": self.source,
             "kind": self.kind,
+            "warnings": list(self.warnings),
             "equation": self.equation,
             _STRENGTH_KEYS[self.kind]: self.strength_pa,
             "strength_pa": self.strength_pa,

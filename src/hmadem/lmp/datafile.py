@@ -279,6 +279,28 @@ class ModelArrays:
         return ~np.isin(self.types, PLATE_TYPES)
 
 
+def _table(path: Path, rows: list[tuple[int, str]], width: int, dtype, section: str,
+           columns: str) -> np.ndarray:
+    """The first ``width`` columns of a data-file section as an array; InputError
+    naming the file's line of the first row that is not ``width`` numbers."""
+    try:
+        words = [line.split() for _, line in rows]
+        if all(len(w) >= width for w in words):
+            return np.array([w[:width] for w in words], dtype=dtype)
+    except (ValueError, OverflowError):
+        pass
+    for (n, line), w in zip(rows, words):
+        try:
+            if len(w) < width:
+                raise ValueError
+            np.array(w[:width], dtype=dtype)
+        except (ValueError, OverflowError):
+            raise InputError(f"read_data_file(): {path}, line {n}: a row of the {section} "
+                             f"section must start with {width} numbers ({columns}), got "
+                             f"{line[:120]!r}") from None
+    raise InputError(f"read_data_file(): {path}: the {section} section is not readable")
+
+
 def read_data_file(path: str | os.PathLike) -> ModelArrays:
     """Read the Atoms and Bonds sections of a bpm/sphere LAMMPS data file.
 
@@ -295,15 +317,14 @@ def read_data_file(path: str | os.PathLike) -> ModelArrays:
     except OSError as exc:
         raise InputError(f"read_data_file(): cannot read {p}: {exc}") from exc
     lines = text.splitlines()
-    sections: dict[str, list[str]] = {}
+    sections: dict[str, list[tuple[int, str]]] = {}
     header = {}
     current = None
     known = {"Atoms", "Bonds", "Velocities", "Masses", "Pair Coeffs", "Bond Coeffs"}
-    for raw in lines[1:]:
+    for n, raw in enumerate(lines[1:], start=2):
         line = raw.split("#", 1)[0].strip()
-        word = raw.strip().split("#", 1)[0].strip()
-        if word in known:
-            current = word
+        if line in known:
+            current = line
             sections[current] = []
             continue
         if not line:
@@ -313,26 +334,30 @@ def read_data_file(path: str | os.PathLike) -> ModelArrays:
             if m:
                 header[m.group(2)] = int(m.group(1))
             continue
-        sections[current].append(line)
+        sections[current].append((n, line))
     if "Atoms" not in sections:
         raise InputError(f"read_data_file(): {p} has no Atoms section")
-    try:
-        atoms = np.array([s.split()[:8] for s in sections["Atoms"]], dtype=float)
-    except ValueError as exc:
-        raise InputError(f"read_data_file(): {p}: Atoms section is not 'id mol type diameter "
-                         f"density x y z': {exc}") from exc
-    if atoms.ndim != 2 or atoms.shape[1] < 8:
-        raise InputError(f"read_data_file(): {p}: Atoms rows need 8 columns (bpm/sphere)")
+    atoms = _table(p, sections["Atoms"], 8, float, "Atoms", "id mol type diameter density x y z")
+    bad = ~np.all(np.isfinite(atoms), axis=1)
+    bad |= (atoms[:, 3] <= 0) | (atoms[:, 4] <= 0) | (atoms[:, :3] != np.rint(atoms[:, :3])).any(axis=1)
+    if bad.any():
+        n, line = sections["Atoms"][int(np.argmax(bad))]
+        raise InputError(f"read_data_file(): {p}, line {n}: an atom needs integer id, mol and "
+                         "type, a positive diameter and density and finite x y z; got "
+                         f"{line[:120]!r}")
     order = np.argsort(atoms[:, 0])
     atoms = atoms[order]
     ids = atoms[:, 0].astype(np.int64)
+    if len(ids) > 1 and np.any(np.diff(ids) == 0):
+        raise InputError(f"read_data_file(): {p}: atom id {int(ids[np.argmax(np.diff(ids) == 0)])} "
+                         "appears twice in the Atoms section")
     radii = 0.5 * atoms[:, 3]
     masses = atoms[:, 4] * 4.0 / 3.0 * math.pi * radii ** 3
     index = {int(i): k for k, i in enumerate(ids)}
     bonds = np.zeros((0, 2), dtype=np.int64)
     btypes = np.zeros(0, dtype=np.int64)
     if sections.get("Bonds"):
-        b = np.array([s.split()[:4] for s in sections["Bonds"]], dtype=np.int64)
+        b = _table(p, sections["Bonds"], 4, np.int64, "Bonds", "id type atom1 atom2")
         btypes = b[:, 1]
         lut = np.vectorize(index.__getitem__, otypes=[np.int64])
         try:
@@ -341,6 +366,8 @@ def read_data_file(path: str | os.PathLike) -> ModelArrays:
             raise InputError(f"read_data_file(): {p}: a bond names atom {exc} that does not exist") from exc
     if "atoms" in header and header["atoms"] != len(ids):
         raise InputError(f"read_data_file(): {p} declares {header['atoms']} atoms but lists {len(ids)}")
+    if "bonds" in header and header["bonds"] != len(btypes):
+        raise InputError(f"read_data_file(): {p} declares {header['bonds']} bonds but lists {len(btypes)}")
     mol = atoms[:, 1].astype(np.int64)
     bodies = np.where(mol >= RIGID_MOLECULE0, mol - RIGID_MOLECULE0 + 1, 0)
     return ModelArrays(atoms[:, 5:7].copy(), radii, masses, atoms[:, 2].astype(np.int64), ids,

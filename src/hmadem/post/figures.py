@@ -61,8 +61,23 @@ def _strain_scale(strain_unit: str) -> tuple[float, str]:
                          f"got {strain_unit!r}") from None
 
 
+#: the resolutions a figure may be written at (dots per inch): beyond, a PNG of a
+#: 6-inch figure runs into gigabytes
+DPI_RANGE = (10, 1200)
+
+
+def check_dpi(dpi, what: str = "dpi") -> int:
+    """``dpi`` if it is an integer in :data:`DPI_RANGE`; InputError otherwise."""
+    lo, hi = DPI_RANGE
+    if isinstance(dpi, bool) or not isinstance(dpi, int) or not lo <= dpi <= hi:
+        raise InputError(f"{what} must be an integer from {lo} to {hi}, got {dpi!r}")
+    return dpi
+
+
 def save_figure(fig, path: str | os.PathLike, *, dpi: int = 150) -> Path:
-    """Write ``fig`` to ``path``; the format is the suffix (.png, .svg, .pdf)."""
+    """Write ``fig`` to ``path``; the format is the suffix (.png, .svg, .pdf); ``dpi``
+    within :data:`DPI_RANGE`."""
+    check_dpi(dpi, "save_figure(): dpi")
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".")
     if fmt not in ("png", "svg", "pdf"):
@@ -446,6 +461,6 @@ def bounds(e_am_pa: Any, curves: Mapping[str, tuple[Any, Any]], *,
     return fig
 
 
-__all__ = ["BOND_STYLE", "bounds", "broken_bonds", "crack_map", "figure_bytes",
+__all__ = ["BOND_STYLE", "DPI_RANGE", "bounds", "check_dpi", "broken_bonds", "crack_map", "figure_bytes",
            "force_chains", "force_histogram", "measured_vs_predicted", "modulus_vs_fraction",
            "save_figure", "stress_strain"]

@@ -34,6 +34,22 @@ def _read_table(path: str | os.PathLike, what: str):
     return df
 
 
+def _numbers(df, col: str, path, what: str) -> np.ndarray:
+    """Column ``col`` as finite floats; InputError naming the first bad row otherwise."""
+    import pandas as pd
+
+    raw = df[col]
+    num = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
+    bad = ~np.isfinite(num)
+    if bad.any():
+        i = int(np.argmax(bad))
+        val = raw.iloc[i]
+        shown = "an empty cell" if pd.isna(val) and not isinstance(val, str) else repr(val)
+        raise InputError(f"{what} {path}: column {col!r} must hold finite numbers, got "
+                         f"{shown} in data row {i + 1}")
+    return num
+
+
 def read_lab_curve(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     """A laboratory stress-strain curve (CSV) as (strain, stress_pa), SI.
 
@@ -47,8 +63,10 @@ def read_lab_curve(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     if e is None or s is None:
         raise InputError(f"lab curve {path}: needs a strain column ({', '.join(_STRAIN_COLS)}) and "
                          f"a stress column ({', '.join(_STRESS_COLS)}); it has {', '.join(df.columns)}")
-    return (compression_positive(df[e[0]].to_numpy(float) * e[1]),
-            compression_positive(df[s[0]].to_numpy(float) * s[1]))
+    if len(df) < 2:
+        raise InputError(f"lab curve {path}: needs at least 2 rows, got {len(df)}")
+    return (compression_positive(_numbers(df, e[0], path, "lab curve") * e[1]),
+            compression_positive(_numbers(df, s[0], path, "lab curve") * s[1]))
 
 
 def read_measured(path: str | os.PathLike) -> dict[str, dict[str, float]]:
@@ -72,9 +90,30 @@ def read_measured(path: str | os.PathLike) -> dict[str, dict[str, float]]:
     if not found:
         raise InputError(f"measured values {path}: needs modulus_pa|modulus_mpa and/or "
                          f"strength_pa|strength_kpa|strength_mpa; it has {', '.join(df.columns)}")
+    import pandas as pd
+
     out: dict[str, dict[str, float]] = {}
-    for _, row in df.iterrows():
-        name = Path(str(row[cols["run"]]).rstrip("/")).name
-        out[name] = {key: float(row[c]) * k for key, (c, k) in found.items()
-                     if np.isfinite(float(row[c]))}
+    for i, row in enumerate(df.itertuples(index=False), start=1):
+        row = dict(zip(df.columns, row))
+        cell = row[cols["run"]]
+        name = "" if pd.isna(cell) else Path(str(cell).strip().rstrip("/")).name
+        if not name:
+            raise InputError(f"measured values {path}: data row {i} has no run name")
+        if name in out:
+            raise InputError(f"measured values {path}: run {name!r} has two rows (data row {i} "
+                             "repeats it); keep one value per run")
+        values = {}
+        for key, (c, k) in found.items():
+            cell = row[c]
+            if pd.isna(cell) and not isinstance(cell, str):
+                continue  # an empty cell: not measured
+            v = pd.to_numeric(cell, errors="coerce")
+            if not np.isfinite(v):
+                raise InputError(f"measured values {path}: column {c!r} must hold finite "
+                                 f"numbers, got {cell!r} in data row {i} (run {name!r})")
+            if not v > 0:
+                raise InputError(f"measured values {path}: column {c!r} must be positive, got "
+                                 f"{cell!r} in data row {i} (run {name!r})")
+            values[key] = float(v) * k
+        out[name] = values
     return out

@@ -115,6 +115,25 @@ def _done(df, quasi_static_only: bool = False):
     return d
 
 
+def _numbers(d, columns: list[str]):
+    """``d[columns]`` as floats; InputError naming the point and the value when one
+    holds text (a damaged or hand-edited results.json)."""
+    import pandas as pd
+
+    out = d[columns].copy()
+    for c in columns:
+        num = pd.to_numeric(out[c], errors="coerce")
+        bad = num.isna() & out[c].notna()
+        if bad.any():
+            i = bad.to_numpy().argmax()
+            who = f"point {d['id'].iloc[i]}" if "id" in d.columns else f"row {i + 1}"
+            raise InputError(f"refit(): {who}: {c} is {out[c].iloc[i]!r}, not a number "
+                             "(its results.json or the table is damaged); run the point "
+                             "again or remove it")
+        out[c] = num.astype(float)
+    return out
+
+
 def modulus_rows(df, *, column: str = "modulus_pa", quasi_static_only: bool = False):
     """The done modulus tests: columns e_am_pa, v_i, modulus_pa (finite, positive)."""
     d = _done(df, quasi_static_only)
@@ -122,8 +141,8 @@ def modulus_rows(df, *, column: str = "modulus_pa", quasi_static_only: bool = Fa
         d = d[d["protocol"] == "modulus"]
     if column not in d.columns:
         return d.iloc[0:0].assign(e_am_pa=[], v_i=[], modulus_pa=[])[["e_am_pa", "v_i", "modulus_pa"]]
-    out = d[["e_am_pa", "v_i", column] + (["e_am_mpa"] if "e_am_mpa" in d.columns else [])]
-    out = out.rename(columns={column: "modulus_pa"}).astype(float)
+    out = _numbers(d, ["e_am_pa", "v_i", column] + (["e_am_mpa"] if "e_am_mpa" in d.columns else []))
+    out = out.rename(columns={column: "modulus_pa"})
     ok = out.notna().all(axis=1) & (out["modulus_pa"] > 0)
     return out[ok]
 
@@ -137,8 +156,8 @@ def strength_rows(df, *, column: str = "peak_stress_pa", protocols: tuple[str, .
     if column not in d.columns:
         return d.iloc[0:0].assign(e_am_pa=[], v_i=[], cnf_percent=[], strength_pa=[])[
             ["e_am_pa", "v_i", "cnf_percent", "strength_pa"]]
-    out = d[["e_am_pa", "v_i", "cnf_percent", column]].rename(columns={column: "strength_pa"})
-    out = out.astype(float)
+    out = _numbers(d, ["e_am_pa", "v_i", "cnf_percent", column])
+    out = out.rename(columns={column: "strength_pa"})
     ok = out.notna().all(axis=1) & (out["strength_pa"] > 0) & (out["v_i"] > 0)
     return out[ok]
 

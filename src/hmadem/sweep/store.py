@@ -172,6 +172,8 @@ class PointState:
     def row(self) -> dict[str, Any]:
         info = self.running or {}
         err = (self.failed or {}).get("error", "") if self.state == "failed" else ""
+        if self.state == "done" and done_damaged(self.done):
+            err = f"{RESULT}/{DONE} is damaged; remove {RESULT}/ and run the point again"
         return {
             "id": self.id,
             "state": self.state,
@@ -289,9 +291,23 @@ def _repoint_run_dir(results: Path, final: Path) -> None:
         write_json(results, data)
 
 
+#: runner_of() of a point whose result/done.json is damaged: neither runner's
+DAMAGED_RUNNER = "unknown (result/done.json is damaged)"
+
+
+def done_damaged(done: Any) -> bool:
+    """True when a done point's done.json cannot be read as its record (not JSON, not
+    an object, no summary object): its results are nobody's to collect."""
+    return (not isinstance(done, Mapping) or bool(done.get("unreadable"))
+            or not isinstance(done.get("summary", {}), Mapping))
+
+
 def runner_of(done: Mapping[str, Any] | None) -> str:
-    """The runner that produced a done point (older records: the real one)."""
-    r = (done or {}).get("runner")
+    """The runner that produced a done point (older records: the real one;
+    :data:`DAMAGED_RUNNER` when its done.json is damaged)."""
+    if done_damaged(done):
+        return DAMAGED_RUNNER
+    r = done.get("runner")
     return r if isinstance(r, str) and r else DEFAULT_RUNNER
 
 
@@ -629,7 +645,11 @@ def collect(root: str | os.PathLike, *, write: bool = True, include_materials: b
                     or k == "section.gradation.name"})
         row["e_am_pa"] = float(cfg["e_am_mpa"]) * MPA
         row["cnf_percent"] = float(cfg.get("materials", {}).get("matrix", {}).get("cnf_percent", 0.0))
-        if st.state == "done":
+        if st.state == "done" and done_damaged(st.done):
+            row["state"] = "damaged"
+            row["error"] = (f"{POINTS}/{st.id}/{RESULT}/{DONE} is damaged (not the record a run "
+                            f"writes); remove {POINTS}/{st.id}/{RESULT} and run the point again")
+        elif st.state == "done":
             summary = (st.done or {}).get("summary", {})
             results = _read_json(store.point_dir(st.id) / RESULT / "results.json") or {}
             row["point_runner"] = runner_of(st.done)

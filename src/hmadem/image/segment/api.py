@@ -13,7 +13,39 @@ from .params import (AGGREGATE, LOW_CONFIDENCE, MATRIX, OUTSIDE, TEXTURE_SPECKLE
 from .pixels import _channel, _check_image, _check_scale, _kernel_radius_px
 from .registry import METHODS
 
-__all__ = ['segment', 'phase_map_from_mask']
+__all__ = ['MAX_SEGMENT_PIXELS', 'segment', 'phase_map_from_mask']
+
+#: the largest image segment() works on (pixels; HMADEM_MAX_SEGMENT_PIXELS sets
+#: another): segmentation holds about :data:`SEGMENT_BYTES_PER_PX` bytes a pixel
+#: (a 144 Mpx scan took 11 GB and minutes), so a bigger one is refused up front
+MAX_SEGMENT_PIXELS = 40_000_000
+SEGMENT_BYTES_PER_PX = 80
+
+
+def _check_work_size(h: int, w: int, params: SegmentParams) -> None:
+    """Refuse an image too large to segment in bounded memory, and a median aperture
+    larger than the image (OpenCV pads the image by the aperture: a 100001 px median
+    of a 100 x 200 px image ran for minutes)."""
+    import os
+
+    limit = MAX_SEGMENT_PIXELS
+    env = os.environ.get("HMADEM_MAX_SEGMENT_PIXELS")
+    if env:
+        try:
+            limit = int(float(env))
+        except ValueError:
+            raise ImageError(f"HMADEM_MAX_SEGMENT_PIXELS must be a whole number of pixels, "
+                             f"got {env!r}") from None
+    if h * w > limit:
+        raise ImageError(
+            f"segment(): the image has {h} x {w} = {h * w / 1e6:.4g} Mpx; segmenting it needs "
+            f"about {h * w * SEGMENT_BYTES_PER_PX / 1e9:.3g} GB of memory, over the limit of "
+            f"{limit / 1e6:.4g} Mpx: crop it (--window), scan or downsample it coarser, or "
+            "raise HMADEM_MAX_SEGMENT_PIXELS")
+    if params.median_px > min(h, w):
+        raise ImageError(f"segment(): median_px = {params.median_px} is larger than the image "
+                         f"({h} x {w} px); the median aperture must be at most {min(h, w)} px "
+                         "(the default, 3, suits a scan)")
 
 
 def segment(
@@ -51,6 +83,7 @@ def segment(
         raise ImageError(f"segment(): params must be a SegmentParams, got {type(params).__name__}")
     m_per_px = _check_scale(m_per_px, "segment()")
     image = _check_image(image, "segment()")
+    _check_work_size(*image.shape[:2], params)
     chan = _channel(image, params.channel)
     h, w = chan.shape
     for name in ("open_mm", "close_mm"):
