@@ -2,6 +2,7 @@
 steady loading feels nothing, the fundamental mode rings down, on real LAMMPS runs."""
 
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -156,3 +157,23 @@ def test_plugin_fix_is_the_deck_formula_and_the_closed_form():
     assert np.ptp(st["rmass"]) > 0 and np.abs(expected).max() > 0
     np.testing.assert_allclose(fc, expected, rtol=1e-13, atol=0)
     np.testing.assert_allclose(fa, expected, rtol=1e-13, atol=0)
+
+
+def test_local_damping_reaches_the_deck_and_leaves_steady_loading(lattice, tmp_path):
+    """RunSettings.local_damping is LAMMPS's fix damping/cundall on the specimen, and
+    timestep_rule "pfc_local" takes safety x PFC2D's min sqrt(m/k) estimate: the elastic
+    modulus of a slow compression with alpha = 0.7 is the undamped run's within 1 %
+    (Cundall's damping acts on the out-of-balance force, which steady loading keeps near
+    zero), and the step is 0.8 dt_local."""
+    from hmadem.protocols import uniaxial
+
+    kw = dict(progress=False, rate_m_s=0.005, max_strain=2e-4)
+    free = uniaxial(lattice, tmp_path / "free", **kw)
+    damped = uniaxial(lattice, tmp_path / "ld", local_damping=0.7, timestep_rule="pfc_local",
+                      safety=0.8, **kw)
+    fix = re.compile(r"^\s*fix local_damping specimen damping/cundall ([0-9.]+) ([0-9.]+)", re.M)
+    assert fix.findall((tmp_path / "ld" / "log.lammps").read_text()) == [("0.7", "0.7")]
+    assert not fix.findall((tmp_path / "free" / "log.lammps").read_text())
+    rec = read_run_record(tmp_path / "ld")
+    assert rec["dt_s"] == pytest.approx(0.8 * rec["timestep_report"]["dt_local_s"], rel=1e-5)
+    assert damped.modulus_pa == pytest.approx(free.modulus_pa, rel=1e-2)

@@ -28,7 +28,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing MODEL_DIR")
     p.add_argument("--radius-mm", type=float, default=None,
                    help="disk radius R, mm (default 0.127, the paper's; 0.25 with --single-phase)")
-    p.add_argument("--thickness-m", type=float, default=1.0, help="disk thickness t, m (default 1)")
+    p.add_argument("--thickness-m", type=float, default=None, help="disk thickness t, m (default 1)")
     p.add_argument("--shape", choices=("rect", "disk"), default=None,
                    help="rectangular specimen (uniaxial) or disk (IDT); default rect, or disk "
                    "with --diameter-mm")
@@ -56,11 +56,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     mod = p.add_argument_group("model options")
     mod.add_argument("--no-plates", action="store_true", help="no loading plates / strips")
     mod.add_argument("--strip-width-mm", type=float, help="IDT strip width, mm (default 19 x D/150)")
-    mod.add_argument("--plate-friction", type=float, default=0.0, help="plate-disk friction mu")
-    mod.add_argument("--bond-model", choices=("bpm", "pfc"), default="bpm",
+    mod.add_argument("--plate-friction", type=float, default=None, help="plate-disk friction mu (0)")
+    mod.add_argument("--bond-model", choices=("bpm", "pfc"), default=None,
                      help="bond style: bpm (LAMMPS bpm/rotational) or pfc (hmadem's plugin "
                           "hmadem/pfc, PFC2D's contact and parallel bonds; docs/pfc-bond.md)")
-    mod.add_argument("--lattice", choices=("rows", "columns", "square"), default="rows",
+    mod.add_argument("--lattice", choices=("rows", "columns", "square"), default=None,
                      help="the lattice: hexagonal with rows along x (bonds at 0 and +-60 "
                           "degrees) or columns along y (90 and +-30), same E and nu, not the "
                           "same strength; or square (one disk per pixel, the paper's by its "
@@ -70,15 +70,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     mod.add_argument("--aggregate", choices=("rigid", "bonded"), default="bonded",
                      help="aggregate particles as rigid bodies (fix rigid; the matrix "
                           "sets the time step; docs/speed.md) or as bonded disks (default bonded)")
-    mod.add_argument("--calibration", metavar="SOURCE", default="none",
+    mod.add_argument("--calibration", metavar="SOURCE", default=None,
                      help="per-phase calibration scales: 'bundled' (hmadem's own, of the bond "
                           "model and lattice orientation), a cache DIR of hmadem calibrate, or "
                           "'none' for Eqs. 9-17 as they are [none]")
-    mod.add_argument("--damping-ratio", type=float, default=0.1,
+    mod.add_argument("--damping-ratio", type=float, default=None,
                      help="fraction of critical damping of contacts and bonds (default 0.1)")
     mod.add_argument("--friction-method", default="angle", choices=("angle", "mohr_coulomb", "griffith"))
     mod.add_argument("--parallel-bond-radius", type=float, default=1.0,
                      help="parallel-bond radius multiplier lambda")
+    mod.add_argument("--preset", default=None, metavar="NAME",
+                     help="a named protocol whose model choices are the defaults; options given "
+                          "here override them. paper: the paper's PFC2D model (square lattice "
+                          "of R = 0.127 mm, pfc bonds, Eqs. 9-17 uncalibrated, no dashpots, "
+                          "25 x 50 mm; hmadem.presets, docs/virtual-tests.md); run it with "
+                          "`hmadem run --preset paper`")
     mod.add_argument("--no-figure", action="store_true", help="skip model.png")
     p.add_argument("--json", action="store_true", help="print a JSON summary (SI, units in keys)")
     p.set_defaults(func=run)
@@ -102,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
                      inputs=[args.image] if args.image else [])
     lib = load_library(*args.materials)
     mixture = lib.mixture(args.mixture)
+    extra = _apply_preset(args)
     if args.thickness_m is None or not args.thickness_m > 0:
         raise InputError(f"build: --thickness-m must be > 0, got {args.thickness_m!r}")
     default_r = 0.25 if args.single_phase else 0.127
@@ -111,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("build: --diameter-mm makes a disk specimen; drop --shape rect")
     if args.image is None and (args.mm_per_px is not None or args.dpi is not None or args.window):
         raise InputError("build: --mm-per-px, --dpi and --window go with --image")
-    options = _options(args, radius, shape)
+    options = _options(args, radius, shape, extra)
     if args.image:
         source = _from_image(args)
     elif args.synthetic:
@@ -154,22 +161,52 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _options(args, radius: float, shape: str):
-    from ..assembly.build import AssembleOptions
+#: defaults of the model options a preset may set (None on the command line: not given)
+_DEFAULTS = {"thickness_m": 1.0, "plate_friction": 0.0, "bond_model": "bpm", "lattice": "rows",
+             "damping_ratio": 0.1, "calibration": "none"}
+#: preset build options that are command-line options: (argument, factor from SI)
+_PRESET_ARGS = {"radius_m": ("radius_mm", 1e3), "thickness_m": ("thickness_m", 1.0),
+                "orientation": ("lattice", None), "bond_model": ("bond_model", None),
+                "damping_ratio": ("damping_ratio", None), "plate_friction": ("plate_friction", None),
+                "width_m": ("width_mm", 1e3), "height_m": ("height_mm", 1e3)}
+
+
+def _apply_preset(args) -> dict:
+    """Fill the options not given from ``--preset`` (then from :data:`_DEFAULTS`); return
+    the preset's build options that have no command-line option (BuildOptions.of keywords)."""
+    extra = {}
+    if args.preset is not None:
+        from ..presets import get_preset
+
+        preset = get_preset(args.preset)
+        for key, value in {**preset.options("build"), **preset.options("section")}.items():
+            if key not in _PRESET_ARGS:
+                extra[key] = value
+                continue
+            name, factor = _PRESET_ARGS[key]
+            if getattr(args, name) is None:
+                setattr(args, name, value * factor if factor else value)
+        model = preset.options("model")
+        if args.calibration is None and "calibration" in model:
+            args.calibration = model["calibration"] or "none"
+    for name, value in _DEFAULTS.items():
+        if getattr(args, name) is None:
+            setattr(args, name, value)
+    return extra
+
+
+def _options(args, radius: float, shape: str, extra: dict):
     from ..lmp.build import BuildOptions
-    from ..lmp.coeffs import CoeffOptions
     from ..units import MM
 
-    return BuildOptions(
-        assembly=AssembleOptions(radius=radius, thickness=args.thickness_m, shape=shape,
-                                 plates=not args.no_plates, orientation=args.lattice,
-                                 strip_width=None if args.strip_width_mm is None
-                                 else args.strip_width_mm * MM),
-        coefficients=CoeffOptions(damping_ratio=args.damping_ratio,
-                                  plate_friction=args.plate_friction, bond_model=args.bond_model),
+    return BuildOptions.of(
+        radius_m=radius, thickness_m=args.thickness_m, bond_model=args.bond_model, shape=shape,
+        plates=not args.no_plates, orientation=args.lattice,
+        strip_width=None if args.strip_width_mm is None else args.strip_width_mm * MM,
+        damping_ratio=args.damping_ratio, plate_friction=args.plate_friction,
         friction_method=args.friction_method,
         parallel_bond_radius_multiplier=args.parallel_bond_radius,
-        aggregate=args.aggregate, figure=not args.no_figure, overwrite=args.overwrite)
+        aggregate=args.aggregate, figure=not args.no_figure, overwrite=args.overwrite, **extra)
 
 
 def _from_image(args):

@@ -13,7 +13,8 @@ _VALUE_OPTIONS = (("output", "--output"), ("rate_m_s", "--rate-m-s"),
                   ("target_strain", "--target-strain"), ("dt", "--dt"), ("safety", "--safety"),
                   ("dump_every", "--dump-every"), ("bond_dump_every", "--bond-dump-every"),
                   ("restart_every", "--restart-every"), ("coeffs", "--coeffs"),
-                  ("low_mode_damping", "--low-mode-damping"))
+                  ("low_mode_damping", "--low-mode-damping"), ("local_damping", "--local-damping"),
+                  ("timestep_rule", "--timestep-rule"), ("preset", "--preset"))
 _FLAG_OPTIONS = (("density_scaling", "--density-scaling"), ("resume", "--resume"),
                  ("overwrite", "--overwrite"), ("no_progress", "--no-progress"),
                  ("json", "--json"))
@@ -87,6 +88,18 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="damping ratio of the specimen's fundamental mode, by a force on the "
                         "motion relative to the plates' (uniaxial, modulus; default 0: none; "
                         "docs/virtual-tests.md)")
+    p.add_argument("--local-damping", type=float, default=None, metavar="ALPHA",
+                   help="Cundall's local (PFC) damping coefficient on the specimen's disks, "
+                        "fix damping/cundall (default 0: none; PFC2D's default 0.7)")
+    p.add_argument("--timestep-rule", choices=("critical", "pfc_local"), default=None,
+                   help="time step when --dt is not given: safety x the model's stable step "
+                        "(critical, default) or x PFC2D's min sqrt(m/k) estimate (pfc_local)")
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help="a named protocol whose run settings are the defaults; options given "
+                        "here override them. paper: the paper's PFC2D test (0.05 m/s, local "
+                        "damping 0.7, PFC2D's time-step rule and safety 0.8; hmadem.presets, "
+                        "docs/virtual-tests.md); build its model with `hmadem build --preset "
+                        "paper`")
     p.add_argument("--density-scaling", action="store_true",
                    help="scale up the masses of stiff disks (larger step; see docs)")
     p.add_argument("--dump-every", type=int, default=0, metavar="N",
@@ -113,15 +126,21 @@ def _settings(args: argparse.Namespace):
     from ..lmp.settings import RunSettings
 
     kw = {}
+    if args.preset is not None:
+        from ..presets import get_preset
+
+        kw.update(get_preset(args.preset).options("run"))
     for arg, field in (("rate_m_s", "rate_m_s"), ("max_strain", "max_strain"),
                        ("stop_fraction", "stop_fraction"), ("target_strain", "target_strain"),
                        ("dt", "dt_s"), ("safety", "safety"),
                        ("restart_every", "restart_every_chunks"),
-                       ("low_mode_damping", "low_mode_damping")):
+                       ("low_mode_damping", "low_mode_damping"),
+                       ("local_damping", "local_damping"), ("timestep_rule", "timestep_rule")):
         v = getattr(args, arg)
         if v is not None:
             kw[field] = v
-    kw["density_scaling"] = bool(args.density_scaling)
+    if args.density_scaling:
+        kw["density_scaling"] = True
     kw["dump_every"] = args.dump_every
     kw["bond_dump_every"] = args.bond_dump_every
     if args.no_progress:

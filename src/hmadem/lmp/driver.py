@@ -286,7 +286,8 @@ class Run:
         self.report = rep = ts.critical_timestep(
             arrays, springs, safety=s.safety, density_scaling=s.density_scaling,
             max_factor=math.inf if s.mass_factor_max is None else s.mass_factor_max)
-        dt = float(f"{(s.dt_s if s.dt_s is not None else rep.dt_s):.6g}")
+        auto = rep.dt_s if s.timestep_rule == "critical" else s.safety * rep.dt_local_s
+        dt = float(f"{(s.dt_s if s.dt_s is not None else auto):.6g}")
         ts.check_timestep(dt, rep, allow_unstable=s.allow_unstable)
         self.dt = dt
 
@@ -310,6 +311,7 @@ class Run:
             "ramp_strain": s.ramp_strain, "max_strain": s.max_strain,
             "stop_fraction": s.stop_fraction, "max_chunks": s.max_chunks or 0,
             "mass_damping_per_s": s.mass_damping_per_s(),
+            "local_damping": s.local_damping,
             "mass_file": (run_dir / "mass_factors.txt"
                           if (s.density_scaling and not self.resume) else "none"),
             **self.deck.variables(s),

@@ -11,7 +11,10 @@ from ..errors import InputError
 from ..validate import is_number, positive_number
 from . import timestep as ts
 
-__all__ = ["RunSettings"]
+__all__ = ["RunSettings", "TIMESTEP_RULES"]
+
+#: how the time step is chosen when none is given (RunSettings.timestep_rule)
+TIMESTEP_RULES = ("critical", "pfc_local")
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,14 @@ class RunSettings:
     the stable step are left alone, and steady loading feels nothing; 0: none).
     fundamental_period_s: T1, s (None: the static solve's, which the uniaxial and
     modulus protocols make; the others need it given).
+    local_damping: Cundall's local (PFC's "local") damping coefficient alpha on the
+    specimen's disks, LAMMPS's ``fix damping/cundall`` (deck variable ``local_damping``;
+    each force and torque component reduced by alpha |F| against the direction of motion;
+    PFC2D's default is 0.7, :data:`hmadem.presets.PRESETS` "paper"; 0: none, hmadem's).
+    timestep_rule: how dt_s = None is chosen: "critical" (safety x the stable step
+    2 / omega_max of the linearised model, hmadem's) or "pfc_local" (safety x the
+    smallest sqrt(m / k) and sqrt(I / k_rot) of a disk, k the sum of its springs:
+    PFC2D's estimate, 1.3-2x lower on a lattice; :mod:`hmadem.lmp.timestep`).
     """
 
     rate_m_s: float | None = None
@@ -74,6 +85,8 @@ class RunSettings:
     height_m: float | None = None
     low_mode_damping: float = 0.0
     fundamental_period_s: float | None = None
+    local_damping: float = 0.0
+    timestep_rule: str = "critical"
 
     def __post_init__(self) -> None:
         for name in ("rate_m_s", "gauge_m", "dt_s", "width_m", "height_m", "max_strain",
@@ -85,6 +98,12 @@ class RunSettings:
         if not (is_number(self.low_mode_damping) and 0 <= self.low_mode_damping <= 1):
             raise InputError(f"RunSettings(): low_mode_damping must be a damping ratio in [0, 1], "
                              f"got {self.low_mode_damping!r}")
+        if not (is_number(self.local_damping) and 0 <= self.local_damping < 1):
+            raise InputError(f"RunSettings(): local_damping must be a coefficient in [0, 1), "
+                             f"got {self.local_damping!r}")
+        if self.timestep_rule not in TIMESTEP_RULES:
+            raise InputError(f"RunSettings(): timestep_rule must be one of "
+                             f"{', '.join(TIMESTEP_RULES)}, got {self.timestep_rule!r}")
         if not (isinstance(self.safety, (int, float)) and 0 < self.safety <= 1):
             raise InputError(f"RunSettings(): safety must be in (0, 1], got {self.safety!r}")
         for name in ("nout", "nevery", "max_chunks", "rate_attempts"):

@@ -98,14 +98,14 @@ ID_LENGTH = 16
 SPECIMENS = ("rectangle", "disk")
 #: protocols a point may run: those of the registry whose specimen the sweep builds
 PROTOCOLS = tuple(n for n in registry.names() if registry.get(n).specimen in SPECIMENS)
-#: fields of a protocol's options class a point sets itself: the plate speed comes from
-#: the point's ``loading_rate_m_s``; ``progress`` is not a parameter
+#: fields of a protocol's options class a point sets itself (the plate speed: the
+#: point's ``loading_rate_m_s``), or that are not parameters
 OPTION_SKIP = ("rate_m_s", "progress")
 #: run options added after point identities were first written, with the default that
-#: leaves them out of a point's identity (see _resolve_run)
-LATER_OPTIONS: Mapping[str, Any] = {"low_mode_damping": 0.0, "fundamental_period_s": None}
-#: ``loading_rate_m_s = "auto"``: the protocol chooses the plate speed (its default,
-#: adapted when the run fails its quasi-static check) and records how
+#: leaves them out of a point's identity (_resolve_run)
+LATER_OPTIONS: Mapping[str, Any] = dict(low_mode_damping=0.0, fundamental_period_s=None,
+                                         local_damping=0.0, timestep_rule="critical")
+#: ``loading_rate_m_s = "auto"``: the protocol's default speed, adapted and recorded
 AUTO_RATE = "auto"
 MODES = ("grid", "points")
 
