@@ -2,7 +2,7 @@
 the same sections quasi-statically, and the paper's own regression (Eq. 21) refitted.
 
     python workflows/paper_protocol.py OUT [--radius-mm 0.5] [--jobs 2] [--qs-rate 0.005]
-        [--only paper|qs|shares|all]
+        [--only paper|qs|shares|all] [--materials ...] [--fractions ...]
 
 Every model is the preset's (:data:`hmadem.presets.PRESETS` "paper": square lattice,
 pfc bonds, Eqs. 9-17 uncalibrated, no dashpots) on seeded synthetic 25 x 50 mm sections
@@ -58,12 +58,13 @@ LAB_ICS_KPA = {"ac5_neat": 5022, "ac5_cnf1_5": 6561, "ac5_cnf6_5": 4424}
 MATERIALS = {**{m: (m, 1.0) for m in MIXTURES}, "ac5_neat_E2": ("ac5_neat", 2.0)}
 
 
-def cases(qs_rate: float, only: str) -> list[dict]:
-    """The runs: dicts of tag, material, fraction, family and RunSettings overrides."""
+def cases(qs_rate: float, only: str, materials=tuple(MATERIALS), fractions=FRACTIONS) -> list[dict]:
+    """The runs: dicts of tag, material, fraction, family and RunSettings overrides
+    (``materials`` and ``fractions`` narrow the preset's runs)."""
     out = []
     if only in ("paper", "all"):
         out += [{"family": "paper", "material": m, "fraction": f, "run": {}}
-                for m in MATERIALS for f in FRACTIONS]
+                for m in materials for f in fractions]
     if only in ("qs", "all"):
         qs = [(m, 0.5) for m in MATERIALS] + [("ac5_neat", 0.40), ("ac5_neat", 0.60)]
         out += [{"family": "qs", "material": m, "fraction": f, "run": {"rate_m_s": qs_rate}}
@@ -156,11 +157,15 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--qs-rate", type=float, default=0.005, help="quasi-static plate speed, m/s")
     ap.add_argument("--only", choices=("paper", "qs", "shares", "all"), default="all")
+    ap.add_argument("--materials", nargs="+", choices=tuple(MATERIALS), default=tuple(MATERIALS),
+                    help="the preset's runs for these only")
+    ap.add_argument("--fractions", nargs="+", type=float, default=FRACTIONS,
+                    help="the preset's runs at these target aggregate fractions only")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     radius = args.radius_mm * MM
-    todo = cases(args.qs_rate, args.only)
+    todo = cases(args.qs_rate, args.only, tuple(args.materials), tuple(args.fractions))
     # build the models first, serially (runs in parallel then only read them)
     for c in todo:
         model(out, c["material"], c["fraction"], radius, c.get("density_factor", 1.0))
