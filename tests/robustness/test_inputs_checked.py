@@ -292,3 +292,10 @@ def test_median_larger_than_the_image_is_refused_fast(capsys, tmp_path):
     assert rc == 1 and time.perf_counter() - t0 < 20
     err = one_line_error(capsys, "segment")
     assert "median_px" in err and "100 x 200" in err
+
+
+def test_synthetic_scan_zero_resolution_is_refused_not_a_default():
+    from hmadem.image.synth.kinds import synthetic_scan
+
+    with pytest.raises(InputError, match="px_per_mm"):
+        synthetic_scan("scan", px_per_mm=0)

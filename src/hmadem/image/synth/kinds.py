@@ -39,15 +39,16 @@ def synthetic_scan(kind: str, seed: int = 0, *, fraction: float | None = None,
         raise InputError(f"synthetic_scan(): kind must be one of {', '.join(SCAN_KINDS)}, got {kind!r}")
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 77]))
     f = float(rng.uniform(0.40, 0.55)) if fraction is None else fraction
+    res = (lambda default: default if px_per_mm is None else px_per_mm)  # 0 is refused, not a default
     if kind == "scan":
         sec = synthesize(SynthParams(diameter_mm=40, target_fraction=f, seed=seed,
-                                     px_per_mm=px_per_mm or 10.0))
+                                     px_per_mm=res(10.0)))
     elif kind == "binary_speckle":
         sec = synthesize(SynthParams(diameter_mm=30, target_fraction=f, seed=seed, cut_edges=True,
-                                     margin_mm=2.0, px_per_mm=px_per_mm or 16.0))
+                                     margin_mm=2.0, px_per_mm=res(16.0)))
     else:
         sec = synthesize(SynthParams(width_mm=25, height_mm=25, target_fraction=f, seed=seed,
-                                     px_per_mm=px_per_mm or 10.0))
+                                     px_per_mm=res(10.0)))
     return render_kind(sec, kind, seed)
 
 
