@@ -216,8 +216,10 @@ def run(args: argparse.Namespace) -> int:
     from ..protocols.registry import get
     from ._common import emit_json
 
-    if args.np < 1:
-        raise InputError(f"--np must be an integer >= 1 (MPI ranks), got {args.np}")
+    cores = len(os.sched_getaffinity(0))
+    if not 1 <= args.np <= 4 * cores:
+        raise InputError(f"--np must be an integer from 1 to {4 * cores} (MPI ranks; 4 x the "
+                         f"{cores} cores here), got {args.np}")
     if args.np > 1:
         return _under_mpirun(args)
     settings = _settings(args)

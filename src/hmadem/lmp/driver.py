@@ -107,10 +107,18 @@ def _pfc_modes(engine) -> dict[str, dict[str, int]]:
             for t, name in enumerate(_BOND_TYPES)}
 
 
+#: the most steps a run may take (LAMMPS counts steps in a 32-bit int per run command)
+MAX_STEPS = 2**31 - 1
+
+
 def _layout(settings: RunSettings, deck: DeckSpec, h0: float, rate: float, dt: float
             ) -> tuple[int, int, int]:
     """(nout, nevery, nchunk): steps per time-series row, sampling interval inside a
     row, steps per run chunk."""
+    steps = (settings.target_strain * math.pi if deck.cycle else settings.max_strain) * h0 / rate / dt
+    if steps > MAX_STEPS:
+        raise InputError(f"dt {dt:g} s: the test would take {steps:.3g} steps, more than "
+                         f"LAMMPS's {MAX_STEPS:,}; raise dt or rate_m_s")
     if settings.nout is None:
         nout = max(20, int(round(settings.row_strain * h0 / rate / dt)))
         if deck.cycle:  # at least ~100 rows per cycle
@@ -180,6 +188,9 @@ class Run:
         """Settings, model folder, coefficient override and extra variables of the run
         to resume (its run.json; the caller's progress choice is kept)."""
         self.prior = prior = prior_run(self.run_dir, self.protocol)
+        if prior.get("status") == "done":
+            raise InputError(f"resume: {self.run_dir} has finished (run.json status done): "
+                             "nothing to resume; run it again with overwrite")
         if latest_restart(self.run_dir) is None:
             raise InputError(f"resume: {self.run_dir} has no restart file yet; start the run again")
         try:
