@@ -2,7 +2,7 @@
 the same sections quasi-statically, and the paper's own regression (Eq. 21) refitted.
 
     python workflows/paper_protocol.py OUT [--radius-mm 0.5] [--jobs 2] [--qs-rate 0.005]
-        [--only paper|qs|shares|all] [--materials ...] [--fractions ...]
+        [--only paper|qs|shares|idt|all] [--materials ...] [--fractions ...]
 
 Every model is the preset's (:data:`hmadem.presets.PRESETS` "paper": square lattice,
 pfc bonds, Eqs. 9-17 uncalibrated, no dashpots) on seeded synthetic 25 x 50 mm sections
@@ -16,7 +16,11 @@ varied alone). The runs:
   AC5-neat V_i = 0.5 one also at half that speed (the rate-convergence pair of the
   criterion: S moves <= 3 %);
 - ``shares``: one effect at a time on AC5-neat V_i = 0.5, from the preset's run: no local
-  damping at 0.05 m/s (damping), density x 4 (mass).
+  damping at 0.05 m/s (damping), density x 4 (mass);
+- ``idt``: like for like with the lab (Sect. 3.3): the virtual IDT of a 150 mm disk of
+  each mixture, a seeded synthetic section of Table 1's gradation at V_i = 0.59, with the
+  preset's model, at the preset's 0.05 m/s (``idt``) and quasi-statically at ``--qs-rate``
+  (``idt_qs``): ITS and ICS by Eqs. 2-3 beside the lab's ICS.
 
 Then S_i = a (E*_AM / MPa)^b (V_i)^c exp(d %CNF) (S_i in kPa, as Eq. 21) is fitted by
 least squares on the logarithms to the ``paper`` runs and to the ``qs`` runs, beside the
@@ -56,6 +60,8 @@ PAPER_SC_KPA = {"ac5_neat": 4974, "ac5_cnf1_5": 6471, "ac5_cnf6_5": 4543}
 LAB_ICS_KPA = {"ac5_neat": 5022, "ac5_cnf1_5": 6561, "ac5_cnf6_5": 4424}
 #: "mixtures" of the study: (mixture, matrix stiffness factor)
 MATERIALS = {**{m: (m, 1.0) for m in MIXTURES}, "ac5_neat_E2": ("ac5_neat", 2.0)}
+#: the lab's IDT specimen diameter, mm (Sect. 3.3)
+IDT_DIAMETER_MM = 150.0
 
 
 def cases(qs_rate: float, only: str, materials=tuple(MATERIALS), fractions=FRACTIONS) -> list[dict]:
@@ -76,17 +82,23 @@ def cases(qs_rate: float, only: str, materials=tuple(MATERIALS), fractions=FRACT
                     "run": {"local_damping": 0.0}})
         out.append({"family": "mass_x4", "material": "ac5_neat", "fraction": 0.5, "run": {},
                     "density_factor": 4.0})
+    if only in ("idt", "all"):
+        out += [{"family": fam, "material": m, "fraction": 0.59, "run": run, "protocol": "idt"}
+                for fam, run in (("idt", {}), ("idt_qs", {"rate_m_s": qs_rate}))
+                for m in materials if m in MIXTURES]
     for c in out:
         c["tag"] = (f"{c['family']}-{c['material']}-{c['fraction']:.2f}")
     return out
 
 
 def model(out: Path, material: str, fraction: float, radius: float,
-          density_factor: float = 1.0) -> tuple[Path, float]:
-    """The preset's model of one section (built once); its folder and V_i."""
+          density_factor: float = 1.0, diameter_mm: float | None = None) -> tuple[Path, float]:
+    """The preset's model of one section (built once; a disk of ``diameter_mm`` for
+    the IDT, else the preset's rectangle); its folder and V_i."""
     preset = get_preset("paper")
     name, stiff = MATERIALS[material]
-    tag = f"{material}-{fraction:.2f}" + ("" if density_factor == 1 else f"-rho{density_factor:g}")
+    tag = (f"{material}-{fraction:.2f}" + ("" if density_factor == 1 else f"-rho{density_factor:g}")
+           + ("" if diameter_mm is None else f"-disk{diameter_mm:g}"))
     path = out / "models" / tag
     lib = load_library()
     mix = lib.mixture(name)
@@ -94,12 +106,14 @@ def model(out: Path, material: str, fraction: float, radius: float,
     if density_factor != 1:
         bopts["density"] = {"aggregate": mix.aggregate.density * density_factor,
                             "matrix": mix.matrix.density * density_factor}
+    if diameter_mm is not None:
+        bopts["shape"] = "disk"
     options = BuildOptions.of(**bopts)
     if not (path / "model.json").is_file():
         sec = preset.options("section")
-        section = Section.synthetic(SynthParams(width_mm=sec["width_m"] / MM,
-                                                height_mm=sec["height_m"] / MM,
-                                                target_fraction=fraction, seed=1,
+        size = (dict(diameter_mm=diameter_mm) if diameter_mm is not None else
+                dict(width_mm=sec["width_m"] / MM, height_mm=sec["height_m"] / MM))
+        section = Section.synthetic(SynthParams(**size, target_fraction=fraction, seed=1,
                                                 min_size_mm=2.0))
         micro = None
         if stiff != 1:
@@ -110,9 +124,14 @@ def model(out: Path, material: str, fraction: float, radius: float,
     return path, float(meta["aggregate_fraction"])
 
 
+def _model_of(out: Path, case: dict, radius: float) -> tuple[Path, float]:
+    return model(out, case["material"], case["fraction"], radius, case.get("density_factor", 1.0),
+                 IDT_DIAMETER_MM if case.get("protocol") == "idt" else None)
+
+
 def run_case(out: Path, case: dict, radius: float) -> dict:
-    path, v_i = model(out, case["material"], case["fraction"], radius,
-                      case.get("density_factor", 1.0))
+    path, v_i = _model_of(out, case, radius)
+    protocol = case.get("protocol", "uniaxial")
     run_dir = out / "runs" / case["tag"]
     res_file = run_dir / "results.json"
     t0 = time.perf_counter()
@@ -121,12 +140,14 @@ def run_case(out: Path, case: dict, radius: float) -> dict:
     else:
         settings = RunSettings(**{**get_preset("paper").options("run"), **case["run"],
                                   "progress": False, "max_strain": 0.02})
-        res = get("uniaxial").run(path, run_dir, settings, overwrite=True).to_dict()
+        res = get(protocol).run(path, run_dir, settings, overwrite=True).to_dict()
     name, stiff = MATERIALS[case["material"]]
     mat = load_library().mixture(name).matrix
     return {**{k: case[k] for k in ("tag", "family", "material", "fraction")},
             "v_i": v_i, "e_am_mpa": mat.elastic_modulus * stiff / 1e6, "cnf_percent": mat.cnf_percent,
             "s_i_kpa": res["peak_stress_pa"] / 1e3, "strain_at_peak": res.get("strain_at_peak"),
+            **({"its_kpa": res["its_pa"] / 1e3, "ics_kpa": res["ics_pa"] / 1e3}
+               if protocol == "idt" and res.get("its_pa") else {}),
             "rate_m_s": res.get("rate_m_s") or case["run"].get("rate_m_s", 0.05),
             "imbalance_p99": res.get("imbalance_instant_p99"),
             "imbalance_max": res.get("imbalance_instant_max"),
@@ -156,7 +177,7 @@ def main(argv=None) -> int:
     ap.add_argument("--radius-mm", type=float, default=0.5)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--qs-rate", type=float, default=0.005, help="quasi-static plate speed, m/s")
-    ap.add_argument("--only", choices=("paper", "qs", "shares", "all"), default="all")
+    ap.add_argument("--only", choices=("paper", "qs", "shares", "idt", "all"), default="all")
     ap.add_argument("--materials", nargs="+", choices=tuple(MATERIALS), default=tuple(MATERIALS),
                     help="the preset's runs for these only")
     ap.add_argument("--fractions", nargs="+", type=float, default=FRACTIONS,
@@ -168,7 +189,7 @@ def main(argv=None) -> int:
     todo = cases(args.qs_rate, args.only, tuple(args.materials), tuple(args.fractions))
     # build the models first, serially (runs in parallel then only read them)
     for c in todo:
-        model(out, c["material"], c["fraction"], radius, c.get("density_factor", 1.0))
+        _model_of(out, c, radius)
     store = out / "paper_protocol.json"
     rows = {r["tag"]: r for r in json.loads(store.read_text())["rows"]} if store.is_file() else {}
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
@@ -197,6 +218,12 @@ def summarise(rows: list[dict]) -> dict:
             if r:
                 row[f"{fam}_sc_kpa"] = float(corrected_strength(r["s_i_kpa"], r["v_i"]))
                 row[f"{fam}_sc_vs_lab"] = row[f"{fam}_sc_kpa"] / LAB_ICS_KPA[m] - 1
+        for fam in ("idt", "idt_qs"):
+            r = by.get(f"{fam}-{m}-0.59")
+            if r and r.get("ics_kpa"):
+                row[f"{fam}_ics_kpa"] = r["ics_kpa"]
+                row[f"{fam}_its_kpa"] = r["its_kpa"]
+                row[f"{fam}_ics_vs_lab"] = r["ics_kpa"] / LAB_ICS_KPA[m] - 1
         table5.append(row)
     shares = {}
     base = by.get("paper-ac5_neat-0.50")
@@ -224,7 +251,8 @@ def print_summary(s: dict) -> None:
     print("\nTable 5 (V_i = 0.5 sections, S_c by Eq. 22, kPa):")
     for r in s["table5"]:
         cols = " ".join(f"{k} {r[k]:7.0f} ({100 * r[k.replace('_kpa', '_vs_lab')]:+.1f} %)"
-                        for k in ("paper_sc_kpa", "qs_sc_kpa") if k in r)
+                        for k in ("paper_sc_kpa", "qs_sc_kpa", "idt_ics_kpa", "idt_qs_ics_kpa")
+                        if k in r)
         print(f"{r['mixture']:12s} lab {r['lab_ics_kpa']:6d}  paper's DEM {r['paper_dem_sc_kpa']:6d}  {cols}")
     if s["shares_vs_paper_protocol"]:
         print("\nAC5-neat V_i 0.5, S_i relative to the preset's run:",
