@@ -74,7 +74,9 @@ def hex_lattice(nx: int, ny: int, r: float = R):
 def header(so: Path, data: Path, breaks: Path | None = None, periodic: bool = False) -> list[str]:
     return [f"plugin load {so}", "units si", "dimension 2",
             "boundary p p p" if periodic else "boundary f f p",
-            "atom_style bpm/sphere", "newton on off", "special_bonds lj 0 1 1 coul 1 1 1",
+            # a periodic x or y boundary needs newton_bond on (the style refuses off)
+            "atom_style bpm/sphere", "newton on" if periodic else "newton on off",
+            "special_bonds lj 0 1 1 coul 1 1 1",
             f"read_data {data}", "comm_modify vel yes", "pair_style zero 0.0012", "pair_coeff * *",
             pfc.bond_style_command(T, breaks),
             "compute brk all hmadem/pfc/breaks"]
@@ -287,7 +289,7 @@ def test_after_a_break_the_contact_slides_at_mu_fn(tmp_path, so):
             L = math.hypot(2 * R - dn, ys)
             n = np.array([2 * R - dn, ys]) / L
             t = np.array([-n[1], n[0]])
-            fs = f[0] @ t * L / (2 * R)                 # the shear force at the contact
+            fs = f[0] @ t                               # the shear force as applied
             assert math.isclose(abs(fs), MU * KN * (2 * R - L), rel_tol=1e-9), (k, fs)
             assert math.isclose(f[0] @ n, -KN * (2 * R - L), rel_tol=1e-9)
     assert broke_at is not None and abs(fn) > 0
@@ -299,7 +301,7 @@ def test_after_a_break_the_contact_slides_at_mu_fn(tmp_path, so):
     L = math.hypot(2 * R - dn, 78 * 0.2e-6)
     n = np.array([2 * R - dn, 78 * 0.2e-6]) / L
     t = np.array([-n[1], n[0]])
-    assert abs(f[0] @ t * L / (2 * R)) < MU * KN * (2 * R - L)
+    assert abs(f[0] @ t) < MU * KN * (2 * R - L)
     e.close()
 
 

@@ -13,19 +13,45 @@ namespace LAMMPS_NS {
 BondHmademPFC::BondHmademPFC(LAMMPS *lmp) : Bond(lmp)
 {
   partial_flag = 1;
-  writedata = 0;
-  single_extra = 1;
-  svector = new double[1];
+  writedata = 1;
+  single_extra = 3;
+  svector = new double[3];
   thickness = 1.0;
   breaks_fd = -1;
   rmax_estimate = 0.0;
-  istate = -1;
-  ncols = 0;
+  fstate = nullptr;
   cache_ncalls = -1;
   cache_n = 0;
   cache_list = nullptr;
   cache_dirty = true;
   kn = ks = sn = ss = mu = lam = kpn = kps = spt = tpo = gn = gs = gr = nullptr;
+
+  // bond_style before read_data (needed anyway for a data file with Bond Coeffs): the
+  // state fix must exist before read_data so that read_data can hand it the PFCStates
+  // section. With a box the fix is created at init_style, after read_restart has
+  // registered its per-atom restart data. The fix stays when the style is redefined.
+  if (!domain->box_exist && !modify->get_fix_by_id(STATE_FIX_ID)) create_state_fix();
+}
+
+// Modify::add_fix refuses any fix before a box exists unless its style is on LAMMPS's
+// own short list (property/atom, cmap, ...: the fixes that read data file sections),
+// which a plugin cannot extend. fix hmadem/pfc/state reads nothing of the box in its
+// constructor, so the style declares the box for the one call.
+void BondHmademPFC::create_state_fix()
+{
+  const std::string cmd = fmt::format("{} all {}", STATE_FIX_ID, STATE_FIX_STYLE);
+  if (domain->box_exist) {
+    modify->add_fix(cmd);
+  } else {
+    domain->box_exist = 1;
+    try {
+      modify->add_fix(cmd);
+    } catch (...) {
+      domain->box_exist = 0;
+      throw;
+    }
+    domain->box_exist = 0;
+  }
 }
 
 BondHmademPFC::~BondHmademPFC()
@@ -143,40 +169,85 @@ void BondHmademPFC::init_style()
     error->all(FLERR, "bond_style hmadem/pfc needs atom_style bpm/sphere (quat, radius, omega, torque)");
   if (domain->dimension != 2) error->all(FLERR, "bond_style hmadem/pfc is for 2d (dimension 2) only");
   if (!comm->ghost_velocity) error->all(FLERR, "bond_style hmadem/pfc needs comm_modify vel yes");
-  if (force->special_lj[1] != 0.0)
-    error->all(FLERR, "bond_style hmadem/pfc needs special_bonds lj 0 ... (bonded pairs off the pair style)");
+  // 1-2 pairs belong to the style (intact or broken, they stay bonds), so pair styles must
+  // not see them; 1-3 and 1-4 pairs are ordinary contacts, and weights of 1 keep LAMMPS
+  // from building 1-3 / 1-4 special lists (as the BPM styles require)
+  const double *lj = force->special_lj, *cl = force->special_coul;
+  if (lj[1] != 0.0 || lj[2] != 1.0 || lj[3] != 1.0 || cl[2] != 1.0 || cl[3] != 1.0)
+    error->all(FLERR,
+               "bond_style hmadem/pfc needs special_bonds lj 0 1 1 coul * 1 1 (bonded pairs off "
+               "the pair style, 1-3 and 1-4 pairs on it), got lj {} {} {} coul {} {} {}",
+               lj[1], lj[2], lj[3], cl[1], cl[2], cl[3]);
+  // with newton_bond off both atoms of a bond compute it; across a periodic x or y
+  // boundary they do so from image coordinates rounded differently, and the two sides
+  // disagree (forces by ~1e-13, a break decision in the worst case)
+  if (!force->newton_bond && (domain->xperiodic || domain->yperiodic))
+    error->all(FLERR,
+               "bond_style hmadem/pfc with a periodic x or y boundary needs newton_bond on "
+               "(newton on): with newton_bond off the two sides of a bond across the boundary "
+               "are computed from differently rounded image coordinates");
 
+  init_types();
+
+  Fix *fix = modify->get_fix_by_id(STATE_FIX_ID);
+  if (!fix) create_state_fix();
+  fix = modify->get_fix_by_id(STATE_FIX_ID);
+  fstate = dynamic_cast<FixHmademPFCState *>(fix);
+  if (!fstate)
+    error->all(FLERR, "bond_style hmadem/pfc: fix ID {} is a fix {}, not the style's fix {}",
+               STATE_FIX_ID, fix ? fix->style : "(none)", STATE_FIX_STYLE);
+  fstate->ensure_width(atom->bond_per_atom);
+  cache_dirty = true;    // a new run: the bonds or their slots may have changed
+
+  // radii: the lever arms and the contact divide by Ra + Rb; largest radius for
+  // equilibrium_distance()
+  const double *radius = atom->radius;
+  const int *num_bond = atom->num_bond;
+  tagint bad = 0;
+  double rmax = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    rmax = std::max(rmax, radius[i]);
+    if (num_bond[i] > 0 && !(radius[i] > 0.0 && std::isfinite(radius[i])) && !bad) bad = atom->tag[i];
+  }
+  tagint badall = 0;
+  MPI_Allreduce(&bad, &badall, 1, MPI_LMP_TAGINT, MPI_MAX, world);
+  if (badall)
+    error->all(FLERR, "bond_style hmadem/pfc: bonded atom {} has radius <= 0 (set its diameter)",
+               badall);
+  MPI_Allreduce(&rmax, &rmax_estimate, 1, MPI_DOUBLE, MPI_MAX, world);
+}
+
+// per-type flags from the coefficients (init, and fix adapt's reinit)
+void BondHmademPFC::init_types()
+{
   damped.assign(atom->nbondtypes + 1, 0);
   for (int i = 1; i <= atom->nbondtypes; i++)
     damped[i] = (gn[i] > 0.0 || gs[i] > 0.0 || gr[i] > 0.0) ? 1 : 0;
   fast_type.assign(atom->nbondtypes + 1, 0);
   for (int i = 1; i <= atom->nbondtypes; i++) fast_type[i] = (lam[i] == 0.0 && !damped[i]) ? 1 : 0;
-
-  ncols = NS * atom->bond_per_atom;
-  Fix *fix = modify->get_fix_by_id(STATE_FIX_ID);
-  if (!fix) {
-    modify->add_fix(fmt::format("{} all property/atom d2_{} {} ghost no", STATE_FIX_ID, STATE_NAME,
-                                ncols));
-  }
-  find_state();
-  cache_dirty = true;    // a new run: the bonds or their slots may have changed
-
-  // largest radius, for equilibrium_distance()
-  double rmax = 0.0;
-  for (int i = 0; i < atom->nlocal; i++) rmax = std::max(rmax, atom->radius[i]);
-  MPI_Allreduce(&rmax, &rmax_estimate, 1, MPI_DOUBLE, MPI_MAX, world);
 }
 
-void BondHmademPFC::find_state()
+// fix adapt changed coefficients: only the per-type flags depend on them (the state of
+// each bond does not, and is not re-read)
+void BondHmademPFC::reinit()
 {
-  int flag, cols;
-  istate = atom->find_custom(STATE_NAME, flag, cols);
-  if (istate < 0 || flag != 1 || cols != ncols)
-    error->all(FLERR,
-               "bond_style hmadem/pfc: state array d2_{} missing or of the wrong size "
-               "(expected {} columns, {} bonds per atom)",
-               STATE_NAME, ncols, atom->bond_per_atom);
+  if (!allocated) error->all(FLERR, "bond_style hmadem/pfc: bond coefficients are not set");
+  init_types();
 }
+
+// the coefficient arrays by their bond_coeff names (fix adapt ... bond hmadem/pfc NAME ...)
+void *BondHmademPFC::extract(const char *str, int &dim)
+{
+  dim = 1;
+  const char *names[] = {"kn", "ks", "Sn", "Ss", "mu", "lambda", "kpn", "kps",
+                         "sigma_pt", "tau_po", "gamma_n", "gamma_s", "gamma_r"};
+  double *arrs[] = {kn, ks, sn, ss, mu, lam, kpn, kps, spt, tpo, gn, gs, gr};
+  for (int k = 0; k < 13; k++)
+    if (strcmp(str, names[k]) == 0) return (void *) arrs[k];
+  return nullptr;
+}
+
+/* ------------------------------------------------------------------------- */
 
 double BondHmademPFC::equilibrium_distance(int /*i*/)
 {
@@ -221,8 +292,9 @@ void BondHmademPFC::refresh_cache()
   cache_dirty = false;
 }
 
-// fill entry n for the bond-list pair (p, q) from the slot the state is read from:
-// p's when p is local and holds the bond, else q's (as the slots are kept equal)
+// fill entry n for the bond-list pair (p, q) from the block the state is read from:
+// p's when p is local and holds the bond, else q's (with newton_bond off both atoms
+// hold it, and the two blocks are kept equal)
 void BondHmademPFC::fill_entry(int n, int p, int q)
 {
   BondHot &h = hot[n];
@@ -244,39 +316,63 @@ void BondHmademPFC::fill_entry(int n, int p, int q)
     h.flag = -1;    // no local atom holds this bond: nothing to compute here
     return;
   }
-  const double *st = &atom->darray[istate][c.i1][c.s1 * NS];
-  const double partner = (double) (tag[p] + tag[q]);    // ID sum: the same in both slots
-  if (st[S_FLAG] == 0.0 || st[S_PARTNER] != partner) {
-    h.flag = 0;    // new bond (or its slot changed partner): set up when computed
+  // the state of the slot, found by partner (and put in order) if the slot moved; both
+  // holders are put in order, so that writing through never overwrites another bond
+  const double *st1 = fstate->slot_state(c.i1, c.s1);
+  const double *st2 = (c.i2 >= 0) ? fstate->slot_state(c.i2, c.s2) : nullptr;
+  const double *st = st1 ? st1 : st2;
+  if (!st) {
+    h.flag = 0;    // new bond: set up when computed
     return;
   }
+  const int a = h.swap ? q : p, b = h.swap ? p : q;
+  load_block(st, a, b, h, c);
+  // write back what was derived (a data file's block), or to the holder without a copy
+  if (!(st[S_DA] > 0.0) || !st1 || (c.i2 >= 0 && !st2)) store_entry(n, true);
+}
+
+// an entry from a state block; lever arm, min radius and contact length derived from L0
+// and the radii (a = lower atom ID) when the block came from a data file
+void BondHmademPFC::load_block(const double *st, int a, int b, BondHot &h, BondCold &c) const
+{
   h.flag = (int) st[S_FLAG];
   h.l0 = st[S_L0];
   h.ca_re = st[S_CA_RE]; h.ca_im = st[S_CA_IM];
   h.cb_re = st[S_CB_RE]; h.cb_im = st[S_CB_IM];
-  h.da = st[S_DA];
-  c.lc = st[S_LC]; c.sc = st[S_SC];
+  c.sc = st[S_SC];
   c.aa_prev = st[S_AA_PREV]; c.ab_prev = st[S_AB_PREV];
-  c.rmin = st[S_RMIN];
+  if (st[S_DA] > 0.0) {
+    h.da = st[S_DA];
+    c.lc = st[S_LC];
+    c.rmin = st[S_RMIN];
+  } else {
+    const double Ra = atom->radius[a], Rb = atom->radius[b];
+    if (!(Ra > 0.0) || !(Rb > 0.0))
+      error->one(FLERR, "bond_style hmadem/pfc: bonded atom {} has radius <= 0",
+                 atom->tag[Ra > 0.0 ? b : a]);
+    h.da = h.l0 * Ra / (Ra + Rb);    // as init_entry computes them
+    c.rmin = std::min(Ra, Rb);
+    c.lc = std::min(h.l0, Ra + Rb);
+  }
 }
 
-// write entry n through to its slots: the whole state (all) or only what a step
+// write entry n through to its blocks: the whole state (all) or only what a step
 // changes (flag, contact shear force, last rotations)
 void BondHmademPFC::store_entry(int n, bool all)
 {
   const BondHot &h = hot[n];
   const BondCold &c = cold[n];
-  double **state = atom->darray[istate];
+  const tagint *tag = atom->tag;
   for (int k = 0; k < 2; k++) {
     const int i = k ? c.i2 : c.i1;
     if (i < 0) break;
-    double *st = &state[i][(k ? c.s2 : c.s1) * NS];
+    double *st = fstate->block(i, k ? c.s2 : c.s1);
     st[S_FLAG] = (double) h.flag;
     st[S_SC] = c.sc;
     st[S_AA_PREV] = c.aa_prev;
     st[S_AB_PREV] = c.ab_prev;
     if (!all) continue;
-    st[S_PARTNER] = (double) (atom->tag[h.p] + atom->tag[h.q]);
+    st[S_PARTNER] = (double) tag[i == h.p ? h.q : h.p];
     st[S_L0] = h.l0;
     st[S_CA_RE] = h.ca_re; st[S_CA_IM] = h.ca_im;
     st[S_CB_RE] = h.cb_re; st[S_CB_IM] = h.cb_im;
@@ -374,12 +470,13 @@ HMADEM_INLINE void BondHmademPFC::contact_law(int type, int flag, const Kin &k, 
 }
 
 // a new bond: its references from the current configuration
-void BondHmademPFC::init_entry(int n, int a, int b, double L, double pa_re, double pa_im,
-                               double pb_re, double pb_im)
+void BondHmademPFC::init_entry(BondHot &h, BondCold &c, int a, int b, double L, double pa_re,
+                               double pa_im, double pb_re, double pb_im) const
 {
-  BondHot &h = hot[n];
-  BondCold &c = cold[n];
   const double Ra = atom->radius[a], Rb = atom->radius[b];
+  if (!(Ra > 0.0) || !(Rb > 0.0))
+    error->one(FLERR, "bond_style hmadem/pfc: bonded atom {} has radius <= 0",
+               atom->tag[Ra > 0.0 ? b : a]);
   h.flag = 1;
   h.l0 = L;
   h.ca_re = pa_re; h.ca_im = -pa_im;
@@ -403,20 +500,19 @@ void BondHmademPFC::record_break(std::string &brk, int type, int a, int b, int m
 /* ------------------------------------------------------------------------- */
 
 // any bond but an intact, undamped contact bond far from breaking: a new bond, a break,
-// a parallel bond, a broken bond's contact, dashpots. Returns the forces T, S, the moment
-// M and the energy e of bond n between a (lower ID) and b, given its geometry g.
-__attribute__((noinline)) void BondHmademPFC::general_bond(int n, int type, int a, int b, const Geo &g,
-                                                          Out &o, std::string &brk)
+// a parallel bond, a broken bond's contact, dashpots. Sets the forces T, S, the moment M
+// and the energy e of the bond (h, c) between a (lower ID) and b, given its geometry g,
+// updating (h, c); returns what changed: 0 nothing, 1 the step's values, 2 everything.
+HMADEM_INLINE int BondHmademPFC::evaluate(BondHot &h, BondCold &c, int type, int a, int b,
+                                          const Geo &g, Out &o) const
 {
-  BondHot &h = hot[n];
-  BondCold &c = cold[n];
   Kin k;
   k.L = g.L;
   k.pa_re = g.pa_re; k.pa_im = g.pa_im;
   k.pb_re = g.pb_re; k.pb_im = g.pb_im;
-  int wr = 0;    // what to write through to the slots: 0 nothing, 1 the step's changes, 2 all
+  int wr = 0;
   if (h.flag == 0) {
-    init_entry(n, a, b, k.L, k.pa_re, k.pa_im, k.pb_re, k.pb_im);
+    init_entry(h, c, a, b, k.L, k.pa_re, k.pa_im, k.pb_re, k.pb_im);
     wr = 2;
   }
   const double L0 = h.l0;
@@ -451,22 +547,97 @@ __attribute__((noinline)) void BondHmademPFC::general_bond(int n, int type, int 
     if (o.mode >= 0) {
       flag = h.flag = 2 + o.mode;
       wr = std::max(wr, 1);
-      if (force->newton_bond || a < atom->nlocal) record_break(brk, type, a, b, o.mode, o.bT, o.bS, o.bM);
     }
   }
   if (flag >= 2 || (flag == 1 && lam[type] > 0.0)) {
     contact_law(type, flag, k, c, o);
     wr = std::max(wr, 1);
   }
+  return wr;
+}
+
+// bond n by evaluate(), its changes written through to the blocks, a break recorded
+__attribute__((noinline)) void BondHmademPFC::general_bond(int n, int type, int a, int b, const Geo &g,
+                                                          Out &o, std::string &brk)
+{
+  const int wr = evaluate(hot[n], cold[n], type, a, b, g, o);
+  if (o.mode >= 0 && (force->newton_bond || a < atom->nlocal))
+    record_break(brk, type, a, b, o.mode, o.bT, o.bS, o.bM);
   if (wr) store_entry(n, wr == 2);
+}
+
+// the geometry of the bond a-b (a = lower atom ID) from positions and quaternions, as
+// compute() computes it
+void BondHmademPFC::geometry(int a, int b, Geo &g) const
+{
+  double **x = atom->x, **quat = atom->quat;
+  const double rx = x[b][0] - x[a][0], ry = x[b][1] - x[a][1];
+  g.L = sqrt(rx * rx + ry * ry);
+  g.invL = 1.0 / g.L;
+  g.ux = rx * g.invL;
+  g.uy = ry * g.invL;
+  const double *qa = quat[a], *qb = quat[b];
+  const double za_re = qa[0] * qa[0] - qa[3] * qa[3], za_im = 2.0 * qa[0] * qa[3];
+  const double zb_re = qb[0] * qb[0] - qb[3] * qb[3], zb_im = 2.0 * qb[0] * qb[3];
+  g.pa_re = za_re * g.ux + za_im * g.uy;
+  g.pa_im = za_im * g.ux - za_re * g.uy;
+  g.pb_re = zb_re * g.ux + zb_im * g.uy;
+  g.pb_im = zb_im * g.ux - zb_re * g.uy;
+}
+
+// at a run's setup (all ranks): every intact bond shorter than the communication cutoff
+// (else its partner can be missing on a rank, and with thermo_modify lost/bond ignore the
+// bond would be dropped silently), and no intact bond with a missing partner
+void BondHmademPFC::setup_checks()
+{
+  const int nbondlist = neighbor->nbondlist;
+  const int *const *bondlist = neighbor->bondlist;
+  double **x = atom->x;
+  double lmax = 0.0;
+  for (int n = 0; n < nbondlist; n++) {
+    if (bondlist[n][2] <= 0 || n >= (int) hot.size() || hot[n].flag != 1) continue;
+    const int p = bondlist[n][0], q = bondlist[n][1];
+    const double dx = x[q][0] - x[p][0], dy = x[q][1] - x[p][1];
+    lmax = std::max(lmax, sqrt(dx * dx + dy * dy));
+  }
+  tagint missing[2] = {0, 0};
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal && !missing[0]; i++) {
+    for (int m = 0; m < atom->num_bond[i]; m++) {
+      if (atom->bond_type[i][m] <= 0 || atom->map(atom->bond_atom[i][m]) >= 0) continue;
+      const double *st = fstate->slot_state(i, m);
+      if (st && st[S_FLAG] != 1.0) continue;    // broken: its disks may fly apart
+      missing[0] = atom->tag[i];
+      missing[1] = atom->bond_atom[i][m];
+      break;
+    }
+  }
+  double lall = 0.0;
+  tagint mall[2];
+  MPI_Allreduce(&lmax, &lall, 1, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(missing, mall, 2, MPI_LMP_TAGINT, MPI_MAX, world);
+  if (mall[0])
+    error->all(FLERR,
+               "bond_style hmadem/pfc: the partner of atom {} in its intact bond with atom {} is "
+               "missing (not even a ghost atom): increase comm_modify cutoff",
+               mall[0], mall[1]);
+  const double cut = std::max(neighbor->cutneighmax, comm->cutghostuser);
+  if (lall >= cut)
+    error->all(FLERR,
+               "bond_style hmadem/pfc: the longest intact bond ({:.6g} m) is not shorter than the "
+               "communication cutoff ({:.6g} m): use comm_modify cutoff {:.6g} or more",
+               lall, cut, 1.1 * lall);
 }
 
 void BondHmademPFC::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
-  if (istate < 0) find_state();
+  if (!fstate) error->all(FLERR, "bond_style hmadem/pfc: compute() before init");
   const int nbondlist = neighbor->nbondlist;
-  if (nbondlist <= 0) return;
+  if (nbondlist <= 0) {
+    if (update->setupflag) setup_checks();
+    return;
+  }
   refresh_cache();
   // LAMMPS's per-atom and bond-list 2d arrays are contiguous: row i at [0] + i * width
   const double *const x = atom->x[0];
@@ -540,8 +711,10 @@ void BondHmademPFC::compute(int eflag, int vflag)
       db = h.l0 - h.da;
     }
 
-    // forces: on a, +T n + S (L0/L) t, t = (-uy, ux); on b the opposite
-    const double Sf = o.S * h.l0 * invL;
+    // forces: on a, +T n + S (L0/L) t, t = (-uy, ux) (the gradient of the intact bond's
+    // energy); on b the opposite. After a break the contact's shear force S is applied as
+    // it is, so that it never exceeds mu |Fn|.
+    const double Sf = (h.flag >= 2) ? o.S : o.S * h.l0 * invL;
     const double fx = o.T * ux - Sf * uy;
     const double fy = o.T * uy + Sf * ux;
     if (newton_bond || a < nlocal) {
@@ -554,6 +727,8 @@ void BondHmademPFC::compute(int eflag, int vflag)
     }
     if (ev) ev_tally_xyz(a, b, nlocal, newton_bond, o.e, fx, fy, 0.0, -rx, -ry, 0.0);
   }
+
+  if (update->setupflag) setup_checks();
 
   if (!brk.empty() && breaks_fd >= 0) {
     if (::write(breaks_fd, brk.data(), brk.size()) < 0)
@@ -582,10 +757,16 @@ void BondHmademPFC::read_restart(FILE *fp)
     MPI_Bcast(&p[1], n - 1, MPI_DOUBLE, 0, world);
   }
   for (int i = 1; i < n; i++) setflag[i] = 1;
+  // read_restart runs on a fresh LAMMPS: a state fix made by a bond_style command before
+  // it holds nothing, and would keep the restart's per-atom state from being applied to
+  // the fix init_style creates
+  if (modify->get_fix_by_id(STATE_FIX_ID)) modify->delete_fix(STATE_FIX_ID);
 }
 
 void BondHmademPFC::write_restart_settings(FILE *fp)
 {
+  const int magic = RESTART_MAGIC;
+  fwrite(&magic, sizeof(int), 1, fp);
   fwrite(&thickness, sizeof(double), 1, fp);
   int len = (int) breaks_file.size();
   fwrite(&len, sizeof(int), 1, fp);
@@ -594,7 +775,14 @@ void BondHmademPFC::write_restart_settings(FILE *fp)
 
 void BondHmademPFC::read_restart_settings(FILE *fp)
 {
-  int len = 0;
+  int len = 0, magic = 0;
+  if (comm->me == 0) utils::sfread(FLERR, &magic, sizeof(int), 1, fp, nullptr, error);
+  MPI_Bcast(&magic, 1, MPI_INT, 0, world);
+  if (magic != RESTART_MAGIC)
+    error->all(FLERR,
+               "read_restart: this restart file was written by an older bond_style hmadem/pfc "
+               "(per-bond state kept by bond slot), which this version cannot read without "
+               "turning broken bonds intact; rerun from the data file");
   if (comm->me == 0) {
     utils::sfread(FLERR, &thickness, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &len, sizeof(int), 1, fp, nullptr, error);
@@ -608,33 +796,55 @@ void BondHmademPFC::read_restart_settings(FILE *fp)
   open_breaks();
 }
 
+// Bond Coeffs section of write_data (proc 0): the 13 coefficients of each type, exactly
+void BondHmademPFC::write_data(FILE *fp)
+{
+  double *arrs[] = {kn, ks, sn, ss, mu, lam, kpn, kps, spt, tpo, gn, gs, gr};
+  for (int i = 1; i <= atom->nbondtypes; i++) {
+    std::string line = fmt::format("{}", i);
+    for (auto p : arrs) line += fmt::format(" {}", p[i]);
+    fprintf(fp, "%s\n", line.c_str());
+  }
+}
+
 /* ------------------------------------------------------------------------- */
 
-// for compute bond/local: energy 0, fforce = normal force / r of the intact bond's
-// springs (no shear, no moment); svector[0] = state flag (0 new, 1 intact, 2/3/4
-// broken in tension/shear/bending)
-double BondHmademPFC::single(int type, double rsq, int i, int j, double &fforce)
+// for compute bond/local: the bond's energy as compute() counts it (an intact bond's
+// springs, with the contact beside a parallel bond; after a break the contact's),
+// fforce = -T / r with T the normal force (tension +; dashpot included), so that
+// "force" = -T; svector = state flag (0 not yet computed, 1 intact, 2/3/4 broken in
+// tension/shear/bending), the shear force S and the moment M. Evaluated from the stored
+// state at the current configuration, which it does not change.
+double BondHmademPFC::single(int type, double /*rsq*/, int i, int j, double &fforce)
 {
   fforce = 0.0;
-  svector[0] = 0.0;
-  if (istate < 0) return 0.0;
-  int p = (i < atom->nlocal) ? i : j;
-  int q = (p == i) ? j : i;
-  if (p >= atom->nlocal) return 0.0;
-  const int s = slot_of(p, atom->tag[q]);
-  if (s < 0) return 0.0;
-  double *st = &atom->darray[istate][p][s * NS];
-  svector[0] = st[S_FLAG];
-  if (st[S_FLAG] != 1.0) return 0.0;
-  const double r = sqrt(rsq);
-  const double Un = r - st[S_L0];
-  double k = kn[type];
-  if (lam[type] > 0.0) {
-    const double Rp = lam[type] * std::min(atom->radius[i], atom->radius[j]);
-    k = kpn[type] * 2.0 * Rp * thickness;
+  svector[0] = svector[1] = svector[2] = 0.0;
+  if (!fstate) return 0.0;
+  const int nlocal = atom->nlocal;
+  const tagint *tag = atom->tag;
+  const double *st = nullptr;
+  if (i < nlocal) {
+    const int s = slot_of(i, tag[j]);
+    if (s >= 0) st = fstate->slot_state(i, s);
   }
-  fforce = -k * Un / r;
-  return 0.5 * k * Un * Un;
+  if (!st && j < nlocal) {
+    const int s = slot_of(j, tag[i]);
+    if (s >= 0) st = fstate->slot_state(j, s);
+  }
+  if (!st) return 0.0;
+  const int a = (tag[i] < tag[j]) ? i : j, b = (a == i) ? j : i;
+  BondHot h;
+  BondCold c;
+  load_block(st, a, b, h, c);
+  Geo g;
+  geometry(a, b, g);
+  Out o;
+  evaluate(h, c, type, a, b, g, o);
+  svector[0] = h.flag;
+  svector[1] = o.S;
+  svector[2] = o.M;
+  fforce = -o.T * g.invL;
+  return o.e;
 }
 
 }    // namespace LAMMPS_NS

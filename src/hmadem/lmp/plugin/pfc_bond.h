@@ -42,11 +42,22 @@
    normal dashpot, shear incremental ks limited by mu Fn, carried over from the
    bond at the break.
 
-   Per-bond state: fix property/atom d2_hmadem_pfc_state (ID HMADEM_PFC_STATE),
-   NS doubles per bond slot of each atom: it migrates with atoms and goes into
-   binary restarts (load the plugin before read_restart). compute() reads a copy of it
-   in bond-list order (BondHot / BondCold, refilled after each neighbour-list build)
-   and writes every change through to the slots at once.
+   Per-bond state: fix hmadem/pfc/state (ID HMADEM_PFC_STATE, created by the style),
+   NS doubles per bond of each atom, keyed by the partner's atom ID: block m of an
+   atom holds the state of its bond slot m (canonical order), and when a slot's partner
+   does not match (delete_bonds ... remove and the like compact the bond lists) the
+   state is looked up by partner among the atom's blocks and moved with the bond;
+   blocks of bonds that no longer exist are cleared (at every init, and when a slot is
+   found out of order), so a new bond never inherits them. The fix migrates the state
+   with the atoms and writes it to binary restarts and (with the disks' orientations,
+   which bpm/sphere data files drop) to data files. Read a data file written by
+   write_data back with the style defined BEFORE read_data (the file has Bond Coeffs):
+       bond_style hmadem/pfc ...
+       read_data  FILE fix HMADEM_PFC_STATE pfcstates PFCStates
+   write_data ... nofix is refused while any bond is broken (they would read back
+   intact). compute() reads a copy of the state in bond-list order (BondHot /
+   BondCold, refilled after each neighbour-list build) and writes every change through
+   to the blocks at once.
 --------------------------------------------------------------------------- */
 
 #ifndef HMADEM_PFC_BOND_H
@@ -108,7 +119,7 @@ namespace hmadem_pfc {
 // state layout per bond slot
 enum {
   S_FLAG = 0,    // 0 uninitialised, 1 intact, 2 + mode broken (mode 0 tension, 1 shear, 2 bending)
-  S_PARTNER,     // sum of the two atom IDs (checked: slots that moved are re-initialised)
+  S_PARTNER,     // the partner's atom ID (the key: the state follows the bond, not the slot)
   S_L0,          // reference length (m)
   S_CA_RE,       // exp(-i (theta_a0 - phi0)), the reference of atom a
   S_CA_IM,
@@ -117,7 +128,8 @@ enum {
   S_SC,          // shear force of the frictional contact (N), S convention
   S_AA_PREV,     // alpha_a at the previous evaluation (for the contact increments)
   S_AB_PREV,     // alpha_b at the previous evaluation
-  S_DA,          // d_a = L0 Ra / (Ra + Rb), the lever arm of atom a (m)
+  S_DA,          // d_a = L0 Ra / (Ra + Rb), the lever arm of atom a (m); <= 0: derive
+                 // S_DA, S_RMIN, S_LC from L0 and the radii at the next fill (data file)
   S_RMIN,        // min(Ra, Rb) (m)
   S_LC,          // contact reference length min(L0, Ra + Rb) (m)
   NS
@@ -127,7 +139,15 @@ enum { MODE_TENSION = 0, MODE_SHEAR = 1, MODE_BENDING = 2, NMODES = 3 };
 const char *const MODE_NAMES[NMODES] = {"tension", "shear", "bending"};
 
 const char *const STATE_FIX_ID = "HMADEM_PFC_STATE";
-const char *const STATE_NAME = "hmadem_pfc_state";    // d2_ prefix in the fix command
+const char *const STATE_FIX_STYLE = "hmadem/pfc/state";
+// read_data FILE fix HMADEM_PFC_STATE pfcstates PFCStates
+const char *const STATE_HEADER = "pfcstates";
+const char *const STATE_SECTION = "PFCStates";
+// the values of a block written to data files (the rest derived from L0 and the radii)
+const int NS_DATA = S_AB_PREV + 1;
+// first int of the style's restart settings: restarts of the slot-keyed state (before
+// it) are refused instead of being read as if every bond were new
+const int RESTART_MAGIC = 0x32434650;    // "PFC2"
 
 inline double wrap_pi(double x) { return std::remainder(x, 2.0 * M_PI); }
 
@@ -192,6 +212,59 @@ using namespace hmadem_pfc;
 
 namespace LAMMPS_NS {
 
+/* ---------------------------------------------------------------------------
+   fix HMADEM_PFC_STATE all hmadem/pfc/state: the per-bond state of bond_style
+   hmadem/pfc (created by the style; pfc_breaks.cpp). Per local atom, `width` blocks
+   of NS doubles (width = bond_per_atom); see "Per-bond state" above.
+   Data file section PFCStates (header line "N pfcstates"), one line per block:
+     atom-ID partner-ID flag L0 ca_re ca_im cb_re cb_im Sc alpha_a_prev alpha_b_prev
+   and one line per disk with state: atom-ID 0 q0 q1 q2 q3 (its orientation).
+--------------------------------------------------------------------------- */
+
+class FixHmademPFCState : public Fix {
+ public:
+  FixHmademPFCState(LAMMPS *lmp, int narg, char **arg);
+  ~FixHmademPFCState() override;
+  int setmask() override { return 0; }
+  void init() override;
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  void set_arrays(int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  int pack_restart(int, double *) override;
+  void unpack_restart(int, int) override;
+  int size_restart(int) override;
+  int maxsize_restart() override;
+  void read_data_header(char *) override;
+  void read_data_section(char *, int, char *, tagint) override;
+  bigint read_data_skip_lines(char *) override;
+  void write_data_header(FILE *, int) override;
+  void write_data_section_size(int, int &, int &) override;
+  void write_data_section_pack(int, double **) override;
+  void write_data_section_keyword(int, FILE *) override;
+  void write_data_section(int, FILE *, int, double **, int) override;
+  double memory_usage() override;
+
+  double *block(int i, int m) { return &state[i][m * NS]; }
+  // the block holding the state of atom i's bond slot s (block s if it is in order, else
+  // found by partner and moved there), or nullptr if the bond has no state yet
+  double *slot_state(int i, int s);
+  void canonicalize(int i);
+  void ensure_width(int nb);
+
+ private:
+  double **state;
+  int width, nmax_state;
+  bigint ndata, nread;
+  std::vector<double> scratch;
+  std::vector<double> pending;    // blocks read from a data file: atom ID, then NS values
+  int used_blocks(int i) const;
+  void apply_pending();
+  void count(bigint &nlines, bigint &nbroken, bigint &nstate);
+  void check_write_data(bigint nbroken, bigint nstate);
+};
+
 class BondHmademPFC : public Bond {
  public:
   BondHmademPFC(LAMMPS *lmp);
@@ -205,10 +278,10 @@ class BondHmademPFC : public Bond {
   void read_restart(FILE *) override;
   void write_restart_settings(FILE *) override;
   void read_restart_settings(FILE *) override;
+  void write_data(FILE *) override;
   double single(int, double, int, int, double &) override;
-
-  int state_index() const { return istate; }
-  int state_cols() const { return ncols; }
+  void *extract(const char *, int &) override;
+  void reinit() override;
 
  protected:
   // coefficients, per type
@@ -220,7 +293,7 @@ class BondHmademPFC : public Bond {
   int breaks_fd;
   double rmax_estimate;
 
-  int istate, ncols;
+  FixHmademPFCState *fstate;
 
   // the state in bond-list order (see refresh_cache), and when it was filled
   std::vector<BondHot> hot;
@@ -232,14 +305,20 @@ class BondHmademPFC : public Bond {
 
   void allocate();
   void open_breaks();
-  void find_state();
+  void init_types();
+  void create_state_fix();
   int slot_of(int i, tagint partner) const;
   void refresh_cache();
   void fill_entry(int n, int p, int q);
+  void load_block(const double *st, int a, int b, BondHot &h, BondCold &c) const;
   void store_entry(int n, bool all);
-  void init_entry(int n, int a, int b, double L, double pa_re, double pa_im, double pb_re, double pb_im);
+  void init_entry(BondHot &h, BondCold &c, int a, int b, double L, double pa_re, double pa_im,
+                  double pb_re, double pb_im) const;
   void intact_law(int type, const Kin &k, BondCold &c, Out &o) const;
   void contact_law(int type, int flag, const Kin &k, BondCold &c, Out &o) const;
+  int evaluate(BondHot &h, BondCold &c, int type, int a, int b, const Geo &g, Out &o) const;
+  void geometry(int a, int b, Geo &g) const;
+  void setup_checks();
   void general_bond(int n, int type, int a, int b, const Geo &g, Out &o, std::string &brk);
   void record_break(std::string &brk, int type, int a, int b, int mode, double bT, double bS, double bM);
 };
