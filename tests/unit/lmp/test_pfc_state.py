@@ -36,12 +36,14 @@ def so() -> Path:
 
 
 def rosette(path: Path) -> None:
-    """Disk 1 at the origin, disks 2-7 around it touching (angles 0, 60, ... 300 deg),
-    bonded to it in the order 1-2 (type 2, deleted later), 1-3 ... 1-7 (type 1): with
-    1-2 removed, LAMMPS moves disk 1's last bond (1-7) into slot 0."""
+    """Disk 1 at the origin, disks 2-7 around it touching (angles 0, 60, ... 300 deg).
+    Bonds in this order: type 2 (deleted later) 1-2, 1-4, 6-7, 2-3, then type 1 1-5, 1-6,
+    3-4, 1-3, 1-7. With type 2 removed LAMMPS moves each atom's last bond into the freed
+    slot: 1-7 from slot 5 to 0 and 1-3 from 4 to 1 in disk 1, 1-7 from 1 to 0 in disk 7,
+    1-3 from 2 to 0 in disk 3, so both holders of both bonds see them move."""
     xy = [(0.0, 0.0)] + [(2 * R * math.cos(math.radians(60 * k)), 2 * R * math.sin(math.radians(60 * k)))
                          for k in range(6)]
-    bonds = [(2, 1, 2)] + [(1, 1, j) for j in range(3, 8)] + [(1, 3, 4)]
+    bonds = [(2, 1, 2), (2, 1, 4), (2, 6, 7), (2, 2, 3), (1, 1, 5), (1, 1, 6), (1, 3, 4), (1, 1, 3), (1, 1, 7)]
     write_data(path, xy, [R] * 7, bonds, (-0.004, 0.004, -0.004, 0.004))
 
 
@@ -131,20 +133,20 @@ def test_state_follows_the_bond_through_delete_restart_and_data(tmp_path, so, np
     assert before[(1, BROKEN)][3] == 2.0 and before[(1, BROKEN)][2] == 0.0
     assert before[(1, STRETCHED)][3] == 1.0
     assert math.isclose(-before[(1, STRETCHED)][2], 0.5 * SN, rel_tol=1e-9)
-    assert brk(out, "before") == [5.0, 1.0, 1.0]    # type 1: 5 intact, 1 broken; type 2: 1 intact
+    assert brk(out, "before") == [4.0, 1.0, 4.0]    # type 1: 4 intact, 1 broken; type 2: 4 intact
     # delete_bonds ... remove moved 1-7 into disk 1's slot 0: every other bond keeps its
     # state exactly, the broken one stays broken, 1-2 is gone
-    assert set(deleted) == set(before) - {(1, 2)}
+    assert set(deleted) == set(before) - {(1, 2), (1, 4), (6, 7), (2, 3)}
     for key, vals in deleted.items():
         assert vals == before[key], key
-    assert brk(out, "deleted") == [5.0, 1.0, 0.0]
+    assert brk(out, "deleted") == [4.0, 1.0, 0.0]
     # a binary restart and a data file read back bit for bit (forces and torques too)
     atoms = np.loadtxt(tmp_path / "deleted.atoms", skiprows=9)
     for how in ("restart", "data"):
         res = run_lmp(reread_deck(so, how, procs, tmp_path), tmp_path, np_).stdout
         again = bonds(tmp_path / f"{how}.bonds")
         assert again == deleted, how
-        assert brk(res, how) == [5.0, 1.0, 0.0], how
+        assert brk(res, how) == [4.0, 1.0, 0.0], how
         np.testing.assert_array_equal(np.loadtxt(tmp_path / f"{how}.atoms", skiprows=9)[:, :3], atoms[:, :3])
 
 
@@ -176,11 +178,13 @@ def test_a_new_bond_never_inherits_a_deleted_bonds_state(tmp_path, so):
                # create_bonds many (as create_bonds single/* does not) inits LAMMPS first
                "special_bonds lj 0 1 1 coul 0 1 1",
                f"create_bonds many pair pair 1 {2 * R + 0.4 * SN / KN!r} {2 * R + 0.6 * SN / KN!r}",
-               "special_bonds lj 0 1 1 coul 1 1 1", "run 0 post no"])
+               "special_bonds lj 0 1 1 coul 1 1 1", *RECORD[:2], "run 0 post no"])
     c = np.array(e.lmp.numpy.extract_compute("brk", 0, 1))
-    assert c[1] == 0.0 and c[0] == 6.0     # the new 1-7 is intact, its reference taken now
-    f = e.lmp.numpy.extract_atom("f")[np.argsort(e.lmp.numpy.extract_atom("id"))]
-    assert abs(f[BROKEN - 1][0]) < 1e-12 * SN
+    assert c[1] == 0.0 and c[0] == 5.0     # the new 1-7 is intact, its reference taken now
+    ids = np.array(e.lmp.numpy.extract_compute("pl", 2, 2))
+    vals = np.array(e.lmp.numpy.extract_compute("bl", 2, 2))
+    row = vals[[sorted(r) == [1, BROKEN] for r in ids.tolist()].index(True)]
+    assert row[3] == 1.0 and abs(row[2]) < 1e-12 * SN
     e.close()
 
 
@@ -331,3 +335,25 @@ def test_fix_adapt_reaches_kn_through_extract(tmp_path, so):
                  extra=["variable v equal 0.0", f"fix ad all adapt 1 bond hmadem/pfc {name} 1 v_v reset no"])
         e.close()
 
+
+
+# --------------------------------------------------------------------------- plugin record
+
+def _load_log(so_path: Path, cwd: Path) -> str:
+    return run_lmp(f"plugin load {so_path}\n", cwd).stdout
+
+
+def test_plugin_record_carries_the_compile_time_lammps_version(tmp_path, so):
+    """LAMMPS's loader compares the record's version with its own: the build's
+    -DHMADEM_LAMMPS_VERSION matches it, and a plugin built for another version says so
+    (with lmp->version as the record's version the check could never fire)."""
+    assert "compiled for LAMMPS version" not in _load_log(so, tmp_path / "ok")
+    lammps = pfc.lammps_dir()
+    src = Path(pfc.__file__).parent
+    other = tmp_path / "other.so"
+    subprocess.run([str(BIN / "mpicxx"), "-O0", "-std=c++17", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG",
+                    '-DHMADEM_LAMMPS_VERSION="1 Jan 2000"', f"-I{lammps}/include/lammps",
+                    *[str(src / s) for s in ("pfc_bond.cpp", "pfc_breaks.cpp", "low_mode.cpp")],
+                    "-o", str(other), str(lammps / "liblammps.so.0")], check=True, timeout=300)
+    log = _load_log(other, tmp_path / "other")
+    assert "compiled for LAMMPS version 1 Jan 2000, loaded into LAMMPS version" in log
