@@ -2,7 +2,7 @@
 the same sections quasi-statically, and the paper's own regression (Eq. 21) refitted.
 
     python workflows/paper_protocol.py OUT [--radius-mm 0.5] [--jobs 2] [--qs-rate 0.005]
-        [--only paper|qs|shares|idt|all] [--materials ...] [--fractions ...]
+        [--only paper|qs|shares|idt|all] [--materials ...] [--fractions ...] [--seeds ...]
 
 Every model is the preset's (:data:`hmadem.presets.PRESETS` "paper": square lattice,
 pfc bonds, Eqs. 9-17 uncalibrated, no dashpots) on seeded synthetic 25 x 50 mm sections
@@ -44,6 +44,7 @@ import numpy as np
 
 from hmadem.correction import corrected_strength
 from hmadem.image.synth import SynthParams
+from hmadem.io import write_json
 from hmadem.lmp.build import BuildOptions, Section, build_model
 from hmadem.lmp.settings import RunSettings
 from hmadem.materials import load_library
@@ -64,19 +65,21 @@ MATERIALS = {**{m: (m, 1.0) for m in MIXTURES}, "ac5_neat_E2": ("ac5_neat", 2.0)
 IDT_DIAMETER_MM = 150.0
 
 
-def cases(qs_rate: float, only: str, materials=tuple(MATERIALS), fractions=FRACTIONS) -> list[dict]:
+def cases(qs_rate: float, only: str, materials=tuple(MATERIALS), fractions=FRACTIONS,
+          seeds=(1,)) -> list[dict]:
     """The runs: dicts of tag, material, fraction, family and RunSettings overrides
-    (``materials`` and ``fractions`` narrow the preset's runs)."""
+    (``materials`` and ``fractions`` narrow the preset's runs; ``seeds``: its sections,
+    one per seed of the synthetic section)."""
     out = []
     if only in ("paper", "all"):
-        out += [{"family": "paper", "material": m, "fraction": f, "run": {}}
-                for m in materials for f in fractions]
+        out += [{"family": "paper", "material": m, "fraction": f, "run": {}, "seed": seed}
+                for m in materials for f in fractions for seed in seeds]
     if only in ("qs", "all"):
         qs = [(m, 0.5) for m in MATERIALS] + [("ac5_neat", 0.40), ("ac5_neat", 0.60)]
         out += [{"family": "qs", "material": m, "fraction": f, "run": {"rate_m_s": qs_rate}}
                 for m, f in qs]
-        out.append({"family": "qs_half", "material": "ac5_neat", "fraction": 0.5,
-                    "run": {"rate_m_s": qs_rate / 2}})
+        out += [{"family": "qs_half", "material": m, "fraction": 0.5,
+                 "run": {"rate_m_s": qs_rate / 2}} for m in ("ac5_neat", "ac5_neat_E2")]
     if only in ("shares", "all"):
         out.append({"family": "undamped", "material": "ac5_neat", "fraction": 0.5,
                     "run": {"local_damping": 0.0}})
@@ -87,18 +90,21 @@ def cases(qs_rate: float, only: str, materials=tuple(MATERIALS), fractions=FRACT
                 for fam, run in (("idt", {}), ("idt_qs", {"rate_m_s": qs_rate}))
                 for m in materials if m in MIXTURES]
     for c in out:
-        c["tag"] = (f"{c['family']}-{c['material']}-{c['fraction']:.2f}")
+        c["tag"] = (f"{c['family']}-{c['material']}-{c['fraction']:.2f}"
+                    + ("" if c.get("seed", 1) == 1 else f"-s{c['seed']}"))
     return out
 
 
 def model(out: Path, material: str, fraction: float, radius: float,
-          density_factor: float = 1.0, diameter_mm: float | None = None) -> tuple[Path, float]:
+          density_factor: float = 1.0, diameter_mm: float | None = None,
+          seed: int = 1) -> tuple[Path, float]:
     """The preset's model of one section (built once; a disk of ``diameter_mm`` for
     the IDT, else the preset's rectangle); its folder and V_i."""
     preset = get_preset("paper")
     name, stiff = MATERIALS[material]
     tag = (f"{material}-{fraction:.2f}" + ("" if density_factor == 1 else f"-rho{density_factor:g}")
-           + ("" if diameter_mm is None else f"-disk{diameter_mm:g}"))
+           + ("" if diameter_mm is None else f"-disk{diameter_mm:g}")
+           + ("" if seed == 1 else f"-s{seed}"))
     path = out / "models" / tag
     lib = load_library()
     mix = lib.mixture(name)
@@ -113,7 +119,7 @@ def model(out: Path, material: str, fraction: float, radius: float,
         sec = preset.options("section")
         size = (dict(diameter_mm=diameter_mm) if diameter_mm is not None else
                 dict(width_mm=sec["width_m"] / MM, height_mm=sec["height_m"] / MM))
-        section = Section.synthetic(SynthParams(**size, target_fraction=fraction, seed=1,
+        section = Section.synthetic(SynthParams(**size, target_fraction=fraction, seed=seed,
                                                 min_size_mm=2.0))
         micro = None
         if stiff != 1:
@@ -126,7 +132,7 @@ def model(out: Path, material: str, fraction: float, radius: float,
 
 def _model_of(out: Path, case: dict, radius: float) -> tuple[Path, float]:
     return model(out, case["material"], case["fraction"], radius, case.get("density_factor", 1.0),
-                 IDT_DIAMETER_MM if case.get("protocol") == "idt" else None)
+                 IDT_DIAMETER_MM if case.get("protocol") == "idt" else None, case.get("seed", 1))
 
 
 def run_case(out: Path, case: dict, radius: float) -> dict:
@@ -144,6 +150,7 @@ def run_case(out: Path, case: dict, radius: float) -> dict:
     name, stiff = MATERIALS[case["material"]]
     mat = load_library().mixture(name).matrix
     return {**{k: case[k] for k in ("tag", "family", "material", "fraction")},
+            "seed": case.get("seed", 1),
             "v_i": v_i, "e_am_mpa": mat.elastic_modulus * stiff / 1e6, "cnf_percent": mat.cnf_percent,
             "s_i_kpa": res["peak_stress_pa"] / 1e3, "strain_at_peak": res.get("strain_at_peak"),
             **({"its_kpa": res["its_pa"] / 1e3, "ics_kpa": res["ics_pa"] / 1e3}
@@ -182,27 +189,33 @@ def main(argv=None) -> int:
                     help="the preset's runs for these only")
     ap.add_argument("--fractions", nargs="+", type=float, default=FRACTIONS,
                     help="the preset's runs at these target aggregate fractions only")
+    ap.add_argument("--seeds", nargs="+", type=int, default=(1,),
+                    help="the preset's runs on the sections of these seeds (repeats)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     radius = args.radius_mm * MM
-    todo = cases(args.qs_rate, args.only, tuple(args.materials), tuple(args.fractions))
+    todo = cases(args.qs_rate, args.only, tuple(args.materials), tuple(args.fractions),
+                 tuple(args.seeds))
     # build the models first, serially (runs in parallel then only read them)
     for c in todo:
         _model_of(out, c, radius)
     store = out / "paper_protocol.json"
-    rows = {r["tag"]: r for r in json.loads(store.read_text())["rows"]} if store.is_file() else {}
+
+    def stored() -> dict:  # re-read before each write: other invocations may add rows
+        return {r["tag"]: r for r in json.loads(store.read_text())["rows"]} if store.is_file() else {}
+
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         futures = {c["tag"]: pool.submit(run_case, out, c, radius) for c in todo}
         for tag, fut in futures.items():
-            rows[tag] = fut.result()
-            print(f"{tag:34s} S_i {rows[tag]['s_i_kpa']:8.0f} kPa  V_i {rows[tag]['v_i']:.3f}  "
-                  f"{rows[tag]['wall_s']:6.0f} s", flush=True)
-            store.write_text(json.dumps({"radius_m": radius, "rows": list(rows.values())},
-                                        indent=1, default=str))
+            row = fut.result()
+            print(f"{tag:34s} S_i {row['s_i_kpa']:8.0f} kPa  V_i {row['v_i']:.3f}  "
+                  f"{row['wall_s']:6.0f} s", flush=True)
+            rows = {**stored(), tag: row}
+            write_json(store, {"radius_m": radius, "rows": list(rows.values())})
+    rows = stored()
     summary = summarise(list(rows.values()))
-    store.write_text(json.dumps({"radius_m": radius, "rows": list(rows.values()), **summary},
-                                indent=1, default=str))
+    write_json(store, {"radius_m": radius, "rows": list(rows.values()), **summary})
     print_summary(summary)
     return 0
 
@@ -232,8 +245,11 @@ def summarise(rows: list[dict]) -> dict:
             r = by.get(f"{fam}-ac5_neat-0.50")
             if r:
                 shares[fam] = r["s_i_kpa"] / base["s_i_kpa"] - 1
-    qs, half = by.get("qs-ac5_neat-0.50"), by.get("qs_half-ac5_neat-0.50")
-    conv = None if not (qs and half) else half["s_i_kpa"] / qs["s_i_kpa"] - 1
+    conv = {}
+    for m in ("ac5_neat", "ac5_neat_E2"):
+        qs, half = by.get(f"qs-{m}-0.50"), by.get(f"qs_half-{m}-0.50")
+        if qs and half:
+            conv[m] = half["s_i_kpa"] / qs["s_i_kpa"] - 1
     return {"fits": fits, "paper_eq21": PAPER_EQ21, "table5": table5,
             "shares_vs_paper_protocol": shares, "qs_rate_halving_change": conv}
 
@@ -257,8 +273,8 @@ def print_summary(s: dict) -> None:
     if s["shares_vs_paper_protocol"]:
         print("\nAC5-neat V_i 0.5, S_i relative to the preset's run:",
               ", ".join(f"{k} {100 * v:+.1f} %" for k, v in s["shares_vs_paper_protocol"].items()))
-    if s["qs_rate_halving_change"] is not None:
-        print(f"quasi-static check: halving the speed moved S_i by {100 * s['qs_rate_halving_change']:+.1f} %")
+    for m, v in (s["qs_rate_halving_change"] or {}).items():
+        print(f"quasi-static check, {m}: halving the speed moved S_i by {100 * v:+.1f} %")
 
 
 if __name__ == "__main__":
