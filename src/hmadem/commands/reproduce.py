@@ -20,7 +20,9 @@ __all__ = ["DESCRIPTION", "add_arguments", "options_from_args", "print_summary",
 DESCRIPTION = (
     "For each mixture (default: the paper's three): a section (seeded synthetic, or --scan), "
     "calibrated phases (cached), quasi-elastic modulus tests at 25, 5 and 1 Hz, a compression "
-    "to failure, the Eqs. 19-22 corrections; then Tables 3-5 side by side with the paper's, "
+    "to failure, the Eqs. 19-22 corrections; Table 5's columns with the paper's protocol "
+    "(its preset compressed at 0.05 m/s and quasi-statically, a virtual IDT of a 150 mm disk); "
+    "then Tables 3-5 side by side with the paper's, "
     "Figs. 6-12 and one HTML report in OUTDIR. Lengths on the command line are in mm, "
     "moduli in MPa; the files are SI with units in their names."
 )
@@ -28,7 +30,8 @@ DESCRIPTION = (
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("reproduce", help="reproduce the paper's Tables 3-5 and Figs. 7-12 "
-                       "(about 25 minutes on 2 cores; --quick: under a minute)",
+                       "(about 25 minutes on 2 cores, plus ~10 for Table 5's preset compressions and "
+                       "~45 for its 150 mm virtual IDT, --no-idt-tests; --quick: about a minute)",
                        description=DESCRIPTION)
     add_arguments(p)
     p.set_defaults(func=run)
@@ -80,7 +83,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--calibration-iterations", type=int, help="runs per calibration target at most [3]")
     p.add_argument("--calibrate-strength-of", nargs="*", choices=("matrix", "aggregate"),
                    help="phases whose strength is calibrated [matrix]; none: give the flag alone")
-    p.add_argument("--no-strength-tests", action="store_true", help="skip the compressions to failure")
+    p.add_argument("--no-strength-tests", action="store_true",
+                   help="skip the tests to failure (Table 5: all of its DEM columns)")
+    p.add_argument("--no-preset-tests", action="store_true",
+                   help="skip Table 5's compressions with the paper's preset (its S_c at 0.05 m/s "
+                   "and quasi-statically)")
+    p.add_argument("--quasi-static-rate", type=float, metavar="M_S",
+                   help="plate speed of Table 5's quasi-static preset compressions, m/s [0.005]")
+    p.add_argument("--no-idt-tests", action="store_true",
+                   help="skip Table 5's virtual IDT (a 150 mm disk: ~15 minutes per mixture at R = 0.5 mm)")
+    p.add_argument("--idt-diameter-mm", type=float,
+                   help="diameter of Table 5's virtual IDT disk, mm [150, the lab's]")
     p.add_argument("--fraction-sweep", nargs="*", type=float, metavar="V",
                    help="extra synthetic sections at these aggregate fractions for Fig. 9 "
                    "[0.4 0.6]; none: give the flag alone")
@@ -158,6 +171,14 @@ def options_from_args(args: argparse.Namespace):
         ch["calibrate_strength_kinds"] = tuple(args.calibrate_strength_of)
     if args.no_strength_tests:
         ch["strength_tests"] = False
+    if args.no_preset_tests:
+        ch["preset_tests"] = False
+    if args.no_idt_tests:
+        ch["idt_tests"] = False
+    if args.quasi_static_rate is not None:
+        ch["quasi_static_rate_m_s"] = args.quasi_static_rate
+    if args.idt_diameter_mm is not None:
+        ch["idt_diameter_m"] = args.idt_diameter_mm * MM
     if args.fraction_sweep is not None:
         ch["fraction_sweep"] = tuple(args.fraction_sweep)
     if args.sweep_mixture is not None:
@@ -189,11 +210,39 @@ def print_summary(r: dict) -> None:
             print(f"  {t['mixture']:<14}          {f(t['measured_ics_kpa'])}  {f(t['paper_dem_sc_kpa'])}"
                   f"   {f(t['ours_si_kpa'])}  {f(t['ours_sc_kpa'])}  {p(t['ours_vs_measured_percent'])}"
                   f"   {p(t['paper_vs_measured_percent'])}")
+    _print_four_columns(r)
     print("Targets:")
     for t in r["targets"].values():
         met = {True: "MET", False: "NOT MET", None: "not measured"}[t["met"]]
         print(f"  {met:<13} {t['target']}")
     print(f"report: {r['report']}   ({r['wall_time_s']:.0f} s)")
+
+
+_FOUR = (("measured_ics_kpa", None, "lab ICS"), ("preset_sc_kpa", "preset_vs_measured_percent", "preset S_c"),
+         ("qs_sc_kpa", "qs_vs_measured_percent", "quasi-static S_c"),
+         ("idt_ics_kpa", "idt_vs_measured_percent", "IDT ICS"))
+
+
+def _print_four_columns(r: dict) -> None:
+    """Table 5's four columns, their rankings and what each measures."""
+    if not any(t.get(k) is not None for t in r["table5"] for k, _, _ in _FOUR[1:]):
+        return
+    print("Table 5, four columns (kPa, % vs lab ICS)")
+    print("  " + " " * 14 + "".join(f"{name:>22}" for _, _, name in _FOUR))
+    for t in r["table5"]:
+        cells = ("-" if t.get(k) is None else f"{t[k]:.0f}" + ("" if pct is None or t.get(pct) is None
+                                                             else f" ({t[pct]:+.1f}%)")
+                 for k, pct, _ in _FOUR)
+        print(f"  {t['mixture']:<14}" + "".join(f"{c:>22}" for c in cells))
+    rank = r.get("table5_ranking") or {}
+    print(f"  ranking, lab: {' > '.join(rank.get('lab_order', []))}")
+    for key, _, name in _FOUR[1:]:
+        col = (rank.get("columns") or {}).get(key)
+        if col and col["order"]:
+            ok = {True: "as the lab", False: "NOT as the lab", None: "-"}[col["matches_lab"]]
+            print(f"  ranking, {name}: {' > '.join(col['order'])} ({ok})")
+    for key, _, name in _FOUR:
+        print(f"  {name}: {(r.get('table5_columns') or {}).get(key, '')}")
 
 
 def run(args: argparse.Namespace) -> int:

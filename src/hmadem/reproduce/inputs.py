@@ -107,6 +107,17 @@ class ReproduceOptions:
     were 2.15 % apart at the peak, over the 2 % limit). dump_every: particle and bond
     dump interval of the compressions (force chains, crack maps). figures_dpi: resolution of the embedded figures. progress: tqdm bars
     of the runs (None: when stderr is a terminal).
+
+    Table 5's columns with the paper's protocol (:data:`hmadem.presets.PRESETS`
+    "paper", :mod:`hmadem.reproduce.preset`; all with strength_tests only):
+    preset_tests: each mixture's section as the preset's model (square lattice, pfc
+    bonds, Eqs. 9-17 uncalibrated, at radius_m) compressed with the preset's settings
+    (0.05 m/s, local damping 0.7) and again at quasi_static_rate_m_s (0.005 m/s: on the
+    R = 0.5 mm square-lattice preset model, halving it to 0.0025 m/s moved S_i by
+    -1.3 %, within the project's quasi-static criterion of <= 3 %). idt_tests: the
+    virtual IDT (Eq. 3) of a disk of idt_diameter_m (the lab's 150 mm: 17,500 disks at
+    R = 0.5 mm, about 15 minutes per mixture) of a seeded synthetic section at target
+    fraction 0.59 with the preset's model at the preset's settings.
     """
 
     mixtures: tuple[str, ...] = PAPER_MIXTURES
@@ -142,6 +153,10 @@ class ReproduceOptions:
     dump_every: int = 6000
     figures_dpi: int = 100
     progress: bool | None = None
+    preset_tests: bool = True
+    quasi_static_rate_m_s: float = 0.005
+    idt_tests: bool = True
+    idt_diameter_m: float = 150.0 * MM
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -164,8 +179,18 @@ class ReproduceOptions:
         set_("fraction_sweep_frequencies_hz", tuple(
             _frequency(f, "fraction_sweep_frequencies_hz") for f in self.fraction_sweep_frequencies_hz))
         for name in ("width_m", "height_m", "radius_m", "min_stone_m", "scan_min_aggregate_m",
-                     "compression_rate_m_s"):
+                     "compression_rate_m_s", "quasi_static_rate_m_s", "idt_diameter_m"):
             positive_number(getattr(self, name), f"ReproduceOptions(): {name}")
+        for name in ("strength_tests", "preset_tests", "idt_tests"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"ReproduceOptions(): {name} must be True or False, "
+                                 f"got {getattr(self, name)!r}")
+        if self.idt_diameter_m > 1.0:
+            raise InputError(f"ReproduceOptions(): idt_diameter_m is in metres; {self.idt_diameter_m!r} m "
+                             "is a disk larger than 1 m (did you mean mm?)")
+        if self.idt_tests and self.idt_diameter_m < 20 * self.radius_m:
+            raise InputError(f"ReproduceOptions(): idt_diameter_m {self.idt_diameter_m:g} m is under "
+                             f"20 disk radii ({20 * self.radius_m:g} m): its loading strips hold no disk")
         if self.radius_m > 5 * MM:
             raise InputError(f"ReproduceOptions(): radius_m is in metres; {self.radius_m!r} m "
                              "is a disk larger than 5 mm (did you mean mm?)")
@@ -215,13 +240,13 @@ class ReproduceOptions:
     def quick(cls, **changes: Any) -> "ReproduceOptions":
         """A tiny route for tests and smoke runs (well under a minute): one mixture, one
         frequency (25 Hz, a back-calculated E*_AM), a 6 x 12 mm window of 0.5 mm disks,
-        stiffness-only calibrations of 150 disks, no fraction sweep."""
+        stiffness-only calibrations of 150 disks, no fraction sweep, a 20 mm IDT disk."""
         base = dict(mixtures=("ac5_neat",), frequencies_hz=(25.0,), width_m=6 * MM,
                     height_m=12 * MM, min_stone_m=1.0 * MM, seed=3, radius_m=0.5 * MM,
                     calibration_source=None, calibration_particles=150,
                     calibration_max_iterations=2,
                     calibrate_strength_kinds=(), fraction_sweep=(), dump_every=500,
-                    figures_dpi=60, progress=False)
+                    figures_dpi=60, progress=False, idt_diameter_m=20 * MM)
         base.update(changes)
         return cls(**base)
 

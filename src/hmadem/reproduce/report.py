@@ -196,6 +196,20 @@ _T5_COLUMNS = [
     ("ours_own_c_vs_measured_percent", "own c vs measured (%)", "pct"),
     ("paper_eq21_at_our_vi_kpa", "Eq. 21 at our V_i", ".4g"),
     ("strain_at_peak", "strain at peak", ".3g"), ("quasi_static", "quasi-static", None)]
+_T5_FOUR_COLUMNS = [
+    ("mixture", "mix", None), ("measured_ics_kpa", "lab ICS", ".4g"),
+    ("preset_sc_kpa", "S_c, paper's preset", ".4g"), ("preset_vs_measured_percent", "vs lab (%)", "pct"),
+    ("qs_sc_kpa", "S_c, quasi-static", ".4g"), ("qs_vs_measured_percent", "vs lab (%)", "pct"),
+    ("idt_ics_kpa", "ICS, virtual IDT", ".4g"), ("idt_vs_measured_percent", "vs lab (%)", "pct"),
+    ("measured_ics_rank", "rank: lab", "d"), ("preset_sc_rank", "preset", "d"),
+    ("qs_sc_rank", "quasi-static", "d"), ("idt_ics_rank", "IDT", "d"),
+    ("preset_aggregate_fraction", "V_i preset model", ".3f"), ("preset_si_kpa", "S_i preset", ".4g"),
+    ("qs_si_kpa", "S_i quasi-static", ".4g"), ("qs_rate_m_s", "quasi-static rate (m/s)", "g"),
+    ("idt_aggregate_fraction", "V_i IDT disk", ".3f"), ("idt_diameter_mm", "IDT D (mm)", "g"),
+    ("idt_its_kpa", "ITS, virtual IDT", ".4g"),
+    ("preset_quasi_static", "preset quasi-static", None), ("qs_quasi_static", "quasi-static check", None),
+    ("idt_quasi_static", "IDT quasi-static", None)]
+_T5_FOUR = ("measured_ics_kpa", "preset_sc_kpa", "qs_sc_kpa", "idt_ics_kpa")
 _T3_COLUMNS = [
     ("column", "phase / interface", None), ("unit", "parameter (unit)", None),
     ("paper_value", "paper", ".5g"), ("ours_value", "ours (Eqs. 9-17)", ".5g"),
@@ -287,6 +301,27 @@ returns Table 4's DEM E_c*: E*_AM = (E_c* / (1.983 exp(3.909 x 0.59)))^(1/0.787)
 A --matrix-moduli file replaces any of them.</p>"""
 
 
+def _table5_four_html(result: Mapping[str, Any]) -> str:
+    """Table 5's four columns (lab, preset, quasi-static, virtual IDT) with what each
+    measures and whether it ranks the mixtures as the lab does."""
+    t5 = result["table5"]
+    if not any(r.get(k) is not None for r in t5 for k in _T5_FOUR[1:]):
+        return "<p class='na'>the paper's protocol's tests not run</p>"
+    meaning = result.get("table5_columns") or {}
+    rank = result.get("table5_ranking") or {"lab_order": [], "columns": {}}
+    items = []
+    for key in _T5_FOUR:
+        col = rank["columns"].get(key)
+        verdict = ("" if col is None or col["matches_lab"] is None else
+                   f" Ranking: {' > '.join(label(m) for m in col['order'])}, "
+                   f"{'as' if col['matches_lab'] else 'NOT as'} the lab's.")
+        items.append(f"<li><b>{escape(key)}</b>: {escape(meaning.get(key, ''))}{escape(verdict)}</li>")
+    lab = " > ".join(label(m) for m in rank["lab_order"])
+    return (f"<ul class='notes'>{''.join(items)}</ul>"
+            + (f"<p>The lab's ranking: {escape(lab)}.</p>" if lab else "")
+            + rows_table(t5, _T5_FOUR_COLUMNS))
+
+
 def _run_facts_html(result: Mapping[str, Any]) -> str:
     st = result.get("stage_times_s", {})
     stages = "".join(f"<tr><td>{escape(k)}</td>{cell(v, '.1f')}</tr>" for k, v in st.items())
@@ -322,6 +357,8 @@ wall time {wall:.0f} s ({wall / 60:.1f} min) on {os.cpu_count()} cores;
 <h2>Table 5: compressive strength (kPa)</h2>
 <p>S_i: peak stress of our DEM compression; S_c = (0.59 / V_i)^0.655 S_i (Eq. 22).</p>
 {rows_table(result['table5'], _T5_COLUMNS)}
+<h3>Table 5, four columns: the lab, the paper's protocol, quasi-static, the virtual IDT (kPa)</h3>
+{_table5_four_html(result)}
 <h2>Table 3: micro parameters</h2>
 <p>Ours: Eqs. 9-17 at the paper's R = 0.127 mm; as run: at R = {options.radius_m / MM:g} mm with
 the calibration scales.</p>

@@ -1,6 +1,7 @@
 """The reproduction's runs: calibrations, models, quasi-elastic moduli, compressions
-to failure, and the fraction sweep (Fig. 9) through :mod:`hmadem.sweep`; then the
-tables, figures and report, and reproduce.json.
+to failure, the paper's protocol's columns of Table 5 (:mod:`.preset`) and the
+fraction sweep (Fig. 9) through :mod:`hmadem.sweep`; then the tables, figures and
+report, and reproduce.json.
 
 :func:`run_reproduction` is the entry point. :func:`sweep_point` is the point runner
 the fraction sweep hands to :func:`hmadem.sweep.run_sweep` (``runner=``
@@ -32,6 +33,7 @@ from ..safety import check_path
 from ..sweep import collect, parse_spec, run_sweep
 from ..units import MM, MPA
 from . import report, tables
+from .preset import preset_strength_tests
 from .inputs import (TARGET_WALL_TIME_S, ReproduceOptions, calibration_rows,
                      finished_calibrations, load_matrix_moduli, resolve_matrix_moduli,
                      scan_section, section_model, synthetic_section)
@@ -117,7 +119,7 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
     (Tables 4 and 5 in one long table, MPa), ``table3.csv``, ``table4.csv``,
     ``table5.csv``, ``calibration.csv``, ``matrix_moduli.csv``, ``figures/*.png`` and
     the self-contained ``report.html``; the models and runs go to
-    ``mixtures/<mixture>/``, the fraction sweep (a :mod:`hmadem.sweep` folder) to
+    ``mixtures/<mixture>/`` (the paper's preset's in its ``preset/`` and ``idt/``), the fraction sweep (a :mod:`hmadem.sweep` folder) to
     ``fraction_sweep/``, the calibrations to ``calibration/`` (or
     ``options.calibration_dir``). All input is checked before the first run.
     ``overwrite`` replaces the runs of an earlier reproduction in ``outdir`` (cached
@@ -134,11 +136,14 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
         mixes = list(plan.mixtures.values()) + ([plan.sweep_mixture] if plan.sweep_mixture else [])
         cal_rows, scales = calibration_rows(mixes, plan.cal_dir, options, say, plan.finished)
     with _stage(stages, "models_s"):
-        models, micro_as_run = _models(plan, scales, options, overwrite, say)
+        models, micro_as_run, sections = _models(plan, scales, options, overwrite, say)
     with _stage(stages, "modulus_tests_s"):
         modulus_rows = _modulus_tests(plan, models, options, overwrite, say)
     with _stage(stages, "strength_tests_s"):
         strength_rows = _strength_tests(plan, models, options, overwrite, say)
+    with _stage(stages, "preset_tests_s"):
+        preset_rows = preset_strength_tests(out, plan.mixtures, sections, options,
+                                            overwrite=overwrite, say=say)
     with _stage(stages, "fraction_sweep_s"):
         sweep_rows, sweep_strength_rows = [], []
         if plan.sweep_mixture is not None:
@@ -147,7 +152,7 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
                 scales.get(plan.sweep_mixture.name), options, plan.library, overwrite=overwrite, say=say)
     with _stage(stages, "tables_and_figures_s"):
         result = _result(plan, options, cal_rows, models, micro_as_run, modulus_rows, strength_rows,
-                         sweep_rows, sweep_strength_rows)
+                         sweep_rows, sweep_strength_rows, preset_rows)
         tables.write_tables(out, result)
         figs = report.figures(out, result, options, plan.library)
     result["stage_times_s"] = stages
@@ -164,9 +169,10 @@ def run_reproduction(outdir: str | os.PathLike, options: ReproduceOptions = Repr
 
 
 def _result(plan: _Plan, options: ReproduceOptions, cal_rows, models, micro_as_run, modulus_rows,
-            strength_rows, sweep_rows, sweep_strength_rows) -> dict[str, Any]:
+            strength_rows, sweep_rows, sweep_strength_rows, preset_rows) -> dict[str, Any]:
     """reproduce.json before the timings, targets, notes and report are added."""
     fit = tables.fits(modulus_rows, sweep_rows, strength_rows, sweep_strength_rows, options)
+    t5 = tables.table5_rows(strength_rows, own_c=tables.own_strength_c(fit), preset_rows=preset_rows)
     return {
         "what": "hmadem reproduction of the paper's Tables 3-5 and Figs. 7-12",
         "options": options.to_dict(), "output_folder": str(plan.out),
@@ -175,10 +181,12 @@ def _result(plan: _Plan, options: ReproduceOptions, cal_rows, models, micro_as_r
         "matrix_moduli": tables.matrix_moduli_rows(plan.moduli, plan.library),
         "modulus_runs": modulus_rows, "strength_runs": strength_rows,
         "fraction_sweep_runs": sweep_rows, "fraction_sweep_strength_runs": sweep_strength_rows,
+        "preset_strength_runs": preset_rows,
         "eq18_fit": fit,
         "table3": tables.table3_rows(list(plan.mixtures.values()), micro_as_run),
         "table4": tables.table4_rows(modulus_rows, own_c=tables.own_modulus_c(fit, options.frequencies_hz)),
-        "table5": tables.table5_rows(strength_rows, own_c=tables.own_strength_c(fit)),
+        "table5": t5, "table5_ranking": tables.table5_ranking(t5),
+        "table5_columns": dict(tables.TABLE5_MEANINGS),
     }
 
 
@@ -187,10 +195,11 @@ def _result(plan: _Plan, options: ReproduceOptions, cal_rows, models, micro_as_r
 
 def _models(plan: _Plan, scales, options: ReproduceOptions, overwrite: bool, say):
     """One model per mixture: its scan, or the one synthetic section they share (so the
-    mixtures differ by their materials only)."""
+    mixtures differ by their materials only); (models, micro as run, sections)."""
     synthetic = None
     models: dict[str, dict[str, Any]] = {}
     micro_as_run: dict[str, Any] = {}
+    sections: dict[str, Any] = {}
     for name, mix in plan.mixtures.items():
         if name in options.scans:
             sec = scan_section(options.scans[name], options)
@@ -199,6 +208,7 @@ def _models(plan: _Plan, scales, options: ReproduceOptions, overwrite: bool, say
                 synthetic = synthetic_section(options.width_m, options.height_m, options.fraction,
                                               options.seed, options.min_stone_m)
             sec = synthetic
+        sections[name] = sec
         model_dir = plan.out / "mixtures" / name / "model"
         folder, micro_as_run[name] = section_model(model_dir, sec, mix, scales.get(name), options.radius_m,
                                                    overwrite=overwrite)
@@ -209,7 +219,7 @@ def _models(plan: _Plan, scales, options: ReproduceOptions, overwrite: bool, say
                         "section": dict(sec.provenance["section"])}
         say(f"model {name}: {models[name]['n_disks']:,} disks, V_i = "
             f"{models[name]['aggregate_fraction']:.3f} ({models[name]['section']['kind']})")
-    return models, micro_as_run
+    return models, micro_as_run, sections
 
 
 def modulus_runs(model_dir: Path, run_root: Path, mixture, moduli: Mapping[float, float], *,

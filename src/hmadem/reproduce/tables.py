@@ -20,9 +20,9 @@ from ..units import KPA, MM, MPA
 from .inputs import (EQ18, TARGET_MODULUS_MEAN_ABS, TARGET_STRENGTH, TARGET_WALL_TIME_S,
                      ReproduceOptions, back_calculated_matrix_modulus, e_am_source)
 
-__all__ = ["differences", "fits", "matrix_moduli_rows", "own_modulus_c", "own_strength_c",
-           "percent_difference", "table3_rows", "table4_rows", "table5_rows", "targets", "usable",
-           "write_tables"]
+__all__ = ["TABLE5_MEANINGS", "differences", "fits", "matrix_moduli_rows", "own_modulus_c",
+           "own_strength_c", "percent_difference", "table3_rows", "table4_rows", "table5_ranking",
+           "table5_rows", "targets", "usable", "write_tables"]
 
 
 def percent_difference(ours: float | None, reference: float | None) -> float | None:
@@ -122,42 +122,130 @@ def table4_rows(modulus_rows: Sequence[Mapping[str, Any]],
     return out
 
 
-def table5_rows(strength_rows: Sequence[Mapping[str, Any]],
-                own_c: tuple[float, str] | None = None) -> list[dict[str, Any]]:
-    """Table 5 side by side: S_i, S_c (Eq. 22 with the paper's c = 0.655, and with
-    ``own_c`` = (c, where from): the exponent our DEM fits on its own V_i sweep), the
-    measured ICS, the paper's DEM S_c, Eq. 21 at our V_i, and the % differences (kPa,
-    as Table 5)."""
-    out = []
-    for r in strength_rows:
-        mix, v_i, s_i = r["mixture"], float(r["aggregate_fraction"]), r["peak_stress_pa"]
-        s_c = float(corrected_strength(s_i, v_i)) if s_i and s_i > 0 else None
-        c_own, c_src = own_c or (None, None)
-        s_c_own = float(corrected_strength(s_i, v_i, c=c_own)) if (s_i and s_i > 0 and c_own) else None
-        measured, paper = TABLE5.get(mix, (None, None))
-        spread = TABLE5_SPREAD.get(mix)
-        eq21 = None
-        if r.get("matrix_modulus_pa") and r.get("cnf_percent") is not None:
-            eq21 = float(strength_eq21(r["matrix_modulus_pa"], v_i, r["cnf_percent"])) / KPA
-        out.append({
-            "mixture": mix, "aggregate_fraction": v_i,
-            "ours_si_kpa": s_i / KPA if s_i else None,
-            "ours_sc_kpa": s_c / KPA if s_c else None,
-            "own_c": c_own, "own_c_from": c_src,
-            "ours_sc_own_c_kpa": s_c_own / KPA if s_c_own else None,
-            "ours_own_c_vs_measured_percent": percent_difference(
-                s_c_own, measured * KPA if measured else None),
-            "measured_ics_kpa": measured, "measured_sd_kpa": spread[0] if spread else None,
-            "paper_dem_sc_kpa": paper,
-            "paper_printed_difference_percent": spread[4] if spread else None,
+#: Table 5's strength columns (a key of a :func:`table5_rows` row, kPa) and what each measures
+TABLE5_MEANINGS = {
+    "measured_ics_kpa": "lab ICS (Table 5): Eq. 3, 6 P / (pi D t), at the peak load P of the "
+                        "lab's indirect tension tests of 150 mm specimens (Sect. 3.3), the "
+                        "reference of every error here.",
+    "preset_sc_kpa": "S_c with the paper's protocol (preset 'paper': square lattice, pfc bonds, "
+                     "Eqs. 9-17 uncalibrated, 0.05 m/s top plate, local damping 0.7) compressed "
+                     "uniaxially on the reproduction's section, Eq. 22: what the paper's DEM "
+                     "column measures, its loading protocol's share included.",
+    "qs_sc_kpa": "S_c quasi-static: the same preset model compressed at quasi_static_rate_m_s "
+                 "(the rate-converged, damping-free limit), Eq. 22: the model material's own "
+                 "uniaxial strength, apart from the protocol.",
+    "idt_ics_kpa": "ICS of the virtual IDT: Eq. 3 at the peak load of an indirect tension test "
+                   "of an idt_diameter_m disk (synthetic section at V_i ~ 0.59, the preset's "
+                   "model and settings), no Eq. 22: like for like with the lab's test.",
+    "ours_sc_kpa": "S_c of hmadem's own model (calibrated phases, hexagonal lattice) compressed "
+                   "uniaxially at compression_rate_m_s, Eq. 22.",
+    "paper_dem_sc_kpa": "S_c of the paper's PFC2D model as printed in Table 5.",
+}
+#: the preset's tests (the ``column`` of a :mod:`hmadem.reproduce.preset` row) -> row prefix
+_PRESET_PREFIX = {"preset": "preset", "quasi_static": "qs", "idt": "idt"}
+
+
+def _kpa(v: float | None) -> float | None:
+    return None if v is None else v / KPA
+
+
+def _ours_columns(r: Mapping[str, Any], measured, paper, own_c) -> dict[str, Any]:
+    """The columns of the reproduction's own compression (``r``: its row, or {})."""
+    v_i, s_i = r.get("aggregate_fraction"), r.get("peak_stress_pa")
+    s_c = float(corrected_strength(s_i, v_i)) if s_i and s_i > 0 and v_i else None
+    c_own, c_src = own_c or (None, None)
+    s_c_own = float(corrected_strength(s_i, v_i, c=c_own)) if (s_c and c_own) else None
+    eq21 = None
+    if r.get("matrix_modulus_pa") and r.get("cnf_percent") is not None and v_i:
+        eq21 = float(strength_eq21(r["matrix_modulus_pa"], v_i, r["cnf_percent"])) / KPA
+    return {"aggregate_fraction": None if v_i is None else float(v_i),
+            "ours_si_kpa": s_i / KPA if s_i else None, "ours_sc_kpa": _kpa(s_c),
+            "own_c": c_own, "own_c_from": c_src, "ours_sc_own_c_kpa": _kpa(s_c_own),
+            "ours_own_c_vs_measured_percent": percent_difference(s_c_own, measured * KPA if measured else None),
             "paper_eq21_at_our_vi_kpa": eq21,
             "ours_vs_measured_percent": percent_difference(s_c, measured * KPA if measured else None),
-            "paper_vs_measured_percent": percent_difference(paper, measured),
             "ours_vs_paper_percent": percent_difference(s_c, paper * KPA if paper else None),
-            "strain_at_peak": r.get("strain_at_peak"),
-            "quasi_static": r.get("quasi_static"),
-        })
+            "strain_at_peak": r.get("strain_at_peak"), "quasi_static": r.get("quasi_static")}
+
+
+def _preset_columns(runs: Mapping[str, Mapping[str, Any]], measured) -> dict[str, Any]:
+    """The columns of the preset's tests of one mixture (``runs``: column -> row): S_i and
+    S_c by Eq. 22 at the preset model's own V_i (compressions), ITS and ICS (IDT)."""
+    out: dict[str, Any] = {}
+    for column, p in _PRESET_PREFIX.items():
+        r = runs.get(column) or {}
+        v_i = r.get("aggregate_fraction")
+        if column == "idt":
+            value = r.get("ics_pa") or None
+            vals = {"its_kpa": _kpa(r.get("its_pa") or None), "ics_kpa": _kpa(value),
+                    "diameter_mm": None if r.get("diameter_m") is None else r["diameter_m"] / MM}
+        else:
+            s_i = r.get("peak_stress_pa")
+            value = float(corrected_strength(s_i, v_i)) if s_i and s_i > 0 and v_i else None
+            vals = {"si_kpa": _kpa(s_i), "sc_kpa": _kpa(value)}
+        out.update({f"{p}_aggregate_fraction": v_i, **{f"{p}_{k}": v for k, v in vals.items()},
+                    f"{p}_vs_measured_percent": percent_difference(value, measured * KPA if measured else None),
+                    f"{p}_rate_m_s": r.get("rate_m_s"), f"{p}_quasi_static": r.get("quasi_static")})
     return out
+
+
+def _rank_key(key: str) -> str:
+    return key.replace("_kpa", "_rank")
+
+
+def table5_rows(strength_rows: Sequence[Mapping[str, Any]],
+                own_c: tuple[float, str] | None = None,
+                preset_rows: Sequence[Mapping[str, Any]] = ()) -> list[dict[str, Any]]:
+    """Table 5 side by side, one row per mixture (kPa, as Table 5): the measured ICS and
+    the paper's DEM S_c; our S_i and S_c (Eq. 22 with the paper's c = 0.655, and with
+    ``own_c`` = (c, where from): the exponent our DEM fits on its own V_i sweep), Eq. 21
+    at our V_i; the paper's protocol's columns from ``preset_rows`` (rows of
+    :mod:`hmadem.reproduce.preset`): ``preset_*`` and ``qs_*`` (S_i, S_c by Eq. 22 at the
+    preset model's V_i), ``idt_*`` (ITS, ICS by Eq. 3); every strength's % difference
+    from the measured ICS and its rank among the mixtures (``*_rank``, 1 = strongest;
+    see :data:`TABLE5_MEANINGS`). A column not run is None."""
+    ours = {r["mixture"]: r for r in strength_rows}
+    runs: dict[str, dict[str, Mapping[str, Any]]] = {}
+    for r in preset_rows:
+        runs.setdefault(r["mixture"], {})[r["column"]] = r
+    out = []
+    for mix in list(dict.fromkeys(list(ours) + list(runs))):
+        measured, paper = TABLE5.get(mix, (None, None))
+        spread = TABLE5_SPREAD.get(mix)
+        out.append({
+            "mixture": mix, "measured_ics_kpa": measured,
+            "measured_sd_kpa": spread[0] if spread else None, "paper_dem_sc_kpa": paper,
+            "paper_printed_difference_percent": spread[4] if spread else None,
+            "paper_vs_measured_percent": percent_difference(paper, measured),
+            **_ours_columns(ours.get(mix, {}), measured, paper, own_c),
+            **_preset_columns(runs.get(mix, {}), measured)})
+    for key in TABLE5_MEANINGS:
+        vals = [r[key] for r in out if r[key] is not None]
+        for r in out:
+            r[_rank_key(key)] = None if r[key] is None else 1 + sum(v > r[key] for v in vals)
+    return out
+
+
+def table5_ranking(t5: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Does each strength column of Table 5 rank the mixtures as the lab's ICS does? The
+    lab's order (strongest first) and, per column of :data:`TABLE5_MEANINGS`, its order
+    and ``matches_lab``: every pair of mixtures with both values in the lab's order
+    (None: fewer than two such mixtures)."""
+    lab = "measured_ics_kpa"
+
+    def order(key: str) -> list[str]:
+        rows = [r for r in t5 if r.get(key) is not None]
+        return [r["mixture"] for r in sorted(rows, key=lambda r: -r[key])]
+
+    cols = {}
+    for key in TABLE5_MEANINGS:
+        if key == lab:
+            continue
+        both = [r for r in t5 if r.get(key) is not None and r.get(lab) is not None]
+        pairs = [(a, b) for i, a in enumerate(both) for b in both[i + 1:] if a[lab] != b[lab]]
+        ok = all((a[key] - b[key]) * (a[lab] - b[lab]) > 0 for a, b in pairs)
+        cols[key] = {"order": order(key), "n": len(both), "matches_lab": ok if len(both) >= 2 else None}
+    return {"lab_order": order(lab), "columns": cols}
 
 
 def matrix_moduli_rows(moduli: Mapping[str, Mapping[float, tuple[float, str]]], library) -> list[dict[str, Any]]:
@@ -369,9 +457,12 @@ def differences(result: Mapping[str, Any], options: ReproduceOptions) -> list[st
                  f"{(options.radius_m / (0.127 * MM)) ** 2:.0f}x fewer disks), one section per "
                  "mixture (the paper: 2 images of 3 specimens each); the paper's SDs are not "
                  "reproduced.")
+    idt = [r for r in result.get("preset_strength_runs", []) if r.get("column") == "idt"]
     notes.append("test type: the measured E* is a dynamic (IDT) modulus and the ICS an indirect "
                  "compressive strength; the DEM runs (ours and the paper's) are uniaxial "
-                 "compressions of a 2D section (the paper names both as causes of its differences).")
+                 "compressions of a 2D section (the paper names both as causes of its differences)"
+                 + (f"; Table 5's virtual IDT column is the like-for-like test (a "
+                    f"{idt[0]['diameter_m'] / MM:g} mm disk, the lab's: 150 mm)" if idt else "") + ".")
     one = [percent_difference(r["back_calculated_mpa"], r["table2_1hz_mpa"])
            for r in result["matrix_moduli"] if r["table2_1hz_mpa"] and r["back_calculated_mpa"]]
     notes.append("E*_AM at 5 and 25 Hz are not in the paper: back-calculated from Eq. 18 and "
@@ -459,5 +550,12 @@ _T5_COLUMNS_CSV = ("mixture", "aggregate_fraction", "ours_si_kpa", "ours_sc_kpa"
                    "paper_eq21_at_our_vi_kpa", "ours_vs_measured_percent", "own_c",
                    "ours_sc_own_c_kpa", "ours_own_c_vs_measured_percent",
                    "paper_vs_measured_percent", "ours_vs_paper_percent", "strain_at_peak",
-                   "quasi_static")
+                   "quasi_static",
+                   "preset_aggregate_fraction", "preset_si_kpa", "preset_sc_kpa",
+                   "preset_vs_measured_percent", "preset_rate_m_s", "preset_quasi_static",
+                   "qs_aggregate_fraction", "qs_si_kpa", "qs_sc_kpa", "qs_vs_measured_percent",
+                   "qs_rate_m_s", "qs_quasi_static",
+                   "idt_aggregate_fraction", "idt_diameter_mm", "idt_its_kpa", "idt_ics_kpa",
+                   "idt_vs_measured_percent", "idt_rate_m_s", "idt_quasi_static",
+                   *(_rank_key(k) for k in TABLE5_MEANINGS))
 
