@@ -40,7 +40,13 @@
    After a break the pair stays a frictional contact computed here (the bond keeps
    its type, so the special list never changes): compression-only kn with the
    normal dashpot, shear incremental ks limited by mu Fn, carried over from the
-   bond at the break.
+   bond at the break; its forces are applied as Tc n + Sc t (no L0/L), so the shear
+   force felt never exceeds mu |Fn|.
+   init_style refuses: special_bonds other than lj 0 1 1 coul * 1 1, newton_bond off
+   with a periodic x or y boundary, a bonded atom of radius <= 0; each run's setup
+   refuses an intact bond not shorter than the communication cutoff (or with a missing
+   partner). single() gives the complete energy; extract() the coefficient arrays by
+   their bond_coeff names (fix adapt).
 
    Per-bond state: fix hmadem/pfc/state (ID HMADEM_PFC_STATE, created by the style),
    NS doubles per bond of each atom, keyed by the partner's atom ID: block m of an
