@@ -85,3 +85,11 @@ def test_cli_build_preset_model_and_override(tmp_path, capsys):
     assert main(["build", "--synthetic", "--preset", "nope", "-o", str(tmp_path / "x")]) == 1
     assert "unknown preset 'nope'" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_cli_build_preset_disk_takes_its_diameter_not_the_rectangle(tmp_path):
+    out = tmp_path / "d"
+    assert main(["build", "--synthetic", "--preset", "paper", "--radius-mm", "1.0",
+                 "--diameter-mm", "20", "--no-figure", "-o", str(out)]) == 0
+    meta = json.loads((out / "model.json").read_text())
+    assert meta["bond_model"] == "pfc" and '"shape": "disk"' in json.dumps(meta)

@@ -179,7 +179,11 @@ def _apply_preset(args) -> dict:
         from ..presets import get_preset
 
         preset = get_preset(args.preset)
-        for key, value in {**preset.options("build"), **preset.options("section")}.items():
+        # the preset's section size is its synthetic rectangle's (not a disk's, an image's
+        # window or a single-phase specimen's)
+        rect = args.synthetic and args.diameter_mm is None and args.shape != "disk"
+        given = {**preset.options("build"), **(preset.options("section") if rect else {})}
+        for key, value in given.items():
             if key not in _PRESET_ARGS:
                 extra[key] = value
                 continue
