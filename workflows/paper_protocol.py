@@ -16,7 +16,8 @@ varied alone). The runs:
   AC5-neat V_i = 0.5 one also at half that speed (the rate-convergence pair of the
   criterion: S moves <= 3 %);
 - ``shares``: one effect at a time on AC5-neat V_i = 0.5, from the preset's run: no local
-  damping at 0.05 m/s (damping), density x 4 (mass);
+  damping at 0.05 m/s (damping), density x 4 (mass), and the open choices: hmadem's own
+  time-step rule (0.7 of the stable step) instead of PFC2D's, plate friction 0.5;
 - ``idt``: like for like with the lab (Sect. 3.3): the virtual IDT of a 150 mm disk of
   each mixture, a seeded synthetic section of Table 1's gradation at V_i = 0.59, with the
   preset's model, at the preset's 0.05 m/s (``idt``) and quasi-statically at ``--qs-rate``
@@ -85,6 +86,11 @@ def cases(qs_rate: float, only: str, materials=tuple(MATERIALS), fractions=FRACT
                     "run": {"local_damping": 0.0}})
         out.append({"family": "mass_x4", "material": "ac5_neat", "fraction": 0.5, "run": {},
                     "density_factor": 4.0})
+        # the open choices, one at a time: hmadem's own time-step rule, plate friction
+        out.append({"family": "dt_critical", "material": "ac5_neat", "fraction": 0.5,
+                    "run": {"timestep_rule": "critical", "safety": 0.7}})
+        out.append({"family": "plate_mu0.5", "material": "ac5_neat", "fraction": 0.5, "run": {},
+                    "plate_friction": 0.5})
     if only in ("idt", "all"):
         out += [{"family": fam, "material": m, "fraction": 0.59, "run": run, "protocol": "idt"}
                 for fam, run in (("idt", {}), ("idt_qs", {"rate_m_s": qs_rate}))
@@ -97,18 +103,21 @@ def cases(qs_rate: float, only: str, materials=tuple(MATERIALS), fractions=FRACT
 
 def model(out: Path, material: str, fraction: float, radius: float,
           density_factor: float = 1.0, diameter_mm: float | None = None,
-          seed: int = 1) -> tuple[Path, float]:
+          seed: int = 1, plate_friction: float | None = None) -> tuple[Path, float]:
     """The preset's model of one section (built once; a disk of ``diameter_mm`` for
     the IDT, else the preset's rectangle); its folder and V_i."""
     preset = get_preset("paper")
     name, stiff = MATERIALS[material]
     tag = (f"{material}-{fraction:.2f}" + ("" if density_factor == 1 else f"-rho{density_factor:g}")
            + ("" if diameter_mm is None else f"-disk{diameter_mm:g}")
-           + ("" if seed == 1 else f"-s{seed}"))
+           + ("" if seed == 1 else f"-s{seed}")
+           + ("" if plate_friction is None else f"-mu{plate_friction:g}"))
     path = out / "models" / tag
     lib = load_library()
     mix = lib.mixture(name)
     bopts = {**preset.options("build"), "radius_m": radius, "figure": False}
+    if plate_friction is not None:
+        bopts["plate_friction"] = plate_friction
     if density_factor != 1:
         bopts["density"] = {"aggregate": mix.aggregate.density * density_factor,
                             "matrix": mix.matrix.density * density_factor}
@@ -132,7 +141,8 @@ def model(out: Path, material: str, fraction: float, radius: float,
 
 def _model_of(out: Path, case: dict, radius: float) -> tuple[Path, float]:
     return model(out, case["material"], case["fraction"], radius, case.get("density_factor", 1.0),
-                 IDT_DIAMETER_MM if case.get("protocol") == "idt" else None, case.get("seed", 1))
+                 IDT_DIAMETER_MM if case.get("protocol") == "idt" else None, case.get("seed", 1),
+                 case.get("plate_friction"))
 
 
 def run_case(out: Path, case: dict, radius: float) -> dict:
@@ -241,7 +251,7 @@ def summarise(rows: list[dict]) -> dict:
     shares = {}
     base = by.get("paper-ac5_neat-0.50")
     if base:
-        for fam in ("qs", "undamped", "mass_x4", "qs_half"):
+        for fam in ("qs", "undamped", "mass_x4", "qs_half", "dt_critical", "plate_mu0.5"):
             r = by.get(f"{fam}-ac5_neat-0.50")
             if r:
                 shares[fam] = r["s_i_kpa"] / base["s_i_kpa"] - 1
