@@ -28,7 +28,8 @@ MIXES = ("ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro") / "quick"
     lines: list[str] = []
-    result = run_reproduction(out, ReproduceOptions.quick(), say=lines.append)
+    # the quick route's Table 5 has the paper's preset's columns too, its IDT on a 20 mm disk
+    result = run_reproduction(out, ReproduceOptions.quick(idt_diameter_m=20e-3), say=lines.append)
     return out, result, lines
 
 
@@ -95,6 +96,54 @@ def test_table5_has_ours_next_to_the_paper_and_correct_differences(quick):
     assert t["met"] == (abs(row["ours_vs_measured_percent"]) <= 5)
     t5 = pd.read_csv(out / "table5.csv")
     assert t5["ours_sc_kpa"].iloc[0] == pytest.approx(s_c, rel=1e-5)
+
+
+def test_table5_four_columns_with_the_papers_preset(quick):
+    """Issue 22: the lab's ICS, S_c with the paper's preset, S_c quasi-static and the ICS
+    of a virtual IDT, each with its error against the lab; run through the public API on
+    the reproduction's own section."""
+    out, r, lines = quick
+    (row,) = r["table5"]
+    runs = {x["column"]: x for x in r["preset_strength_runs"]}
+    assert set(runs) == {"preset", "quasi_static", "idt"}
+    # the preset's model of the reproduction's section: square lattice, pfc bonds, uncalibrated
+    model = json.loads((out / "mixtures/ac5_neat/preset/model/model.json").read_text())
+    own = json.loads((out / "mixtures/ac5_neat/model/model.json").read_text())
+    assert model["provenance"]["section"] == own["provenance"]["section"]
+    assert model["bond_model"] == "pfc" and model["geometry"]["lattice_orientation"] == "square"
+    assert model["provenance"].get("calibration") is None and own["provenance"]["calibration"] is not None
+    assert model["radius_m"] == 0.5e-3 and model["thickness_m"] == 1.0
+    # the preset's settings, and the same at the quasi-static rate
+    assert (runs["preset"]["rate_m_s"], runs["quasi_static"]["rate_m_s"]) == (0.05, 0.005)
+    assert runs["preset"]["local_damping"] == runs["quasi_static"]["local_damping"] == 0.7
+    assert runs["preset"]["dt_s"] == pytest.approx(runs["quasi_static"]["dt_s"], rel=1e-12)
+    assert runs["preset"]["aggregate_fraction"] == runs["quasi_static"]["aggregate_fraction"]
+    for k in ("preset_sc_kpa", "qs_sc_kpa", "idt_ics_kpa", "idt_its_kpa"):
+        assert math.isfinite(row[k]) and row[k] > 100, k
+    for p, run in (("preset", runs["preset"]), ("qs", runs["quasi_static"])):
+        s_c = (0.59 / run["aggregate_fraction"]) ** 0.655 * run["peak_stress_pa"] / 1e3
+        assert row[f"{p}_sc_kpa"] == pytest.approx(s_c, rel=1e-12)
+        assert row[f"{p}_vs_measured_percent"] == pytest.approx(_pct(s_c, TABLE5["ac5_neat"][0]), rel=1e-12)
+    # the IDT: a 20 mm disk at V_i near 0.59, ICS = 6 P / (pi D t) = 3 ITS (Eqs. 2-3)
+    idt = json.loads((out / "mixtures/ac5_neat/idt/model/model.json").read_text())
+    assert idt["geometry"]["shape"] == "disk" and idt["geometry"]["diameter_m"] == pytest.approx(0.02)
+    assert row["idt_diameter_mm"] == pytest.approx(20) and 0.45 < row["idt_aggregate_fraction"] < 0.75
+    assert row["idt_ics_kpa"] == pytest.approx(3 * row["idt_its_kpa"], rel=1e-12)
+    assert row["idt_ics_kpa"] == pytest.approx(runs["idt"]["ics_pa"] / 1e3, rel=1e-12)
+    assert row["idt_vs_measured_percent"] == pytest.approx(_pct(row["idt_ics_kpa"], TABLE5["ac5_neat"][0]))
+    # one mixture: rank 1 everywhere, no ranking to check
+    assert row["preset_sc_rank"] == row["qs_sc_rank"] == row["idt_ics_rank"] == 1
+    assert r["table5_ranking"]["columns"]["preset_sc_kpa"]["matches_lab"] is None
+    assert set(r["table5_columns"]) >= {"measured_ics_kpa", "preset_sc_kpa", "qs_sc_kpa", "idt_ics_kpa"}
+    # in table5.csv, the report and the log
+    t5 = pd.read_csv(out / "table5.csv")
+    for k in ("preset_sc_kpa", "qs_sc_kpa", "idt_ics_kpa", "preset_vs_measured_percent",
+              "qs_vs_measured_percent", "idt_vs_measured_percent", "idt_ics_rank"):
+        assert t5[k].iloc[0] == pytest.approx(row[k], rel=1e-5), k
+    html = (out / "report.html").read_text()
+    assert "Table 5, four columns" in html and "S_c, quasi-static" in html and "ICS, virtual IDT" in html
+    assert any("virtual IDT of a 20 mm disk" in line for line in lines)
+    assert "preset_tests_s" in r["stage_times_s"]
 
 
 def test_table3_puts_eqs_9_17_next_to_the_paper(quick):

@@ -185,18 +185,18 @@ class ReproduceOptions:
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"ReproduceOptions(): {name} must be True or False, "
                                  f"got {getattr(self, name)!r}")
-        if self.idt_diameter_m > 1.0:
-            raise InputError(f"ReproduceOptions(): idt_diameter_m is in metres; {self.idt_diameter_m!r} m "
-                             "is a disk larger than 1 m (did you mean mm?)")
-        if self.idt_tests and self.idt_diameter_m < 20 * self.radius_m:
-            raise InputError(f"ReproduceOptions(): idt_diameter_m {self.idt_diameter_m:g} m is under "
-                             f"20 disk radii ({20 * self.radius_m:g} m): its loading strips hold no disk")
         if self.radius_m > 5 * MM:
             raise InputError(f"ReproduceOptions(): radius_m is in metres; {self.radius_m!r} m "
                              "is a disk larger than 5 mm (did you mean mm?)")
         if self.width_m > 1.0 or self.height_m > 1.0:
             raise InputError("ReproduceOptions(): width_m and height_m are in metres "
                              f"(got {self.width_m!r}, {self.height_m!r})")
+        if self.idt_diameter_m > 1.0:
+            raise InputError(f"ReproduceOptions(): idt_diameter_m is in metres; {self.idt_diameter_m!r} m "
+                             "is a disk larger than 1 m (did you mean mm?)")
+        if self.strength_tests and self.idt_tests and self.idt_diameter_m < 20 * self.radius_m:
+            raise InputError(f"ReproduceOptions(): idt_diameter_m {self.idt_diameter_m:g} m is under "
+                             f"20 disk radii ({20 * self.radius_m:g} m): its loading strips hold no disk")
         for v in (self.fraction,) + self.fraction_sweep:
             if not (isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v <= 0.75):
                 raise InputError(f"ReproduceOptions(): aggregate fractions must be in (0, 0.75], got {v!r}")
