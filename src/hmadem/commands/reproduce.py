@@ -239,10 +239,12 @@ def _print_four_columns(r: dict) -> None:
     for key, _, name in _FOUR[1:]:
         col = (rank.get("columns") or {}).get(key)
         if col and col["order"]:
-            ok = {True: "as the lab", False: "NOT as the lab", None: "-"}[col["matches_lab"]]
+            ok = {True: "as the lab", False: "NOT as the lab",
+                  None: "fewer than two mixtures to rank"}[col["matches_lab"]]
             print(f"  ranking, {name}: {' > '.join(col['order'])} ({ok})")
-    for key, _, name in _FOUR:
-        print(f"  {name}: {(r.get('table5_columns') or {}).get(key, '')}")
+    print("  what each column measures:")
+    for key, _, _ in _FOUR:
+        print(f"    - {(r.get('table5_columns') or {}).get(key, '')}")
 
 
 def run(args: argparse.Namespace) -> int:

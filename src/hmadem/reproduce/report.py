@@ -209,7 +209,8 @@ _T5_FOUR_COLUMNS = [
     ("idt_its_kpa", "ITS, virtual IDT", ".4g"),
     ("preset_quasi_static", "preset quasi-static", None), ("qs_quasi_static", "quasi-static check", None),
     ("idt_quasi_static", "IDT quasi-static", None)]
-_T5_FOUR = ("measured_ics_kpa", "preset_sc_kpa", "qs_sc_kpa", "idt_ics_kpa")
+_T5_FOUR = {"measured_ics_kpa": "lab ICS", "preset_sc_kpa": "S_c, paper's preset",
+            "qs_sc_kpa": "S_c, quasi-static", "idt_ics_kpa": "ICS, virtual IDT"}
 _T3_COLUMNS = [
     ("column", "phase / interface", None), ("unit", "parameter (unit)", None),
     ("paper_value", "paper", ".5g"), ("ours_value", "ours (Eqs. 9-17)", ".5g"),
@@ -305,17 +306,18 @@ def _table5_four_html(result: Mapping[str, Any]) -> str:
     """Table 5's four columns (lab, preset, quasi-static, virtual IDT) with what each
     measures and whether it ranks the mixtures as the lab does."""
     t5 = result["table5"]
-    if not any(r.get(k) is not None for r in t5 for k in _T5_FOUR[1:]):
+    if not any(r.get(k) is not None for r in t5 for k in list(_T5_FOUR)[1:]):
         return "<p class='na'>the paper's protocol's tests not run</p>"
     meaning = result.get("table5_columns") or {}
     rank = result.get("table5_ranking") or {"lab_order": [], "columns": {}}
     items = []
-    for key in _T5_FOUR:
+    for key, name in _T5_FOUR.items():
         col = rank["columns"].get(key)
         verdict = ("" if col is None or col["matches_lab"] is None else
                    f" Ranking: {' > '.join(label(m) for m in col['order'])}, "
                    f"{'as' if col['matches_lab'] else 'NOT as'} the lab's.")
-        items.append(f"<li><b>{escape(key)}</b>: {escape(meaning.get(key, ''))}{escape(verdict)}</li>")
+        items.append(f"<li><b>{escape(name)}</b> ({escape(key)}): {escape(meaning.get(key, ''))}"
+                     f"{escape(verdict)}</li>")
     lab = " > ".join(label(m) for m in rank["lab_order"])
     return (f"<ul class='notes'>{''.join(items)}</ul>"
             + (f"<p>The lab's ranking: {escape(lab)}.</p>" if lab else "")

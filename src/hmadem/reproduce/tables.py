@@ -131,8 +131,9 @@ TABLE5_MEANINGS = {
                      "Eqs. 9-17 uncalibrated, 0.05 m/s top plate, local damping 0.7) compressed "
                      "uniaxially on the reproduction's section, Eq. 22: what the paper's DEM "
                      "column measures, its loading protocol's share included.",
-    "qs_sc_kpa": "S_c quasi-static: the same preset model compressed at quasi_static_rate_m_s "
-                 "(the rate-converged, damping-free limit), Eq. 22: the model material's own "
+    "qs_sc_kpa": "S_c quasi-static: the same preset model and settings with the plate at "
+                 "quasi_static_rate_m_s (rate-converged; the local damping then acts on "
+                 "near-zero out-of-balance forces only), Eq. 22: the model material's own "
                  "uniaxial strength, apart from the protocol.",
     "idt_ics_kpa": "ICS of the virtual IDT: Eq. 3 at the peak load of an indirect tension test "
                    "of an idt_diameter_m disk (synthetic section at V_i ~ 0.59, the preset's "
