@@ -315,6 +315,14 @@ def test_single_after_a_break_gives_the_contacts_energy(tmp_path, so):
     assert eng[3] == 3.0 and math.isclose(abs(eng[4]), sc, rel_tol=1e-9)
     assert math.isclose(eng[1], 0.5 * KN * gap ** 2 + 0.5 * sc ** 2 / KS, rel_tol=1e-9)
     assert math.isclose(e.thermo("ebond"), eng[1], rel_tol=1e-12)
+    # the contact's force as applied is Sc (<= mu Fn), and forces and torques keep the
+    # angular momentum: tau_a + tau_b = L (F_a . t)
+    o = np.argsort(e.lmp.numpy.extract_atom("id"))
+    f, tq = e.lmp.numpy.extract_atom("f")[o][:, :2], e.lmp.numpy.extract_atom("torque")[o][:, 2]
+    n = np.array([2 * R - dn, 3 * SS_over_KS()]) / L
+    ft = f[0] @ np.array([-n[1], n[0]])
+    assert math.isclose(abs(ft), sc, rel_tol=1e-9)
+    assert math.isclose(tq[0] + tq[1], L * ft, rel_tol=1e-9)
     e.close()
 
 

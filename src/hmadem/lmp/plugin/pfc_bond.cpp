@@ -443,7 +443,11 @@ HMADEM_INLINE void BondHmademPFC::intact_law(int type, const Kin &k, BondCold &c
 // the frictional contact: beside an intact parallel bond, or what is left after a break
 HMADEM_INLINE void BondHmademPFC::contact_law(int type, int flag, const Kin &k, BondCold &c, Out &o) const
 {
-  const double dUs = -(k.da * wrap_pi(k.alpha_a - c.aa_prev) + k.db * wrap_pi(k.alpha_b - c.ab_prev));
+  double dUs = -(k.da * wrap_pi(k.alpha_a - c.aa_prev) + k.db * wrap_pi(k.alpha_b - c.ab_prev));
+  // after a break: the contact point's slip, with the lever arms at the current length
+  // (d L / L0), as compute() applies the force (Sc t, torques d_a L/L0 Sc, d_b L/L0 Sc),
+  // so that the contact's work, energy and angular momentum balance
+  if (flag >= 2) dUs *= k.L / (k.da + k.db);
   const double gap = k.L - c.lc;
   double Sc = c.sc;
   double Tc = 0.0;
@@ -684,6 +688,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
 
     Out o;
     double da = h.da, db = h.l0 - h.da;
+    double sfac = h.l0 * invL;    // the intact bond's L0/L
     bool done = false;
     if (h.flag == 1 && fast[type]) {
       // the common case: an intact undamped contact bond (intact_law's equations)
@@ -709,12 +714,18 @@ void BondHmademPFC::compute(int eflag, int vflag)
       general_bond(n, type, a, b, g, o, brk);
       da = h.da;
       db = h.l0 - h.da;
+      sfac = h.l0 * invL;
+      if (h.flag >= 2) {    // the contact after a break: Sc at the contact point
+        sfac = 1.0;
+        da *= L / h.l0;
+        db *= L / h.l0;
+      }
     }
 
     // forces: on a, +T n + S (L0/L) t, t = (-uy, ux) (the gradient of the intact bond's
     // energy); on b the opposite. After a break the contact's shear force S is applied as
-    // it is, so that it never exceeds mu |Fn|.
-    const double Sf = (h.flag >= 2) ? o.S : o.S * h.l0 * invL;
+    // it is (never above mu |Fn|), with the lever arms at the current length.
+    const double Sf = o.S * sfac;
     const double fx = o.T * ux - Sf * uy;
     const double fy = o.T * uy + Sf * ux;
     if (newton_bond || a < nlocal) {

@@ -41,7 +41,8 @@
    its type, so the special list never changes): compression-only kn with the
    normal dashpot, shear incremental ks limited by mu Fn, carried over from the
    bond at the break; its forces are applied as Tc n + Sc t (no L0/L), so the shear
-   force felt never exceeds mu |Fn|.
+   force felt never exceeds mu |Fn|, with torques d_a L/L0 Sc, d_b L/L0 Sc and the slip
+   measured with the same lever arms (work and angular momentum balance).
    init_style refuses: special_bonds other than lj 0 1 1 coul * 1 1, newton_bond off
    with a periodic x or y boundary, a bonded atom of radius <= 0; each run's setup
    refuses an intact bond not shorter than the communication cutoff (or with a missing
