@@ -25,7 +25,8 @@ varied alone). The runs:
 
 Then S_i = a (E*_AM / MPa)^b (V_i)^c exp(d %CNF) (S_i in kPa, as Eq. 21) is fitted by
 least squares on the logarithms to the ``paper`` runs and to the ``qs`` runs, beside the
-paper's a, b, c, d = 287.5, 0.536, 0.655, -0.031, and S_c = (0.59 / V_i)^0.655 S_i
+paper's a, b, c, d = 287.5, 0.536, 0.655, -0.031 (and Eq. 18's form to the compressions'
+loading-branch modulus, beside 1.983, 0.787, 3.909), and S_c = (0.59 / V_i)^0.655 S_i
 (Eq. 22) of each mixture's V_i = 0.5 section beside Table 5's DEM column. Nothing is
 fitted to Table 5. Runs are resumable: a case whose results.json exists is read, not
 rerun. Writes OUT/paper_protocol.json; prints the tables (kPa, MPa).
@@ -58,6 +59,7 @@ MIXTURES = ("ac5_neat", "ac5_cnf1_5", "ac5_cnf6_5")
 FRACTIONS = (0.40, 0.50, 0.60)
 #: the paper's Eq. 21 (S_i kPa, E*_AM MPa) and Table 5's DEM column S_c, kPa
 PAPER_EQ21 = {"a": 287.5, "b": 0.536, "c": 0.655, "d": -0.031}
+PAPER_EQ18 = {"a": 1.983, "b": 0.787, "c": 3.909}
 PAPER_SC_KPA = {"ac5_neat": 4974, "ac5_cnf1_5": 6471, "ac5_cnf6_5": 4543}
 LAB_ICS_KPA = {"ac5_neat": 5022, "ac5_cnf1_5": 6561, "ac5_cnf6_5": 4424}
 #: "mixtures" of the study: (mixture, matrix stiffness factor)
@@ -163,6 +165,7 @@ def run_case(out: Path, case: dict, radius: float) -> dict:
             "seed": case.get("seed", 1),
             "v_i": v_i, "e_am_mpa": mat.elastic_modulus * stiff / 1e6, "cnf_percent": mat.cnf_percent,
             "s_i_kpa": res["peak_stress_pa"] / 1e3, "strain_at_peak": res.get("strain_at_peak"),
+            "modulus_mpa": None if res.get("modulus_pa") is None else res["modulus_pa"] / 1e6,
             **({"its_kpa": res["its_pa"] / 1e3, "ics_kpa": res["ics_pa"] / 1e3}
                if protocol == "idt" and res.get("its_pa") else {}),
             "rate_m_s": res.get("rate_m_s") or case["run"].get("rate_m_s", 0.05),
@@ -186,6 +189,23 @@ def fit_eq21(rows: list[dict]) -> dict | None:
     r2 = 1 - float(resid @ resid) / float(((y - y.mean()) ** 2).sum()) if len(y) > 1 else float("nan")
     return {"a": float(math.exp(coef[0])), "b": float(coef[1]), "c": float(coef[2]),
             "d": float(coef[3]), "r2": r2, "n": len(rows)}
+
+
+def fit_eq18(rows: list[dict]) -> dict | None:
+    """a, b, c of E_i = a (E*_AM)^b exp(c V_i) (MPa, as Eq. 18) by least squares on log E_i,
+    from the loading-branch modulus of the compressions (None: too few rows)."""
+    rows = [r for r in rows if r.get("modulus_mpa")]
+    if len(rows) < 4:
+        return None
+    A = np.array([[1.0, math.log(r["e_am_mpa"]), r["v_i"]] for r in rows])
+    if np.linalg.matrix_rank(A) < 3:
+        return None
+    y = np.array([math.log(r["modulus_mpa"]) for r in rows])
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    resid = y - A @ coef
+    r2 = 1 - float(resid @ resid) / float(((y - y.mean()) ** 2).sum())
+    return {"a": float(math.exp(coef[0])), "b": float(coef[1]), "c": float(coef[2]), "r2": r2,
+            "n": len(rows)}
 
 
 def main(argv=None) -> int:
@@ -233,6 +253,7 @@ def main(argv=None) -> int:
 def summarise(rows: list[dict]) -> dict:
     by = {r["tag"]: r for r in rows}
     fits = {fam: fit_eq21([r for r in rows if r["family"] == fam]) for fam in ("paper", "qs")}
+    fits_eq18 = {fam: fit_eq18([r for r in rows if r["family"] == fam]) for fam in ("paper", "qs")}
     table5 = []
     for m in MIXTURES:
         row = {"mixture": m, "lab_ics_kpa": LAB_ICS_KPA[m], "paper_dem_sc_kpa": PAPER_SC_KPA[m]}
@@ -260,7 +281,8 @@ def summarise(rows: list[dict]) -> dict:
         qs, half = by.get(f"qs-{m}-0.50"), by.get(f"qs_half-{m}-0.50")
         if qs and half:
             conv[m] = half["s_i_kpa"] / qs["s_i_kpa"] - 1
-    return {"fits": fits, "paper_eq21": PAPER_EQ21, "table5": table5,
+    return {"fits": fits, "paper_eq21": PAPER_EQ21, "fits_eq18": fits_eq18,
+            "paper_eq18": PAPER_EQ18, "table5": table5,
             "shares_vs_paper_protocol": shares, "qs_rate_halving_change": conv}
 
 
@@ -274,6 +296,12 @@ def print_summary(s: dict) -> None:
             print(f"{fam:8s} {f['a']:9.1f} {f['b']:7.3f} {f['c']:7.3f} {f['d']:8.3f} {f['r2']:6.2f} {f['n']:3d}")
         else:
             print(f"{fam:8s} (too few independent runs to fit)")
+    print("\nEq. 18 refitted to the compressions' loading-branch modulus (E_i MPa = a E^b exp(c V)):")
+    p = s["paper_eq18"]
+    print(f"{'paper':8s} {p['a']:9.3f} {p['b']:7.3f} {p['c']:7.3f}")
+    for fam, f in s["fits_eq18"].items():
+        if f:
+            print(f"{fam:8s} {f['a']:9.3f} {f['b']:7.3f} {f['c']:7.3f} {f['r2']:6.2f} {f['n']:3d}")
     print("\nTable 5 (V_i = 0.5 sections, S_c by Eq. 22, kPa):")
     for r in s["table5"]:
         cols = " ".join(f"{k} {r[k]:7.0f} ({100 * r[k.replace('_kpa', '_vs_lab')]:+.1f} %)"
