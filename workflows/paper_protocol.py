@@ -17,7 +17,8 @@ varied alone). The runs:
   criterion: S moves <= 3 %);
 - ``shares``: one effect at a time on AC5-neat V_i = 0.5, from the preset's run: no local
   damping at 0.05 m/s (damping), density x 4 (mass), and the open choices: hmadem's own
-  time-step rule (0.7 of the stable step) instead of PFC2D's, plate friction 0.5;
+  time-step rule (0.7 of the stable step) instead of PFC2D's, plate friction 0.5; and the
+  quasi-static runs of AC5-neat and its E*_AM x 2 with local damping 0.1 instead of 0.7;
 - ``idt``: like for like with the lab (Sect. 3.3): the virtual IDT of a 150 mm disk of
   each mixture, a seeded synthetic section of Table 1's gradation at V_i = 0.59, with the
   preset's model, at the preset's 0.05 m/s (``idt``) and quasi-statically at ``--qs-rate``
@@ -93,6 +94,10 @@ def cases(qs_rate: float, only: str, materials=tuple(MATERIALS), fractions=FRACT
                     "run": {"timestep_rule": "critical", "safety": 0.7}})
         out.append({"family": "plate_mu0.5", "material": "ac5_neat", "fraction": 0.5, "run": {},
                     "plate_friction": 0.5})
+        # does the quasi-static strength's dependence on E*_AM come from the damping?
+        out += [{"family": "qs_ld0.1", "material": m, "fraction": 0.5,
+                 "run": {"rate_m_s": qs_rate, "local_damping": 0.1}}
+                for m in ("ac5_neat", "ac5_neat_E2")]
     if only in ("idt", "all"):
         out += [{"family": fam, "material": m, "fraction": 0.59, "run": run, "protocol": "idt"}
                 for fam, run in (("idt", {}), ("idt_qs", {"rate_m_s": qs_rate}))
