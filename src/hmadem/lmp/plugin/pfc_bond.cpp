@@ -19,6 +19,8 @@ BondHmademPFC::BondHmademPFC(LAMMPS *lmp) : Bond(lmp)
   thickness = 1.0;
   breaks_fd = -1;
   rmax_estimate = 0.0;
+  fast_enabled = true;
+  any_fast_damped = false;
   fstate = nullptr;
   cache_ncalls = -1;
   cache_n = 0;
@@ -93,8 +95,13 @@ void BondHmademPFC::settings(int narg, char **arg)
       if (iarg + 2 > narg) error->all(FLERR, "bond_style hmadem/pfc: breaks needs a file name");
       breaks_file = arg[iarg + 1];
       iarg += 2;
+    } else if (strcmp(arg[iarg], "fast") == 0) {
+      if (iarg + 2 > narg) error->all(FLERR, "bond_style hmadem/pfc: fast needs yes or no");
+      fast_enabled = utils::logical(FLERR, arg[iarg + 1], false, lmp) != 0;
+      iarg += 2;
     } else {
-      error->all(FLERR, "bond_style hmadem/pfc: unknown keyword {} (expected thickness, breaks)",
+      error->all(FLERR,
+                 "bond_style hmadem/pfc: unknown keyword {} (expected thickness, breaks, fast)",
                  arg[iarg]);
     }
   }
@@ -223,8 +230,15 @@ void BondHmademPFC::init_types()
   damped.assign(atom->nbondtypes + 1, 0);
   for (int i = 1; i <= atom->nbondtypes; i++)
     damped[i] = (gn[i] > 0.0 || gs[i] > 0.0 || gr[i] > 0.0) ? 1 : 0;
+  // the fast path: intact contact bonds (lambda 0), 1 without dashpots, 2 with them;
+  // `fast no` sends every bond through the general code (the tests compare the two)
   fast_type.assign(atom->nbondtypes + 1, 0);
-  for (int i = 1; i <= atom->nbondtypes; i++) fast_type[i] = (lam[i] == 0.0 && !damped[i]) ? 1 : 0;
+  any_fast_damped = false;
+  for (int i = 1; i <= atom->nbondtypes; i++) {
+    if (!fast_enabled || lam[i] != 0.0) continue;
+    fast_type[i] = damped[i] ? 2 : 1;
+    if (damped[i]) any_fast_damped = true;
+  }
 }
 
 // fix adapt changed coefficients: only the per-type flags depend on them (the state of
@@ -391,7 +405,7 @@ HMADEM_INLINE void BondHmademPFC::intact_law(int type, const Kin &k, BondCold &c
     // contact bond
     double T = kn[type] * k.Un;
     double S = ks[type] * k.Us;
-    o.e = 0.5 * (T * k.Un + S * k.Us);
+    o.e = 0.5 * HMADEM_FMA(T, k.Un, S * k.Us);
     const bool bt = (sn[type] > 0.0 && T >= sn[type]);
     const bool bs = (ss[type] > 0.0 && fabs(S) >= ss[type]);
     if (bt || bs) {
@@ -405,8 +419,8 @@ HMADEM_INLINE void BondHmademPFC::intact_law(int type, const Kin &k, BondCold &c
       c.ab_prev = k.alpha_b;
       o.e = 0.0;    // from here on: the frictional contact alone
     } else {
-      o.T = T + gn[type] * k.vn;
-      o.S = S + gs[type] * k.vs;
+      o.T = HMADEM_FMA(gn[type], k.vn, T);    // as compute()'s fast path
+      o.S = HMADEM_FMA(gs[type], k.vs, S);
       o.M = gr[type] * k.wrel;
     }
     return;
@@ -521,29 +535,20 @@ HMADEM_INLINE int BondHmademPFC::evaluate(BondHot &h, BondCold &c, int type, int
   }
   const double L0 = h.l0;
   // exp(i alpha) = exp(i (theta - phi)) * exp(-i (theta0 - phi0))
-  const double ea_re = k.pa_re * h.ca_re - k.pa_im * h.ca_im;
-  const double ea_im = k.pa_re * h.ca_im + k.pa_im * h.ca_re;
-  const double eb_re = k.pb_re * h.cb_re - k.pb_im * h.cb_im;
-  const double eb_im = k.pb_re * h.cb_im + k.pb_im * h.cb_re;
-  angles_of(ea_im, ea_re, eb_im, eb_re, k.alpha_a, k.alpha_b);
+  bond_angles(k.pa_re, k.pa_im, k.pb_re, k.pb_im, h.ca_re, h.ca_im, h.cb_re, h.cb_im, k.alpha_a,
+              k.alpha_b);
   k.da = h.da;
   k.db = L0 - k.da;
   k.Un = k.L - L0;
-  k.Us = -(k.da * k.alpha_a + k.db * k.alpha_b);
+  k.Us = shear_of(k.da, k.db, k.alpha_a, k.alpha_b);
   k.dth = k.alpha_b - k.alpha_a;
 
   // relative velocities: normal, shear at the contact point (dUs/dt), spin; read
   // only when a dashpot of this type needs them
   k.vn = k.vs = k.wrel = 0.0;
-  if (damped[type]) {
-    double **v = atom->v, **omega = atom->omega;
-    const double dvx = v[b][0] - v[a][0], dvy = v[b][1] - v[a][1];
-    k.vn = dvx * g.ux + dvy * g.uy;
-    const double dphidt = (-dvx * g.uy + dvy * g.ux) * g.invL;
-    const double wa = omega[a][2], wb = omega[b][2];
-    k.vs = L0 * dphidt - k.da * wa - k.db * wb;
-    k.wrel = wb - wa;
-  }
+  if (damped[type])
+    rel_velocities(atom->v[0], atom->omega[0], a, b, g.ux, g.uy, g.invL, L0, k.da, k.db, k.vn,
+                   k.vs, k.wrel);
 
   int flag = h.flag;
   if (flag == 1) {
@@ -651,7 +656,10 @@ void BondHmademPFC::compute(int eflag, int vflag)
   const int *const bondlist = neighbor->bondlist[0];
   const int nlocal = atom->nlocal, newton_bond = force->newton_bond;
   const char *const fast = fast_type.data();
+  const double *const v = atom->v[0];
+  const double *const omega = atom->omega[0];
   const int ev = evflag;
+  const bool pf_vel = any_fast_damped;    // prefetch the partner's velocities too
   std::string brk;
 
   const int PF = 8;    // prefetch distance (bonds): the partner's data is a random access
@@ -662,6 +670,10 @@ void BondHmademPFC::compute(int eflag, int vflag)
       __builtin_prefetch(quat + 4 * jn, 0, 1);
       __builtin_prefetch(f + 3 * jn, 1, 1);
       __builtin_prefetch(torque + 3 * jn, 1, 1);
+      if (pf_vel) {
+        __builtin_prefetch(v + 3 * jn, 0, 1);
+        __builtin_prefetch(omega + 3 * jn, 0, 1);
+      }
       if (n + 4 * PF < nbondlist) __builtin_prefetch(&hot[n + 4 * PF], 0, 0);
     }
     const int *bl = bondlist + 3 * n;
@@ -691,21 +703,26 @@ void BondHmademPFC::compute(int eflag, int vflag)
     double sfac = h.l0 * invL;    // the intact bond's L0/L
     bool done = false;
     if (h.flag == 1 && fast[type]) {
-      // the common case: an intact undamped contact bond (intact_law's equations)
-      const double ea_re = pa_re * h.ca_re - pa_im * h.ca_im;
-      const double ea_im = pa_re * h.ca_im + pa_im * h.ca_re;
-      const double eb_re = pb_re * h.cb_re - pb_im * h.cb_im;
-      const double eb_im = pb_re * h.cb_im + pb_im * h.cb_re;
+      // the common case: an intact contact bond (intact_law's equations; fast 2: with
+      // dashpots, their velocities as evaluate() reads them)
       double alpha_a, alpha_b;
-      angles_of(ea_im, ea_re, eb_im, eb_re, alpha_a, alpha_b);
+      bond_angles(pa_re, pa_im, pb_re, pb_im, h.ca_re, h.ca_im, h.cb_re, h.cb_im, alpha_a, alpha_b);
       const double Un = L - h.l0;
-      const double Us = -(da * alpha_a + db * alpha_b);
+      const double Us = shear_of(da, db, alpha_a, alpha_b);
       const double T = kn[type] * Un, S = ks[type] * Us;
       if (!((sn[type] > 0.0 && T >= sn[type]) || (ss[type] > 0.0 && fabs(S) >= ss[type]))) {
-        o.T = T + 0.0;    // + the zero dashpot terms, as intact_law adds them
-        o.S = S + 0.0;
-        o.M = 0.0;
-        if (ev) o.e = 0.5 * (T * Un + S * Us);
+        if (fast[type] == 2) {    // + the dashpots, as intact_law adds them
+          double vn, vs, wrel;
+          rel_velocities(v, omega, a, b, ux, uy, invL, h.l0, da, db, vn, vs, wrel);
+          o.T = HMADEM_FMA(gn[type], vn, T);
+          o.S = HMADEM_FMA(gs[type], vs, S);
+          o.M = gr[type] * wrel;
+        } else {    // + the zero dashpot terms, as intact_law adds them
+          o.T = T + 0.0;
+          o.S = S + 0.0;
+          o.M = 0.0;
+        }
+        if (ev) o.e = 0.5 * HMADEM_FMA(T, Un, S * Us);
         done = true;
       }
     }

@@ -1,7 +1,7 @@
 /* ---------------------------------------------------------------------------
    hmadem: PFC2D's contact and parallel bonds as a LAMMPS bond style (plugin).
 
-   bond_style hmadem/pfc [thickness t] [breaks FILE]
+   bond_style hmadem/pfc [thickness t] [breaks FILE] [fast yes|no]
    bond_coeff T kn ks Sn Ss mu lambda kpn kps sigma_pt tau_po gamma_n gamma_s gamma_r
    compute    ID all hmadem/pfc/breaks      (global vector, see below)
 
@@ -176,6 +176,51 @@ inline void angles_of(double sa, double ca, double sb, double cb, double &alpha_
   alpha_b = (cb > 0.0 && fabs(sb) <= 0.05) ? r[1] : atan2(sb, cb);
 }
 
+// a * b + c in one rounding where the build has FMA (-mfma): written out wherever the
+// fast path and the general code compute the same quantity, so that the compiler's
+// contraction (-ffp-contract=fast) has no choice left there and both round alike
+#if defined(__FMA__)
+#define HMADEM_FMA(a, b, c) __builtin_fma((a), (b), (c))
+#else
+#define HMADEM_FMA(a, b, c) ((a) * (b) + (c))
+#endif
+
+// alpha_a, alpha_b: each disk's rotation relative to the bond line, from exp(i (theta -
+// phi)) of a (pa) and b (pb) and the references c_a, c_b: exp(i alpha) = p c
+inline __attribute__((always_inline)) void bond_angles(
+    double pa_re, double pa_im, double pb_re, double pb_im, double ca_re, double ca_im,
+    double cb_re, double cb_im, double &alpha_a, double &alpha_b)
+{
+  const double ea_re = HMADEM_FMA(pa_re, ca_re, -(pa_im * ca_im));
+  const double ea_im = HMADEM_FMA(pa_re, ca_im, pa_im * ca_re);
+  const double eb_re = HMADEM_FMA(pb_re, cb_re, -(pb_im * cb_im));
+  const double eb_im = HMADEM_FMA(pb_re, cb_im, pb_im * cb_re);
+  angles_of(ea_im, ea_re, eb_im, eb_re, alpha_a, alpha_b);
+}
+
+// Us = -(d_a alpha_a + d_b alpha_b)
+inline __attribute__((always_inline)) double shear_of(double da, double db, double alpha_a,
+                                                      double alpha_b)
+{
+  return -HMADEM_FMA(da, alpha_a, db * alpha_b);
+}
+
+// the relative velocities of the bond a-b (a = lower atom ID) read by its dashpots:
+// normal vn = (v_b - v_a).n, shear at the contact point vs = dUs/dt = L0 dphi/dt -
+// d_a w_a - d_b w_b, spin wrel = w_b - w_a (v, omega: LAMMPS's contiguous 3-wide
+// arrays). One function for the fast path and the general code, so both round alike.
+inline __attribute__((always_inline)) void rel_velocities(
+    const double *v, const double *omega, int a, int b, double ux, double uy, double invL,
+    double L0, double da, double db, double &vn, double &vs, double &wrel)
+{
+  const double dvx = v[3 * b] - v[3 * a], dvy = v[3 * b + 1] - v[3 * a + 1];
+  vn = HMADEM_FMA(dvx, ux, dvy * uy);
+  const double dphidt = HMADEM_FMA(dvy, ux, -(dvx * uy)) * invL;
+  const double wa = omega[3 * a + 2], wb = omega[3 * b + 2];
+  vs = HMADEM_FMA(L0, dphidt, -HMADEM_FMA(da, wa, db * wb));
+  wrel = wb - wa;
+}
+
 // the part of a bond's state read every step, in bond-list order: one cache line
 struct alignas(64) BondHot {
   double l0, ca_re, ca_im, cb_re, cb_im, da;    // S_L0, S_CA_*, S_CB_*, S_DA
@@ -294,7 +339,10 @@ class BondHmademPFC : public Bond {
   // coefficients, per type
   double *kn, *ks, *sn, *ss, *mu, *lam, *kpn, *kps, *spt, *tpo, *gn, *gs, *gr;
   std::vector<char> damped;       // per type: any dashpot > 0
-  std::vector<char> fast_type;    // per type: a contact bond (lambda 0) without dashpots
+  std::vector<char> fast_type;    // per type: 1 a contact bond (lambda 0) without dashpots,
+                                  // 2 with dashpots, 0 the general code (see init_types)
+  bool fast_enabled;              // bond_style keyword fast (yes: the default)
+  bool any_fast_damped;           // a type with fast_type 2
   double thickness;
   std::string breaks_file;
   int breaks_fd;
