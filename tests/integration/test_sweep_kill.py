@@ -109,7 +109,7 @@ def test_kill_rerun_and_dask_agree(spec, tmp_path):
     # the batch went on: the others are done, the impossible point failed with its error
     store = Store(root)
     st = status(root)
-    assert st.counts == {"done": 2, "failed": 2, "running": 0, "pending": 0}, out
+    assert st.counts == {"done": 2, "failed": 2, "running": 0, "pending": 0, "damaged": 0}, out
     assert "SIGKILL" in store.state(victim).failed["error"]
     err = store.state(bad).failed["error"]
     assert "InputError" in err and "radius" in err
@@ -120,7 +120,7 @@ def test_kill_rerun_and_dask_agree(spec, tmp_path):
     rep = run_sweep(spec, root, workers=2, progress=False)
     assert set(rep.ran) == {victim, bad} and set(rep.skipped) == good - {victim}
     assert {p: starts(root, p) for p in good} == {p: 2 if p == victim else 1 for p in good}
-    assert rep.status.counts == {"done": 3, "failed": 1, "running": 0, "pending": 0}
+    assert rep.status.counts == {"done": 3, "failed": 1, "running": 0, "pending": 0, "damaged": 0}
 
     # the table is complete and nothing partial is visible
     table = collect(root).set_index("id")

@@ -225,16 +225,15 @@ def test_resume_from_restart_gives_the_uninterrupted_result(models, tmp_path):
 
 
 def test_impossible_parameters_are_refused_before_the_run(models, tmp_path):
-    import shutil
-
     from hmadem.lmp.timestep import model_timestep
 
-    bad = tmp_path / "bad_model"
-    shutil.copytree(models["mat"], bad)
-    text = (bad / "coeffs.in").read_text().replace("bond_coeff 2 391000000 ", "bond_coeff 2 -391000000 ")
-    (bad / "coeffs.in").write_text(text)
+    bad = tmp_path / "bad_coeffs.in"  # other coefficients: given to the run, checked
+    text = (models["mat"] / "coeffs.in").read_text().replace("bond_coeff 2 391000000 ",
+                                                             "bond_coeff 2 -391000000 ")
+    bad.write_text(text)
     with pytest.raises(InputError, match="positive stiffness"):
-        run_protocol("uniaxial", bad, tmp_path / "r1", RunSettings(progress=False))
+        run_protocol("uniaxial", models["mat"], tmp_path / "r1", RunSettings(progress=False),
+                     coeffs=bad)
     assert not (tmp_path / "r1" / "log.lammps").exists()
 
     crit = model_timestep(models["mat"]).dt_critical_s

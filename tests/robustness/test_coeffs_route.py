@@ -6,6 +6,8 @@ file gets a one-line error naming the file and the line."""
 
 import re
 
+import shutil
+
 import pytest
 
 from hmadem.errors import InputError
@@ -257,7 +259,9 @@ def test_hmadem_files_parse_and_rebuild_to_the_same_springs(tiny_model):
     assert all(c.split()[0] in ("pair_coeff", "bond_coeff") for c in cs.commands())
 
 
-# ---- the real route: hmadem run on a model whose coeffs.in was tampered with
+# ---- the real route: hmadem run on a model whose coeffs.in was tampered with (refused
+# by model.json's hashes), and on a tampered coefficient file given to the run (the
+# supported route for other coefficients: checked strictly)
 @pytest.mark.lammps
 @pytest.mark.parametrize("evil", ["shell touch {marker}", "print 'x' file {marker}"])
 def test_a_tampered_model_never_runs_its_command(model_copy, tmp_path, evil):
@@ -266,20 +270,25 @@ def test_a_tampered_model_never_runs_its_command(model_copy, tmp_path, evil):
     marker = tmp_path / "pwned"
     with open(model_copy / "coeffs.in", "a") as fh:
         fh.write(evil.format(marker=marker) + "\n")
-    with pytest.raises(InputError, match=r"coeffs\.in, line \d+: "):
+    with pytest.raises(InputError, match=r"coeffs\.in changed since the model was built"):
         run_protocol("modulus", model_copy, tmp_path / "run", fast())
+    own = tmp_path / "own.in"
+    shutil.copy(model_copy / "coeffs.in", own)
+    with pytest.raises(InputError, match=r"own\.in, line \d+: "):
+        run_protocol("modulus", model_copy, tmp_path / "run", fast(), coeffs=own)
     assert not marker.exists()
     assert not (tmp_path / "run").exists()  # nothing was started, no folder left
 
 
 @pytest.mark.lammps
-def test_cli_run_of_a_tampered_model_is_one_line_and_rc_1(model_copy, tmp_path, capsys):
+def test_cli_run_of_a_tampered_model_is_one_line_and_rc_1(tiny_model, tmp_path, capsys):
     from hmadem.cli import main
 
     marker = tmp_path / "pwned"
-    with open(model_copy / "coeffs.in", "a") as fh:
-        fh.write(f"shell touch {marker}\n")
-    rc = main(["run", "modulus", str(model_copy), "-o", str(tmp_path / "run"), "--no-progress"])
+    own = tmp_path / "coeffs.in"
+    own.write_text((tiny_model / "coeffs.in").read_text() + f"shell touch {marker}\n")
+    rc = main(["run", "modulus", str(tiny_model), "-o", str(tmp_path / "run"), "--no-progress",
+               "--coeffs", str(own)])
     assert rc == 1
     line = one_line_error(capsys, "run")
     assert "coeffs.in, line" in line and "'shell touch" in line
@@ -287,14 +296,16 @@ def test_cli_run_of_a_tampered_model_is_one_line_and_rc_1(model_copy, tmp_path, 
 
 
 @pytest.mark.lammps
-def test_lammps_gets_the_rebuilt_commands_not_the_file(model_copy, tmp_path):
-    """A comment in coeffs.in never reaches LAMMPS: the run includes its own rebuilt
-    coeffs.checked.in, and the run gives what the untouched model gives."""
+def test_lammps_gets_the_rebuilt_commands_not_the_file(tiny_model, tmp_path):
+    """A comment in a coefficient file never reaches LAMMPS: the run includes its own
+    rebuilt coeffs.checked.in, and the run gives what the untouched model gives."""
     from hmadem.lmp.driver import run_protocol
 
-    text = (model_copy / "coeffs.in").read_text()
-    (model_copy / "coeffs.in").write_text("# a comment that LAMMPS must never see: $x\n" + text)
-    rec = run_protocol("uniaxial", model_copy, tmp_path / "run", fast(restart_every_chunks=0))
+    text = (tiny_model / "coeffs.in").read_text()
+    own = tmp_path / "coeffs.in"
+    own.write_text("# a comment that LAMMPS must never see: $x\n" + text)
+    rec = run_protocol("uniaxial", tiny_model, tmp_path / "run", fast(restart_every_chunks=0),
+                       coeffs=own)
     log = (tmp_path / "run" / "log.lammps").read_text()
     assert "coeffs.checked.in" in log and "must never see" not in log
     checked = (tmp_path / "run" / "coeffs.checked.in").read_text()

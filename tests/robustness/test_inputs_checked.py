@@ -225,8 +225,12 @@ def test_a_damaged_model_data_is_one_line(capsys, model_copy, tmp_path, damage):
     run = tmp_path / "run"
     assert main(["run", "uniaxial", str(model_copy), "-o", str(run), "--no-progress"]) == 1
     err = one_line_error(capsys, "run")
-    assert "model.data, line" in err
+    assert "model.data changed since the model was built" in err  # model.json's hash
     assert not run.exists()
+    from hmadem.lmp.folder import ModelFolder
+
+    with pytest.raises(InputError, match=r"model\.data, line \d+"):  # the reader names the line
+        ModelFolder(model_copy).arrays()
 
 
 # ---------------------------------------------------------------- images

@@ -94,7 +94,7 @@ def test_a_tampered_model_coeffs_in_is_caught_on_resume(cut_run, tiny_model, tmp
     _write_rj(cut_run, model_dir=str(model))
     with open(model / "coeffs.in", "a") as fh:
         fh.write(f"shell touch {tmp_path / 'pwned'}\n")
-    with pytest.raises(InputError, match=r"coeffs\.in, line"):
+    with pytest.raises(InputError, match=r"coeffs\.in changed since the model was built"):
         run_protocol("uniaxial", tiny_model, cut_run, resume=True)
     assert not (tmp_path / "pwned").exists()
 

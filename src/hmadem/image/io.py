@@ -7,6 +7,7 @@ corner of the image; x runs right along columns, y runs down along rows.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from dataclasses import dataclass
@@ -22,6 +23,9 @@ from ..units import INCH, MM
 __all__ = [
     "read_section",
     "image_header_size",
+    "orient",
+    "tiff_orientation",
+    "opencv_orients_tiff",
     "check_pixel_size",
     "MAX_IMAGE_PIXELS",
     "MIN_M_PER_PX",
@@ -103,17 +107,8 @@ def image_header_size(data: bytes) -> tuple[int, int, int, int] | None:
             h = abs(int.from_bytes(data[22:26], "little", signed=True))
             bpp = int.from_bytes(data[28:30], "little")
             return w, h, max(1, bpp // 8), 1
-        if data[:4] in (b"II*\x00", b"MM\x00*"):
-            order = "little" if data[:2] == b"II" else "big"
-            ifd = int.from_bytes(data[4:8], order)
-            n = int.from_bytes(data[ifd:ifd + 2], order)
-            tags: dict[int, int] = {}
-            for i in range(n):
-                e = ifd + 2 + 12 * i
-                tag = int.from_bytes(data[e:e + 2], order)
-                typ = int.from_bytes(data[e + 2:e + 4], order)
-                raw = data[e + 8:e + 12]
-                tags[tag] = int.from_bytes(raw[:2] if typ == 3 else raw, order)
+        tags = _tiff_tags(data)
+        if tags is not None:
             if 256 in tags and 257 in tags:
                 bits = tags.get(258, 8)
                 bits = bits if bits in (1, 8, 16, 32, 64) else 8
@@ -121,6 +116,74 @@ def image_header_size(data: bytes) -> tuple[int, int, int, int] | None:
     except (IndexError, ValueError):
         return None
     return None
+
+
+def _tiff_tags(data: bytes) -> dict[int, int] | None:
+    """The first IFD of a TIFF file's bytes as {tag: first value} (None if not a TIFF;
+    IndexError or ValueError if its header is cut short)."""
+    if data[:4] not in (b"II*\x00", b"MM\x00*"):
+        return None
+    order = "little" if data[:2] == b"II" else "big"
+    ifd = int.from_bytes(data[4:8], order)
+    n = int.from_bytes(data[ifd:ifd + 2], order)
+    tags: dict[int, int] = {}
+    for i in range(n):
+        e = ifd + 2 + 12 * i
+        tag = int.from_bytes(data[e:e + 2], order)
+        typ = int.from_bytes(data[e + 2:e + 4], order)
+        raw = data[e + 8:e + 12]
+        tags[tag] = int.from_bytes(raw[:2] if typ == 3 else raw, order)
+    return tags
+
+
+#: TIFF / EXIF orientation tag
+_ORIENTATION = 274
+
+
+def tiff_orientation(data: bytes) -> int:
+    """The orientation tag (1-8, 1 = as stored) of a TIFF file's bytes; 1 for
+    another format, a damaged header or a value outside 1-8."""
+    try:
+        tags = _tiff_tags(data)
+    except (IndexError, ValueError):
+        return 1
+    o = (tags or {}).get(_ORIENTATION, 1)
+    return o if 1 <= o <= 8 else 1
+
+
+def orient(img: np.ndarray, orientation: int) -> np.ndarray:
+    """``img`` (rows, columns[, channels]) as stored, turned as the TIFF / EXIF
+    orientation tag says it is to be shown: 2 mirrored, 3 turned 180 degrees, 4
+    flipped, 5 transposed, 6 turned 90 degrees clockwise, 7 transversed, 8 turned 90
+    degrees counter-clockwise."""
+    t = lambda a: np.swapaxes(a, 0, 1)  # noqa: E731
+    return {1: lambda a: a, 2: lambda a: a[:, ::-1], 3: lambda a: a[::-1, ::-1],
+            4: lambda a: a[::-1], 5: t, 6: lambda a: t(a[::-1]),
+            7: lambda a: t(a[::-1, ::-1]), 8: lambda a: t(a[:, ::-1])}[orientation](img)
+
+
+def _probe_tiff(orientation: int) -> bytes:
+    """A 2 x 1 px 8-bit grey TIFF (pixels 0, 255) with the given orientation tag."""
+    entries = [(256, 3, 2), (257, 3, 1), (258, 3, 8), (259, 3, 1), (262, 3, 1),
+               (273, 4, 0), (_ORIENTATION, 3, orientation), (277, 3, 1), (278, 3, 1),
+               (279, 4, 2)]
+    start = 8 + 2 + 12 * len(entries) + 4
+    out = bytearray(b"II*\x00" + (8).to_bytes(4, "little") + len(entries).to_bytes(2, "little"))
+    for tag, typ, value in entries:
+        value = start if tag == 273 else value
+        out += tag.to_bytes(2, "little") + typ.to_bytes(2, "little") + (1).to_bytes(4, "little")
+        out += value.to_bytes(4, "little")
+    return bytes(out + (0).to_bytes(4, "little") + b"\x00\xff")
+
+
+@functools.lru_cache(maxsize=None)
+def opencv_orients_tiff() -> bool:
+    """Whether this OpenCV turns a TIFF as its orientation tag says (5.x does, with
+    IMREAD_UNCHANGED too; older builds may not): decodes a mirrored 2-px probe once."""
+    import cv2
+
+    got = cv2.imdecode(np.frombuffer(_probe_tiff(2), np.uint8), cv2.IMREAD_UNCHANGED)
+    return got is not None and got.reshape(-1).tolist() == [255, 0]
 
 
 def _check_header_size(path: Path, data: bytes, max_pixels: int) -> None:
@@ -149,7 +212,8 @@ def read_section(path: str | os.PathLike, *, max_pixels: int | None = None) -> n
     (OpenCV's BGR order is turned into RGB), ``(H, W, 4)`` RGBA with alpha; dtype
     ``uint8`` or ``uint16`` (or float for float TIFFs). The file is decoded with
     OpenCV (``IMREAD_UNCHANGED``) from its bytes, so paths with any characters work;
-    a JPEG is turned as its EXIF orientation tag says (what a viewer shows).
+    a JPEG is turned as its EXIF orientation tag says, and a TIFF as its orientation
+    tag says (what a viewer shows; OpenCV 5 does it, :func:`orient` where it does not).
 
     The size declared in the file's header is checked before decoding against
     ``max_pixels`` (default :data:`MAX_IMAGE_PIXELS`, or the environment variable
@@ -187,6 +251,9 @@ def read_section(path: str | os.PathLike, *, max_pixels: int | None = None) -> n
         )
     if img.size == 0 or min(img.shape[:2]) == 0:
         raise ImageError(f"read_section(): {path} decodes to an empty image {img.shape}")
+    orientation = tiff_orientation(data)
+    if orientation != 1 and not opencv_orients_tiff():
+        img = orient(img, orientation)  # this OpenCV reads a TIFF as stored
     if img.ndim == 3:
         if img.shape[2] == 1:
             img = img[:, :, 0]

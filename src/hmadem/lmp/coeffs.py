@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from dataclasses import asdict, dataclass, replace
 from typing import Any, Mapping
 
@@ -515,12 +516,16 @@ class CoefficientSet:
     ``pair[(i, j)]`` = {kn, e, kt, x_gamma_t, mu, limit_damping}, ``bond[t]`` = the
     values of the bond model's arguments (``bond_model``, a key of :data:`BOND_MODELS`).
     :meth:`commands` gives the LAMMPS commands built from these numbers alone (nothing
-    of the file's text goes to LAMMPS)."""
+    of the file's text goes to LAMMPS). ``radius_m`` and ``thickness_m``: the R and t
+    the file's header says it was written for (:func:`format_coefficients`' first
+    line), None when it has no such header."""
 
     pair: Mapping[tuple[int, int], Mapping[str, Any]]
     bond: Mapping[int, Mapping[str, float]]
     source: str = ""
     bond_model: str = "bpm"
+    radius_m: float | None = None
+    thickness_m: float | None = None
 
     def commands(self) -> list[str]:
         out = [pair_line(i, j, *(c[k] for k in PAIR_ARGS), c["limit_damping"])
@@ -531,9 +536,22 @@ class CoefficientSet:
 
     def text(self) -> str:
         """An include file of :meth:`commands` (with a header naming the source)."""
+        source = (self.source or "a coefficient file").encode("unicode_escape").decode("ascii")
         head = ["# pair and bond coefficients checked and rewritten by hmadem from",
-                f"# {self.source or 'a coefficient file'} (only the numbers were taken)"]
+                # one comment line whatever the source's name holds (a newline in a
+                # path would otherwise start a command of its own)
+                f"# {source} (only the numbers were taken)"]
+        if self.radius_m is not None and self.thickness_m is not None:
+            head.insert(0, f"# hmadem pair and bond coefficients, mixture (checked copy), "
+                        f"R = {self.radius_m:.17g} m, t = {self.thickness_m:.17g} m (SI units)")
         return "\n".join(head + self.commands()) + "\n"
+
+    def write(self, dst: str | os.PathLike) -> "CoefficientSet":
+        """Write :meth:`text` atomically at ``dst`` (a link there is replaced, never
+        written through); returns self."""
+        with atomic_file(check_path(os.fspath(dst), "checked coefficient file")) as fh:
+            fh.write(self.text())
+        return self
 
 
 def _bad(where: str, why: str, raw: str) -> InputError:
@@ -579,6 +597,11 @@ def _check_bond(c: Mapping[str, float], where: str, raw: str, model: str = "bpm"
             raise _bad(where, f"{k} must be >= 0 ({BOND_UNITS[k]})", raw)
 
 
+#: the first line format_coefficients writes: the R and t the coefficients are for
+_HEADER = re.compile(r"# hmadem pair and bond coefficients, mixture .*, "
+                     r"R = (\S+) m, t = (\S+) m \(SI units\)")
+
+
 def parse_coefficient_text(text: str, source: str = "coefficient file", *,
                            bond_model: str | None = None) -> CoefficientSet:
     """Parse the text of a coeffs.in strictly: blank lines, ``#`` comments, and the
@@ -593,6 +616,7 @@ def parse_coefficient_text(text: str, source: str = "coefficient file", *,
     pair: dict[tuple[int, int], dict[str, Any]] = {}
     bond: dict[int, dict[str, float]] = {}
     found_model: str | None = None
+    geometry: tuple[float | None, float | None] = (None, None)
     for n, raw in enumerate(text.splitlines(), start=1):
         where = f"{source}, line {n}"
         line = raw.strip()
@@ -601,6 +625,12 @@ def parse_coefficient_text(text: str, source: str = "coefficient file", *,
         if line.startswith("#"):
             if line.endswith("&"):  # LAMMPS would join the next line to it
                 raise _bad(where, "a comment must not end with the continuation mark &", raw)
+            head = _HEADER.fullmatch(line) if not (pair or bond) else None
+            if head:
+                r, t = (number_text(g) for g in head.groups())
+                if not (r and r > 0 and t and t > 0):
+                    raise _bad(where, "the header's R and t must be positive numbers (m)", raw)
+                geometry = (r, t)
             continue
         if not line.isascii() or any(not ch.isprintable() for ch in line):
             raise _bad(where, "non-printable or non-ASCII characters", raw)
@@ -658,7 +688,7 @@ def parse_coefficient_text(text: str, source: str = "coefficient file", *,
     if missing_b:
         raise InputError(f"{source}: bond_coeff missing for bond type(s) "
                          f"{', '.join(map(str, missing_b))}")
-    return CoefficientSet(pair, bond, source, found_model or bond_model or "bpm")
+    return CoefficientSet(pair, bond, source, found_model or bond_model or "bpm", *geometry)
 
 
 #: the largest coefficient file read (hmadem's are about 4 kB)
@@ -690,7 +720,4 @@ def write_checked_coefficients(src: str | os.PathLike, dst: str | os.PathLike, *
     """Parse ``src`` strictly (its bonds of ``bond_model`` when given) and write,
     atomically at ``dst``, an include file made only of the commands rebuilt from its
     numbers (what a run hands to LAMMPS)."""
-    cs = read_coefficient_file(src, bond_model=bond_model)
-    with atomic_file(check_path(dst, "checked coefficient file")) as fh:
-        fh.write(cs.text())
-    return cs
+    return read_coefficient_file(src, bond_model=bond_model).write(dst)

@@ -173,6 +173,13 @@ class Run:
         self.extra_vars = check_extra_vars(
             extra_vars, "resume: run.json extra_vars" if resume else "extra_vars")
         self.model = ModelFolder(model_dir, coeffs=coeffs)
+        # the files as built (model.json's hashes); a given coefficient file is checked
+        # by itself below, in place of the folder's coeffs.in
+        self.model.verify(coeffs=coeffs is None, required=False)
+        if not self.model.verified and self.rank0:
+            print(f"hmadem: model folder {self.model.path} records no file hashes (not "
+                  "written by hmadem build): its files are not verified", file=sys.stderr,
+                  flush=True)
         self.bond_model = self.model.bond_model
         # parsed strictly before anything is written
         self.checked = self.model.checked_coefficients()
@@ -446,6 +453,8 @@ class Run:
         engine, info = self.engine, self.info
         with self._failure_recorded():
             self.bar.close()
+            if self.first:  # resumed at its last chunk: no run yet to set up the computes
+                engine.command("run 0 post no")
             # exact intact-bond counts at the end (the series rows are window averages)
             bonds_end = [engine.scalar(f"v_bonds_{k}") for k in (1, 2, 3)]
             broken = {name: int(round(b0 - b))

@@ -21,8 +21,14 @@ the sidecar is a JSON object with a positive R and t, and gives typed access to 
 (:attr:`~ModelFolder.radius_m`, :attr:`~ModelFolder.bond_model`,
 :attr:`~ModelFolder.geometry`, :attr:`~ModelFolder.micro_options`, ...), the data file
 (:meth:`~ModelFolder.arrays`) and the coefficients (:meth:`~ModelFolder.springs`,
-:meth:`~ModelFolder.checked_coefficients`); :meth:`~ModelFolder.verify` compares the
-files with the hashes recorded at build time.
+:meth:`~ModelFolder.checked_coefficients`, which also refuses a coefficient file written
+for another R or t); :meth:`~ModelFolder.verify` compares the files with the hashes
+recorded at build time: model.json's ``sha256`` holds those of model.data and
+coeffs.in and, under ``model.json``, that of the sidecar itself without its ``sha256``
+entry (:func:`sidecar_digest`). A run verifies the folder before it starts
+(:class:`hmadem.lmp.driver.Run`): a model is changed by building it again, and its
+coefficients by a run's coefficient override (``hmadem run --coeffs FILE``, checked as
+strictly), never by editing the folder.
 """
 
 from __future__ import annotations
@@ -34,6 +40,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Mapping
+
+import hashlib
 
 from .. import __version__
 from ..assembly.figures import plot_assembly
@@ -50,7 +58,7 @@ from .springs import Springs, parse_coefficients, read_coefficients
 
 __all__ = ["CHECKED_COEFF_FILE", "COEFF_FILE", "DATA_FILE", "FIGURE_FILE", "MODEL_FILES",
            "ModelFolder", "OWN_FILES", "SIDECAR_FILE", "SIDECAR_VERSION", "model_sidecar",
-           "read_json_object", "read_sidecar", "sidecar_calibration", "write_model"]
+           "read_json_object", "read_sidecar", "sidecar_calibration", "sidecar_digest", "write_model"]
 
 DATA_FILE = "model.data"
 COEFF_FILE = "coeffs.in"
@@ -106,6 +114,15 @@ def sidecar_calibration(meta: Mapping[str, Any]) -> dict[str, tuple[float, ...]]
     if not isinstance(cal, Mapping) or not {"aggregate", "matrix"} <= set(cal):
         return None
     return {role: tuple(float(v) for v in cal[role]) for role in ("aggregate", "matrix")}
+
+
+def sidecar_digest(meta: Mapping[str, Any]) -> str:
+    """SHA-256 of a model.json dict without its ``sha256`` entry (canonical JSON: sorted
+    keys, no spaces), what model.json records of itself under ``sha256["model.json"]``."""
+    body = {k: v for k, v in meta.items() if k != "sha256"}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
+                      allow_nan=False)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
 # ----------------------------------------------------------------------------- writing
@@ -206,7 +223,11 @@ def write_model(
             plot_assembly(assembly, tmp / FIGURE_FILE)
             files["figure"] = FIGURE_FILE
         side["files"] = files
-        side["sha256"] = {name: file_sha256(tmp / name) for name in (DATA_FILE, COEFF_FILE)}
+        hashes = {name: file_sha256(tmp / name) for name in (DATA_FILE, COEFF_FILE)}
+        side["sha256"] = hashes
+        write_json(tmp / SIDECAR_FILE, side)
+        # the sidecar's own digest over what a reader gets back (write_json's plain types)
+        hashes[SIDECAR_FILE] = sidecar_digest(read_json_object(tmp / SIDECAR_FILE, "model sidecar"))
         write_json(tmp / SIDECAR_FILE, side)
     return read_json_object(final / SIDECAR_FILE, "model sidecar")
 
@@ -375,8 +396,19 @@ class ModelFolder:
 
     def checked_coefficients(self) -> CoefficientSet:
         """The coefficient file parsed strictly, for this model's bond model
-        (:func:`hmadem.lmp.coeffs.read_coefficient_file`): what a run may hand LAMMPS."""
-        return read_coefficient_file(self.coeff_path, bond_model=self.bond_model)
+        (:func:`hmadem.lmp.coeffs.read_coefficient_file`): what a run may hand LAMMPS.
+        A file whose header says it was written for another R or t than this model's
+        (:attr:`~hmadem.lmp.coeffs.CoefficientSet.radius_m`, ``thickness_m``) is refused:
+        its stiffnesses and strengths belong to other disks."""
+        cs = read_coefficient_file(self.coeff_path, bond_model=self.bond_model)
+        for name, theirs, ours in (("R", cs.radius_m, self.radius_m),
+                                   ("t", cs.thickness_m, self.thickness_m)):
+            if theirs is not None and abs(theirs - ours) > 1e-9 * ours:
+                raise InputError(
+                    f"coefficient file {self.coeff_path} was written for {name} = {theirs:g} m, "
+                    f"the model in {self.path} has {name} = {ours:g} m; write the coefficients "
+                    "for this model (hmadem build) or use the model they were written for")
+        return cs
 
     def file_hashes(self) -> dict[str, str] | None:
         """SHA-256 of model.data, coeffs.in and model.json (None if one is missing)."""
@@ -385,18 +417,48 @@ class ModelFolder:
         except (InputError, OSError):
             return None
 
-    def verify(self) -> "ModelFolder":
-        """Compare model.data and coeffs.in with the hashes model.json recorded when
-        they were written; InputError naming the files that changed. Returns self."""
+    @property
+    def recorded_hashes(self) -> Mapping[str, str]:
+        """The SHA-256 model.json recorded at build time, by file name ({} for a folder
+        not written by :func:`write_model`, or written before the record)."""
         want = self._section("sha256")
+        if not all(isinstance(k, str) and isinstance(v, str) for k, v in want.items()):
+            raise InputError(f"{self.sidecar_path}: sha256 must map file names to hashes")
+        return want
+
+    def verify(self, *, coeffs: bool = True, required: bool = True) -> "ModelFolder":
+        """Compare model.data, coeffs.in and model.json with the hashes model.json
+        recorded when the folder was written; InputError naming the file that changed
+        and what to do. ``coeffs=False`` leaves coeffs.in out (a run given another
+        coefficient file, which is checked by itself). ``required=False`` accepts a
+        folder with no hashes recorded (:attr:`verified` then says False). Returns self."""
+        want = self.recorded_hashes
         if not want:
-            raise InputError(f"{self.sidecar_path}: no file hashes recorded (not written by hmadem build)")
-        changed = [name for name, h in sorted(want.items())
-                   if not (self.path / name).is_file() or file_sha256(self.path / name) != h]
-        if changed:
-            raise InputError(f"model folder {self.path}: {', '.join(changed)} changed since it was "
-                             "built (the hashes in model.json differ); build it again")
+            if required:
+                raise InputError(f"{self.sidecar_path}: no file hashes recorded (not written "
+                                 "by hmadem build); build the model again")
+            self.verified = False
+            return self
+        for name in (SIDECAR_FILE, DATA_FILE, COEFF_FILE):
+            if name not in want or (name == COEFF_FILE and not coeffs):
+                continue
+            if name == SIDECAR_FILE:
+                same = sidecar_digest(self._meta) == want[name]
+            else:
+                f = self.path / name
+                same = f.is_file() and file_sha256(f) == want[name]
+            if not same:
+                fix = ("build the model again, or give the run your coefficient file "
+                       "instead (hmadem run --coeffs FILE, checked as strictly)"
+                       if name == COEFF_FILE else "build the model again (hmadem build)")
+                raise InputError(f"model folder {self.path}: {name} changed since the model "
+                                 f"was built (its SHA-256 is not the one model.json records); "
+                                 f"{fix}")
+        self.verified = True
         return self
+
+    #: whether :meth:`verify` found the recorded hashes (None: not verified yet)
+    verified: bool | None = None
 
     # ---- writing
     @classmethod

@@ -102,6 +102,8 @@ def run_and_record(deck: DeckSpec, analyse: Callable[..., dict[str, Any]], model
     s = run_settings(settings, overrides)
     static = None
     if protocol in ("uniaxial", "modulus") and not resume:
+        # the files as built before the static solve reads them (the run checks again)
+        ModelFolder(model_dir, coeffs=coeffs).verify(coeffs=coeffs is None, required=False)
         static = _static_check(model_dir, coeffs, s.target_strain if protocol == "modulus" else 1e-4)
     if s.low_mode_damping and s.fundamental_period_s is None and (static or {}).get("fundamental_period_s"):
         s = replace(s, fundamental_period_s=float(static["fundamental_period_s"]))

@@ -29,7 +29,7 @@ from typing import Any, Mapping
 
 from ..assembly.build import AssembleOptions
 from ..correction import modulus_eq18, strength_eq21
-from ..errors import HmademError, InputError
+from ..errors import InputError
 from ..image.io import crop_window, read_section
 from ..image.segment import SegmentParams, segment
 from ..image.synth import synthesize
@@ -228,8 +228,9 @@ def execute_plan(config: PointConfig, plan: dict[str, Any]) -> Any:
     """Run the point's virtual test as planned (every MPI rank calls this): the
     protocol's run function, at the point's plate speed (None: the protocol chooses).
 
-    A resumed run that fails is run once more from the start (a checkpoint is an
-    optimisation, not a result): ``plan["resume_failed"]`` then holds the error.
+    A resumed run that fails, whatever the error (hmadem's or LAMMPS's), is run once
+    more from the start (a checkpoint is an optimisation, not a result):
+    ``plan["resume_failed"]`` then holds the error.
     """
     protocol = registry.get(config.protocol)
     settings = protocol.options(rate_m_s=config.loading_rate_m_s, progress=False,
@@ -243,7 +244,7 @@ def execute_plan(config: PointConfig, plan: dict[str, Any]) -> Any:
         return run(False)
     try:
         return run(True)
-    except HmademError as exc:
+    except Exception as exc:  # noqa: BLE001 - LAMMPS raises bare Exceptions too
         plan["resume_failed"] = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
         print(f"hmadem sweep: resuming {plan['run_dir']} failed ({plan['resume_failed']}); "
               "running it again from the start", file=sys.stderr, flush=True)

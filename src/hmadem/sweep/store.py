@@ -53,6 +53,7 @@ __all__ = [
     "EXIT_SKIPPED",
     "EXIT_USAGE",
     "RUNNING",
+    "DAMAGED",
     "STATES",
     "Store",
     "Claim",
@@ -68,6 +69,9 @@ __all__ = [
 ]
 
 STATES = ("done", "failed", "running", "pending")
+#: the state status and collect report for a done point whose done.json is damaged
+#: (:func:`done_damaged`): its results are nobody's, it is not counted as done
+DAMAGED = "damaged"
 #: the point runners (``module:function``): the real pipeline, and the dry run's
 #: stand-in (Eqs. 18 and 21 instead of LAMMPS)
 DEFAULT_RUNNER = "hmadem.sweep.execute:run_point"
@@ -169,14 +173,20 @@ class PointState:
     done: Mapping[str, Any] | None = None
     stale: bool = False
 
+    @property
+    def reported(self) -> str:
+        """The state a report gives: :attr:`state`, or :data:`DAMAGED` for a done point
+        whose done.json is damaged."""
+        return DAMAGED if self.state == "done" and done_damaged(self.done) else self.state
+
     def row(self) -> dict[str, Any]:
         info = self.running or {}
         err = (self.failed or {}).get("error", "") if self.state == "failed" else ""
-        if self.state == "done" and done_damaged(self.done):
+        if self.reported == DAMAGED:
             err = f"{RESULT}/{DONE} is damaged; remove {RESULT}/ and run the point again"
         return {
             "id": self.id,
-            "state": self.state,
+            "state": self.reported,
             "attempts": self.attempts,
             "stale_marker": self.stale,
             "pid": info.get("pid") if self.state == "running" else None,
@@ -561,7 +571,8 @@ class StatusReport:
 
     def summary(self) -> str:
         c = self.counts
-        return (f"{self.total} points: {c['done']} done, {c['failed']} failed, "
+        damaged = f", {c[DAMAGED]} damaged" if c.get(DAMAGED) else ""
+        return (f"{self.total} points: {c['done']} done{damaged}, {c['failed']} failed, "
                 f"{c['running']} running, {c['pending']} pending")
 
 
@@ -573,9 +584,9 @@ def status(root: str | os.PathLike, ids: Iterable[str] | None = None) -> StatusR
     if not store.exists():
         raise InputError(f"status(): {root} is not a sweep folder (no {POINTS}/ in it)")
     states = store.states(ids)
-    counts = {s: 0 for s in STATES}
+    counts = {s: 0 for s in (*STATES, DAMAGED)}
     for st in states:
-        counts[st.state] += 1
+        counts[st.reported] += 1
     cfgs = {st.id: store.config(st.id) for st in states}
     rows = []
     for st in states:
@@ -645,8 +656,8 @@ def collect(root: str | os.PathLike, *, write: bool = True, include_materials: b
                     or k == "section.gradation.name"})
         row["e_am_pa"] = float(cfg["e_am_mpa"]) * MPA
         row["cnf_percent"] = float(cfg.get("materials", {}).get("matrix", {}).get("cnf_percent", 0.0))
-        if st.state == "done" and done_damaged(st.done):
-            row["state"] = "damaged"
+        if st.reported == DAMAGED:
+            row["state"] = DAMAGED
             row["error"] = (f"{POINTS}/{st.id}/{RESULT}/{DONE} is damaged (not the record a run "
                             f"writes); remove {POINTS}/{st.id}/{RESULT} and run the point again")
         elif st.state == "done":

@@ -62,7 +62,7 @@ def test_local_pool_skips_done_and_records_the_failing_point(tmp_path, fake_runn
     sw = load_spec(spec)
     by_seed = {p.section.seed: p.id for p in sw.points}
     rep = run_sweep(spec, root, workers=2, runner=fake_runner_env, progress=False)
-    assert rep.status.counts == {"done": 2, "failed": 1, "running": 0, "pending": 0}
+    assert rep.status.counts == {"done": 2, "failed": 1, "running": 0, "pending": 0, "damaged": 0}
     assert set(rep.failed) == {by_seed[13]}
     assert "ValueError: section seed 13 is impossible here" in rep.failed[by_seed[13]]
     st = Store(root).state(by_seed[13])

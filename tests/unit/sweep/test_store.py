@@ -169,7 +169,7 @@ def test_status_and_collect(store):
     cb.failed(RuntimeError("blew up\nsecond line"))
     cc = store.claim(c_)  # running, by this (live) process
     rep = status(store.root)
-    assert rep.counts == {"done": 1, "failed": 1, "running": 1, "pending": 0}
+    assert rep.counts == {"done": 1, "failed": 1, "running": 1, "pending": 0, "damaged": 0}
     assert rep.summary() == "3 points: 1 done, 1 failed, 1 running, 0 pending"
     row = rep.table.set_index("id").loc[b]
     assert row["state"] == "failed" and row["error"] == "RuntimeError: blew up"
