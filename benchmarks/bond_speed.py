@@ -98,7 +98,7 @@ BONDS = {
     "bpm/rotational": "bond_style      bpm/rotational\n"
                       "bond_coeff      1 5e10 2e10 0 0 2337 4674 1 1 0 0 0 0",
     "hmadem/pfc": "bond_style      hmadem/pfc thickness 1.0\n"
-                  "bond_coeff      1 5e10 2e10 2337 4674 0.6 0 0 0 0 {gn!r} {gs!r} 0",
+                  "bond_coeff      1 5e10 2e10 2337 4674 0.6 0 0 0 0 0 {gn!r} {gs!r} 0",
 }
 #: the deck's disks: R = 0.127 mm, density/disc 2700 (unit thickness)
 DISK_MASS = 2700.0 * math.pi * 0.127e-3 ** 2

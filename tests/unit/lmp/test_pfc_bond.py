@@ -396,13 +396,13 @@ def test_restart_continues_as_the_uninterrupted_run(tmp_path, so):
     a, b = _dump(full / "final.dump"), _dump(res / "final.dump")
     _same_state(a, b)
     assert (brk_full["step"] > 9).sum() > 0, "the test should break bonds after the restart"
-    # the resumed run appended its breaks to the file named in the restart: the same ones
-    both = pfc.read_breaks(full / "breaks.txt")
-    later = brk_full[brk_full["step"] > 9][["step", "type", "id1", "id2", "mode"]]
-    appended = both[["step", "type", "id1", "id2", "mode"]]
-    appended = appended[appended["step"] > 9]
-    assert len(appended) == 2 * len(later)
-    assert appended.iloc[::2].reset_index(drop=True).equals(later.reset_index(drop=True))
+    # the resumed run writes to the file named in the restart: at its setup the records
+    # after the restart's step 9 (the uninterrupted run's) were dropped and computed
+    # again, so the file holds each break once, the same ones as before
+    cols = ["step", "type", "id1", "id2", "mode"]
+    again = pfc.read_breaks(full / "breaks.txt")
+    assert again[cols].equals(brk_full[cols])
+    assert not again.duplicated(["id1", "id2"]).any()
 
 
 def test_energy_drift_without_damping(tmp_path, so):

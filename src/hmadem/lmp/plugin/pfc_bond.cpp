@@ -18,6 +18,8 @@ BondHmademPFC::BondHmademPFC(LAMMPS *lmp) : Bond(lmp)
   svector = new double[3];
   thickness = 1.0;
   breaks_fd = -1;
+  breaks_cut_pending = false;
+  lost_check_ncalls = -1;
   rmax_estimate = 0.0;
   fast_enabled = true;
   any_fast_damped = false;
@@ -108,9 +110,11 @@ void BondHmademPFC::settings(int narg, char **arg)
   open_breaks();
 }
 
-// appended to by every rank with O_APPEND, one write() per step (whole lines)
+// appended to by every rank with O_APPEND, one write() per step (whole lines); the
+// records after the step of the first run that follows are cut at its setup (cut_breaks)
 void BondHmademPFC::open_breaks()
 {
+  breaks_cut_pending = !breaks_file.empty();
   if (breaks_fd >= 0) {
     ::close(breaks_fd);
     breaks_fd = -1;
@@ -594,11 +598,106 @@ void BondHmademPFC::geometry(int a, int b, Geo &g) const
   g.pb_im = zb_im * g.ux - zb_re * g.uy;
 }
 
+// rank 0, at the setup of the first run after the breaks file was opened: drop the
+// records of steps after the current one (and a torn last line), in place (the other
+// ranks' O_APPEND descriptors then append at the new end). Those records were written
+// by a run that went past this step and was interrupted: a run resumed from its restart
+// at this step computes them again. Returns 0 if the file could not be rewritten.
+int BondHmademPFC::cut_breaks(bigint step, bigint &ndropped) const
+{
+  ndropped = 0;
+  const int fd = ::open(breaks_file.c_str(), O_RDWR);
+  if (fd < 0) return 0;
+  std::string text;
+  char buf[65536];
+  ssize_t got;
+  while ((got = ::read(fd, buf, sizeof(buf))) > 0) text.append(buf, got);
+  if (got < 0) {
+    ::close(fd);
+    return 0;
+  }
+  std::string keep;
+  keep.reserve(text.size());
+  size_t pos = 0;
+  while (pos < text.size()) {
+    const size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) {    // a torn last line (a run killed while writing)
+      ndropped++;
+      break;
+    }
+    // a record starts with its step (after blanks on the same line); anything else
+    // (the header, a blank line) is kept
+    const char *ln = text.c_str() + pos;
+    while (*ln == ' ' || *ln == '\t') ln++;
+    char *end = nullptr;
+    const bool record = (*ln >= '0' && *ln <= '9');
+    const long long k = record ? strtoll(ln, &end, 10) : 0;
+    if (!record || k <= step)
+      keep.append(text, pos, nl + 1 - pos);
+    else
+      ndropped++;
+    pos = nl + 1;
+  }
+  int ok = 1;
+  if (keep.size() != text.size()) {
+    if (::pwrite(fd, keep.data(), keep.size(), 0) != (ssize_t) keep.size()) ok = 0;
+    if (::ftruncate(fd, (off_t) keep.size()) != 0) ok = 0;
+  }
+  ::close(fd);
+  return ok;
+}
+
+// at every neighbour-list build (all ranks; the builds are collective): an intact bond
+// whose partner is not even a ghost atom here is not in the bond list, so it would act
+// no more, silently (the decks say thermo_modify lost/bond ignore, for the broken
+// pairs: those are contacts, and a partner beyond the ghost cutoff is not touching).
+// Such a bond is an error, named with its atoms and the step.
+void BondHmademPFC::check_lost_bonds()
+{
+  if (neighbor->ncalls == lost_check_ncalls) return;
+  lost_check_ncalls = neighbor->ncalls;
+  // each lost bond counted once: by its holder (newton_bond on), or by the holder of
+  // the lower atom ID (off: both atoms hold it); reported: the lost bond of lowest IDs
+  const tagint none = MAXTAGINT;
+  tagint nlost = 0, lo = none, hi = none;
+  const int nlocal = atom->nlocal, newton_bond = force->newton_bond;
+  const tagint *tag = atom->tag;
+  for (int i = 0; i < nlocal; i++) {
+    for (int m = 0; m < atom->num_bond[i]; m++) {
+      const tagint partner = atom->bond_atom[i][m];
+      if (atom->bond_type[i][m] <= 0 || atom->map(partner) >= 0) continue;
+      if (!newton_bond && partner < tag[i]) continue;    // counted by the partner's rank
+      const double *st = fstate->slot_state(i, m);
+      if (st && st[S_FLAG] != 1.0) continue;    // broken: its disks may fly apart
+      nlost++;
+      const tagint a = std::min(tag[i], partner), b = std::max(tag[i], partner);
+      if (a < lo || (a == lo && b < hi)) { lo = a; hi = b; }
+    }
+  }
+  tagint nall = 0;
+  MPI_Allreduce(&nlost, &nall, 1, MPI_LMP_TAGINT, MPI_SUM, world);
+  if (!nall) return;
+  tagint fall[2];
+  MPI_Allreduce(&lo, &fall[0], 1, MPI_LMP_TAGINT, MPI_MIN, world);
+  if (lo != fall[0]) hi = none;
+  MPI_Allreduce(&hi, &fall[1], 1, MPI_LMP_TAGINT, MPI_MIN, world);
+  error->all(FLERR,
+             "bond_style hmadem/pfc: {} intact bond(s) lost at step {} (e.g. the bond of atoms {} "
+             "and {}): its atoms are further apart than the ghost cutoff, so it would no "
+             "longer act; increase comm_modify cutoff, or give the bond a strength so it breaks",
+             nall, update->ntimestep, fall[0], fall[1]);
+}
+
 // at a run's setup (all ranks): every intact bond shorter than the communication cutoff
-// (else its partner can be missing on a rank, and with thermo_modify lost/bond ignore the
-// bond would be dropped silently), and no intact bond with a missing partner
+// (else its partner can be missing on a rank: check_lost_bonds, at every build); the
+// breaks file cut back to this step once after it was opened
 void BondHmademPFC::setup_checks()
 {
+  // the breaks file: records after this step go (rank 0, before any rank writes: the
+  // writes follow the reductions below)
+  int cut_ok = 1;
+  bigint ndropped = 0;
+  if (breaks_cut_pending && comm->me == 0) cut_ok = cut_breaks(update->ntimestep, ndropped);
   const int nbondlist = neighbor->nbondlist;
   const int *const *bondlist = neighbor->bondlist;
   double **x = atom->x;
@@ -609,27 +708,19 @@ void BondHmademPFC::setup_checks()
     const double dx = x[q][0] - x[p][0], dy = x[q][1] - x[p][1];
     lmax = std::max(lmax, sqrt(dx * dx + dy * dy));
   }
-  tagint missing[2] = {0, 0};
-  const int nlocal = atom->nlocal;
-  for (int i = 0; i < nlocal && !missing[0]; i++) {
-    for (int m = 0; m < atom->num_bond[i]; m++) {
-      if (atom->bond_type[i][m] <= 0 || atom->map(atom->bond_atom[i][m]) >= 0) continue;
-      const double *st = fstate->slot_state(i, m);
-      if (st && st[S_FLAG] != 1.0) continue;    // broken: its disks may fly apart
-      missing[0] = atom->tag[i];
-      missing[1] = atom->bond_atom[i][m];
-      break;
-    }
-  }
   double lall = 0.0;
-  tagint mall[2];
   MPI_Allreduce(&lmax, &lall, 1, MPI_DOUBLE, MPI_MAX, world);
-  MPI_Allreduce(missing, mall, 2, MPI_LMP_TAGINT, MPI_MAX, world);
-  if (mall[0])
-    error->all(FLERR,
-               "bond_style hmadem/pfc: the partner of atom {} in its intact bond with atom {} is "
-               "missing (not even a ghost atom): increase comm_modify cutoff",
-               mall[0], mall[1]);
+  if (breaks_cut_pending) {
+    breaks_cut_pending = false;
+    MPI_Bcast(&cut_ok, 1, MPI_INT, 0, world);
+    if (!cut_ok)
+      error->all(FLERR, "bond_style hmadem/pfc: cannot rewrite the breaks file {}", breaks_file);
+    if (comm->me == 0 && ndropped)
+      utils::logmesg(lmp,
+                     "bond_style hmadem/pfc: {} break record(s) after step {} dropped from {} "
+                     "(written by a run past this step; this run computes them again)\n",
+                     ndropped, update->ntimestep, breaks_file);
+  }
   const double cut = std::max(neighbor->cutneighmax, comm->cutghostuser);
   if (lall >= cut)
     error->all(FLERR,
@@ -642,6 +733,7 @@ void BondHmademPFC::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
   if (!fstate) error->all(FLERR, "bond_style hmadem/pfc: compute() before init");
+  check_lost_bonds();
   const int nbondlist = neighbor->nbondlist;
   if (nbondlist <= 0) {
     if (update->setupflag) setup_checks();

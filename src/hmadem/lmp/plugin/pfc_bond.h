@@ -43,6 +43,13 @@
    bond at the break; its forces are applied as Tc n + Sc t (no L0/L), so the shear
    force felt never exceeds mu |Fn|, with torques d_a L/L0 Sc, d_b L/L0 Sc and the slip
    measured with the same lever arms (work and angular momentum balance).
+   Settings: thickness t (m, default 1); breaks FILE (one line per break, appended; at
+   the setup of the first run after it is opened, records of later steps than the
+   current one are dropped, so a run resumed from a restart does not repeat them);
+   fast no (every bond by the general code; the inlined path for intact contact bonds,
+   damped or not, gives the same forces bit for bit). At every neighbour-list build an
+   intact bond whose partner is not even a ghost atom is an error (thermo_modify
+   lost/bond ignore would hide it).
    init_style refuses: special_bonds other than lj 0 1 1 coul * 1 1, newton_bond off
    with a periodic x or y boundary, a bonded atom of radius <= 0; each run's setup
    refuses an intact bond not shorter than the communication cutoff (or with a missing
@@ -346,6 +353,8 @@ class BondHmademPFC : public Bond {
   double thickness;
   std::string breaks_file;
   int breaks_fd;
+  bool breaks_cut_pending;    // the file was (re)opened: cut it at the next run's setup
+  bigint lost_check_ncalls;   // neighbor->ncalls at the last check_lost_bonds()
   double rmax_estimate;
 
   FixHmademPFCState *fstate;
@@ -374,6 +383,8 @@ class BondHmademPFC : public Bond {
   int evaluate(BondHot &h, BondCold &c, int type, int a, int b, const Geo &g, Out &o) const;
   void geometry(int a, int b, Geo &g) const;
   void setup_checks();
+  int cut_breaks(bigint step, bigint &ndropped) const;
+  void check_lost_bonds();
   void general_bond(int n, int type, int a, int b, const Geo &g, Out &o, std::string &brk);
   void record_break(std::string &brk, int type, int a, int b, int mode, double bT, double bS, double bM);
 };
