@@ -11,7 +11,7 @@ import shutil
 import pytest
 
 from hmadem.errors import InputError
-from hmadem.lmp.coeffs import parse_coefficient_text, read_coefficient_file
+from hmadem.lmp.coeffcheck import parse_coefficient_text, read_coefficient_file
 
 from probes import fast, one_line_error
 

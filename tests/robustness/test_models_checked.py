@@ -291,7 +291,7 @@ def test_a_newline_in_the_coefficient_files_name_stays_a_comment(tiny_model, tmp
 
 
 def test_hmadem_coeffs_checks_and_writes_the_checked_copy(tiny_model, tmp_path, capsys):
-    from hmadem.lmp.coeffs import read_coefficient_file
+    from hmadem.lmp.coeffcheck import read_coefficient_file
 
     out = tmp_path / "checked.in"
     assert main(["coeffs", str(tiny_model / "coeffs.in"), "-o", str(out),

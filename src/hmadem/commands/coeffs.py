@@ -2,7 +2,7 @@
 
 A plain ``lmp -in lammps_inputs/in.*`` run ``include``-s its ``-var coeffs`` file, and
 LAMMPS runs every command in it (``shell`` included): that file is trusted input. This
-command is the check ``hmadem run`` makes (:func:`hmadem.lmp.coeffs.read_coefficient_file`,
+command is the check ``hmadem run`` makes (:func:`hmadem.lmp.coeffcheck.read_coefficient_file`,
 and with ``--model`` the model's bond model, R and t:
 :meth:`hmadem.lmp.folder.ModelFolder.checked_coefficients`); ``-o`` writes the checked
 copy, only the pair_coeff / bond_coeff commands rebuilt from the file's numbers, for
@@ -41,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..lmp.coeffs import read_coefficient_file
+    from ..lmp.coeffcheck import read_coefficient_file
     from ..lmp.folder import ModelFolder
 
     src = Path(args.file)

@@ -511,7 +511,7 @@ def run_protocol(
     ``on_chunk`` is called with each chunk's last time-series row.
 
     The model's coefficient file is parsed strictly
-    (:func:`hmadem.lmp.coeffs.read_coefficient_file`) and LAMMPS gets only the
+    (:func:`hmadem.lmp.coeffcheck.read_coefficient_file`) and LAMMPS gets only the
     commands rebuilt from its numbers (``RUN_DIR/coeffs.checked.in``). The run folder
     is locked while the run writes there; run.json's ``status`` says ``running``,
     ``done``, ``failed`` or ``interrupted``.

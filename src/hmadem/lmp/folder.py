@@ -5,7 +5,7 @@ One module owns the format, its file names, writing, reading and validation:
 - ``model.data``  LAMMPS data file (:func:`hmadem.lmp.datafile.write_data`; read back
   without LAMMPS by :func:`hmadem.lmp.datafile.read_data_file`)
 - ``coeffs.in``   pair_coeff / bond_coeff include (:func:`hmadem.lmp.coeffs.write_coefficients`;
-  checked by the strict :func:`hmadem.lmp.coeffs.read_coefficient_file` before a run)
+  checked by the strict :func:`hmadem.lmp.coeffcheck.read_coefficient_file` before a run)
 - ``model.json``  the sidecar: provenance (input file hash, scale, window, segmentation
   parameters -- whatever the caller passes), the assembly's geometry and counts per
   atom and bond type, V_i from the disks, R and t, the materials and micro parameters
@@ -52,7 +52,8 @@ from ..io import atomic_dir, file_sha256, write_json
 from ..micro import MicroOptions
 from ..safety import check_path
 from ..validate import positive_number
-from .coeffs import BOND_MODELS, CoeffOptions, CoefficientSet, read_coefficient_file, write_coefficients
+from .coeffcheck import CoefficientSet, read_coefficient_file
+from .coeffs import BOND_MODELS, CoeffOptions, write_coefficients
 from .datafile import ModelArrays, read_data_file, write_data
 from .springs import Springs, parse_coefficients, read_coefficients
 
@@ -396,9 +397,9 @@ class ModelFolder:
 
     def checked_coefficients(self) -> CoefficientSet:
         """The coefficient file parsed strictly, for this model's bond model
-        (:func:`hmadem.lmp.coeffs.read_coefficient_file`): what a run may hand LAMMPS.
+        (:func:`hmadem.lmp.coeffcheck.read_coefficient_file`): what a run may hand LAMMPS.
         A file whose header says it was written for another R or t than this model's
-        (:attr:`~hmadem.lmp.coeffs.CoefficientSet.radius_m`, ``thickness_m``) is refused:
+        (:attr:`~hmadem.lmp.coeffcheck.CoefficientSet.radius_m`, ``thickness_m``) is refused:
         its stiffnesses and strengths belong to other disks."""
         cs = read_coefficient_file(self.coeff_path, bond_model=self.bond_model)
         for name, theirs, ours in (("R", cs.radius_m, self.radius_m),

@@ -5,7 +5,7 @@ granular and bond_style bpm/rotational or hmadem/pfc (type wildcards included) i
 :class:`Springs`, the stiffness view the linear analyses (the stable time step of
 :mod:`hmadem.lmp.timestep`, the static plate test of :mod:`hmadem.protocols.static`)
 need. It is lenient by design; what a run hands to LAMMPS goes through the strict
-parser :func:`hmadem.lmp.coeffs.parse_coefficient_text` first. A model folder's
+parser :func:`hmadem.lmp.coeffcheck.parse_coefficient_text` first. A model folder's
 springs: :meth:`hmadem.lmp.folder.ModelFolder.springs`.
 """
 
