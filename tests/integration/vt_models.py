@@ -39,9 +39,11 @@ def lattice_model(out: Path, width: float, height: float, *, strength: float = 1
 
 
 def hma_model(out: Path, width_mm: float = 6.0, height_mm: float = 12.0, *, seed: int = 3,
-              shape: str = "rect", fraction: float = 0.5) -> Path:
-    """A two-phase model from a seeded synthetic section."""
+              shape: str = "rect", fraction: float = 0.5, **coeff_options) -> Path:
+    """A two-phase model from a seeded synthetic section (``coeff_options``: CoeffOptions
+    fields, e.g. bond_model="pfc")."""
     from hmadem.assembly import assemble
+    from hmadem.lmp.coeffs import CoeffOptions
     from hmadem.lmp.folder import write_model
     from hmadem.image.synth import SynthParams, synthesize
     from hmadem.materials import load_library
@@ -56,7 +58,8 @@ def hma_model(out: Path, width_mm: float = 6.0, height_mm: float = 12.0, *, seed
     mix = load_library().mixture("ac5_neat")
     asm = assemble(sec.labels, sec.m_per_px, radius=R, shape=shape,
                    density={"aggregate": mix.aggregate.density, "matrix": mix.matrix.density})
-    write_model(out, asm, _micro(mix), {"test": "hma", "seed": seed}, mixture=mix, figure=False)
+    write_model(out, asm, _micro(mix), {"test": "hma", "seed": seed}, mixture=mix, figure=False,
+                coeff_options=CoeffOptions(**coeff_options) if coeff_options else None)
     return out
 
 
