@@ -148,7 +148,7 @@ def test_run_into_a_file_is_refused(tiny_model, tmp_path, capsys):
 def test_np_below_one_is_refused(tiny_model, tmp_path, capsys, np_):
     out = tmp_path / "r"
     assert main(["run", "modulus", str(tiny_model), "-o", str(out), "--np", np_]) == 1
-    assert "--np must be an integer >= 1" in one_line_error(capsys, "run")
+    assert "--np must be an integer from 1 to" in one_line_error(capsys, "run")
     assert not out.exists()
 
 

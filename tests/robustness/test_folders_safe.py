@@ -5,6 +5,7 @@ replaces only that command's own files: never an input, never a foreign file or
 subfolder, never through a link; a second writer that finished first is not replaced.
 The run probes are refused before LAMMPS starts (no engine needed)."""
 
+import json
 import os
 import shutil
 
@@ -53,6 +54,9 @@ def test_lock_linked_to_a_file_is_refused_and_the_file_kept(capsys, tiny_model, 
                                                             tmp_path, victim, flag):
     run = tmp_path / "copy"
     shutil.copytree(full_run, run)
+    if flag == "--resume":  # a finished run is not resumed at all (refused before the lock)
+        rj = json.loads((run / "run.json").read_text())
+        (run / "run.json").write_text(json.dumps({**rj, "status": "interrupted"}))
     (run / ".hmadem-run.lock").unlink(missing_ok=True)
     (run / ".hmadem-run.lock").symlink_to(victim)
     before = {f.name: f.read_bytes() for f in run.iterdir() if not f.is_symlink()}
