@@ -8,7 +8,7 @@ pfc_breaks.cpp and low_mode.cpp).
   compares the right thing), the LAMMPS and mpich folders (rpaths) and the sources.
 - **Build**: under a lock file in the cache folder, into a private temporary file; the
   output is checked (ELF, ``lammpsplugin_init`` exported, loaded by a child ``lmp`` that
-  lists the three styles and no version mismatch) before it and its sidecar
+  lists the four styles and no version mismatch) before it and its sidecar
   ``<name>.so.json`` (sha256, size, key, inputs) are renamed into place.
 - **Load**: :func:`verify` before every use: the cache folder is yours and not
   world-writable (else a one-line refusal), the file and its sidecar are regular files
@@ -54,7 +54,7 @@ CPU_CXXFLAGS = ("-mavx2", "-mfma", "-ffp-contract=fast")
 FLAG_FEATURES = {"-mavx2": "avx2", "-mfma": "fma"}
 #: the styles the plugin registers (checked in a child lmp before a build is cached)
 STYLES = ("bond style plugin hmadem/pfc", "compute style plugin hmadem/pfc/breaks",
-          "fix style plugin hmadem/low_mode")
+          "fix style plugin hmadem/pfc/state", "fix style plugin hmadem/low_mode")
 SIDECAR_FORMAT = 1
 _MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
 
@@ -366,7 +366,7 @@ def _check_header_version(expected: str) -> None:
 
 def check_output(path: Path, cxx: Path, expected_version: str) -> list[str]:
     """Refuse (EngineError) a compiler output that is not a loadable plugin: ELF,
-    ``lammpsplugin_init`` exported, loaded by a child ``lmp`` with the three styles and
+    ``lammpsplugin_init`` exported, loaded by a child ``lmp`` with the four styles and
     no version mismatch. Returns the styles LAMMPS listed."""
     from ...safety import check_path
     from ..engine import lmp_executable
