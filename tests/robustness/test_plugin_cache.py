@@ -40,9 +40,9 @@ __attribute__((constructor)) static void planted(void) {
 static void *never(void *a) { (void) a; abort(); return 0; }
 void lammpsplugin_init(void *lmp, void *handle, void *regfunc) {
 #ifdef VERSION
-  static const char *names[3][2] = {{"bond", "hmadem/pfc"}, {"compute", "hmadem/pfc/breaks"},
-                                    {"fix", "hmadem/low_mode"}};
-  for (int i = 0; i < 3; ++i) {
+  static const char *names[4][2] = {{"bond", "hmadem/pfc"}, {"compute", "hmadem/pfc/breaks"},
+                                    {"fix", "hmadem/pfc/state"}, {"fix", "hmadem/low_mode"}};
+  for (int i = 0; i < 4; ++i) {
     rec_t r = {VERSION, names[i][0], names[i][1], "tiny", "test", {never}, handle};
     ((regfunc_t) regfunc)(&r, lmp);
   }
