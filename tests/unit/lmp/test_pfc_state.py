@@ -361,7 +361,7 @@ def test_plugin_record_carries_the_compile_time_lammps_version(tmp_path, so):
     other = tmp_path / "other.so"
     subprocess.run([str(BIN / "mpicxx"), "-O0", "-std=c++17", "-fPIC", "-shared", "-DLAMMPS_SMALLBIG",
                     '-DHMADEM_LAMMPS_VERSION="1 Jan 2000"', f"-I{lammps}/include/lammps",
-                    *[str(src / s) for s in ("pfc_bond.cpp", "pfc_breaks.cpp", "low_mode.cpp")],
+                    *[str(src / s) for s in pfc.SOURCES],
                     "-o", str(other), str(lammps / "liblammps.so.0")], check=True, timeout=300)
     log = _load_log(other, tmp_path / "other")
     assert "compiled for LAMMPS version 1 Jan 2000, loaded into LAMMPS version" in log

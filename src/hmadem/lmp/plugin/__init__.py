@@ -2,7 +2,7 @@
 ``compute hmadem/pfc/breaks`` and ``fix hmadem/low_mode`` (the low-mode damping of
 lammps_inputs/common.in). Equations, coefficients and deck lines: docs/pfc-bond.md.
 
-:func:`ensure_plugin` compiles ``pfc_bond.cpp``, ``pfc_breaks.cpp`` and ``low_mode.cpp`` (with
+:func:`ensure_plugin` compiles ``pfc_bond.cpp``, ``fix_pfc_state.cpp``, ``pfc_breaks.cpp`` and ``low_mode.cpp`` (with
 ``pfc_bond.h``, shipped as package data) once with the
 mpich wheel's ``mpicxx`` against the headers and ``liblammps.so.0`` of the installed
 LAMMPS wheel (rpaths to its folders: no LD_LIBRARY_PATH) and caches the shared object

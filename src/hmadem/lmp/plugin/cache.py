@@ -1,5 +1,5 @@
 """Build, cache and verify hmadem's LAMMPS plugin (the ``.so`` of pfc_bond.cpp,
-pfc_breaks.cpp and low_mode.cpp).
+fix_pfc_state.cpp, pfc_breaks.cpp and low_mode.cpp).
 
 - **Key**: the SHA-256 of every input of the build (:func:`key_inputs`): the compiler
   (resolved path, ``--version``, the wrapper's ``-show`` line), every flag, the CPU
@@ -38,7 +38,7 @@ from pathlib import Path
 
 from ...errors import EngineError
 
-SOURCES = ("pfc_bond.cpp", "pfc_breaks.cpp", "low_mode.cpp")
+SOURCES = ("pfc_bond.cpp", "fix_pfc_state.cpp", "pfc_breaks.cpp", "low_mode.cpp")
 #: headers the sources include (part of the cache key, not compiled alone)
 HEADERS = ("pfc_bond.h",)
 #: compiler flags (part of the cache key). Hidden visibility lets the compiler inline the
