@@ -150,6 +150,20 @@ def test_state_follows_the_bond_through_delete_restart_and_data(tmp_path, so, np
         np.testing.assert_array_equal(np.loadtxt(tmp_path / f"{how}.atoms", skiprows=9)[:, :3], atoms[:, :3])
 
 
+def test_plain_read_data_of_a_file_with_broken_bonds_stops_instead_of_mending_them(tmp_path, so):
+    """A data file holding a broken bond read without the fix keyword: LAMMPS stops at
+    its header line ``N pfcstates`` (it never reads the bonds back intact), and names it."""
+    data = tmp_path / "rosette.data"
+    rosette(data)
+    run_lmp(state_deck(so, data, "1 1 1"), tmp_path)
+    assert "PFCStates" in (tmp_path / "state.data").read_text()
+    plain = reread_deck(so, "data", "1 1 1", tmp_path).replace(f" fix {pfc_state_fix()}", "")
+    assert f"read_data {tmp_path}/state.data\n" in plain
+    res = run_lmp(plain, tmp_path / "plain", check=False)
+    assert res.returncode != 0
+    assert "ERROR: Unknown identifier in data file:" in res.stdout and "pfcstates" in res.stdout
+
+
 def test_data_file_reads_without_bond_coeff_lines_and_keeps_orientations(tmp_path, so):
     data = tmp_path / "rosette.data"
     rosette(data)
