@@ -130,8 +130,12 @@ PAPER = Preset(
         Choice("build", "interface_contact_in_bond", True, "open",
                "how PFC2D's property assignment reached the aggregate-matrix contacts is not "
                "stated: the parallel bond sits beside the contact's own spring here; the "
-               "interface as contact + parallel bond is run beside it "
-               "(workflows/paper_protocol.py)"),
+               "interface as one contact + parallel bond measured +25 % S_i at the paper's "
+               "speed (issue 22's forensic runs), not a package option yet"),
+        Choice("build", "density", None, "open",
+               "the paper gives no density: the materials' (materials.toml: 2,700 kg/m3 "
+               "limestone, 2,250 mastic); x 4 gave +19 % S_i (workflows/paper_protocol.py)"),
+
     ),
 )
 
