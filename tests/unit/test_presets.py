@@ -93,3 +93,10 @@ def test_cli_build_preset_disk_takes_its_diameter_not_the_rectangle(tmp_path):
                  "--diameter-mm", "20", "--no-figure", "-o", str(out)]) == 0
     meta = json.loads((out / "model.json").read_text())
     assert meta["bond_model"] == "pfc" and '"shape": "disk"' in json.dumps(meta)
+
+
+def test_cli_run_unknown_preset_fails_before_mpirun(tmp_path, capsys):
+    assert main(["run", "uniaxial", str(tmp_path / "m"), "-o", str(tmp_path / "r"), "--np", "2",
+                 "--preset", "nope"]) == 1
+    assert "unknown preset 'nope'" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()

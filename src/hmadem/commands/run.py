@@ -220,9 +220,9 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.np <= 4 * cores:
         raise InputError(f"--np must be an integer from 1 to {4 * cores} (MPI ranks; 4 x the "
                          f"{cores} cores here), got {args.np}")
+    settings = _settings(args)  # checked here too under --np: a bad option fails once, at once
     if args.np > 1:
         return _under_mpirun(args)
-    settings = _settings(args)
     func = get(args.protocol).run
     try:
         result = func(args.model_dir, args.output, settings, resume=args.resume,
